@@ -1,0 +1,115 @@
+//! Validation of configuration values: each problem is collected with its key
+//! path, so that a file with several mistakes reports them all at once.
+
+use std::fmt;
+
+/// One problem with a configuration value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigIssue {
+    /// Key path in the crate-wide syntax `controller.pd.kp[0]`.
+    pub path: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for ConfigIssue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+
+/// Collects [`ConfigIssue`]s; the `require_*` helpers check one value each.
+#[derive(Debug, Default)]
+pub struct Checker {
+    issues: Vec<ConfigIssue>,
+}
+
+impl Checker {
+    /// An empty checker.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Record a problem at `path`.
+    pub fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
+        self.issues.push(ConfigIssue {
+            path: path.into(),
+            message: message.into(),
+        });
+    }
+
+    /// The value must be a finite number.
+    pub fn require_finite(&mut self, path: &str, value: f64) -> bool {
+        if value.is_finite() {
+            true
+        } else {
+            self.fail(path, format!("must be a finite number (got {value})"));
+            false
+        }
+    }
+
+    /// The value must be finite and > 0.
+    pub fn require_positive(&mut self, path: &str, value: f64) {
+        if self.require_finite(path, value) && value <= 0.0 {
+            self.fail(path, format!("must be > 0 (got {value})"));
+        }
+    }
+
+    /// The value must be finite and ≥ 0.
+    pub fn require_non_negative(&mut self, path: &str, value: f64) {
+        if self.require_finite(path, value) && value < 0.0 {
+            self.fail(path, format!("must be >= 0 (got {value})"));
+        }
+    }
+
+    /// Every element must be finite and ≥ 0.
+    pub fn require_all_non_negative(&mut self, path: &str, values: &[f64]) {
+        for (i, v) in values.iter().enumerate() {
+            self.require_non_negative(&format!("{path}[{i}]"), *v);
+        }
+    }
+
+    /// Every element must be finite.
+    pub fn require_all_finite(&mut self, path: &str, values: &[f64]) {
+        for (i, v) in values.iter().enumerate() {
+            self.require_finite(&format!("{path}[{i}]"), *v);
+        }
+    }
+
+    /// Every element must be finite and > 0.
+    pub fn require_all_positive(&mut self, path: &str, values: &[f64]) {
+        for (i, v) in values.iter().enumerate() {
+            self.require_positive(&format!("{path}[{i}]"), *v);
+        }
+    }
+
+    /// The problems found so far.
+    pub fn issues(&self) -> &[ConfigIssue] {
+        &self.issues
+    }
+
+    /// All problems found, in the order they were found.
+    pub fn into_issues(self) -> Vec<ConfigIssue> {
+        self.issues
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_report_path_and_value() {
+        let mut c = Checker::new();
+        c.require_positive("a", 0.0);
+        c.require_positive("b", f64::NAN);
+        c.require_non_negative("c", -1.0);
+        c.require_non_negative("d", 0.0);
+        c.require_all_positive("e", &[1.0, -2.0]);
+        let issues = c.into_issues();
+        let paths: Vec<_> = issues.iter().map(|i| i.path.as_str()).collect();
+        assert_eq!(paths, ["a", "b", "c", "e[1]"]);
+        assert_eq!(issues[0].message, "must be > 0 (got 0)");
+        assert!(issues[1].message.contains("finite"));
+    }
+}

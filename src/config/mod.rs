@@ -1,0 +1,259 @@
+//! The run configuration: a serde mirror of the YAML a user writes for one
+//! run, validated as a whole so that every problem is reported at once.
+//!
+//! Stage one of two: values here are only checked; [`crate::sim`] builds the
+//! objects that run from them.
+
+mod check;
+mod controller;
+mod fuzzy;
+mod nn;
+mod reference;
+mod robot;
+mod scenario;
+mod sim;
+mod source_map;
+
+use std::fmt;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use check::{Checker, ConfigIssue};
+pub use controller::{
+    ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, NominalParams, PdConfig,
+};
+pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput, MAX_RULES};
+pub use nn::{MAX_HIDDEN_UNITS, NnConfig, NnFeatures, TrainingConfig, WheelSignal};
+pub use reference::ReferenceConfig;
+pub use robot::{PlantModel, RobotConfig};
+pub use scenario::{DisturbanceConfig, InitialConfig, InitialVelocity, MassChange};
+pub use sim::{MAX_STEPS, SimConfig};
+pub use source_map::{Location, SourceMap, join_key, parent_path};
+
+/// One run of the controller stack, exactly the schema `simulate` takes.
+/// Every section may be absent (its defaults apply).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// The true robot (SPEC §2).
+    pub robot: RobotConfig,
+    /// Time grid (SPEC §1).
+    pub sim: SimConfig,
+    /// Trajectory to track (SPEC §5).
+    pub reference: ReferenceConfig,
+    /// Initial state (SPEC §11).
+    pub initial: InitialConfig,
+    /// Disturbances (SPEC §11).
+    pub disturbance: DisturbanceConfig,
+    /// Controller stack (SPEC §4, §6, §7, §9, §10).
+    pub controller: ControllerConfig,
+}
+
+impl RunConfig {
+    /// Deserialise and validate a YAML tree. Type errors stop at the first
+    /// (serde cannot go on past one); range errors are all collected.
+    pub fn from_value(value: serde_yaml_ng::Value) -> Result<Self, Vec<ConfigIssue>> {
+        let value = match value {
+            // An empty file is a run with every default.
+            serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
+            other => other,
+        };
+        let config: RunConfig =
+            serde_path_to_error::deserialize(value).map_err(|e| vec![serde_issue(&e)])?;
+        let issues = config.validate();
+        if issues.is_empty() {
+            Ok(config.resolved())
+        } else {
+            Err(issues)
+        }
+    }
+
+    /// Parse and validate YAML text; `file` names it in errors.
+    pub fn from_yaml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)
+            .map_err(|e| ConfigError::syntax(file, &e))?;
+        Self::from_value(value).map_err(|issues| ConfigError::locate(file, text, "", issues))
+    }
+
+    /// Read, parse and validate a YAML file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: file.clone(),
+            problems: vec![Problem {
+                location: None,
+                path: String::new(),
+                message: format!("cannot read the file: {e}"),
+            }],
+        })?;
+        Self::from_yaml_str(&text, &file)
+    }
+
+    /// Every range problem of the whole configuration.
+    pub fn validate(&self) -> Vec<ConfigIssue> {
+        let mut c = Checker::new();
+        self.robot.validate(&mut c);
+        self.sim.validate(&mut c);
+        self.reference.validate(&mut c);
+        self.initial.validate(&mut c);
+        self.disturbance.validate(&mut c);
+        self.controller.validate(&self.robot, self.sim.dt, &mut c);
+        if let (Some(mc), PlantModel::FierroLewis) = (&self.disturbance.mass_change, self.robot.model)
+        {
+            let m = self.robot.mass * mc.factor;
+            let inertia = self.robot.inertia * mc.inertia_factor();
+            let reduced = inertia - m * self.robot.offset * self.robot.offset;
+            if reduced.is_finite() && reduced <= 0.0 && c.issues().is_empty() {
+                c.fail(
+                    "disturbance.mass_change",
+                    format!(
+                        "after the change the fierro_lewis plant would have I - m d^2 = {reduced} <= 0; \
+                         raise inertia_factor (now {}) or lower factor (now {})",
+                        mc.inertia_factor(),
+                        mc.factor
+                    ),
+                );
+            }
+        }
+        c.into_issues()
+    }
+
+    /// The same configuration with every implicit default written out
+    /// (nominal parameters, fuzzy ranges, the inertia factor), so that two
+    /// configurations that run identically compare and hash equal.
+    pub fn resolved(mut self) -> Self {
+        let nominal = self.controller.nominal.resolve(&self.robot);
+        self.controller.nominal = NominalConfig {
+            mass: Some(nominal.mass),
+            inertia: Some(nominal.inertia),
+            half_tread: Some(nominal.half_tread),
+            wheel_radius: Some(nominal.wheel_radius),
+        };
+        if let Some(fuzzy) = &mut self.controller.fuzzy {
+            fuzzy.range = Some(fuzzy.ranges());
+        }
+        if let Some(mc) = &mut self.disturbance.mass_change {
+            mc.inertia_factor = Some(mc.inertia_factor());
+        }
+        self
+    }
+
+    /// The nominal parameters with defaults filled in.
+    pub fn nominal(&self) -> NominalParams {
+        self.controller.nominal.resolve(&self.robot)
+    }
+}
+
+/// Turn a serde error with its path into an issue.
+fn serde_issue<E: fmt::Display>(error: &serde_path_to_error::Error<E>) -> ConfigIssue {
+    let path = error.path().to_string();
+    let path = if path == "." { String::new() } else { path };
+    let message = error.inner().to_string();
+    // serde_yaml_ng appends " at line L column C" for positions inside a
+    // Value it cannot know; the source map gives the real line instead.
+    let message = match message.find(" at line ") {
+        Some(cut) => message[..cut].to_string(),
+        None => message,
+    };
+    ConfigIssue { path, message }
+}
+
+/// A problem with its place in a file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Where in the file, when known.
+    pub location: Option<Location>,
+    /// Key path (empty for the whole document).
+    pub path: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+/// Why a configuration file was refused: every problem found, each with
+/// file, line and key path.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub struct ConfigError {
+    /// The file, as named by the user.
+    pub file: String,
+    /// Each problem, in the order found.
+    pub problems: Vec<Problem>,
+}
+
+impl ConfigError {
+    /// A YAML syntax error (with the parser's own location).
+    pub fn syntax(file: &str, error: &serde_yaml_ng::Error) -> Self {
+        let location = error.location().map(|l| Location {
+            line: l.line(),
+            column: l.column(),
+        });
+        let mut message = error.to_string();
+        if let Some(cut) = message.find(" at line ") {
+            message.truncate(cut);
+        }
+        Self {
+            file: file.to_string(),
+            problems: vec![Problem {
+                location,
+                path: String::new(),
+                message: format!("not valid YAML: {message}"),
+            }],
+        }
+    }
+
+    /// Attach locations to issues whose paths are relative to `prefix` in `text`.
+    pub fn locate(file: &str, text: &str, prefix: &str, issues: Vec<ConfigIssue>) -> Self {
+        let map = SourceMap::from_yaml(text);
+        Self::locate_with(file, &map, prefix, issues)
+    }
+
+    /// As [`ConfigError::locate`], with a source map already built.
+    pub fn locate_with(file: &str, map: &SourceMap, prefix: &str, issues: Vec<ConfigIssue>) -> Self {
+        let problems = issues
+            .into_iter()
+            .map(|issue| {
+                let full = if issue.path.is_empty() {
+                    prefix.to_string()
+                } else {
+                    join_key(prefix, &issue.path)
+                };
+                Problem {
+                    location: map.locate(&full),
+                    path: full,
+                    message: issue.message,
+                }
+            })
+            .collect();
+        Self {
+            file: file.to_string(),
+            problems,
+        }
+    }
+}
+
+impl fmt::Display for Problem {
+    /// `path: message` (the location is printed by [`ConfigError`]).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.path.is_empty() {
+            write!(f, "{}: ", self.path)?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.problems.len();
+        write!(f, "{} has {n} problem{}:", self.file, if n == 1 { "" } else { "s" })?;
+        for p in &self.problems {
+            match p.location {
+                Some(l) => write!(f, "\n  {}:{}:{}: {p}", self.file, l.line, l.column)?,
+                None => write!(f, "\n  {}: {p}", self.file)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,164 @@
+//! `controller.nn:` — the neural inverse model and its training (SPEC §7).
+
+use serde::{Deserialize, Serialize};
+
+use super::check::Checker;
+
+/// Largest hidden layer accepted: far beyond what the 2-in, 2-out inverse
+/// model needs, small enough that a typo cannot exhaust memory.
+pub const MAX_HIDDEN_UNITS: usize = 4096;
+
+/// What the network is given as inputs (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NnFeatures {
+    /// The tapped delay line [now, previous]; default.
+    #[default]
+    Taps,
+    /// [now, (now − previous)/Δt].
+    TapsAndDifference,
+}
+
+/// A sum of sinusoids driving one wheel of the master model in training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelSignal {
+    /// Amplitudes A_s [N m], finite; one per sinusoid.
+    pub amplitude: Vec<f64>,
+    /// Periods T_s [s], > 0; as many as amplitudes.
+    pub period: Vec<f64>,
+    /// Phases φ_s [rad], finite; as many as amplitudes.
+    pub phase: Vec<f64>,
+}
+
+impl WheelSignal {
+    fn validate(&self, path: &str, c: &mut Checker) {
+        if self.amplitude.is_empty() {
+            c.fail(
+                format!("{path}.amplitude"),
+                "needs at least one sinusoid (one amplitude, period and phase each)",
+            );
+        }
+        for (key, len) in [("period", self.period.len()), ("phase", self.phase.len())] {
+            if len != self.amplitude.len() {
+                c.fail(
+                    format!("{path}.{key}"),
+                    format!(
+                        "has {len} entries but amplitude has {}; each sinusoid needs one amplitude, period and phase",
+                        self.amplitude.len()
+                    ),
+                );
+            }
+        }
+        c.require_all_finite(&format!("{path}.amplitude"), &self.amplitude);
+        c.require_all_positive(&format!("{path}.period"), &self.period);
+        c.require_all_finite(&format!("{path}.phase"), &self.phase);
+    }
+}
+
+/// `controller.nn.training:` — the data the network learns from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingConfig {
+    /// Length of the training signal [s], > 0; default 120.
+    pub duration: f64,
+    /// Right wheel torque: A = [0.25, 0.125], T = [7.0, 3.1], φ = [0, 0].
+    pub right: WheelSignal,
+    /// Left wheel torque: A = [0.25, 0.125], T = [5.0, 2.3], φ = [1.0, 0].
+    pub left: WheelSignal,
+}
+
+impl Default for TrainingConfig {
+    fn default() -> Self {
+        Self {
+            duration: 120.0,
+            right: WheelSignal {
+                amplitude: vec![0.25, 0.125],
+                period: vec![7.0, 3.1],
+                phase: vec![0.0, 0.0],
+            },
+            left: WheelSignal {
+                amplitude: vec![0.25, 0.125],
+                period: vec![5.0, 2.3],
+                phase: vec![1.0, 0.0],
+            },
+        }
+    }
+}
+
+/// `controller.nn:` section. Defaults are SPEC §7's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NnConfig {
+    /// Hidden layer sizes (tanh units), each 1..=4096, at least one layer; default [20].
+    pub hidden: Vec<usize>,
+    /// Input features; default `taps`.
+    pub features: NnFeatures,
+    /// Maximum number of full-batch Adam epochs, ≥ 1; default 3000.
+    pub epochs: usize,
+    /// Adam step size, > 0; default 0.01.
+    pub learning_rate: f64,
+    /// Stop early when the training MSE (standardised) falls below this, ≥ 0; default 0.
+    pub target_mse: f64,
+    /// Initial weights and biases uniform in [−a, a], a > 0; default 0.5.
+    pub init_range: f64,
+    /// Seed of the weight initialisation (ChaCha8); default 1.
+    pub seed: u64,
+    /// Training data.
+    pub training: TrainingConfig,
+}
+
+impl Default for NnConfig {
+    fn default() -> Self {
+        Self {
+            hidden: vec![20],
+            features: NnFeatures::Taps,
+            epochs: 3000,
+            learning_rate: 0.01,
+            target_mse: 0.0,
+            init_range: 0.5,
+            seed: 1,
+            training: TrainingConfig::default(),
+        }
+    }
+}
+
+impl NnConfig {
+    /// Check sizes and ranges; `dt` is the run's Δt (the training data use it too).
+    pub fn validate(&self, dt: f64, c: &mut Checker) {
+        if self.hidden.is_empty() {
+            c.fail("controller.nn.hidden", "needs at least one hidden layer, e.g. [20]");
+        }
+        for (i, &units) in self.hidden.iter().enumerate() {
+            if units == 0 || units > MAX_HIDDEN_UNITS {
+                c.fail(
+                    format!("controller.nn.hidden[{i}]"),
+                    format!("a layer needs 1 to {MAX_HIDDEN_UNITS} units (got {units})"),
+                );
+            }
+        }
+        if self.epochs == 0 {
+            c.fail("controller.nn.epochs", "must be at least 1");
+        }
+        c.require_positive("controller.nn.learning_rate", self.learning_rate);
+        c.require_non_negative("controller.nn.target_mse", self.target_mse);
+        c.require_positive("controller.nn.init_range", self.init_range);
+        c.require_positive("controller.nn.training.duration", self.training.duration);
+        if dt > 0.0 && self.training.duration.is_finite() && self.training.duration > 0.0 {
+            let samples = (self.training.duration / dt).round();
+            if samples < 2.0 {
+                c.fail(
+                    "controller.nn.training.duration",
+                    format!("gives {samples} samples at dt = {dt}; at least 2 are needed"),
+                );
+            } else if samples > 1e7 {
+                c.fail(
+                    "controller.nn.training.duration",
+                    format!("gives {samples:e} samples at dt = {dt}; at most 1e7 are allowed"),
+                );
+            }
+        }
+        self.training.right.validate("controller.nn.training.right", c);
+        self.training.left.validate("controller.nn.training.left", c);
+    }
+}

@@ -1,0 +1,22 @@
+//! neurointerface: a declarative experiment-batch runner for a nonholonomic
+//! two-wheeled robot driven by a neural-network feedforward (the
+//! "neurointerface", built on a virtual master–slave model), a PD feedback
+//! compensator and an adaptive fuzzy compensator.
+//!
+//! Data flows one way: YAML → [`config`] → [`sim`] → [`metrics`] / [`trajectory`] → [`output`].
+//! Equation numbers (Eq. N) cite the source paper; `SPEC §N` cites the
+//! project's mathematical contract.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod control;
+pub mod metrics;
+pub mod output;
+pub mod reference;
+pub mod robot;
+pub mod sim;
+pub mod trajectory;
+
+/// Bumped whenever the simulation's numbers change for the same
+/// configuration, so that cached run results are not reused across it.
+pub const MODEL_VERSION: u32 = 1;

@@ -1,0 +1,208 @@
+//! Tracking-error metrics of one run (SPEC §12), accumulated step by step so
+//! that no trajectory needs to be kept.
+
+use serde::{Deserialize, Serialize};
+
+/// Every SPEC §12 metric; `None` where it does not apply.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    /// √(mean p²) [m], p = √(e_x² + e_y²).
+    pub rms_position_error: Option<f64>,
+    /// max p [m].
+    pub max_position_error: Option<f64>,
+    /// p(N−1) [m].
+    pub final_position_error: Option<f64>,
+    /// √(mean e_θ²) [rad].
+    pub rms_heading_error: Option<f64>,
+    /// Σ p Δt [m s].
+    pub iae_position: Option<f64>,
+    /// RMS p over k < k_c [m].
+    pub rms_position_error_before_change: Option<f64>,
+    /// RMS p over k ≥ k_c [m].
+    pub rms_position_error_after_change: Option<f64>,
+    /// max p over k ≥ k_c [m].
+    pub max_position_error_after_change: Option<f64>,
+    /// Σ (τ_r² + τ_l²) Δt [N² m² s].
+    pub control_effort: Option<f64>,
+    /// max |τ| over steps and wheels [N m].
+    pub max_abs_torque: Option<f64>,
+    /// Training RMSE of the network [N m].
+    pub nn_train_rmse: Option<f64>,
+    /// Validation RMSE of the network [N m].
+    pub nn_validation_rmse: Option<f64>,
+}
+
+impl Metrics {
+    /// Metric names, in [`Metrics::values`] order (the SPEC §12 names).
+    pub const NAMES: [&'static str; 12] = [
+        "rms_position_error",
+        "max_position_error",
+        "final_position_error",
+        "rms_heading_error",
+        "iae_position",
+        "rms_position_error_before_change",
+        "rms_position_error_after_change",
+        "max_position_error_after_change",
+        "control_effort",
+        "max_abs_torque",
+        "nn_train_rmse",
+        "nn_validation_rmse",
+    ];
+
+    /// The values, in [`Metrics::NAMES`] order.
+    pub fn values(&self) -> [Option<f64>; 12] {
+        [
+            self.rms_position_error,
+            self.max_position_error,
+            self.final_position_error,
+            self.rms_heading_error,
+            self.iae_position,
+            self.rms_position_error_before_change,
+            self.rms_position_error_after_change,
+            self.max_position_error_after_change,
+            self.control_effort,
+            self.max_abs_torque,
+            self.nn_train_rmse,
+            self.nn_validation_rmse,
+        ]
+    }
+}
+
+/// Running sums for [`Metrics`].
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    dt: f64,
+    change_step: Option<usize>,
+    count: usize,
+    sum_p2: f64,
+    max_p: f64,
+    last_p: f64,
+    sum_theta2: f64,
+    sum_p: f64,
+    before: (usize, f64),
+    after: (usize, f64, f64),
+    effort: f64,
+    max_torque: f64,
+}
+
+impl MetricsAccumulator {
+    /// `change_step` is k_c of a mass change, if any.
+    pub fn new(dt: f64, change_step: Option<usize>) -> Self {
+        Self {
+            dt,
+            change_step,
+            count: 0,
+            sum_p2: 0.0,
+            max_p: 0.0,
+            last_p: 0.0,
+            sum_theta2: 0.0,
+            sum_p: 0.0,
+            before: (0, 0.0),
+            after: (0, 0.0, 0.0),
+            effort: 0.0,
+            max_torque: 0.0,
+        }
+    }
+
+    /// Add row k with its errors and the applied torques.
+    #[inline]
+    pub fn add(&mut self, k: usize, e_x: f64, e_y: f64, e_theta: f64, tau_r: f64, tau_l: f64) {
+        let p2 = e_x * e_x + e_y * e_y;
+        let p = p2.sqrt();
+        self.count += 1;
+        self.sum_p2 += p2;
+        self.max_p = self.max_p.max(p);
+        self.last_p = p;
+        self.sum_theta2 += e_theta * e_theta;
+        self.sum_p += p;
+        if let Some(kc) = self.change_step {
+            if k < kc {
+                self.before.0 += 1;
+                self.before.1 += p2;
+            } else {
+                self.after.0 += 1;
+                self.after.1 += p2;
+                self.after.2 = self.after.2.max(p);
+            }
+        }
+        self.effort += tau_r * tau_r + tau_l * tau_l;
+        self.max_torque = self.max_torque.max(tau_r.abs()).max(tau_l.abs());
+    }
+
+    /// The metrics over every row added (all `None` when none was).
+    pub fn finish(&self) -> Metrics {
+        if self.count == 0 {
+            return Metrics::default();
+        }
+        let n = self.count as f64;
+        let rms = |count: usize, sum: f64| (count > 0).then(|| (sum / count as f64).sqrt());
+        let has_change = self.change_step.is_some();
+        Metrics {
+            rms_position_error: Some((self.sum_p2 / n).sqrt()),
+            max_position_error: Some(self.max_p),
+            final_position_error: Some(self.last_p),
+            rms_heading_error: Some((self.sum_theta2 / n).sqrt()),
+            iae_position: Some(self.sum_p * self.dt),
+            rms_position_error_before_change: has_change
+                .then(|| rms(self.before.0, self.before.1))
+                .flatten(),
+            rms_position_error_after_change: has_change
+                .then(|| rms(self.after.0, self.after.1))
+                .flatten(),
+            max_position_error_after_change: (has_change && self.after.0 > 0)
+                .then_some(self.after.2),
+            control_effort: Some(self.effort * self.dt),
+            max_abs_torque: Some(self.max_torque),
+            nn_train_rmse: None,
+            nn_validation_rmse: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn hand_computed_metrics() {
+        // Rows: p = 5 (3,4), p = 0, p = 1 (0,1); change at k = 1.
+        let mut acc = MetricsAccumulator::new(0.1, Some(1));
+        acc.add(0, 3.0, 4.0, 0.5, 1.0, -2.0);
+        acc.add(1, 0.0, 0.0, 0.0, 0.0, 0.0);
+        acc.add(2, 0.0, 1.0, -0.5, 3.0, 0.0);
+        let m = acc.finish();
+        assert_relative_eq!(m.rms_position_error.unwrap(), (26.0f64 / 3.0).sqrt());
+        assert_eq!(m.max_position_error, Some(5.0));
+        assert_eq!(m.final_position_error, Some(1.0));
+        assert_relative_eq!(m.rms_heading_error.unwrap(), (0.5f64 / 3.0).sqrt());
+        assert_relative_eq!(m.iae_position.unwrap(), 0.6);
+        assert_eq!(m.rms_position_error_before_change, Some(5.0));
+        assert_relative_eq!(m.rms_position_error_after_change.unwrap(), 0.5f64.sqrt());
+        assert_eq!(m.max_position_error_after_change, Some(1.0));
+        assert_relative_eq!(m.control_effort.unwrap(), (1.0 + 4.0 + 9.0) * 0.1);
+        assert_eq!(m.max_abs_torque, Some(3.0));
+        assert_eq!(m.nn_train_rmse, None);
+    }
+
+    #[test]
+    fn change_windows_are_null_without_a_change_or_when_empty() {
+        let mut none = MetricsAccumulator::new(0.1, None);
+        none.add(0, 1.0, 0.0, 0.0, 0.0, 0.0);
+        let m = none.finish();
+        assert_eq!(m.rms_position_error_before_change, None);
+        assert_eq!(m.rms_position_error_after_change, None);
+        assert_eq!(m.max_position_error_after_change, None);
+        // A change after the last row: the after-window is empty.
+        let mut late = MetricsAccumulator::new(0.1, Some(10));
+        late.add(0, 1.0, 0.0, 0.0, 0.0, 0.0);
+        let m = late.finish();
+        assert_eq!(m.rms_position_error_before_change, Some(1.0));
+        assert_eq!(m.rms_position_error_after_change, None);
+        assert_eq!(m.max_position_error_after_change, None);
+        // A change at k = 0: the before-window is empty.
+        let mut early = MetricsAccumulator::new(0.1, Some(0));
+        early.add(0, 1.0, 0.0, 0.0, 0.0, 0.0);
+        assert_eq!(early.finish().rms_position_error_before_change, None);
+    }
+}

@@ -1,0 +1,4 @@
+//! Results on disk: Parquet tables and atomic file writes.
+
+pub mod atomic;
+pub mod parquet;

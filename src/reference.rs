@@ -96,10 +96,7 @@ impl Reference {
                 PathPoint {
                     p: Vector2::new(0.5 * size * s2, size * s1),
                     dp: Vector2::new(size * rate * c2, size * rate * c1),
-                    ddp: Vector2::new(
-                        -2.0 * size * rate * rate * s2,
-                        -size * rate * rate * s1,
-                    ),
+                    ddp: Vector2::new(-2.0 * size * rate * rate * s2, -size * rate * rate * s1),
                 }
             }
             Self::Sine {
@@ -188,26 +185,53 @@ mod tests {
     fn all_kinds() -> [Reference; 4] {
         [
             Reference::Line { speed: 0.5 },
-            Reference::Circle { speed: 0.5, radius: 2.0 },
-            Reference::Eight { size: 2.0, period: 40.0 },
-            Reference::Sine { speed: 0.5, amplitude: 0.5, wavelength: 5.0 },
+            Reference::Circle {
+                speed: 0.5,
+                radius: 2.0,
+            },
+            Reference::Eight {
+                size: 2.0,
+                period: 40.0,
+            },
+            Reference::Sine {
+                speed: 0.5,
+                amplitude: 0.5,
+                wavelength: 5.0,
+            },
         ]
     }
 
     #[test]
     fn hand_computed_points() {
         // Circle at t = π (ω = 0.25, ωt = π/4): p = 2(√½, 1 − √½).
-        let c = Reference::Circle { speed: 0.5, radius: 2.0 }.point(PI);
+        let c = Reference::Circle {
+            speed: 0.5,
+            radius: 2.0,
+        }
+        .point(PI);
         let h = 0.5f64.sqrt();
         assert_relative_eq!(c.p, Vector2::new(2.0 * h, 2.0 * (1.0 - h)), epsilon = 1e-14);
         assert_relative_eq!(c.dp, Vector2::new(0.5 * h, 0.5 * h), epsilon = 1e-14);
         // Eight at t = 10 (φ = π/2): p = (0, 2), ṗ = (2·(π/20)·(−1), 0).
-        let e = Reference::Eight { size: 2.0, period: 40.0 }.point(10.0);
+        let e = Reference::Eight {
+            size: 2.0,
+            period: 40.0,
+        }
+        .point(10.0);
         assert_relative_eq!(e.p, Vector2::new(0.0, 2.0), epsilon = 1e-14);
         assert_relative_eq!(e.dp, Vector2::new(-PI / 10.0, 0.0), epsilon = 1e-14);
-        assert_relative_eq!(e.ddp, Vector2::new(0.0, -2.0 * (PI / 20.0).powi(2)), epsilon = 1e-14);
+        assert_relative_eq!(
+            e.ddp,
+            Vector2::new(0.0, -2.0 * (PI / 20.0).powi(2)),
+            epsilon = 1e-14
+        );
         // Sine at t = 2.5 (phase 2π·0.5·2.5/5 = π/2): p = (1.25, 0.5).
-        let s = Reference::Sine { speed: 0.5, amplitude: 0.5, wavelength: 5.0 }.point(2.5);
+        let s = Reference::Sine {
+            speed: 0.5,
+            amplitude: 0.5,
+            wavelength: 5.0,
+        }
+        .point(2.5);
         assert_relative_eq!(s.p, Vector2::new(1.25, 0.5), epsilon = 1e-14);
     }
 
@@ -227,7 +251,10 @@ mod tests {
 
     #[test]
     fn circle_has_constant_speed_and_turn_rate() {
-        let r = Reference::Circle { speed: 0.5, radius: 2.0 };
+        let r = Reference::Circle {
+            speed: 0.5,
+            radius: 2.0,
+        };
         for &t in &[0.0, 3.0, 11.0] {
             let s = sample_at(&r.point(t), 0.1, None);
             assert_relative_eq!(s.nu, Vector2::new(0.5, 0.25), epsilon = 1e-14);
@@ -255,7 +282,14 @@ mod tests {
     #[test]
     fn heading_is_unwrapped_continuously() {
         // A circle turns through 2π every 8π s; after 60 s θ_r = 0.25·60 + π/... grows past π.
-        let mut stream = ReferenceStream::new(Reference::Circle { speed: 0.5, radius: 2.0 }, 0.02, 0.1);
+        let mut stream = ReferenceStream::new(
+            Reference::Circle {
+                speed: 0.5,
+                radius: 2.0,
+            },
+            0.02,
+            0.1,
+        );
         let mut last = stream.next_sample().q[2];
         for _ in 0..3000 {
             let theta = stream.next_sample().q[2];

@@ -102,7 +102,10 @@ impl FuzzyConfig {
         if self.inputs.is_empty() {
             c.fail(
                 "controller.fuzzy.inputs",
-                format!("needs at least one input; allowed: {}", FuzzyInput::NAMES.join(", ")),
+                format!(
+                    "needs at least one input; allowed: {}",
+                    FuzzyInput::NAMES.join(", ")
+                ),
             );
         }
         for (i, input) in self.inputs.iter().enumerate() {

@@ -71,8 +71,8 @@ impl RunConfig {
 
     /// Parse and validate YAML text; `file` names it in errors.
     pub fn from_yaml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
-        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)
-            .map_err(|e| ConfigError::syntax(file, &e))?;
+        let value: serde_yaml_ng::Value =
+            serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
         Self::from_value(value).map_err(|issues| ConfigError::locate(file, text, "", issues))
     }
 
@@ -99,7 +99,8 @@ impl RunConfig {
         self.initial.validate(&mut c);
         self.disturbance.validate(&mut c);
         self.controller.validate(&self.robot, self.sim.dt, &mut c);
-        if let (Some(mc), PlantModel::FierroLewis) = (&self.disturbance.mass_change, self.robot.model)
+        if let (Some(mc), PlantModel::FierroLewis) =
+            (&self.disturbance.mass_change, self.robot.model)
         {
             let m = self.robot.mass * mc.factor;
             let inertia = self.robot.inertia * mc.inertia_factor();
@@ -208,7 +209,12 @@ impl ConfigError {
     }
 
     /// As [`ConfigError::locate`], with a source map already built.
-    pub fn locate_with(file: &str, map: &SourceMap, prefix: &str, issues: Vec<ConfigIssue>) -> Self {
+    pub fn locate_with(
+        file: &str,
+        map: &SourceMap,
+        prefix: &str,
+        issues: Vec<ConfigIssue>,
+    ) -> Self {
         let problems = issues
             .into_iter()
             .map(|issue| {
@@ -244,7 +250,12 @@ impl fmt::Display for Problem {
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let n = self.problems.len();
-        write!(f, "{} has {n} problem{}:", self.file, if n == 1 { "" } else { "s" })?;
+        write!(
+            f,
+            "{} has {n} problem{}:",
+            self.file,
+            if n == 1 { "" } else { "s" }
+        )?;
         for p in &self.problems {
             match p.location {
                 Some(l) => write!(f, "\n  {}:{}:{}: {p}", self.file, l.line, l.column)?,

@@ -127,7 +127,10 @@ impl NnConfig {
     /// Check sizes and ranges; `dt` is the run's Δt (the training data use it too).
     pub fn validate(&self, dt: f64, c: &mut Checker) {
         if self.hidden.is_empty() {
-            c.fail("controller.nn.hidden", "needs at least one hidden layer, e.g. [20]");
+            c.fail(
+                "controller.nn.hidden",
+                "needs at least one hidden layer, e.g. [20]",
+            );
         }
         for (i, &units) in self.hidden.iter().enumerate() {
             if units == 0 || units > MAX_HIDDEN_UNITS {
@@ -158,7 +161,11 @@ impl NnConfig {
                 );
             }
         }
-        self.training.right.validate("controller.nn.training.right", c);
-        self.training.left.validate("controller.nn.training.left", c);
+        self.training
+            .right
+            .validate("controller.nn.training.right", c);
+        self.training
+            .left
+            .validate("controller.nn.training.left", c);
     }
 }

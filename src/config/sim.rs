@@ -41,7 +41,8 @@ impl SimConfig {
         c.require_positive("sim.dt", self.dt);
         c.require_positive("sim.duration", self.duration);
         c.require_positive("sim.divergence_threshold", self.divergence_threshold);
-        if self.dt > 0.0 && self.duration > 0.0 && self.dt.is_finite() && self.duration.is_finite() {
+        if self.dt > 0.0 && self.duration > 0.0 && self.dt.is_finite() && self.duration.is_finite()
+        {
             let n = (self.duration / self.dt).round();
             if n < 1.0 {
                 c.fail(

@@ -71,8 +71,14 @@ pub fn join_key(path: &str, key: &str) -> String {
 
 enum Frame {
     /// A mapping: `Some(path)` while its value is awaited, `None` while a key is.
-    Mapping { path: String, pending: Option<String> },
-    Sequence { path: String, next_index: usize },
+    Mapping {
+        path: String,
+        pending: Option<String>,
+    },
+    Sequence {
+        path: String,
+        next_index: usize,
+    },
 }
 
 #[derive(Default)]

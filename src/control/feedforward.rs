@@ -44,8 +44,11 @@ impl Compensator for NnFeedforward {
 
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
-        self.model
-            .torque(&step.velocity_now, &step.velocity_previous, &mut self.scratch)
+        self.model.torque(
+            &step.velocity_now,
+            &step.velocity_previous,
+            &mut self.scratch,
+        )
     }
 }
 

@@ -1,8 +1,8 @@
 //! Adaptive fuzzy compensator (SPEC §10). Not implemented yet: building one
 //! is refused with a clear error (issue: adaptive fuzzy compensator).
 
-use super::{Compensator, StepContext, Torque};
 use super::MasterModel;
+use super::{Compensator, StepContext, Torque};
 use crate::config::FuzzyConfig;
 use crate::sim::SimError;
 

@@ -39,9 +39,8 @@ impl MasterModel {
         known_friction: Vector2<f64>,
     ) -> Self {
         let inertia_matrix = Matrix2::new(mass, 0.0, 0.0, inertia - mass * offset * offset);
-        let input_inverse = 0.5
-            * wheel_radius
-            * Matrix2::new(1.0, 1.0 / half_tread, 1.0, -1.0 / half_tread);
+        let input_inverse =
+            0.5 * wheel_radius * Matrix2::new(1.0, 1.0 / half_tread, 1.0, -1.0 / half_tread);
         Self {
             mass,
             inertia,
@@ -113,6 +112,10 @@ mod tests {
     fn input_inverse_is_the_inverse_of_b_bar() {
         let m = default_master();
         let b_bar = Matrix2::new(1.0, 1.0, 0.5, -0.5) / 0.05;
-        assert_relative_eq!(m.input_inverse * b_bar, Matrix2::identity(), epsilon = 1e-14);
+        assert_relative_eq!(
+            m.input_inverse * b_bar,
+            Matrix2::identity(),
+            epsilon = 1e-14
+        );
     }
 }

@@ -71,14 +71,15 @@ impl ControllerStack {
                 Some(Box::new(NnFeedforward::new(model)))
             }
         };
-        let pd = c
-            .pd
-            .as_ref()
-            .map(|pd| Box::new(PdCompensator::new(pd)) as Box<dyn Compensator>);
-        let fuzzy = match &c.fuzzy {
-            None => None,
-            Some(fz) => Some(Box::new(FuzzyCompensator::new(fz, master, config.sim.dt)?) as Box<dyn Compensator>),
-        };
+        let pd =
+            c.pd.as_ref()
+                .map(|pd| Box::new(PdCompensator::new(pd)) as Box<dyn Compensator>);
+        let fuzzy =
+            match &c.fuzzy {
+                None => None,
+                Some(fz) => Some(Box::new(FuzzyCompensator::new(fz, master, config.sim.dt)?)
+                    as Box<dyn Compensator>),
+            };
         Ok(Self {
             feedforward,
             pd,

@@ -68,7 +68,13 @@ mod tests {
         let back = read_parquet(&path).unwrap();
         assert_eq!(back.height(), 5);
         assert_eq!(back.width(), 1 + StepRow::FLOAT_COLUMNS.len());
-        let x: Vec<f64> = back.column("x").unwrap().f64().unwrap().into_no_null_iter().collect();
+        let x: Vec<f64> = back
+            .column("x")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .into_no_null_iter()
+            .collect();
         assert_eq!(x, [1.0, 2.0, 3.0, 4.0, 5.0]);
         let fz = back.column("tau_fz_l").unwrap().f64().unwrap().get(4);
         assert_eq!(fz, Some(-0.5));

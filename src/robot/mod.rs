@@ -79,11 +79,19 @@ mod tests {
         let dt = 0.02;
         // θ = 0: q̇ = [v, d ω, ω] = [0.5, 0.02, 0.2].
         let q1 = Vector3::new(1.0 + 0.01, 2.0 + 0.0004, 0.004);
-        let fl = Plant { params, model: PlantModel::FierroLewis }.step(&state, &tau, dt);
+        let fl = Plant {
+            params,
+            model: PlantModel::FierroLewis,
+        }
+        .step(&state, &tau, dt);
         assert_relative_eq!(fl.q, q1, epsilon = 1e-15);
         assert_relative_eq!(fl.nu[0], 0.5 + 0.02 * 0.7995, epsilon = 1e-15);
         assert_relative_eq!(fl.nu[1], 0.2 + 0.02 * 1.995 / 4.9, epsilon = 1e-15);
-        let cs = Plant { params, model: PlantModel::Consistent }.step(&state, &tau, dt);
+        let cs = Plant {
+            params,
+            model: PlantModel::Consistent,
+        }
+        .step(&state, &tau, dt);
         assert_relative_eq!(cs.q, q1, epsilon = 1e-15);
         assert_relative_eq!(cs.nu[0], 0.5 + 0.02 * 0.8035, epsilon = 1e-15);
         assert_relative_eq!(cs.nu[1], 0.2 + 0.02 * 1.895 / 5.1, epsilon = 1e-15);

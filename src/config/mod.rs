@@ -157,7 +157,19 @@ fn serde_issue<E: fmt::Display>(error: &serde_path_to_error::Error<E>) -> Config
         Some(cut) => message[..cut].to_string(),
         None => message,
     };
+    // Inside an internally tagged enum (`reference:`) serde reports an
+    // unknown key at the enclosing mapping; point at the key itself.
+    let path = match unknown_field_name(&message) {
+        Some(key) if !path.ends_with(key) => join_key(&path, key),
+        _ => path,
+    };
     ConfigIssue { path, message }
+}
+
+/// `X` of a serde "unknown field `X`, expected …" message.
+fn unknown_field_name(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("unknown field `")?;
+    Some(&rest[..rest.find('`')?])
 }
 
 /// A problem with its place in a file.

@@ -98,8 +98,10 @@ fn reference_kinds_take_their_own_keys_and_defaults() {
             wavelength: 5.0
         }
     );
-    let p = problems("reference: {kind: line, radius: 3}");
-    assert!(p[0].message.contains("radius"), "{:?}", p);
+    let p = problems("reference:\n  kind: line\n  radius: 3\n");
+    assert_eq!(p[0].path, "reference.radius");
+    assert_eq!(p[0].location.map(|l| l.line), Some(3));
+    assert!(p[0].message.contains("expected `speed`"), "{:?}", p);
     let p = problems("reference: {kind: spiral}");
     assert!(p[0].message.contains("spiral"), "{:?}", p);
     assert!(

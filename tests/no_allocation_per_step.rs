@@ -1,0 +1,41 @@
+//! The per-step loop allocates nothing: a run of 10× the steps makes exactly
+//! as many heap allocations as a short one (a counting global allocator).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use neurointerface::config::RunConfig;
+use neurointerface::sim::simulate;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_for(yaml: &str, duration: f64) -> usize {
+    let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap();
+    config.sim.duration = duration;
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    simulate(&config, None, &mut ()).unwrap();
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+#[test]
+fn model_feedforward_and_pd_loop_allocates_nothing_per_step() {
+    let yaml = "controller: {pd: {}, torque_limit: 1.0}\ndisturbance: {mass_change: {at: 1.0, factor: 2.0}}";
+    let short = allocations_for(yaml, 2.0);
+    let long = allocations_for(yaml, 20.0);
+    assert_eq!(short, long, "allocations grew with the number of steps");
+}

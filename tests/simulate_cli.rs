@@ -1,0 +1,196 @@
+//! The `simulate` command, driven as a user would: metrics table, JSON,
+//! trajectory Parquet, and errors for bad files.
+
+use std::fs;
+use std::path::Path;
+
+use assert_cmd::Command;
+use neurointerface::metrics::Metrics;
+use neurointerface::output::parquet::read_parquet;
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    fs::write(&path, text).unwrap();
+    path
+}
+
+fn simulate() -> Command {
+    Command::cargo_bin("neurointerface").unwrap()
+}
+
+const SHORT_EIGHT: &str = "sim: {duration: 4.0}\ncontroller: {pd: {}}\n";
+
+#[test]
+fn json_has_status_diverged_at_and_every_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
+    let out = simulate()
+        .args(["simulate", "--json"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let object = json.as_object().unwrap();
+    let mut keys: Vec<&str> = object.keys().map(String::as_str).collect();
+    let mut expected = vec!["status", "diverged_at"];
+    expected.extend(Metrics::NAMES);
+    keys.sort();
+    expected.sort();
+    assert_eq!(keys, expected);
+    assert_eq!(json["status"], "ok");
+    assert!(json["diverged_at"].is_null());
+    assert!(json["rms_position_error"].as_f64().unwrap() > 0.0);
+    assert!(json["rms_position_error_after_change"].is_null());
+    assert!(json["nn_train_rmse"].is_null());
+}
+
+#[test]
+fn table_lists_every_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
+    let out = simulate().arg("simulate").arg(&config).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains(": ok"), "{text}");
+    for name in Metrics::NAMES {
+        assert!(text.contains(name), "{name} missing from\n{text}");
+    }
+}
+
+#[test]
+fn trajectory_parquet_has_the_documented_columns_and_one_row_per_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
+    let path = dir.path().join("out/traj.parquet");
+    let out = simulate()
+        .arg("simulate")
+        .arg(&config)
+        .arg("--trajectory")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frame = read_parquet(&path).unwrap();
+    assert_eq!(frame.height(), 200);
+    for name in [
+        "t",
+        "x",
+        "y",
+        "theta",
+        "x_ref",
+        "y_ref",
+        "theta_ref",
+        "e_x",
+        "e_y",
+        "e_theta",
+        "tau_r",
+        "tau_l",
+        "tau_ff_r",
+        "tau_ff_l",
+        "tau_pd_r",
+        "tau_pd_l",
+        "tau_fz_r",
+        "tau_fz_l",
+    ] {
+        let column = frame
+            .column(name)
+            .unwrap_or_else(|_| panic!("no column {name}"));
+        assert_eq!(
+            column.dtype(),
+            &polars::prelude::DataType::Float64,
+            "{name}"
+        );
+    }
+    let t = frame.column("t").unwrap().f64().unwrap();
+    assert_eq!(t.get(0), Some(0.0));
+    assert!((t.get(199).unwrap() - 3.98).abs() < 1e-12);
+}
+
+#[test]
+fn a_bad_config_names_file_line_and_key_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(
+        dir.path(),
+        "bad.yaml",
+        "robot:\n  mass: -3\nsim:\n  dt: 0\ncontroller:\n  pdd: {}\n",
+    );
+    let out = simulate().arg("simulate").arg(&config).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("bad.yaml:6:3: controller.pdd: unknown field `pdd`"),
+        "{err}"
+    );
+    // Range errors are reported all at once, once the types are right.
+    fs::write(&config, "robot:\n  mass: -3\nsim:\n  dt: 0\n").unwrap();
+    let out = simulate().arg("simulate").arg(&config).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("bad.yaml:2:3: robot.mass: must be > 0 (got -3)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("bad.yaml:4:3: sim.dt: must be > 0 (got 0)"),
+        "{err}"
+    );
+    assert!(err.contains("2 problems"), "{err}");
+}
+
+#[test]
+fn a_missing_file_is_a_clear_error() {
+    let out = simulate()
+        .args(["simulate", "/nonexistent/x.yaml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("/nonexistent/x.yaml") && err.contains("cannot read"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_diverging_run_is_reported_as_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(
+        dir.path(),
+        "div.yaml",
+        "initial: {offset: [0.01, 0, 0]}\ncontroller: {pd: {kp: [1.0e5, 1.0e5, 1.0e5], kd: [0, 0, 0]}}\n",
+    );
+    let out = simulate()
+        .args(["simulate", "--json"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["status"], "diverged");
+    assert!(json["diverged_at"].as_f64().unwrap() > 0.0);
+    assert!(json["rms_position_error"].is_null());
+}
+
+#[test]
+fn shipped_examples_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    let out = simulate()
+        .args(["simulate", "--json"])
+        .arg(dir.join("eight_model_pd.yaml"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -19,6 +19,10 @@ pub struct Cli {
 pub enum Command {
     /// Run one configuration and print its metrics.
     Simulate(SimulateArgs),
+    /// Expand an experiment file and list its runs; nothing runs.
+    Plan(PlanArgs),
+    /// Run every run of an experiment file (resuming what is already done).
+    Run(RunArgs),
 }
 
 /// `neurointerface simulate CONFIG.yaml`.
@@ -32,4 +36,38 @@ pub struct SimulateArgs {
     /// Write the per-step rows to this Parquet file.
     #[arg(long, value_name = "FILE.parquet")]
     pub trajectory: Option<PathBuf>,
+}
+
+/// `neurointerface plan EXPERIMENT.yaml [--set KEY=VALUE]...`.
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// Experiment file (YAML).
+    pub experiment: PathBuf,
+    /// Override a key of the base run configuration, e.g. `--set sim.duration=5`
+    /// (the value is YAML, typed by the schema). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `neurointerface run EXPERIMENT.yaml [--out DIR] [--jobs N] [--force] [--set KEY=VALUE]... [--quiet]`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Experiment file (YAML).
+    pub experiment: PathBuf,
+    /// Results go to DIR/<experiment name>/.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// Worker threads; default: all cores.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub jobs: Option<u32>,
+    /// Rerun every run, even those already stored in DIR.
+    #[arg(long)]
+    pub force: bool,
+    /// Override a key of the base run configuration, e.g. `--set sim.duration=5`
+    /// (the value is YAML, typed by the schema). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress output on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -10,10 +10,12 @@
 
 pub mod config;
 pub mod control;
+pub mod experiment;
 pub mod metrics;
 pub mod output;
 pub mod reference;
 pub mod robot;
+pub mod runner;
 pub mod sim;
 pub mod trajectory;
 

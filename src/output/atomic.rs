@@ -6,7 +6,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// A temporary path beside `path`, unique to this process and call.
-fn temporary_sibling(path: &Path) -> PathBuf {
+pub fn temporary_sibling(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -23,6 +23,24 @@ pub fn write_atomically<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
+    write_atomically_with(path, true, fill)
+}
+
+/// As [`write_bytes_atomically`], without forcing the data to the disk
+/// first: still all-or-nothing when the process is killed (the rename is
+/// atomic and the page cache survives the process), but not across a power
+/// loss. An fsync per file costs milliseconds, more than a short run takes,
+/// so per-run results use this.
+pub fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomically_with(path, false, |f| f.write_all(bytes))
+}
+
+/// Write through `fill` to a sibling temporary file, optionally fsync it,
+/// then rename it over `path`.
+pub fn write_atomically_with<F>(path: &Path, sync: bool, fill: F) -> io::Result<()>
+where
+    F: FnOnce(&mut fs::File) -> io::Result<()>,
+{
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent)?;
     }
@@ -31,7 +49,9 @@ where
         let mut file = fs::File::create(&tmp)?;
         fill(&mut file)?;
         file.flush()?;
-        file.sync_all()?;
+        if sync {
+            file.sync_all()?;
+        }
         fs::rename(&tmp, path)
     })();
     if result.is_err() {

@@ -1,0 +1,94 @@
+//! `neurointerface plan EXPERIMENT.yaml [--set KEY=VALUE]...`: the expanded
+//! runs as a table; nothing runs.
+
+use std::process::ExitCode;
+
+use neurointerface::experiment::Plan;
+
+use crate::cli::PlanArgs;
+
+/// A table cell for an axis value: `-` where the axis does not apply.
+pub fn show_value(value: Option<&serde_json::Value>) -> String {
+    match value {
+        None | Some(serde_json::Value::Null) => "-".into(),
+        Some(serde_json::Value::String(s)) => s.clone(),
+        Some(other) => other.to_string(),
+    }
+}
+
+/// `18 cells, 2 excluded, 3 merged as duplicates, 13 distinct runs`.
+pub fn counts(plan: &Plan) -> String {
+    let kept = plan.cells - plan.excluded;
+    format!(
+        "{} cell{}, {} excluded, {} merged as duplicates, {} distinct run{}",
+        plan.cells,
+        if plan.cells == 1 { "" } else { "s" },
+        plan.excluded,
+        kept - plan.runs.len(),
+        plan.runs.len(),
+        if plan.runs.len() == 1 { "" } else { "s" }
+    )
+}
+
+/// The plan as an aligned text table: run index, run id, variant, axes, cells.
+pub fn table(plan: &Plan) -> String {
+    let mut header = vec!["run".to_string(), "run_id".to_string()];
+    if plan.has_variants() {
+        header.push("variant".into());
+    }
+    header.extend(plan.axis_names.iter().cloned());
+    header.push("cells".into());
+    let rows: Vec<Vec<String>> = plan
+        .runs
+        .iter()
+        .map(|run| {
+            let mut row = vec![run.index.to_string(), run.id.clone()];
+            if plan.has_variants() {
+                row.push(run.variant.clone().unwrap_or_default());
+            }
+            row.extend(run.axes.iter().map(|v| show_value(v.as_ref())));
+            row.push(
+                run.cells
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+            );
+            row
+        })
+        .collect();
+    let widths: Vec<usize> = (0..header.len())
+        .map(|c| {
+            rows.iter()
+                .map(|r| r[c].chars().count())
+                .chain([header[c].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |cells: &[String]| {
+        cells
+            .iter()
+            .zip(&widths)
+            .map(|(cell, w)| format!("{cell:<w$}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+            .trim_end()
+            .to_string()
+    };
+    let mut out = line(&header);
+    for row in &rows {
+        out.push('\n');
+        out.push_str(&line(row));
+    }
+    out
+}
+
+/// Run the command.
+pub fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+    let plan = Plan::load(&args.experiment, &args.set)?;
+    println!("{}: {}", plan.name(), counts(&plan));
+    println!();
+    println!("{}", table(&plan));
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,91 @@
+//! `neurointerface run EXPERIMENT.yaml [--out DIR] [--jobs N] [--force]
+//! [--set KEY=VALUE]... [--quiet]`: run the grid, resuming what is done.
+//!
+//! Exit status: 0 when every run is ok or diverged, 1 when any failed,
+//! 2 for bad input (the experiment file or a flag).
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use neurointerface::experiment::Plan;
+use neurointerface::runner::{ProgressMode, RunOptions, run_plan};
+
+use super::EXIT_FAILURE;
+use crate::cli::RunArgs;
+
+/// Environment variable for fault injection in tests: a comma-separated
+/// list of run indices that panic instead of running.
+pub const INJECT_PANIC_VAR: &str = "NEUROINTERFACE_INJECT_PANIC";
+
+fn injected_panics() -> anyhow::Result<Vec<usize>> {
+    match std::env::var(INJECT_PANIC_VAR) {
+        Err(_) => Ok(Vec::new()),
+        Ok(list) => list
+            .split(',')
+            .filter(|s| !s.trim().is_empty())
+            .map(|s| {
+                s.trim()
+                    .parse()
+                    .with_context(|| format!("{INJECT_PANIC_VAR}: `{s}` is not a run index"))
+            })
+            .collect(),
+    }
+}
+
+/// Run the command.
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let plan = Plan::load(&args.experiment, &args.set)?;
+    let jobs = match args.jobs {
+        Some(n) => n as usize,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let options = RunOptions {
+        jobs,
+        force: args.force,
+        progress: if args.quiet {
+            ProgressMode::Quiet
+        } else {
+            ProgressMode::Auto
+        },
+        inject_panic: injected_panics()?,
+    };
+    let report = run_plan(&plan, &args.out, &options)
+        .with_context(|| format!("cannot run {}", args.experiment.display()))?;
+    println!(
+        "{}: {} ({} run now, {} already done, {} network{}) on {jobs} thread{}",
+        plan.name(),
+        super::plan::counts(&plan),
+        report.executed,
+        report.reused,
+        report.networks,
+        if report.networks == 1 { "" } else { "s" },
+        if jobs == 1 { "" } else { "s" }
+    );
+    if report.executed > 0 {
+        let worker = report.worker_seconds.max(1e-12);
+        println!(
+            "  {:.2} s wall, {:.1} runs/s; {:.1}% of worker time inside the simulation",
+            report.run_seconds,
+            report.executed as f64 / report.run_seconds.max(1e-12),
+            100.0 * report.simulation_seconds / worker
+        );
+    }
+    println!(
+        "  ok {}, diverged {}, failed {}",
+        report.ok,
+        report.diverged,
+        report.failed.len()
+    );
+    for failed in &report.failed {
+        println!(
+            "  failed: run {} ({}): {}",
+            failed.index, failed.id, failed.message
+        );
+    }
+    println!("  results: {}", report.dir.join("runs.parquet").display());
+    if report.failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        Ok(ExitCode::from(EXIT_FAILURE))
+    }
+}

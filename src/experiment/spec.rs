@@ -1,0 +1,705 @@
+//! The experiment file: a mirror of the YAML a user writes, checked key by
+//! key so that every structural problem is collected (not just the first).
+//!
+//! ```yaml
+//! name: fig9                 # default: the file stem
+//! description: ...
+//! base: { ...a run configuration... }
+//! grid:    { dotted.path: [values...], ... }          # Cartesian, in written order
+//! zip:     [ { path: [...], path: [...] }, ... ]       # each group advances together
+//! variants: { name: { dotted.path: value, ... }, ... } # the axis `variant`
+//! exclude: [ { axis: value or [values...], ... }, ... ]
+//! record:  { trajectories: false, every: 1 }
+//! ```
+
+use std::path::Path;
+
+use serde::Serialize;
+use serde_yaml_ng::{Mapping, Value};
+
+use super::schema::Schema;
+use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
+
+/// Keys allowed at the top of an experiment file.
+pub const TOP_LEVEL_KEYS: [&str; 8] = [
+    "name",
+    "description",
+    "base",
+    "grid",
+    "zip",
+    "variants",
+    "exclude",
+    "record",
+];
+
+/// The name of the axis formed by `variants`.
+pub const VARIANT_AXIS: &str = "variant";
+
+/// One axis: a dotted key path into the run configuration and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Dotted key path, e.g. `controller.fuzzy.eta`; also the column name.
+    pub path: String,
+    /// The values, in the order written.
+    pub values: Vec<Value>,
+    /// Where the axis stands in the experiment file (`grid.<path>`, `zip[0].<path>`).
+    pub source: String,
+}
+
+/// A group of axes that advance together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZipGroup {
+    /// The axes, all with the same number of values.
+    pub axes: Vec<Axis>,
+    /// `zip[i]`.
+    pub source: String,
+}
+
+impl ZipGroup {
+    /// Number of positions (the common length).
+    pub fn len(&self) -> usize {
+        self.axes.first().map_or(0, |a| a.values.len())
+    }
+
+    /// True when the group has no positions.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A value written at a key path of the run configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Dotted key path.
+    pub path: String,
+    /// The value (a mapping is merged into what is there, anything else replaces it).
+    pub value: Value,
+    /// Where it stands (`variants.<name>.<path>`, or `--set <path>`).
+    pub source: String,
+}
+
+/// A named set of overrides; together they form the axis `variant`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    /// Name, the value of the `variant` column.
+    pub name: String,
+    /// Overrides, in the order written.
+    pub overrides: Vec<Override>,
+    /// `variants.<name>`.
+    pub source: String,
+}
+
+/// One condition of an exclusion: the axis takes one of these values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// Axis name (`variant` or a grid/zip path).
+    pub axis: String,
+    /// The value as written: a value of the axis, or a list of them (any of).
+    pub value: Value,
+    /// `exclude[i].<axis>`.
+    pub source: String,
+}
+
+/// Cells matching every condition are skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exclusion {
+    /// All must hold.
+    pub conditions: Vec<Condition>,
+    /// `exclude[i]`.
+    pub source: String,
+}
+
+/// What is stored of each run besides its metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct RecordSpec {
+    /// Store the per-step rows under `trajectories/`; default false.
+    pub trajectories: bool,
+    /// Keep every n-th step (k mod n = 0), n ≥ 1; default 1.
+    pub every: usize,
+}
+
+impl Default for RecordSpec {
+    fn default() -> Self {
+        Self {
+            trajectories: false,
+            every: 1,
+        }
+    }
+}
+
+/// A parsed experiment file (stage one: checked, not yet expanded).
+#[derive(Debug, Clone)]
+pub struct ExperimentSpec {
+    /// The file as named by the user (for messages).
+    pub file: String,
+    /// Where each key stands in the file.
+    pub map: SourceMap,
+    /// Output directory name; default the file stem.
+    pub name: String,
+    /// Free text.
+    pub description: Option<String>,
+    /// The base run configuration as written (a mapping; `--set` not applied).
+    pub base: Value,
+    /// `--set KEY=VALUE` overrides, applied to the base.
+    pub sets: Vec<Override>,
+    /// Cartesian axes, in written order.
+    pub grid: Vec<Axis>,
+    /// Zipped groups, in written order.
+    pub zip: Vec<ZipGroup>,
+    /// Named variants, in written order.
+    pub variants: Vec<Variant>,
+    /// Exclusions.
+    pub exclude: Vec<Exclusion>,
+    /// What to store.
+    pub record: RecordSpec,
+    /// Axis names that were refused (exclusions naming them are not checked again).
+    pub refused_axes: Vec<String>,
+}
+
+impl ExperimentSpec {
+    /// Read and check a file; `sets` are the `--set KEY=VALUE` strings.
+    /// On success the spec may still have problems that only expansion can
+    /// find; [`crate::experiment::Plan::build`] reports those with these.
+    pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: file.clone(),
+            problems: vec![Problem {
+                location: None,
+                path: String::new(),
+                message: format!("cannot read the file: {e}"),
+            }],
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "experiment".into());
+        Self::parse(&text, &file, &stem, sets)
+    }
+
+    /// Check YAML text. Returns the spec (with refused parts left out) and
+    /// every problem found, with paths in the experiment file's terms.
+    pub fn parse(
+        text: &str,
+        file: &str,
+        default_name: &str,
+        sets: &[String],
+    ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+        let document: Value =
+            serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
+        let map = SourceMap::from_yaml(text);
+        let mut p = Parser {
+            schema: Schema::run_config(),
+            issues: Vec::new(),
+        };
+        let top = match document {
+            Value::Mapping(m) => m,
+            Value::Null => Mapping::new(),
+            _ => {
+                return Err(ConfigError {
+                    file: file.into(),
+                    problems: vec![Problem {
+                        location: Some(Location { line: 1, column: 1 }),
+                        path: String::new(),
+                        message: format!(
+                            "an experiment file is a mapping with the keys {}",
+                            TOP_LEVEL_KEYS.join(", ")
+                        ),
+                    }],
+                });
+            }
+        };
+        for key in top.keys() {
+            match key.as_str() {
+                Some(k) if TOP_LEVEL_KEYS.contains(&k) => {}
+                Some(k) => {
+                    let hint = did_you_mean(k, TOP_LEVEL_KEYS.iter().copied());
+                    p.fail(
+                        k,
+                        format!(
+                            "unknown key `{k}`{}; allowed: {}",
+                            hint.map(|h| format!(" (did you mean `{h}`?)"))
+                                .unwrap_or_default(),
+                            TOP_LEVEL_KEYS.join(", ")
+                        ),
+                    );
+                }
+                None => p.fail("", "top-level keys must be strings"),
+            }
+        }
+        let name = match top.get("name") {
+            None | Some(Value::Null) => default_name.to_string(),
+            Some(Value::String(s)) => s.clone(),
+            Some(_) => {
+                p.fail("name", "must be a string");
+                default_name.to_string()
+            }
+        };
+        if !is_safe_name(&name) {
+            p.fail(
+                "name",
+                format!(
+                    "`{name}` cannot name a directory; use letters, digits and . _ - + \
+                     (not starting with a dot)"
+                ),
+            );
+        }
+        let description = match top.get("description") {
+            None | Some(Value::Null) => None,
+            Some(Value::String(s)) => Some(s.clone()),
+            Some(_) => {
+                p.fail("description", "must be a string");
+                None
+            }
+        };
+        let base = match top.get("base") {
+            None | Some(Value::Null) => Value::Mapping(Mapping::new()),
+            Some(v @ Value::Mapping(_)) => {
+                for (rel, message) in p.schema.unknown_keys("", v) {
+                    p.fail(&format!("base.{rel}"), message);
+                }
+                v.clone()
+            }
+            Some(_) => {
+                p.fail(
+                    "base",
+                    "must be a mapping: a run configuration, as `simulate` takes",
+                );
+                Value::Mapping(Mapping::new())
+            }
+        };
+        let sets = p.sets(sets);
+        let mut refused_axes = Vec::new();
+        let grid = match top.get("grid") {
+            None | Some(Value::Null) => Vec::new(),
+            Some(Value::Mapping(m)) => m
+                .iter()
+                .filter_map(|(k, v)| p.axis("grid", k, v, &mut refused_axes))
+                .collect(),
+            Some(_) => {
+                p.fail("grid", "must be a mapping of key paths to lists of values");
+                Vec::new()
+            }
+        };
+        let zip = p.zip(top.get("zip"), &mut refused_axes);
+        let variants = p.variants(top.get("variants"));
+        let exclude = p.exclusions(top.get("exclude"));
+        let record = p.record(top.get("record"));
+        p.overlapping_axes(&grid, &zip);
+        let spec = ExperimentSpec {
+            file: file.to_string(),
+            map,
+            name,
+            description,
+            base,
+            sets,
+            grid,
+            zip,
+            variants,
+            exclude,
+            record,
+            refused_axes,
+        };
+        Ok((spec, p.issues))
+    }
+
+    /// Every axis (grid, then zip groups), in expansion order.
+    pub fn axes(&self) -> impl Iterator<Item = &Axis> {
+        self.grid
+            .iter()
+            .chain(self.zip.iter().flat_map(|g| g.axes.iter()))
+    }
+
+    /// Turn problems (paths in the experiment file's terms) into a located error.
+    pub fn error(&self, issues: Vec<ConfigIssue>) -> ConfigError {
+        ConfigError::locate_with(&self.file, &self.map, "", issues)
+    }
+}
+
+/// The closest candidate, if close enough.
+pub fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .map(|c| (strsim::jaro_winkler(word, c), c))
+        .filter(|(score, _)| *score >= 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
+}
+
+fn is_safe_name(name: &str) -> bool {
+    !name.is_empty()
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '+'))
+}
+
+/// Short display of a YAML value (flow style, one line).
+pub fn show(value: &Value) -> String {
+    match serde_json::to_string(value) {
+        Ok(s) => s,
+        Err(_) => format!("{value:?}"),
+    }
+}
+
+struct Parser {
+    schema: &'static Schema,
+    issues: Vec<ConfigIssue>,
+}
+
+impl Parser {
+    fn fail(&mut self, path: &str, message: impl Into<String>) {
+        self.issues.push(ConfigIssue {
+            path: path.to_string(),
+            message: message.into(),
+        });
+    }
+
+    /// Check a key path into the run config; false when refused.
+    fn key_path(&mut self, source: &str, key: &Value) -> Option<String> {
+        let Some(path) = key.as_str() else {
+            self.fail(
+                source,
+                "a key path must be a string such as controller.pd.kp",
+            );
+            return None;
+        };
+        if path == VARIANT_AXIS {
+            self.fail(
+                source,
+                "`variant` is the axis of `variants:`; declare named variants there",
+            );
+            return None;
+        }
+        match self.schema.lookup(path) {
+            Ok(_) => Some(path.to_string()),
+            Err(message) => {
+                self.fail(source, message);
+                None
+            }
+        }
+    }
+
+    /// Unknown keys inside a value written at `path`; `source` locates the value.
+    fn value_keys(&mut self, path: &str, value: &Value, source: &str) {
+        for (rel, message) in self.schema.unknown_keys(path, value) {
+            self.fail(&format!("{source}.{rel}"), message);
+        }
+    }
+
+    fn axis(
+        &mut self,
+        section: &str,
+        key: &Value,
+        value: &Value,
+        refused: &mut Vec<String>,
+    ) -> Option<Axis> {
+        let source = format!("{section}.{}", key.as_str().unwrap_or("?"));
+        let Some(path) = self.key_path(&source, key) else {
+            refused.extend(key.as_str().map(String::from));
+            return None;
+        };
+        let values = match value {
+            Value::Sequence(values) if !values.is_empty() => values.clone(),
+            Value::Sequence(_) => {
+                self.fail(&source, "an axis needs at least one value");
+                refused.push(path);
+                return None;
+            }
+            other => {
+                self.fail(
+                    &source,
+                    format!(
+                        "an axis is a list of values; write [{}] for a single value",
+                        show(other)
+                    ),
+                );
+                refused.push(path);
+                return None;
+            }
+        };
+        let list = self.schema.is_list(&path);
+        for (i, v) in values.iter().enumerate() {
+            let at = format!("{source}[{i}]");
+            self.value_keys(&path, v, &at);
+            if list && !matches!(v, Value::Sequence(_)) {
+                self.fail(
+                    &at,
+                    format!(
+                        "`{path}` takes a list, so each value of its axis is a list: \
+                         write a list of lists, e.g. [[1, 1, 1], [2, 2, 2]] (got {})",
+                        show(v)
+                    ),
+                );
+            }
+        }
+        Some(Axis {
+            path,
+            values,
+            source,
+        })
+    }
+
+    fn zip(&mut self, value: Option<&Value>, refused: &mut Vec<String>) -> Vec<ZipGroup> {
+        let groups = match value {
+            None | Some(Value::Null) => return Vec::new(),
+            Some(Value::Sequence(groups)) => groups,
+            Some(_) => {
+                self.fail(
+                    "zip",
+                    "must be a list of groups, each a mapping of key paths to lists of equal length",
+                );
+                return Vec::new();
+            }
+        };
+        let mut out = Vec::new();
+        for (g, group) in groups.iter().enumerate() {
+            let source = format!("zip[{g}]");
+            let Value::Mapping(m) = group else {
+                self.fail(
+                    &source,
+                    "a zip group is a mapping of key paths to lists of values",
+                );
+                continue;
+            };
+            if m.is_empty() {
+                self.fail(&source, "a zip group needs at least one axis");
+                continue;
+            }
+            let axes: Vec<Axis> = m
+                .iter()
+                .filter_map(|(k, v)| self.axis(&source, k, v, refused))
+                .collect();
+            let Some(first) = axes.first() else {
+                continue;
+            };
+            let mut equal = true;
+            for axis in &axes[1..] {
+                if axis.values.len() != first.values.len() {
+                    equal = false;
+                    self.fail(
+                        &axis.source,
+                        format!(
+                            "zip group {g}: `{}` has {} values but `{}` has {}; \
+                             zipped axes advance together and need the same number of values",
+                            axis.path,
+                            axis.values.len(),
+                            first.path,
+                            first.values.len()
+                        ),
+                    );
+                }
+            }
+            if equal {
+                out.push(ZipGroup { axes, source });
+            } else {
+                refused.extend(axes.into_iter().map(|a| a.path));
+            }
+        }
+        out
+    }
+
+    fn overrides(&mut self, mapping: &Mapping, source: &str) -> Vec<Override> {
+        let mut out = Vec::new();
+        for (k, v) in mapping {
+            let at = format!("{source}.{}", k.as_str().unwrap_or("?"));
+            if let Some(path) = self.key_path(&at, k) {
+                self.value_keys(&path, v, &at);
+                out.push(Override {
+                    path,
+                    value: v.clone(),
+                    source: at,
+                });
+            }
+        }
+        out
+    }
+
+    fn variants(&mut self, value: Option<&Value>) -> Vec<Variant> {
+        let mapping = match value {
+            None | Some(Value::Null) => return Vec::new(),
+            Some(Value::Mapping(m)) => m,
+            Some(_) => {
+                self.fail(
+                    "variants",
+                    "must be a mapping of names to overrides, e.g. {nn: {controller.pd: null}}",
+                );
+                return Vec::new();
+            }
+        };
+        if mapping.is_empty() {
+            self.fail("variants", "needs at least one variant (or leave it out)");
+        }
+        let mut out = Vec::new();
+        for (name, body) in mapping {
+            let Some(name) = name.as_str().map(String::from).or_else(|| match name {
+                Value::Number(n) => Some(n.to_string()),
+                Value::Bool(b) => Some(b.to_string()),
+                _ => None,
+            }) else {
+                self.fail("variants", "a variant name must be a string");
+                continue;
+            };
+            let source = format!("variants.{name}");
+            let overrides = match body {
+                Value::Null => Vec::new(),
+                Value::Mapping(m) => self.overrides(m, &source),
+                _ => {
+                    self.fail(
+                        &source,
+                        "a variant is a mapping of key paths to values, e.g. {controller.fuzzy: null}",
+                    );
+                    continue;
+                }
+            };
+            out.push(Variant {
+                name,
+                overrides,
+                source,
+            });
+        }
+        out
+    }
+
+    fn exclusions(&mut self, value: Option<&Value>) -> Vec<Exclusion> {
+        let list = match value {
+            None | Some(Value::Null) => return Vec::new(),
+            Some(Value::Sequence(list)) => list,
+            Some(_) => {
+                self.fail(
+                    "exclude",
+                    "must be a list of mappings from axis names to values, e.g. [{variant: nn}]",
+                );
+                return Vec::new();
+            }
+        };
+        let mut out = Vec::new();
+        for (i, item) in list.iter().enumerate() {
+            let source = format!("exclude[{i}]");
+            match item {
+                Value::Mapping(m) if !m.is_empty() => {
+                    let mut conditions = Vec::new();
+                    for (k, v) in m {
+                        match k.as_str() {
+                            Some(axis) => conditions.push(Condition {
+                                axis: axis.to_string(),
+                                value: v.clone(),
+                                source: format!("{source}.{axis}"),
+                            }),
+                            None => self.fail(&source, "an axis name must be a string"),
+                        }
+                    }
+                    out.push(Exclusion { conditions, source });
+                }
+                _ => self.fail(
+                    &source,
+                    "an exclusion is a non-empty mapping from axis names to a value or a list of values",
+                ),
+            }
+        }
+        out
+    }
+
+    fn record(&mut self, value: Option<&Value>) -> RecordSpec {
+        let mut record = RecordSpec::default();
+        let mapping = match value {
+            None | Some(Value::Null) => return record,
+            Some(Value::Mapping(m)) => m,
+            Some(_) => {
+                self.fail(
+                    "record",
+                    "must be a mapping such as {trajectories: true, every: 10}",
+                );
+                return record;
+            }
+        };
+        for (k, v) in mapping {
+            match (k.as_str(), v) {
+                (Some("trajectories"), Value::Bool(b)) => record.trajectories = *b,
+                (Some("trajectories"), _) => {
+                    self.fail("record.trajectories", "must be true or false")
+                }
+                (Some("every"), Value::Number(n)) if n.as_u64().is_some_and(|n| n >= 1) => {
+                    record.every = n
+                        .as_u64()
+                        .and_then(|n| usize::try_from(n).ok())
+                        .unwrap_or(1)
+                }
+                (Some("every"), _) => self.fail(
+                    "record.every",
+                    format!("must be a whole number >= 1 (got {})", show(v)),
+                ),
+                (Some(other), _) => {
+                    let hint = did_you_mean(other, ["trajectories", "every"].into_iter());
+                    self.fail(
+                        &format!("record.{other}"),
+                        format!(
+                            "unknown key `{other}`{}; allowed: trajectories, every",
+                            hint.map(|h| format!(" (did you mean `{h}`?)"))
+                                .unwrap_or_default()
+                        ),
+                    );
+                }
+                (None, _) => self.fail("record", "keys must be strings"),
+            }
+        }
+        record
+    }
+
+    fn sets(&mut self, sets: &[String]) -> Vec<Override> {
+        let mut out = Vec::new();
+        for set in sets {
+            let Some((key, text)) = set.split_once('=') else {
+                self.fail(
+                    &format!("--set {set}"),
+                    "expected KEY=VALUE, e.g. --set controller.pd.kp=[2,2,2]",
+                );
+                continue;
+            };
+            let key = key.trim();
+            let source = format!("--set {key}");
+            let value: Value = match serde_yaml_ng::from_str(text) {
+                Ok(v) => v,
+                Err(e) => {
+                    self.fail(&source, format!("the value is not valid YAML: {e}"));
+                    continue;
+                }
+            };
+            if let Some(path) = self.key_path(&source, &Value::String(key.to_string())) {
+                self.value_keys(&path, &value, &source);
+                out.push(Override {
+                    path,
+                    value,
+                    source,
+                });
+            }
+        }
+        out
+    }
+
+    /// Two axes on the same path, or one inside the other, cannot both apply.
+    fn overlapping_axes(&mut self, grid: &[Axis], zip: &[ZipGroup]) {
+        let all: Vec<&Axis> = grid
+            .iter()
+            .chain(zip.iter().flat_map(|g| &g.axes))
+            .collect();
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[..i] {
+                if a.path == b.path || is_inside(&a.path, &b.path) || is_inside(&b.path, &a.path) {
+                    self.fail(
+                        &a.source,
+                        format!(
+                            "overlaps the axis `{}` ({}); an axis may appear once, \
+                             and not inside another",
+                            b.path, b.source
+                        ),
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Is `inner` a key path below `outer` (`a.b.c` inside `a.b`)?
+pub fn is_inside(inner: &str, outer: &str) -> bool {
+    inner.len() > outer.len() && inner.starts_with(outer) && inner.as_bytes()[outer.len()] == b'.'
+}

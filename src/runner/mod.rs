@@ -1,0 +1,12 @@
+//! Running a [`crate::experiment::Plan`]: the [`scheduler`] (networks
+//! first, then runs in parallel, resume, progress) and the [`store`]
+//! (results on disk).
+
+pub mod networks;
+pub mod progress;
+pub mod scheduler;
+pub mod store;
+
+pub use progress::ProgressMode;
+pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};
+pub use store::{RunRecord, Store};

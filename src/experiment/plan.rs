@@ -6,7 +6,7 @@
 //! run, identified by a hash of that configuration and
 //! [`crate::MODEL_VERSION`].
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use serde_yaml_ng::{Mapping, Value};
@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 use super::grid::{self, Grid, MAX_CELLS, Writer};
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS, is_inside};
-use crate::config::{ConfigError, ConfigIssue, RunConfig};
+use crate::config::{ConfigError, ConfigIssue, Problem, RunConfig};
 
 /// At most this many problems are listed (the rest are counted).
 pub const MAX_PROBLEMS: usize = 50;
@@ -110,7 +110,10 @@ impl Plan {
         let axis_names: Vec<String> = spec.axes().map(|a| a.path.clone()).collect();
         let multi = cells > 1;
 
-        let mut seen_problems: HashMap<(String, String), ()> = HashMap::new();
+        // A value the spec check already refused (an unknown key, a scalar
+        // where a list is needed) is not reported a second time by serde.
+        let refused_sources: HashSet<String> = issues.iter().map(|i| i.path.clone()).collect();
+        let mut seen_problems: HashSet<(String, String)> = HashSet::new();
         let mut by_id: HashMap<String, usize> = HashMap::new();
         let mut runs: Vec<PlannedRun> = Vec::new();
         for (n, excluded) in excluded_flags.iter().enumerate() {
@@ -125,11 +128,17 @@ impl Plan {
                 Err(found) => {
                     for issue in found {
                         let (source, from_base) = attribute(&issue.path, &writers);
-                        let key = (source.clone(), issue.message.clone());
-                        if seen_problems.insert(key, ()).is_some() {
+                        if refused_sources.contains(&source) {
                             continue;
                         }
-                        let mut message = format!("{}: {}", issue.path, issue.message);
+                        if !seen_problems.insert((source.clone(), issue.message.clone())) {
+                            continue;
+                        }
+                        let mut message = if names_key(&source, &issue.path) {
+                            issue.message.clone()
+                        } else {
+                            format!("`{}`: {}", issue.path, issue.message)
+                        };
                         if from_base && multi {
                             message.push_str(&format!(
                                 " (in the cell {})",
@@ -172,15 +181,21 @@ impl Plan {
             });
         }
         if !issues.is_empty() {
-            let total = issues.len();
+            let mut error = spec.error(issues);
+            // In file order; problems without a line (`--set`, the whole grid) first.
+            error
+                .problems
+                .sort_by_key(|p| p.location.map(|l| (l.line, l.column)));
+            let total = error.problems.len();
             if total > MAX_PROBLEMS {
-                issues.truncate(MAX_PROBLEMS);
-                issues.push(ConfigIssue {
+                error.problems.truncate(MAX_PROBLEMS);
+                error.problems.push(Problem {
+                    location: None,
                     path: String::new(),
                     message: format!("... and {} more problems", total - MAX_PROBLEMS),
                 });
             }
-            return Err(spec.error(issues));
+            return Err(error);
         }
         let excluded = excluded_flags.iter().filter(|e| **e).count();
         Ok(Plan {
@@ -401,6 +416,22 @@ fn attribute(path: &str, writers: &[Writer]) -> (String, bool) {
         format!("base.{path}")
     };
     (base_path, true)
+}
+
+/// Does the location `source` already name the run-config key `path`
+/// (`grid.sim.duration[1]` names `sim.duration`)?
+fn names_key(source: &str, path: &str) -> bool {
+    let strip = |s: &str| {
+        let mut s = s;
+        while s.ends_with(']') {
+            match s.rfind('[') {
+                Some(i) => s = &s[..i],
+                None => break,
+            }
+        }
+        s.to_string()
+    };
+    strip(source).ends_with(&strip(path))
 }
 
 /// `variant=nn, controller.fuzzy.eta=1` for messages.

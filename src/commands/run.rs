@@ -62,12 +62,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         if jobs == 1 { "" } else { "s" }
     );
     if report.executed > 0 {
-        let worker = report.worker_seconds.max(1e-12);
+        let capacity = report.run_seconds.max(1e-12) * jobs as f64;
         println!(
-            "  {:.2} s wall, {:.1} runs/s; {:.1}% of worker time inside the simulation",
+            "  {:.2} s wall, {:.1} runs/s; simulation {:.2} s of {jobs} x {:.2} s ({:.1}% overhead)",
             report.run_seconds,
             report.executed as f64 / report.run_seconds.max(1e-12),
-            100.0 * report.simulation_seconds / worker
+            report.simulation_seconds,
+            report.run_seconds,
+            100.0 * (1.0 - report.simulation_seconds / capacity).max(0.0)
         );
     }
     println!(

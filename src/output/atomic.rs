@@ -31,8 +31,24 @@ where
 /// atomic and the page cache survives the process), but not across a power
 /// loss. An fsync per file costs milliseconds, more than a short run takes,
 /// so per-run results use this.
+///
+/// An existing file is removed first: on ext4 (`auto_da_alloc`) a rename
+/// *over* an existing file forces the new data to disk, which costs
+/// milliseconds; a rename to a free name does not. In between, the file is
+/// absent, never partial.
 pub fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    write_atomically_with(path, false, |f| f.write_all(bytes))
+    write_atomically_with(path, false, |f| {
+        f.write_all(bytes)?;
+        remove_if_present(path)
+    })
+}
+
+/// Remove a file; a file that is not there is not an error.
+pub fn remove_if_present(path: &Path) -> io::Result<()> {
+    match fs::remove_file(path) {
+        Err(e) if e.kind() != io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
 }
 
 /// Write through `fill` to a sibling temporary file, optionally fsync it,

@@ -18,7 +18,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::RunConfig;
 use crate::experiment::Plan;
 use crate::metrics::Metrics;
-use crate::output::atomic::{temporary_sibling, write_bytes_atomically, write_bytes_replacing};
+use crate::output::atomic::{
+    remove_if_present, temporary_sibling, write_bytes_atomically, write_bytes_replacing,
+};
 use crate::output::parquet::trajectory_frame;
 use crate::sim::RunStatus;
 use crate::trajectory::{Recorder, StepRow};
@@ -143,7 +145,7 @@ impl Store {
     /// Store a record atomically (see [`write_bytes_replacing`]).
     pub fn save(&self, record: &RunRecord) -> Result<(), StoreError> {
         let path = self.record_path(&record.run_id);
-        let bytes = serde_json::to_vec_pretty(record).map_err(|e| StoreError::Table {
+        let bytes = serde_json::to_vec(record).map_err(|e| StoreError::Table {
             path: path.clone(),
             message: e.to_string(),
         })?;
@@ -350,10 +352,12 @@ impl TrajectoryWriter {
         self.flush();
         let result = match (self.error.take(), self.writer.take()) {
             (Some(e), _) => Err(e),
-            (None, Some(writer)) => writer
-                .finish()
-                .map_err(|e| e.to_string())
-                .and_then(|_| fs::rename(&self.tmp, &self.path).map_err(|e| e.to_string())),
+            (None, Some(writer)) => writer.finish().map_err(|e| e.to_string()).and_then(|_| {
+                // See `write_bytes_replacing` for why the old file goes first.
+                remove_if_present(&self.path)
+                    .and_then(|()| fs::rename(&self.tmp, &self.path))
+                    .map_err(|e| e.to_string())
+            }),
             (None, None) => Err("no trajectory was written".into()),
         };
         match result {

@@ -664,4 +664,19 @@ fn resume_after_kill_runs_only_what_was_not_finished() {
             .all(|s| s.as_deref() == Some("ok"))
     );
     assert_eq!(finished_runs(&runs_dir), 40);
+    // What the killed batch was writing is cleaned up; every part file is complete.
+    for sub in ["runs", "trajectories"] {
+        let leftovers: Vec<_> = fs::read_dir(results.join("k").join(sub))
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+    }
+    for entry in fs::read_dir(results.join("k/trajectories"))
+        .unwrap()
+        .flatten()
+    {
+        assert_eq!(read_parquet(&entry.path()).unwrap().height(), 10_000);
+    }
 }

@@ -157,7 +157,17 @@ impl Phase<'_> {
     /// The phase is over.
     pub fn finish(self) {
         if let Some(bar) = &self.bar {
-            bar.finish();
+            // A finished bar would leave the cursor on its line; replace it
+            // by a plain line so that what follows starts on a new one.
+            bar.finish_and_clear();
+            if self.total > 0 {
+                let done = self.done.load(Ordering::Relaxed);
+                eprintln!(
+                    "{} in {:.1} s",
+                    self.status_line(done),
+                    self.started.elapsed().as_secs_f64()
+                );
+            }
         } else if self.progress.mode == ProgressMode::Plain && self.total > 0 {
             let done = self.done.load(Ordering::Relaxed);
             eprintln!(

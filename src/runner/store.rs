@@ -105,9 +105,39 @@ impl Store {
             let path = dir.join(sub);
             fs::create_dir_all(&path).map_err(io_error(&path))?;
         }
-        Ok(Self {
+        let store = Self {
             dir: dir.to_path_buf(),
-        })
+        };
+        store.remove_stale_temporaries();
+        Ok(store)
+    }
+
+    /// Remove temporary files left by a process that was killed mid-write
+    /// (`.<name>.tmp.<pid>.<n>` whose pid is no longer running), so that a
+    /// killed batch's partial trajectory does not linger. Temporaries of a
+    /// live process (another batch on the same directory) are left alone;
+    /// where liveness cannot be told (no `/proc`), nothing is removed.
+    fn remove_stale_temporaries(&self) {
+        if !Path::new("/proc/self").exists() {
+            return;
+        }
+        for sub in ["runs", "trajectories"] {
+            let Ok(entries) = fs::read_dir(self.dir.join(sub)) else {
+                continue;
+            };
+            for entry in entries.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                let Some(rest) = name.strip_prefix('.').and_then(|n| n.split_once(".tmp.")) else {
+                    continue;
+                };
+                let pid = rest.1.split('.').next().and_then(|p| p.parse::<u32>().ok());
+                if let Some(pid) = pid {
+                    if !Path::new(&format!("/proc/{pid}")).exists() {
+                        let _ = fs::remove_file(entry.path());
+                    }
+                }
+            }
+        }
     }
 
     /// The experiment's directory.

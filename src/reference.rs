@@ -92,7 +92,8 @@ impl Reference {
                 let rate = 2.0 * PI / period;
                 let phi = rate * t;
                 let (s1, c1) = phi.sin_cos();
-                let (s2, c2) = (2.0 * phi).sin_cos();
+                // sin 2φ, cos 2φ by the double-angle identities (one sin_cos less per step).
+                let (s2, c2) = (2.0 * s1 * c1, (c1 - s1) * (c1 + s1));
                 PathPoint {
                     p: Vector2::new(0.5 * size * s2, size * s1),
                     dp: Vector2::new(size * rate * c2, size * rate * c1),
@@ -121,6 +122,8 @@ impl Reference {
 pub struct ReferenceSample {
     /// q_r = [x_o + d cos θ_r, y_o + d sin θ_r, θ_r], θ_r continuous.
     pub q: Vector3<f64>,
+    /// (sin θ_r, cos θ_r) = ṗ_o/|ṗ_o|, exact without trigonometry.
+    pub sin_cos: (f64, f64),
     /// ν_r = [|ṗ_o|, (ẋ_o ÿ_o − ẏ_o ẍ_o)/|ṗ_o|²].
     pub nu: Vector2<f64>,
 }
@@ -133,11 +136,13 @@ pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> Re
         None => raw,
     };
     let speed_sq = point.dp.norm_squared();
+    let speed = speed_sq.sqrt();
     let omega = (point.dp[0] * point.ddp[1] - point.dp[1] * point.ddp[0]) / speed_sq;
-    let (s, c) = theta.sin_cos();
+    let (s, c) = (point.dp[1] / speed, point.dp[0] / speed);
     ReferenceSample {
         q: Vector3::new(point.p[0] + d * c, point.p[1] + d * s, theta),
-        nu: Vector2::new(speed_sq.sqrt(), omega),
+        sin_cos: (s, c),
+        nu: Vector2::new(speed, omega),
     }
 }
 
@@ -245,6 +250,18 @@ mod tests {
                 let ddp = (c.dp - a.dp) / (2.0 * h);
                 assert_relative_eq!(dp, b.dp, epsilon = 1e-8);
                 assert_relative_eq!(ddp, b.ddp, epsilon = 1e-7);
+            }
+        }
+    }
+
+    #[test]
+    fn sample_sin_cos_is_that_of_the_heading() {
+        for r in all_kinds() {
+            for &t in &[0.0, 2.2, 17.0, 33.3] {
+                let s = sample_at(&r.point(t), 0.1, None);
+                let (sin, cos) = s.q[2].sin_cos();
+                assert_relative_eq!(s.sin_cos.0, sin, epsilon = 1e-14);
+                assert_relative_eq!(s.sin_cos.1, cos, epsilon = 1e-14);
             }
         }
     }

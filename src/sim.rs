@@ -10,7 +10,7 @@ use crate::config::{ConfigIssue, FeedforwardKind, FeedforwardTiming, InitialVelo
 use crate::control::{ControllerStack, InverseModel, MasterModel, StepContext};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::reference::{Reference, ReferenceSample, ReferenceStream};
-use crate::robot::{Plant, RobotParams, RobotState, pseudoinverse, wrap};
+use crate::robot::{Plant, RobotParams, RobotState, pseudoinverse_sc, wrap};
 use crate::trajectory::{Recorder, StepRow};
 
 /// How a run ended.
@@ -71,7 +71,8 @@ fn estimated_velocity(
     d: f64,
     dt: f64,
 ) -> Vector2<f64> {
-    pseudoinverse(current.q[2], d) * ((current.q - previous.q) / dt)
+    let (s, c) = current.sin_cos;
+    pseudoinverse_sc(s, c, d) * ((current.q - previous.q) / dt)
 }
 
 /// Run one configuration, sending each row to `recorder`. `network` is the
@@ -144,7 +145,7 @@ pub fn simulate<R: Recorder + ?Sized>(
         // 2. Error from the measured state (SPEC §8).
         let mut error = current.q - state.q;
         error[2] = wrap(error[2]);
-        let position_error = error[0].hypot(error[1]);
+        let position_error = (error[0] * error[0] + error[1] * error[1]).sqrt();
         // Divergence is checked before anything of step k is recorded; the
         // negated comparison also catches NaN.
         if !state.is_finite() || !(position_error <= threshold) {

@@ -14,6 +14,12 @@ pub fn jacobian(theta: f64, d: f64) -> Matrix3x2<f64> {
 #[inline]
 pub fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
     let (s, c) = theta.sin_cos();
+    pseudoinverse_sc(s, c, d)
+}
+
+/// J⁺(θ) with (sin θ, cos θ) already known.
+#[inline]
+pub fn pseudoinverse_sc(s: f64, c: f64, d: f64) -> Matrix2x3<f64> {
     let k = 1.0 / (1.0 + d * d);
     Matrix2x3::new(c, s, 0.0, -d * s * k, d * c * k, k)
 }
@@ -22,6 +28,12 @@ pub fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
 #[inline]
 pub fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
     let (s, c) = theta.sin_cos();
+    configuration_rate_sc(s, c, d, nu)
+}
+
+/// q̇ = J(θ) ν with (sin θ, cos θ) already known.
+#[inline]
+pub fn configuration_rate_sc(s: f64, c: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
     let (v, w) = (nu[0], nu[1]);
     Vector3::new(c * v - d * s * w, s * v + d * c * w, w)
 }
@@ -29,6 +41,9 @@ pub fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64>
 /// Wrap an angle to (−π, π].
 #[inline]
 pub fn wrap(angle: f64) -> f64 {
+    if angle > -PI && angle <= PI {
+        return angle; // the common case in the loop: no division
+    }
     let mut a = angle % (2.0 * PI); // in (−2π, 2π)
     if a > PI {
         a -= 2.0 * PI;

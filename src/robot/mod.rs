@@ -8,7 +8,9 @@ pub mod params;
 
 use nalgebra::{Vector2, Vector3};
 
-pub use kinematics::{configuration_rate, jacobian, pseudoinverse, wrap};
+pub use kinematics::{
+    configuration_rate, configuration_rate_sc, jacobian, pseudoinverse, pseudoinverse_sc, wrap,
+};
 pub use params::RobotParams;
 
 use crate::config::PlantModel;
@@ -53,7 +55,8 @@ impl Plant {
     /// q(k+1) = q(k) + Δt J(θ(k)) ν(k), ν(k+1) = ν(k) + Δt ν̇(k).
     #[inline]
     pub fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
-        let q_dot = configuration_rate(state.q[2], self.params.offset, &state.nu);
+        let (s, c) = state.q[2].sin_cos();
+        let q_dot = configuration_rate_sc(s, c, self.params.offset, &state.nu);
         let nu_dot = self.acceleration(&state.nu, tau);
         RobotState {
             q: state.q + dt * q_dot,

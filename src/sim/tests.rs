@@ -5,6 +5,7 @@
 use super::*;
 use crate::config::{MassChange, PdConfig, PlantModel, ReferenceConfig};
 use crate::reference::sample_at;
+use crate::robot::pseudoinverse;
 use approx::assert_relative_eq;
 
 fn run(config: &RunConfig) -> (RunOutcome, Vec<StepRow>) {

@@ -11,6 +11,7 @@
 
 use serde_yaml_ng::{Mapping, Value};
 
+use super::schema::Schema;
 use super::spec::{Axis, ExperimentSpec, VARIANT_AXIS, did_you_mean, show};
 use crate::config::ConfigIssue;
 
@@ -162,12 +163,54 @@ pub fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> Vec<Writ
 }
 
 /// Apply writers in order to an empty tree.
+///
+/// `reference` is a tagged section: a writer that changes `reference.kind`
+/// drops the keys written before it that the new kind does not accept
+/// (switching an eight with `size: 3` to a line drops `size`), while keys
+/// written with or after the new kind are kept and checked.
 pub fn build_tree(writers: &[Writer]) -> Value {
     let mut tree = Value::Mapping(Mapping::new());
     for w in writers {
+        let before = get_path(&tree, "reference.kind").cloned();
+        let previous_keys: Vec<Value> = get_path(&tree, "reference")
+            .and_then(Value::as_mapping)
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default();
         set_path(&mut tree, &w.path, &w.value);
+        let after = get_path(&tree, "reference.kind").cloned();
+        if before != after {
+            let written = get_path(&w.value, "reference").or(match w.path.as_str() {
+                "reference" => Some(&w.value),
+                _ => None,
+            });
+            let accepted = after
+                .as_ref()
+                .and_then(Value::as_str)
+                .and_then(Schema::reference_keys);
+            if let (Some(accepted), Some(Value::Mapping(reference))) =
+                (accepted, get_path_mut(&mut tree, "reference"))
+            {
+                for key in previous_keys {
+                    let name = key.as_str().unwrap_or_default();
+                    let rewritten = written
+                        .and_then(Value::as_mapping)
+                        .is_some_and(|m| m.contains_key(&key));
+                    if !rewritten && !accepted.iter().any(|a| a == name) {
+                        reference.remove(&key);
+                    }
+                }
+            }
+        }
     }
     tree
+}
+
+fn get_path_mut<'a>(tree: &'a mut Value, path: &str) -> Option<&'a mut Value> {
+    let mut node = tree;
+    for segment in path.split('.') {
+        node = node.as_mapping_mut()?.get_mut(segment)?;
+    }
+    Some(node)
 }
 
 /// Write `value` at the dotted `path`: intermediate sections are created
@@ -468,5 +511,32 @@ mod tests {
         assert!(same_value(&yaml("1"), &yaml("1.0")));
         assert!(same_value(&yaml("[1, 2]"), &yaml("[1.0, 2]")));
         assert!(!same_value(&yaml("1"), &yaml("\"1\"")));
+    }
+}
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Cells enumerate every combination exactly once, in lexicographic
+        /// order of their positions (the last dimension fastest).
+        #[test]
+        fn cells_are_the_product_in_lexicographic_order(radices in proptest::collection::vec(1usize..5, 0..5)) {
+            let grid = Grid {
+                dimensions: (0..radices.len()).map(Dimension::Grid).collect(),
+                radices: radices.clone(),
+            };
+            let n = grid.cell_count().unwrap();
+            prop_assert_eq!(n, radices.iter().product::<usize>());
+            let cells: Vec<Vec<usize>> = (0..n).map(|i| grid.cell(i)).collect();
+            for pair in cells.windows(2) {
+                prop_assert!(pair[0] < pair[1]);
+            }
+            for cell in &cells {
+                prop_assert!(cell.iter().zip(&radices).all(|(c, r)| c < r));
+            }
+        }
     }
 }

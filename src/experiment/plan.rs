@@ -455,3 +455,150 @@ fn json_at(json: &serde_json::Value, path: &str) -> Option<serde_json::Value> {
     }
     Some(node.clone())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(text: &str) -> Plan {
+        Plan::from_text(text, "t.yaml", "t", &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn run_ids_are_stable_hex_and_follow_the_resolved_configuration() {
+        let a = run_id(&RunConfig::default().resolved());
+        assert_eq!(a.len(), 16);
+        assert!(a.chars().all(|c| c.is_ascii_hexdigit()));
+        assert_eq!(a, run_id(&RunConfig::default().resolved()));
+        // Writing a default explicitly does not change the identity.
+        let explicit = plan("base: {robot: {mass: 10.0}, controller: {nominal: {mass: 10}}}");
+        assert_eq!(explicit.runs[0].id, a);
+        let other = plan("base: {robot: {mass: 11.0}}");
+        assert_ne!(other.runs[0].id, a);
+    }
+
+    #[test]
+    fn problems_point_at_the_value_that_caused_them() {
+        let writers = vec![
+            Writer {
+                path: String::new(),
+                value: serde_yaml_ng::from_str("{sim: {dt: 0.02}}").unwrap(),
+                source: "base".into(),
+                is_base: true,
+            },
+            Writer {
+                path: "controller.fuzzy".into(),
+                value: serde_yaml_ng::from_str("{eta: -1}").unwrap(),
+                source: "grid.controller.fuzzy[1]".into(),
+                is_base: false,
+            },
+            Writer {
+                path: "controller.fuzzy".into(),
+                value: serde_yaml_ng::from_str("{}").unwrap(),
+                source: "variants.on.controller.fuzzy".into(),
+                is_base: false,
+            },
+            Writer {
+                path: "disturbance.mass_change.factor".into(),
+                value: serde_yaml_ng::from_str("2").unwrap(),
+                source: "grid.disturbance.mass_change.factor[0]".into(),
+                is_base: false,
+            },
+        ];
+        // The variant's {} does not hold eta; the axis value does.
+        assert_eq!(
+            attribute("controller.fuzzy.eta", &writers),
+            ("grid.controller.fuzzy[1].eta".into(), false)
+        );
+        // A missing key of a section an axis started is the axis's.
+        assert_eq!(
+            attribute("disturbance.mass_change", &writers),
+            ("grid.disturbance.mass_change.factor[0]".into(), false)
+        );
+        assert_eq!(attribute("sim.dt", &writers), ("base.sim.dt".into(), true));
+        assert_eq!(
+            attribute("robot.mass", &writers),
+            ("base.robot.mass".into(), true)
+        );
+    }
+
+    #[test]
+    fn several_type_errors_of_one_cell_are_all_found() {
+        let tree = serde_yaml_ng::from_str(
+            "{sim: {dt: fast, duration: long}, robot: {mass: -1}, controller: {pd: {kp: 1}}}",
+        )
+        .unwrap();
+        let issues = check_tree(tree).unwrap_err();
+        let paths: Vec<&str> = issues.iter().map(|i| i.path.as_str()).collect();
+        assert_eq!(
+            paths,
+            ["sim.dt", "sim.duration", "controller.pd.kp", "robot.mass"]
+        );
+    }
+
+    #[test]
+    fn resolved_experiment_plans_the_same_runs_even_when_an_axis_changes_the_reference_kind() {
+        let p = plan(
+            "base: {reference: {kind: eight, size: 3}, sim: {duration: 1}}\n\
+             zip:\n  - reference: [{kind: eight, size: 3}, {kind: line, speed: 0.2}]\n",
+        );
+        let text = p.resolved_yaml();
+        let again = Plan::from_text(&text, "r.yaml", "t", &[]).unwrap();
+        assert_eq!(
+            again.runs.iter().map(|r| &r.id).collect::<Vec<_>>(),
+            p.runs.iter().map(|r| &r.id).collect::<Vec<_>>()
+        );
+        assert!(
+            text.contains("divergence_threshold"),
+            "defaults are written out:\n{text}"
+        );
+    }
+
+    #[test]
+    fn changing_the_reference_kind_drops_keys_of_the_old_kind() {
+        // The grid's period is written before the zip's kind: it applies to
+        // the eight and is dropped (and shown as not applying) for the circle.
+        let p = plan(
+            "base: {reference: {kind: eight, size: 3}, sim: {duration: 1}}\n\
+             grid:\n  reference.period: [20]\n\
+             zip:\n  - reference.kind: [eight, circle]\n",
+        );
+        assert_eq!(
+            p.runs[0].config.reference,
+            crate::config::ReferenceConfig::Eight {
+                size: 3.0,
+                period: 20.0
+            }
+        );
+        assert_eq!(
+            p.runs[1].config.reference,
+            crate::config::ReferenceConfig::Circle {
+                speed: 0.5,
+                radius: 2.0
+            }
+        );
+        assert_eq!(p.runs[0].axes[0], Some(serde_json::json!(20.0)));
+        assert_eq!(p.runs[1].axes[0], None);
+    }
+
+    #[test]
+    fn set_applies_before_axes_and_variants_win() {
+        let p = Plan::from_text(
+            "base: {sim: {duration: 1}}\n\
+             grid:\n  controller.pd.kp: [[3, 3, 3]]\n\
+             variants:\n  off: {controller.pd: null}\n  on: {}\n",
+            "t.yaml",
+            "t",
+            &["controller.pd.kp=[9, 9, 9]".into(), "sim.duration=2".into()],
+        )
+        .unwrap();
+        assert_eq!(p.runs.len(), 2);
+        assert!(p.runs[0].config.controller.pd.is_none());
+        assert_eq!(p.runs[0].axes, [None]);
+        assert_eq!(
+            p.runs[1].config.controller.pd.as_ref().unwrap().kp,
+            [3.0; 3]
+        );
+        assert_eq!(p.runs[1].config.sim.duration, 2.0);
+    }
+}

@@ -51,19 +51,7 @@ impl Schema {
                 inertia_factor: Some(1.0),
             });
             let mut root = node_of(&serde_json::to_value(&full).unwrap_or_default());
-            let kinds = [
-                ReferenceConfig::Line { speed: 1.0 },
-                ReferenceConfig::Circle {
-                    speed: 1.0,
-                    radius: 1.0,
-                },
-                ReferenceConfig::default(),
-                ReferenceConfig::Sine {
-                    speed: 1.0,
-                    amplitude: 1.0,
-                    wavelength: 1.0,
-                },
-            ];
+            let kinds = reference_kinds();
             if let SchemaNode::Section(top) = &mut root {
                 let mut reference = BTreeMap::new();
                 for kind in kinds {
@@ -208,10 +196,46 @@ impl Schema {
             .min_by_key(|p| p.len())
     }
 
+    /// The keys `reference` accepts with the given `kind` (None for an unknown kind).
+    pub fn reference_keys(kind: &str) -> Option<&'static [String]> {
+        static KEYS: OnceLock<Vec<(String, Vec<String>)>> = OnceLock::new();
+        let keys = KEYS.get_or_init(|| {
+            reference_kinds()
+                .into_iter()
+                .filter_map(|r| match serde_json::to_value(&r) {
+                    Ok(serde_json::Value::Object(m)) => {
+                        Some((r.kind().to_string(), m.keys().cloned().collect()))
+                    }
+                    _ => None,
+                })
+                .collect()
+        });
+        keys.iter()
+            .find(|(k, _)| k == kind)
+            .map(|(_, keys)| keys.as_slice())
+    }
+
     /// Is the value at `path` a list (so an axis over it needs a list of lists)?
     pub fn is_list(&self, path: &str) -> bool {
         matches!(self.lookup(path), Ok(SchemaNode::Leaf { list: true }))
     }
+}
+
+/// One reference of each kind.
+fn reference_kinds() -> [ReferenceConfig; 4] {
+    [
+        ReferenceConfig::Line { speed: 1.0 },
+        ReferenceConfig::Circle {
+            speed: 1.0,
+            radius: 1.0,
+        },
+        ReferenceConfig::default(),
+        ReferenceConfig::Sine {
+            speed: 1.0,
+            amplitude: 1.0,
+            wavelength: 1.0,
+        },
+    ]
 }
 
 fn join(parent: &str, key: &str) -> String {

@@ -22,7 +22,7 @@ if [[ "${1:-}" == "--pd-only" ]]; then
 fi
 
 cargo build --release --quiet
-bin=target/release/neurointerface
+bin="${CARGO_TARGET_DIR:-target}/release/neurointerface"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 

@@ -82,6 +82,26 @@ fn plan_counts_cells_exclusions_and_duplicates() {
         text.contains("demo: 36 cells, 8 excluded, 14 merged as duplicates, 14 distinct runs"),
         "{text}"
     );
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[2].split_whitespace().collect();
+    assert_eq!(
+        header,
+        [
+            "run",
+            "run_id",
+            "variant",
+            "disturbance.mass_change.factor",
+            "controller.fuzzy.eta",
+            "reference.kind",
+            "reference.speed",
+            "cells"
+        ]
+    );
+    // Run 0: variant ff, factor 1, η not applying, circle; cells 0 and 2 (η = 0.1, 1.0).
+    let first: Vec<&str> = lines[3].split_whitespace().collect();
+    assert_eq!(first[0], "0");
+    assert_eq!(first[2..], ["ff", "1.0", "-", "circle", "0.5", "0,2"]);
+    assert_eq!(lines.len(), 3 + 14);
     // Nothing ran.
     assert!(!dir.path().join("results").exists());
 }
@@ -256,6 +276,18 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
         assert_eq!(k, (0..10).map(|i| i * 10).collect::<Vec<u64>>());
     }
     assert_eq!(fs::read_dir(demo.join("trajectories")).unwrap().count(), 14);
+    // The part files share one schema: they read as one dataset.
+    let mut all: Option<DataFrame> = None;
+    for entry in fs::read_dir(demo.join("trajectories")).unwrap().flatten() {
+        let part = read_parquet(&entry.path()).unwrap();
+        match &mut all {
+            None => all = Some(part),
+            Some(all) => {
+                all.vstack_mut(&part).unwrap();
+            }
+        }
+    }
+    assert_eq!(all.unwrap().height(), 140);
     assert_eq!(fs::read_dir(demo.join("runs")).unwrap().count(), 14);
 
     // The resolved experiment plans the same runs, and running it finds them all done.
@@ -540,7 +572,8 @@ fn a_failing_run_does_not_stop_the_others_and_is_retried_next_time() {
         dir.path(),
         "f.yaml",
         "name: f\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\n\
-         grid:\n  initial.offset: [[0, 0, 0], [0.1, 0, 0], [500, 0, 0], [0, 0.1, 0]]\n",
+         grid:\n  initial.offset: [[0, 0, 0], [0.1, 0, 0], [500, 0, 0], [0, 0.1, 0]]\n\
+         record: {trajectories: true, every: 1}\n",
     );
     let results = dir.path().join("r");
     // Run 1 panics (fault injection); run 2 starts 500 m off: diverged.
@@ -578,6 +611,19 @@ fn a_failing_run_does_not_stop_the_others_and_is_retried_next_time() {
             .unwrap()
             .get(2),
         None
+    );
+    // The diverged run stopped before its first row: an empty part file
+    // with the same columns as the others.
+    let ids: Vec<String> = strings(&table, "run_id").into_iter().flatten().collect();
+    let empty = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[2]))).unwrap();
+    let full = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[0]))).unwrap();
+    assert_eq!(empty.height(), 0);
+    assert_eq!(full.height(), 50);
+    assert_eq!(empty.schema(), full.schema());
+    assert!(
+        !results
+            .join(format!("f/trajectories/{}.parquet", ids[1]))
+            .exists()
     );
     // The list-valued axis is stored as JSON text.
     let offsets = table.column("initial.offset").unwrap().str().unwrap();

@@ -233,31 +233,29 @@ impl Plan {
             grid::set_path(&mut base, &set.path, &set.value);
         }
         let written_base = base.clone();
-        if let Ok(filled) = serde_yaml_ng::from_value::<RunConfig>(base.clone()) {
-            if let Ok(mut filled) = serde_yaml_ng::to_value(&filled) {
-                let touches_reference = spec
-                    .axes()
-                    .map(|a| a.path.as_str())
-                    .chain(
-                        spec.variants
-                            .iter()
-                            .flat_map(|v| v.overrides.iter().map(|o| o.path.as_str())),
-                    )
-                    .any(|p| p == "reference" || is_inside(p, "reference"));
-                if touches_reference {
-                    if let Value::Mapping(m) = &mut filled {
-                        match grid::get_path(&written_base, "reference") {
-                            Some(r) => {
-                                m.insert("reference".into(), r.clone());
-                            }
-                            None => {
-                                m.remove("reference");
-                            }
-                        }
+        if let Ok(filled) = serde_yaml_ng::from_value::<RunConfig>(base.clone())
+            && let Ok(mut filled) = serde_yaml_ng::to_value(&filled)
+        {
+            let touches_reference = spec
+                .axes()
+                .map(|a| a.path.as_str())
+                .chain(
+                    spec.variants
+                        .iter()
+                        .flat_map(|v| v.overrides.iter().map(|o| o.path.as_str())),
+                )
+                .any(|p| p == "reference" || is_inside(p, "reference"));
+            if touches_reference && let Value::Mapping(m) = &mut filled {
+                match grid::get_path(&written_base, "reference") {
+                    Some(r) => {
+                        m.insert("reference".into(), r.clone());
+                    }
+                    None => {
+                        m.remove("reference");
                     }
                 }
-                base = filled;
             }
+            base = filled;
         }
         let text = self.experiment_yaml(base);
         // Keep the filled-in base only if it plans exactly the same runs.

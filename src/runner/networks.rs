@@ -64,10 +64,10 @@ impl Networks {
     ) -> Self {
         let mut needed: Vec<(String, &RunConfig)> = Vec::new();
         for config in configs {
-            if let Some(key) = cache_key(config) {
-                if !needed.iter().any(|(k, _)| *k == key) {
-                    needed.push((key, config));
-                }
+            if let Some(key) = cache_key(config)
+                && !needed.iter().any(|(k, _)| *k == key)
+            {
+                needed.push((key, config));
             }
         }
         if needed.is_empty() {

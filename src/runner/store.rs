@@ -131,10 +131,10 @@ impl Store {
                     continue;
                 };
                 let pid = rest.1.split('.').next().and_then(|p| p.parse::<u32>().ok());
-                if let Some(pid) = pid {
-                    if !Path::new(&format!("/proc/{pid}")).exists() {
-                        let _ = fs::remove_file(entry.path());
-                    }
+                if let Some(pid) = pid
+                    && !Path::new(&format!("/proc/{pid}")).exists()
+                {
+                    let _ = fs::remove_file(entry.path());
                 }
             }
         }
@@ -363,10 +363,10 @@ impl TrajectoryWriter {
                     .map_err(|e| e.to_string())?;
                 self.writer = Some(writer);
             }
-            if frame.height() > 0 {
-                if let Some(writer) = &mut self.writer {
-                    writer.write_batch(&frame).map_err(|e| e.to_string())?;
-                }
+            if frame.height() > 0
+                && let Some(writer) = &mut self.writer
+            {
+                writer.write_batch(&frame).map_err(|e| e.to_string())?;
             }
             Ok(())
         })();
@@ -421,7 +421,7 @@ impl Recorder for TrajectoryWriter {
 
     #[inline]
     fn record(&mut self, row: &StepRow) {
-        if row.k % self.every == 0 {
+        if row.k.is_multiple_of(self.every) {
             self.buffer.push(*row);
             if self.buffer.len() >= TRAJECTORY_CHUNK_ROWS {
                 self.flush();

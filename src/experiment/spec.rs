@@ -235,7 +235,12 @@ impl ExperimentSpec {
                 default_name.to_string()
             }
         };
-        if !is_safe_name(&name) {
+        if name == "cache" {
+            p.fail(
+                "name",
+                "`cache` is where trained networks are kept (DIR/cache); choose another name",
+            );
+        } else if !is_safe_name(&name) {
             p.fail(
                 "name",
                 format!(

@@ -88,7 +88,7 @@ pub struct BatchReport {
     pub records: Vec<RunRecord>,
 }
 
-/// Run `plan` into `out/<name>/`.
+/// Run `plan` into `out/<name>/`, caching networks in `out/cache/`.
 pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchReport, RunnerError> {
     let store = Store::open(&out.join(plan.name()))?;
     store.write_experiment(&plan.resolved_yaml())?;
@@ -132,13 +132,11 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
             store.dir().display()
         ));
     }
-    let networks = pool.install(|| {
-        Networks::prepare(
-            pending.iter().map(|r| &r.config),
-            &store.cache_dir(),
-            &progress,
-        )
-    });
+    // Networks are cached beside the experiments (`DIR/cache`), so that
+    // experiments sharing a network train it once between them.
+    let cache_dir = out.join("cache");
+    let networks = pool
+        .install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, &progress));
 
     let started = Instant::now();
     let phase = progress.phase("runs", pending.len() as u64);

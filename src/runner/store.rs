@@ -101,7 +101,7 @@ fn io_error(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
 impl Store {
     /// Open (creating) `dir` with its `runs/` and `trajectories/` folders.
     pub fn open(dir: &Path) -> Result<Self, StoreError> {
-        for sub in ["runs", "trajectories", "cache"] {
+        for sub in ["runs", "trajectories"] {
             let path = dir.join(sub);
             fs::create_dir_all(&path).map_err(io_error(&path))?;
         }
@@ -143,11 +143,6 @@ impl Store {
     /// The experiment's directory.
     pub fn dir(&self) -> &Path {
         &self.dir
-    }
-
-    /// Where trained networks are cached.
-    pub fn cache_dir(&self) -> PathBuf {
-        self.dir.join("cache")
     }
 
     /// `runs/<id>.json`.

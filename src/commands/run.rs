@@ -61,7 +61,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         if report.networks == 1 { "" } else { "s" },
         if jobs == 1 { "" } else { "s" }
     );
-    if report.executed > 0 {
+    // The share of time outside the simulation means little for a batch of
+    // a few milliseconds (thread start-up dominates), so it is shown for
+    // batches of a second or more.
+    if report.executed > 0 && report.run_seconds >= 1.0 {
         let capacity = report.run_seconds.max(1e-12) * jobs as f64;
         println!(
             "  {:.2} s wall, {:.1} runs/s; simulation {:.2} s of {jobs} x {:.2} s ({:.1}% overhead)",

@@ -32,4 +32,8 @@ pub struct SimulateArgs {
     /// Write the per-step rows to this Parquet file.
     #[arg(long, value_name = "FILE.parquet")]
     pub trajectory: Option<PathBuf>,
+    /// Cache directory; a trained neural network (`feedforward: nn`) is kept in DIR/nn/<key>.json
+    /// and reused by every later run that needs the same network.
+    #[arg(long, value_name = "DIR", default_value = "results/cache")]
+    pub cache: PathBuf,
 }

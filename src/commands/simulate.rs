@@ -1,10 +1,14 @@
-//! `neurointerface simulate CONFIG.yaml [--json] [--trajectory FILE.parquet]`.
+//! `neurointerface simulate CONFIG.yaml [--json] [--trajectory FILE.parquet] [--cache DIR]`.
 
+use std::path::Path;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Context;
-use neurointerface::config::RunConfig;
+use neurointerface::config::{FeedforwardKind, RunConfig};
+use neurointerface::control::InverseModel;
+use neurointerface::control::nn::{LoadedNetwork, cache_key, cache_path, load_or_train};
 use neurointerface::metrics::Metrics;
 use neurointerface::output::parquet::{trajectory_frame, write_parquet};
 use neurointerface::sim::{RunOutcome, simulate};
@@ -34,8 +38,29 @@ pub fn outcome_json(outcome: &RunOutcome) -> serde_json::Value {
     serde_json::Value::Object(object)
 }
 
-fn print_table(config_name: &str, outcome: &RunOutcome, seconds: f64) {
+/// One line saying where the network came from (SPEC §7, issue 3).
+fn network_line(loaded: &LoadedNetwork, file: &Path) -> String {
+    if loaded.trained {
+        format!(
+            "network: trained in {:.2} s ({} epochs), cached as {}",
+            loaded.seconds,
+            loaded.network.epochs_run(),
+            file.display()
+        )
+    } else {
+        format!(
+            "network: loaded from cache {} in {:.3} s",
+            file.display(),
+            loaded.seconds
+        )
+    }
+}
+
+fn print_table(config_name: &str, outcome: &RunOutcome, seconds: f64, network: Option<&str>) {
     println!("{config_name}: {}", outcome.status.as_str());
+    if let Some(line) = network {
+        println!("  {line}");
+    }
     match outcome.diverged_at {
         Some(t) => println!("  diverged at t = {t} s after {} steps", outcome.steps),
         None => println!("  {} steps in {:.3} s", outcome.steps, seconds),
@@ -51,12 +76,28 @@ fn print_table(config_name: &str, outcome: &RunOutcome, seconds: f64) {
 /// Run the command.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let config = RunConfig::load(&args.config)?;
+    // The neural feedforward needs its network first: trained once, then
+    // read from `<cache>/nn/<key>.json` (SPEC §7).
+    let (network, network_note) = if config.controller.feedforward == FeedforwardKind::Nn {
+        let loaded = load_or_train(&config, &args.cache).with_context(|| {
+            format!(
+                "cannot obtain the neural network for {}",
+                args.config.display()
+            )
+        })?;
+        let key = cache_key(&config).unwrap_or_default();
+        let note = network_line(&loaded, &cache_path(&args.cache, &key));
+        let model: Arc<dyn InverseModel> = loaded.network;
+        (Some(model), Some(note))
+    } else {
+        (None, None)
+    };
     let mut rows: Vec<StepRow> = Vec::new();
     let started = Instant::now();
     let outcome = if args.trajectory.is_some() {
-        simulate(&config, None, &mut rows)
+        simulate(&config, network, &mut rows)
     } else {
-        simulate(&config, None, &mut ())
+        simulate(&config, network, &mut ())
     }
     .with_context(|| format!("cannot run {}", args.config.display()))?;
     let seconds = started.elapsed().as_secs_f64();
@@ -66,9 +107,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if args.json {
+        // stdout stays one JSON object; the note goes to stderr.
+        if let Some(note) = &network_note {
+            eprintln!("{note}");
+        }
         println!("{}", outcome_json(&outcome));
     } else {
-        print_table(&args.config.display().to_string(), &outcome, seconds);
+        print_table(
+            &args.config.display().to_string(),
+            &outcome,
+            seconds,
+            network_note.as_deref(),
+        );
         if let Some(path) = &args.trajectory {
             println!("\n  trajectory: {} ({} rows)", path.display(), rows.len());
         }

@@ -88,7 +88,9 @@ struct CacheFile<T> {
 fn key_lock(key: &str) -> Arc<Mutex<()>> {
     static LOCKS: OnceLock<Mutex<HashMap<String, Arc<Mutex<()>>>>> = OnceLock::new();
     let locks = LOCKS.get_or_init(Default::default);
-    let mut map = locks.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let mut map = locks
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     map.entry(key.to_string()).or_default().clone()
 }
 

@@ -121,7 +121,13 @@ mod tests {
 
     #[test]
     fn default_data_has_duration_over_dt_samples() {
-        let data = generate(&TrainingConfig::default(), &truth(), 0.02, NnFeatures::Taps, 0.0);
+        let data = generate(
+            &TrainingConfig::default(),
+            &truth(),
+            0.02,
+            NnFeatures::Taps,
+            0.0,
+        );
         assert_eq!(data.len(), 6000);
         assert_eq!(data.inputs.ncols(), INPUTS);
         assert_eq!(data.targets.ncols(), OUTPUTS);
@@ -166,12 +172,24 @@ mod tests {
         let dt = 0.02;
         let m = truth();
         let taps = generate(&TrainingConfig::default(), &m, dt, NnFeatures::Taps, 0.0);
-        let diff = generate(&TrainingConfig::default(), &m, dt, NnFeatures::TapsAndDifference, 0.0);
+        let diff = generate(
+            &TrainingConfig::default(),
+            &m,
+            dt,
+            NnFeatures::TapsAndDifference,
+            0.0,
+        );
         assert_eq!(taps.targets, diff.targets);
         for k in [0, 1, 2999, 5999] {
             assert_eq!(diff.inputs[(k, 0)], taps.inputs[(k, 0)]);
-            assert_eq!(diff.inputs[(k, 2)], (taps.inputs[(k, 0)] - taps.inputs[(k, 2)]) / dt);
-            assert_eq!(diff.inputs[(k, 3)], (taps.inputs[(k, 1)] - taps.inputs[(k, 3)]) / dt);
+            assert_eq!(
+                diff.inputs[(k, 2)],
+                (taps.inputs[(k, 0)] - taps.inputs[(k, 2)]) / dt
+            );
+            assert_eq!(
+                diff.inputs[(k, 3)],
+                (taps.inputs[(k, 1)] - taps.inputs[(k, 3)]) / dt
+            );
         }
     }
 

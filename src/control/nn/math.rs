@@ -71,7 +71,11 @@ pub fn sin(x: f64) -> f64 {
     let n = shifted - ROUND_MAGIC;
     let quadrant = (shifted.to_bits() as i64).wrapping_sub(ROUND_MAGIC.to_bits() as i64) & 3;
     let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
-    let value = if quadrant & 1 == 0 { kernel_sin(r) } else { kernel_cos(r) };
+    let value = if quadrant & 1 == 0 {
+        kernel_sin(r)
+    } else {
+        kernel_cos(r)
+    };
     if quadrant & 2 == 0 { value } else { -value }
 }
 

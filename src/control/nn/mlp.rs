@@ -113,7 +113,9 @@ impl Mlp {
 
     /// Layer `l`'s place in the parameter vector.
     fn layer(&self, l: usize) -> LayerSlice {
-        self.layers().nth(l).expect("layer index within the network's depth")
+        self.layers()
+            .nth(l)
+            .expect("layer index within the network's depth")
     }
 
     /// One sample through the network, allocation-free: `input` has
@@ -244,7 +246,10 @@ impl Workspace {
                 .zip(&widths[1..])
                 .all(|(a, &w)| a.shape() == (samples, w));
         if !fits {
-            self.activations = widths[1..].iter().map(|&w| DMatrix::zeros(samples, w)).collect();
+            self.activations = widths[1..]
+                .iter()
+                .map(|&w| DMatrix::zeros(samples, w))
+                .collect();
             self.deltas = self.activations.clone();
         }
     }

@@ -65,3 +65,6 @@ pub enum NnError {
         source: std::io::Error,
     },
 }
+
+#[cfg(test)]
+mod tests;

@@ -105,12 +105,19 @@ impl TryFrom<StoredNetwork> for TrainedNetwork {
         }
         let w = &s.widths;
         if w.len() < 3 || w[0] != INPUTS || w[w.len() - 1] != OUTPUTS {
-            return Err(format!("layer widths {w:?} are not [{INPUTS}, hidden…, {OUTPUTS}]"));
+            return Err(format!(
+                "layer widths {w:?} are not [{INPUTS}, hidden…, {OUTPUTS}]"
+            ));
         }
         if w.iter().any(|&u| u == 0 || u > MAX_HIDDEN_UNITS) {
-            return Err(format!("layer widths {w:?} out of range 1..={MAX_HIDDEN_UNITS}"));
+            return Err(format!(
+                "layer widths {w:?} out of range 1..={MAX_HIDDEN_UNITS}"
+            ));
         }
-        for (name, st, len) in [("inputs", &s.inputs, INPUTS), ("targets", &s.targets, OUTPUTS)] {
+        for (name, st, len) in [
+            ("inputs", &s.inputs, INPUTS),
+            ("targets", &s.targets, OUTPUTS),
+        ] {
             let ok = st.mean.len() == len
                 && st.std.len() == len
                 && st.mean.iter().all(|v| v.is_finite())
@@ -128,7 +135,11 @@ impl TryFrom<StoredNetwork> for TrainedNetwork {
             return Err("a weight is not finite".into());
         }
         let mlp = Mlp::from_parts(s.widths.clone(), s.params.clone()).ok_or_else(|| {
-            format!("{} parameters do not fit layer widths {:?}", s.params.len(), s.widths)
+            format!(
+                "{} parameters do not fit layer widths {:?}",
+                s.params.len(),
+                s.widths
+            )
         })?;
         Ok(Self {
             format_version: s.format_version,

@@ -4,10 +4,10 @@
 
 use nalgebra::{DMatrix, Vector2};
 
+use super::NnError;
 use super::data::{self, Dataset, INPUTS, OUTPUTS};
 use super::mlp::{Mlp, Workspace};
 use super::network::{Standardiser, TrainedNetwork};
-use super::NnError;
 use crate::config::{FeedforwardKind, NnConfig, RunConfig};
 use crate::control::MasterModel;
 
@@ -29,7 +29,11 @@ impl Standardiser {
             let var = column.iter().map(|v| (v - mu) * (v - mu)).sum::<f64>() / n;
             let sigma = var.sqrt();
             mean.push(mu);
-            std.push(if sigma.is_finite() && sigma > 0.0 { sigma } else { 1.0 });
+            std.push(if sigma.is_finite() && sigma > 0.0 {
+                sigma
+            } else {
+                1.0
+            });
         }
         Self { mean, std }
     }
@@ -184,40 +188,4 @@ pub fn train_on(nn: &NnConfig, truth: &MasterModel, dt: f64) -> Result<TrainedNe
         train_rmse,
         validation_rmse,
     ))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::control::InverseModel;
-
-    fn nn_config(yaml: &str) -> RunConfig {
-        RunConfig::from_yaml_str(yaml, "test.yaml").expect("valid test config")
-    }
-
-    #[test]
-    fn probe_default_training() {
-        let config = nn_config("controller: {feedforward: nn}");
-        let started = std::time::Instant::now();
-        let net = train(&config).unwrap();
-        eprintln!(
-            "{:.2} s, epochs {}, mse {:e}, train {:e} N m, validation {:e} N m",
-            started.elapsed().as_secs_f64(),
-            net.epochs_run(),
-            net.train_mse(),
-            net.train_rmse(),
-            net.validation_rmse()
-        );
-        let config = nn_config("controller: {feedforward: nn, nn: {features: taps_and_difference}}");
-        let started = std::time::Instant::now();
-        let net = train(&config).unwrap();
-        eprintln!(
-            "diff: {:.2} s, epochs {}, mse {:e}, train {:e} N m, validation {:e} N m",
-            started.elapsed().as_secs_f64(),
-            net.epochs_run(),
-            net.train_mse(),
-            net.train_rmse(),
-            net.validation_rmse()
-        );
-    }
 }

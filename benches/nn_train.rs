@@ -15,9 +15,11 @@ use std::time::Duration;
 fn default_training(c: &mut Criterion) {
     let config = RunConfig::from_yaml_str("controller: {feedforward: nn}\n", "bench")
         .expect("valid bench config");
+    let started = std::time::Instant::now();
     let network = train(&config).expect("trains");
     eprintln!(
-        "default network: {} epochs, train RMSE {:.3e} N m, validation RMSE {:.3e} N m",
+        "default network: trained once in {:.2} s, {} epochs, train RMSE {:.3e} N m, validation RMSE {:.3e} N m",
+        started.elapsed().as_secs_f64(),
         network.epochs_run(),
         network.train_rmse(),
         network.validation_rmse()

@@ -20,9 +20,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::math;
 
-/// Samples processed together by the batched kernels: keeps a block of every
-/// layer's activations in the L1 cache.
-const CHUNK: usize = 256;
+/// Samples processed together by the batched kernels: a multiple of
+/// [`LANES`], small enough that a block of every layer's activations and
+/// deltas (128 × 20 × 8 B = 20 kB each for the default network) stays in cache.
+const CHUNK: usize = 128;
 
 /// A fully connected network `widths[0] → … → widths[L]`, tanh on every
 /// hidden layer, identity on the last.
@@ -146,19 +147,46 @@ impl Mlp {
     /// every row of `x` (samples × widths[0]); the last one is the output.
     pub fn forward_batch(&self, x: &DMatrix<f64>, ws: &mut Workspace) {
         ws.ensure(&self.widths, x.nrows());
+        let n = x.nrows();
         let last = self.widths.len() - 2;
         for (l, layer) in self.layers().enumerate() {
             let w = &self.params[layer.weights..layer.biases];
             let b = &self.params[layer.biases..layer.biases + layer.n_out];
             let (before, after) = ws.activations.split_at_mut(l);
-            let input = if l == 0 { x } else { &before[l - 1] };
-            layer_forward(w, b, layer.n_in, input, &mut after[0], l != last);
+            let input = if l == 0 {
+                x.as_slice()
+            } else {
+                before[l - 1].as_slice()
+            };
+            let output = after[0].as_mut_slice();
+            let mut start = 0;
+            while start < n {
+                let len = CHUNK.min(n - start);
+                forward_block(
+                    w,
+                    b,
+                    layer.n_in,
+                    (&input[start..], n),
+                    (&mut output[start..], n),
+                    len,
+                    l != last,
+                );
+                start += len;
+            }
         }
     }
 
     /// Mean squared error over every sample and output,
     /// L = Σ_s Σ_o (ŷ_so − y_so)² / (n · n_out), and its gradient with
     /// respect to every parameter (backpropagation) written to `gradient`.
+    ///
+    /// One fused pass, block by block of [`CHUNK`] samples (forward, then
+    /// backward, while the block is in cache). Every gradient entry is a
+    /// sum over samples with sample s added to lane s mod 8 of its own
+    /// accumulator, the lanes combined in a fixed tree at the end: the same
+    /// order whatever the CPU. It runs with AVX-512 or AVX2 instructions
+    /// when the CPU has them (never FMA, so every operation rounds as in
+    /// the portable build and the result is bit-identical).
     pub fn loss_and_gradient(
         &self,
         x: &DMatrix<f64>,
@@ -166,44 +194,148 @@ impl Mlp {
         ws: &mut Workspace,
         gradient: &mut [f64],
     ) -> f64 {
-        self.forward_batch(x, ws);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F (checked on the line above).
+                return unsafe { self.loss_and_gradient_avx512(x, y, ws, gradient) };
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked on the line above).
+                return unsafe { self.loss_and_gradient_avx2(x, y, ws, gradient) };
+            }
+        }
+        self.fused_loss_and_gradient(x, y, ws, gradient)
+    }
+
+    /// [`Mlp::loss_and_gradient`] compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn loss_and_gradient_avx512(
+        &self,
+        x: &DMatrix<f64>,
+        y: &DMatrix<f64>,
+        ws: &mut Workspace,
+        gradient: &mut [f64],
+    ) -> f64 {
+        self.fused_loss_and_gradient(x, y, ws, gradient)
+    }
+
+    /// [`Mlp::loss_and_gradient`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn loss_and_gradient_avx2(
+        &self,
+        x: &DMatrix<f64>,
+        y: &DMatrix<f64>,
+        ws: &mut Workspace,
+        gradient: &mut [f64],
+    ) -> f64 {
+        self.fused_loss_and_gradient(x, y, ws, gradient)
+    }
+
+    /// The portable body of [`Mlp::loss_and_gradient`] (public to the
+    /// crate so that tests can compare it with the dispatched versions).
+    #[inline(always)]
+    pub(crate) fn fused_loss_and_gradient(
+        &self,
+        x: &DMatrix<f64>,
+        y: &DMatrix<f64>,
+        ws: &mut Workspace,
+        gradient: &mut [f64],
+    ) -> f64 {
         let depth = self.widths.len() - 1;
         let n = x.nrows();
+        let n_out = y.ncols();
+        ws.ensure_blocks(&self.widths, self.params.len());
+        let Workspace {
+            block_activations: acts,
+            block_deltas: deltas,
+            lanes,
+            ..
+        } = ws;
+        lanes.fill(0.0);
         // ∂L/∂ŷ = 2(ŷ − y)/(n n_out), the output layer's δ (it is linear).
-        let scale = 2.0 / (n * y.ncols()) as f64;
+        let scale = 2.0 / (n * n_out) as f64;
         let mut loss_sum = 0.0;
-        {
-            let out = ws.activations[depth - 1].as_slice();
-            let delta = ws.deltas[depth - 1].as_mut_slice();
-            for ((d, yh), yt) in delta.iter_mut().zip(out).zip(y.as_slice()) {
-                let r = yh - yt;
-                loss_sum += r * r;
-                *d = scale * r;
-            }
-        }
-        for l in (0..depth).rev() {
-            let layer = self.layer(l);
-            let (below, rest) = ws.deltas.split_at_mut(l);
-            let delta = &rest[0];
-            let input = if l == 0 { x } else { &ws.activations[l - 1] };
-            let (gw, gb) = gradient[layer.weights..layer.biases + layer.n_out]
-                .split_at_mut(layer.n_out * layer.n_in);
-            // ∂L/∂W[u, i] = Σ_s δ_su a_si, ∂L/∂b_u = Σ_s δ_su.
-            for u in 0..layer.n_out {
-                let du = delta.column(u);
-                let du = du.as_slice();
-                for i in 0..layer.n_in {
-                    gw[u * layer.n_in + i] = dot(du, input.column(i).as_slice());
-                }
-                gb[u] = sum(du);
-            }
-            if l > 0 {
-                // δ_{l−1} = (δ_l W_l) ⊙ (1 − a²), tanh' = 1 − tanh².
+        let (xs, ys) = (x.as_slice(), y.as_slice());
+        let mut start = 0;
+        while start < n {
+            let len = CHUNK.min(n - start);
+            let mut layers = self.layers();
+            // Forward through the block.
+            for l in 0..depth {
+                let layer = layers.next().expect("one slice per layer");
                 let w = &self.params[layer.weights..layer.biases];
-                layer_backward(w, layer.n_out, delta, input, &mut below[l - 1]);
+                let b = &self.params[layer.biases..layer.biases + layer.n_out];
+                let (before, after) = acts.split_at_mut(l);
+                let input = if l == 0 {
+                    (&xs[start..], n)
+                } else {
+                    (&before[l - 1][..], CHUNK)
+                };
+                forward_block(
+                    w,
+                    b,
+                    layer.n_in,
+                    input,
+                    (&mut after[0][..], CHUNK),
+                    len,
+                    l + 1 != depth,
+                );
             }
+            // Output error.
+            {
+                let out = &acts[depth - 1];
+                let delta = &mut deltas[depth - 1];
+                for o in 0..n_out {
+                    for s in 0..len {
+                        let r = out[o * CHUNK + s] - ys[o * n + start + s];
+                        loss_sum += r * r;
+                        delta[o * CHUNK + s] = scale * r;
+                    }
+                }
+            }
+            // Backward through the block.
+            for l in (0..depth).rev() {
+                let layer = self.layer(l);
+                let (below, rest) = deltas.split_at_mut(l);
+                let delta = &rest[0][..];
+                let (input, stride): (&[f64], usize) = if l == 0 {
+                    (&xs[start..], n)
+                } else {
+                    (&acts[l - 1][..], CHUNK)
+                };
+                // ∂L/∂W[u, i] = Σ_s δ_su a_si, ∂L/∂b_u = Σ_s δ_su.
+                for u in 0..layer.n_out {
+                    let du = &delta[u * CHUNK..u * CHUNK + len];
+                    for i in 0..layer.n_in {
+                        let p = layer.weights + u * layer.n_in + i;
+                        let ai = &input[i * stride..i * stride + len];
+                        accumulate_dot(lane_block(lanes, p), du, ai);
+                    }
+                    accumulate_sum(lane_block(lanes, layer.biases + u), du);
+                }
+                if l > 0 {
+                    // δ_{l−1} = (δ_l W_l) ⊙ (1 − a²), tanh' = 1 − tanh².
+                    let w = &self.params[layer.weights..layer.biases];
+                    backward_block(
+                        w,
+                        layer.n_out,
+                        layer.n_in,
+                        delta,
+                        input,
+                        &mut below[l - 1][..],
+                        len,
+                    );
+                }
+            }
+            start += len;
         }
-        loss_sum / (n * y.ncols()) as f64
+        for (p, g) in gradient.iter_mut().enumerate() {
+            *g = combine(lane_block(lanes, p));
+        }
+        loss_sum / (n * n_out) as f64
     }
 
     /// Mean squared error of the batch without the gradient.
@@ -220,14 +352,27 @@ impl Mlp {
     }
 }
 
-/// Preallocated batch matrices, reused every epoch (no allocation in the
+/// The eight lane accumulators of parameter `p`.
+#[inline(always)]
+fn lane_block(lanes: &mut [f64], p: usize) -> &mut [f64; LANES] {
+    (&mut lanes[p * LANES..(p + 1) * LANES])
+        .try_into()
+        .expect("a block of LANES accumulators")
+}
+
+/// Preallocated matrices, reused every epoch (no allocation in the
 /// training loop).
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    /// Outputs of each layer (samples × widths[l+1]).
+    /// Outputs of each layer for the whole batch (samples × widths[l+1]),
+    /// for [`Mlp::forward_batch`].
     activations: Vec<DMatrix<f64>>,
-    /// ∂L/∂z of each layer, same shapes.
-    deltas: Vec<DMatrix<f64>>,
+    /// One block of [`CHUNK`] samples of each layer's outputs, column-major.
+    block_activations: Vec<Vec<f64>>,
+    /// ∂L/∂z of one block, same shapes.
+    block_deltas: Vec<Vec<f64>>,
+    /// [`LANES`] partial sums per parameter.
+    lanes: Vec<f64>,
 }
 
 impl Workspace {
@@ -235,6 +380,7 @@ impl Workspace {
     pub fn new(widths: &[usize], samples: usize) -> Self {
         let mut ws = Self::default();
         ws.ensure(widths, samples);
+        ws.ensure_blocks(widths, parameter_count(widths));
         ws
     }
 
@@ -250,7 +396,21 @@ impl Workspace {
                 .iter()
                 .map(|&w| DMatrix::zeros(samples, w))
                 .collect();
-            self.deltas = self.activations.clone();
+        }
+    }
+
+    fn ensure_blocks(&mut self, widths: &[usize], parameters: usize) {
+        let fits = self.block_activations.len() == widths.len() - 1
+            && self
+                .block_activations
+                .iter()
+                .zip(&widths[1..])
+                .all(|(a, &w)| a.len() == CHUNK * w)
+            && self.lanes.len() == parameters * LANES;
+        if !fits {
+            self.block_activations = widths[1..].iter().map(|&w| vec![0.0; CHUNK * w]).collect();
+            self.block_deltas = self.block_activations.clone();
+            self.lanes = vec![0.0; parameters * LANES];
         }
     }
 
@@ -260,84 +420,102 @@ impl Workspace {
     }
 }
 
-/// out[:, u] = act(b_u + Σ_i W[u, i] in[:, i]), block by block of samples.
-fn layer_forward(
+/// One block of `len` samples of a layer: out[:, u] = act(b_u + Σ_i W[u, i] in[:, i]).
+/// `input` and `output` are (slice starting at the block's first sample,
+/// column stride). The sum is in the order b, then i = 0, 1, … .
+#[inline(always)]
+fn forward_block(
     w: &[f64],
     b: &[f64],
     n_in: usize,
-    input: &DMatrix<f64>,
-    output: &mut DMatrix<f64>,
+    input: (&[f64], usize),
+    output: (&mut [f64], usize),
+    len: usize,
     hidden: bool,
 ) {
-    let n = input.nrows();
-    let input = input.as_slice();
-    let output = output.as_mut_slice();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        for (u, &bias) in b.iter().enumerate() {
-            let z = &mut output[u * n + start..u * n + end];
-            z.fill(bias);
-            for i in 0..n_in {
-                let weight = w[u * n_in + i];
-                let a = &input[i * n + start..i * n + end];
-                for (zs, av) in z.iter_mut().zip(a) {
-                    *zs += weight * av;
+    let (input, in_stride) = input;
+    let (output, out_stride) = output;
+    for (u, &bias) in b.iter().enumerate() {
+        let wu = &w[u * n_in..(u + 1) * n_in];
+        let z = &mut output[u * out_stride..u * out_stride + len];
+        // Eight samples at a time, their sums kept in registers.
+        let mut s = 0;
+        while s + LANES <= len {
+            let mut acc = [bias; LANES];
+            for (i, &weight) in wu.iter().enumerate() {
+                let a: &[f64; LANES] = input[i * in_stride + s..i * in_stride + s + LANES]
+                    .try_into()
+                    .expect("LANES samples");
+                for j in 0..LANES {
+                    acc[j] += weight * a[j];
                 }
             }
             if hidden {
-                for zs in z.iter_mut() {
-                    *zs = math::tanh(*zs);
+                for v in acc.iter_mut() {
+                    *v = math::tanh(*v);
                 }
             }
+            z[s..s + LANES].copy_from_slice(&acc);
+            s += LANES;
         }
-        start = end;
+        for t in s..len {
+            let mut acc = bias;
+            for (i, &weight) in wu.iter().enumerate() {
+                acc += weight * input[i * in_stride + t];
+            }
+            z[t] = if hidden { math::tanh(acc) } else { acc };
+        }
     }
 }
 
-/// below[:, i] = (Σ_u W[u, i] δ[:, u]) (1 − a[:, i]²), block by block.
-fn layer_backward(
+/// One block: below[:, i] = (Σ_u W[u, i] δ[:, u]) (1 − a[:, i]²); `delta`
+/// and `below` have stride [`CHUNK`]; `activation` (stride [`CHUNK`]) is the
+/// input of this layer, the tanh outputs of the layer below.
+#[inline(always)]
+fn backward_block(
     w: &[f64],
     n_out: usize,
-    delta: &DMatrix<f64>,
-    activation: &DMatrix<f64>,
-    below: &mut DMatrix<f64>,
+    n_in: usize,
+    delta: &[f64],
+    activation: &[f64],
+    below: &mut [f64],
+    len: usize,
 ) {
-    let n = delta.nrows();
-    let n_in = activation.ncols();
-    let delta = delta.as_slice();
-    let activation = activation.as_slice();
-    let below = below.as_mut_slice();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        for i in 0..n_in {
-            let d = &mut below[i * n + start..i * n + end];
-            d.fill(0.0);
+    for i in 0..n_in {
+        let d = &mut below[i * CHUNK..i * CHUNK + len];
+        let a = &activation[i * CHUNK..i * CHUNK + len];
+        let mut s = 0;
+        while s + LANES <= len {
+            let mut acc = [0.0; LANES];
             for u in 0..n_out {
                 let weight = w[u * n_in + i];
-                let du = &delta[u * n + start..u * n + end];
-                for (ds, dv) in d.iter_mut().zip(du) {
-                    *ds += weight * dv;
+                let du: &[f64; LANES] = delta[u * CHUNK + s..u * CHUNK + s + LANES]
+                    .try_into()
+                    .expect("LANES samples");
+                for j in 0..LANES {
+                    acc[j] += weight * du[j];
                 }
             }
-            let a = &activation[i * n + start..i * n + end];
-            for (ds, av) in d.iter_mut().zip(a) {
-                *ds *= 1.0 - av * av;
+            for j in 0..LANES {
+                d[s + j] = acc[j] * (1.0 - a[s + j] * a[s + j]);
             }
+            s += LANES;
         }
-        start = end;
+        for t in s..len {
+            let mut acc = 0.0;
+            for u in 0..n_out {
+                acc += w[u * n_in + i] * delta[u * CHUNK + t];
+            }
+            d[t] = acc * (1.0 - a[t] * a[t]);
+        }
     }
 }
 
-/// Lanes of the fixed-order reductions below.
-const LANES: usize = 8;
-
-/// Σ a_s b_s with eight interleaved partial sums combined in a fixed tree:
-/// vectorisable yet bit-reproducible (the order never depends on the CPU).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; LANES];
+/// acc[s mod 8] += a_s b_s over a block whose first sample index is a
+/// multiple of 8 (blocks are [`CHUNK`] long, a multiple of [`LANES`]), so
+/// that the lane of every sample is the same as in one unblocked pass.
+#[inline(always)]
+fn accumulate_dot(acc: &mut [f64; LANES], a: &[f64], b: &[f64]) {
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
@@ -348,13 +526,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
         acc[j] += x * y;
     }
-    combine(&acc)
 }
 
-/// Σ a_s in the same fixed order as [`dot`].
-#[inline]
-fn sum(a: &[f64]) -> f64 {
-    let mut acc = [0.0; LANES];
+/// acc[s mod 8] += a_s, like [`accumulate_dot`].
+#[inline(always)]
+fn accumulate_sum(acc: &mut [f64; LANES], a: &[f64]) {
     let ca = a.chunks_exact(LANES);
     let ra = ca.remainder();
     for x in ca {
@@ -365,10 +541,12 @@ fn sum(a: &[f64]) -> f64 {
     for (j, x) in ra.iter().enumerate() {
         acc[j] += x;
     }
-    combine(&acc)
 }
 
-#[inline]
+/// Lanes of the fixed-order reductions below.
+const LANES: usize = 8;
+
+#[inline(always)]
 fn combine(acc: &[f64; LANES]) -> f64 {
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
@@ -424,9 +602,30 @@ mod tests {
     #[test]
     fn fixed_order_reductions_by_hand() {
         let a: Vec<f64> = (1..=19).map(f64::from).collect();
-        assert_eq!(sum(&a), 190.0);
-        assert_eq!(dot(&a, &a), (1..=19).map(|i| (i * i) as f64).sum::<f64>());
-        assert_eq!(sum(&[]), 0.0);
+        let mut acc = [0.0; LANES];
+        accumulate_sum(&mut acc, &a);
+        // Lane j holds j+1, j+9, j+17 (the last only for j < 3).
+        assert_eq!(acc, [27.0, 30.0, 33.0, 16.0, 18.0, 20.0, 22.0, 24.0]);
+        assert_eq!(combine(&acc), 190.0);
+        let mut acc = [0.0; LANES];
+        accumulate_dot(&mut acc, &a, &a);
+        assert_eq!(combine(&acc), (1..=19).map(|i| (i * i) as f64).sum::<f64>());
+    }
+
+    #[test]
+    fn dispatched_gradient_is_bit_identical_to_the_portable_one() {
+        // Whatever instruction set the CPU offers, the gradient is the same.
+        let net = Mlp::new(&[4, 20, 2], 0.5, 9);
+        let x = batch(3, 1001, 4);
+        let y = batch(4, 1001, 2);
+        let mut ws = Workspace::new(net.widths(), 1001);
+        let mut g1 = vec![0.0; net.params().len()];
+        let mut g2 = g1.clone();
+        let l1 = net.loss_and_gradient(&x, &y, &mut ws, &mut g1);
+        let l2 = net.fused_loss_and_gradient(&x, &y, &mut ws, &mut g2);
+        assert_eq!(l1.to_bits(), l2.to_bits());
+        let bits = |g: &[f64]| g.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&g1), bits(&g2));
     }
 
     proptest! {
@@ -480,6 +679,7 @@ mod tests {
         let mut gradient = vec![0.0; net.params().len()];
         let a = net.loss_and_gradient(&x, &y, &mut ws, &mut gradient);
         let b = net.loss(&x, &y, &mut ws);
-        assert!((a - b).abs() <= 1e-15 * a.abs());
+        // Summed in another order (block by block): equal to rounding.
+        assert!((a - b).abs() <= 1e-13 * a.abs());
     }
 }

@@ -180,7 +180,7 @@ impl Mlp {
     /// L = Σ_s Σ_o (ŷ_so − y_so)² / (n · n_out), and its gradient with
     /// respect to every parameter (backpropagation) written to `gradient`.
     ///
-    /// One fused pass, block by block of [`CHUNK`] samples (forward, then
+    /// One fused pass, block by block of 128 samples (forward, then
     /// backward, while the block is in cache). Every gradient entry is a
     /// sum over samples with sample s added to lane s mod 8 of its own
     /// accumulator, the lanes combined in a fixed tree at the end: the same
@@ -450,11 +450,6 @@ fn forward_block(
                     acc[j] += weight * a[j];
                 }
             }
-            if hidden {
-                for v in acc.iter_mut() {
-                    *v = math::tanh(*v);
-                }
-            }
             z[s..s + LANES].copy_from_slice(&acc);
             s += LANES;
         }
@@ -463,7 +458,14 @@ fn forward_block(
             for (i, &weight) in wu.iter().enumerate() {
                 acc += weight * input[i * in_stride + t];
             }
-            z[t] = if hidden { math::tanh(acc) } else { acc };
+            z[t] = acc;
+        }
+        // tanh in its own loop over the block: the compiler interleaves
+        // several vectors, hiding the latency of exp's polynomial and the division.
+        if hidden {
+            for v in z.iter_mut() {
+                *v = math::tanh(*v);
+            }
         }
     }
 }

@@ -2,3 +2,5 @@
 
 pub mod atomic;
 pub mod parquet;
+pub mod plot;
+pub mod report;

@@ -1,0 +1,513 @@
+//! Markdown reports of an experiment's results: a table of every run's main
+//! metrics and SVG plots of the recorded paths and position errors.
+//!
+//! Reads what `neurointerface run` wrote under `DIR/<name>/`: `runs.parquet`,
+//! `experiment.yaml` (for the description) and, where present,
+//! `trajectories/<run_id>.parquet`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use super::atomic::write_bytes_atomically;
+use super::parquet::read_parquet;
+use super::plot::{LinePlot, Series, decimate};
+use crate::metrics::Metrics;
+
+/// At most this many runs are drawn in one plot (one palette colour each).
+pub const MAX_PLOTTED_RUNS: usize = 8;
+
+/// Points kept per plotted line.
+const MAX_POINTS: usize = 1500;
+
+/// Metrics shown in the report's table (the rest are in `runs.parquet`).
+const TABLE_METRICS: [(&str, &str); 6] = [
+    ("rms_position_error", "RMS position error [m]"),
+    ("max_position_error", "max position error [m]"),
+    ("rms_position_error_after_change", "RMS after change [m]"),
+    ("rms_heading_error", "RMS heading error [rad]"),
+    ("control_effort", "control effort [N² m² s]"),
+    ("nn_validation_rmse", "NN validation RMSE [N m]"),
+];
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A results file is missing or unreadable.
+    #[error("cannot read {}: {message} (run `neurointerface run` on the experiment first)", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+    /// A file could not be written.
+    #[error("cannot write {}: {message}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+}
+
+/// One row of `runs.parquet`, as text for the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// Run id.
+    pub run_id: String,
+    /// (axis name, value) for every axis column, `-` where it does not apply.
+    pub axes: Vec<(String, String)>,
+    /// `ok`, `diverged` or `failed`.
+    pub status: String,
+    /// The failure message.
+    pub error: Option<String>,
+    /// Divergence time [s].
+    pub diverged_at: Option<f64>,
+    /// Every SPEC §12 metric, by name.
+    pub metrics: Vec<(String, Option<f64>)>,
+}
+
+impl RunSummary {
+    /// A metric by name.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| *v)
+    }
+
+    /// A short label: the axis values, `name=value` joined by commas.
+    pub fn label(&self) -> String {
+        if self.axes.is_empty() {
+            return self.run_id.clone();
+        }
+        self.axes
+            .iter()
+            .map(|(name, value)| {
+                let short = name.rsplit('.').next().unwrap_or(name);
+                if name == "variant" {
+                    value.clone()
+                } else {
+                    format!("{short}={value}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// What a report is made from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExperimentResults {
+    /// Experiment name.
+    pub name: String,
+    /// Its description, if it has one.
+    pub description: Option<String>,
+    /// Every run, in run-index order.
+    pub runs: Vec<RunSummary>,
+}
+
+fn read_error(path: &Path) -> impl FnOnce(PolarsError) -> ReportError + '_ {
+    move |e| ReportError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+fn cell_text(value: AnyValue<'_>) -> String {
+    match value {
+        AnyValue::Null => "-".into(),
+        AnyValue::String(s) => s.to_string(),
+        AnyValue::StringOwned(s) => s.to_string(),
+        AnyValue::Float64(v) => format_number(v),
+        other => other.to_string(),
+    }
+}
+
+/// Four significant digits; scientific notation outside [10⁻³, 10⁵).
+pub fn format_number(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
+        format!("{v:.3e}")
+    } else {
+        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+impl ExperimentResults {
+    /// Read `DIR/runs.parquet` and `DIR/experiment.yaml`.
+    pub fn load(dir: &Path) -> Result<Self, ReportError> {
+        let table = dir.join("runs.parquet");
+        let frame = read_parquet(&table).map_err(read_error(&table))?;
+        let name = dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "experiment".into());
+        let description = std::fs::read_to_string(dir.join("experiment.yaml"))
+            .ok()
+            .and_then(|text| serde_yaml_ng::from_str::<serde_yaml_ng::Value>(&text).ok())
+            .and_then(|v| {
+                v.get("description")
+                    .and_then(|d| d.as_str())
+                    .map(str::to_owned)
+            });
+        let fixed = [
+            "run_id",
+            "run_index",
+            "status",
+            "error",
+            "diverged_at",
+            "wall_ms",
+        ];
+        let axis_names: Vec<String> = frame
+            .get_column_names()
+            .into_iter()
+            .map(|n| n.to_string())
+            .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
+            .collect();
+        let column = |name: &str| frame.column(name).map_err(read_error(&table));
+        let text_at = |name: &str, i: usize| -> Result<Option<String>, ReportError> {
+            let value = column(name)?.get(i).map_err(read_error(&table))?;
+            Ok(match value {
+                AnyValue::Null => None,
+                v => Some(cell_text(v)),
+            })
+        };
+        let float_at = |name: &str, i: usize| -> Result<Option<f64>, ReportError> {
+            Ok(match frame.column(name) {
+                Err(_) => None,
+                Ok(c) => c.get(i).map_err(read_error(&table))?.extract::<f64>(),
+            })
+        };
+        let mut runs = Vec::with_capacity(frame.height());
+        for i in 0..frame.height() {
+            let mut axes = Vec::with_capacity(axis_names.len());
+            for axis in &axis_names {
+                axes.push((
+                    axis.clone(),
+                    text_at(axis, i)?.unwrap_or_else(|| "-".into()),
+                ));
+            }
+            let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
+            for name in Metrics::NAMES {
+                metrics.push((name.to_string(), float_at(name, i)?));
+            }
+            runs.push(RunSummary {
+                run_id: text_at("run_id", i)?.unwrap_or_default(),
+                axes,
+                status: text_at("status", i)?.unwrap_or_default(),
+                error: text_at("error", i)?,
+                diverged_at: float_at("diverged_at", i)?,
+                metrics,
+            });
+        }
+        Ok(Self {
+            name,
+            description,
+            runs,
+        })
+    }
+}
+
+/// A plot file the report links to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotLink {
+    /// Heading above it.
+    pub heading: String,
+    /// File name relative to the report.
+    pub file: String,
+}
+
+/// The markdown text of a report.
+pub fn render_markdown(
+    results: &ExperimentResults,
+    plots: &[PlotLink],
+    note: Option<&str>,
+) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# {}\n", results.name);
+    if let Some(d) = &results.description {
+        let _ = writeln!(md, "{d}\n");
+    }
+    let count = |s: &str| results.runs.iter().filter(|r| r.status == s).count();
+    let _ = writeln!(
+        md,
+        "{} runs: {} ok, {} diverged, {} failed.\n",
+        results.runs.len(),
+        count("ok"),
+        count("diverged"),
+        count("failed")
+    );
+    let show_nn = results
+        .runs
+        .iter()
+        .any(|r| r.metric("nn_validation_rmse").is_some());
+    let metrics: Vec<_> = TABLE_METRICS
+        .iter()
+        .filter(|(name, _)| show_nn || *name != "nn_validation_rmse")
+        .collect();
+    let axis_names: Vec<&str> = results
+        .runs
+        .first()
+        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
+        .unwrap_or_default();
+    let _ = writeln!(md, "## Runs\n");
+    let mut header = vec!["run".to_string()];
+    header.extend(axis_names.iter().map(|n| format!("`{n}`")));
+    header.push("status".into());
+    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
+    let _ = writeln!(md, "| {} |", header.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    for run in &results.runs {
+        let mut cells = vec![format!("`{}`", run.run_id)];
+        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
+        cells.push(match (run.status.as_str(), run.diverged_at) {
+            ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
+            (s, _) => s.to_string(),
+        });
+        for (name, _) in &metrics {
+            cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
+        }
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
+    let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
+    if !failures.is_empty() {
+        let _ = writeln!(md, "\n### Failures\n");
+        for r in failures {
+            let _ = writeln!(
+                md,
+                "- `{}`: {}",
+                r.run_id,
+                r.error.as_deref().unwrap_or_default()
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\nEvery metric of every run is in `runs.parquet` (SPEC §12 names)."
+    );
+    for plot in plots {
+        let _ = writeln!(
+            md,
+            "\n## {}\n\n![{}]({})",
+            plot.heading, plot.heading, plot.file
+        );
+    }
+    if let Some(note) = note {
+        let _ = writeln!(md, "\n{note}");
+    }
+    md
+}
+
+/// Per-step series of one run read from its trajectory part file.
+struct RunTrajectory {
+    label: String,
+    t: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    x_ref: Vec<f64>,
+    y_ref: Vec<f64>,
+    p: Vec<f64>,
+}
+
+fn read_trajectory(path: &Path, label: String) -> Result<RunTrajectory, ReportError> {
+    let frame = read_parquet(path).map_err(read_error(path))?;
+    let get = |name: &str| -> Result<Vec<f64>, ReportError> {
+        let c = frame.column(name).map_err(read_error(path))?;
+        let c = c.f64().map_err(read_error(path))?;
+        Ok(c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+    };
+    let (e_x, e_y) = (get("e_x")?, get("e_y")?);
+    Ok(RunTrajectory {
+        label,
+        t: get("t")?,
+        x: get("x")?,
+        y: get("y")?,
+        x_ref: get("x_ref")?,
+        y_ref: get("y_ref")?,
+        p: e_x.iter().zip(&e_y).map(|(a, b)| a.hypot(*b)).collect(),
+    })
+}
+
+fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
+    decimate(
+        &a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>(),
+        MAX_POINTS,
+    )
+}
+
+/// Write `OUT/README.md` and its SVG plots for the results in `results_dir`.
+/// Returns the report's path.
+pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
+    let results = ExperimentResults::load(results_dir)?;
+    let mut trajectories = Vec::new();
+    let mut with_trajectory = 0;
+    for run in &results.runs {
+        let path = results_dir
+            .join("trajectories")
+            .join(format!("{}.parquet", run.run_id));
+        if path.is_file() {
+            with_trajectory += 1;
+            if trajectories.len() < MAX_PLOTTED_RUNS {
+                trajectories.push(read_trajectory(&path, run.label())?);
+            }
+        }
+    }
+    let write = |file: &str, text: &str| -> Result<(), ReportError> {
+        let path = out_dir.join(file);
+        write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
+            path,
+            message: e.to_string(),
+        })
+    };
+    let mut plots = Vec::new();
+    if let Some(first) = trajectories.first() {
+        let mut series = vec![Series {
+            label: "reference".into(),
+            points: zip_points(&first.x_ref, &first.y_ref),
+            is_reference: true,
+        }];
+        series.extend(trajectories.iter().map(|t| Series {
+            label: t.label.clone(),
+            points: zip_points(&t.x, &t.y),
+            is_reference: false,
+        }));
+        let paths = LinePlot {
+            title: format!("{}: paths of the centre of mass", results.name),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series,
+            equal_aspect: true,
+        };
+        let errors = LinePlot {
+            title: format!("{}: position error", results.name),
+            x_label: "t [s]".into(),
+            y_label: "position error [m]".into(),
+            series: trajectories
+                .iter()
+                .map(|t| Series {
+                    label: t.label.clone(),
+                    points: zip_points(&t.t, &t.p),
+                    is_reference: false,
+                })
+                .collect(),
+            equal_aspect: false,
+        };
+        for (plot, file, heading) in [
+            (paths, "paths.svg", "Paths"),
+            (errors, "position_error.svg", "Position error over time"),
+        ] {
+            let svg = plot
+                .to_svg(900, 650)
+                .map_err(|message| ReportError::Write {
+                    path: out_dir.join(file),
+                    message,
+                })?;
+            write(file, &svg)?;
+            plots.push(PlotLink {
+                heading: heading.into(),
+                file: file.into(),
+            });
+        }
+    }
+    let note = if with_trajectory > MAX_PLOTTED_RUNS {
+        Some(format!(
+            "The plots show the first {MAX_PLOTTED_RUNS} of {with_trajectory} runs with a recorded trajectory."
+        ))
+    } else if with_trajectory == 0 {
+        Some("No trajectories were recorded (`record: {trajectories: true}` in the experiment), so there are no plots.".into())
+    } else {
+        None
+    };
+    let md = render_markdown(&results, &plots, note.as_deref());
+    write("README.md", &md)?;
+    Ok(out_dir.join("README.md"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> ExperimentResults {
+        let metrics = |rms: Option<f64>| -> Vec<(String, Option<f64>)> {
+            Metrics::NAMES
+                .iter()
+                .map(|n| {
+                    (
+                        n.to_string(),
+                        if *n == "rms_position_error" {
+                            rms
+                        } else {
+                            None
+                        },
+                    )
+                })
+                .collect()
+        };
+        ExperimentResults {
+            name: "fig9".into(),
+            description: Some("NN+PD vs NN+PD+fuzzy".into()),
+            runs: vec![
+                RunSummary {
+                    run_id: "aaaa".into(),
+                    axes: vec![
+                        ("variant".into(), "nn+pd".into()),
+                        ("controller.fuzzy.eta".into(), "-".into()),
+                    ],
+                    status: "ok".into(),
+                    error: None,
+                    diverged_at: None,
+                    metrics: metrics(Some(0.012345)),
+                },
+                RunSummary {
+                    run_id: "bbbb".into(),
+                    axes: vec![
+                        ("variant".into(), "nn+pd+fuzzy".into()),
+                        ("controller.fuzzy.eta".into(), "50".into()),
+                    ],
+                    status: "diverged".into(),
+                    error: None,
+                    diverged_at: Some(21.5),
+                    metrics: metrics(None),
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn numbers_have_four_significant_digits() {
+        assert_eq!(format_number(0.012345), "0.01235");
+        assert_eq!(format_number(1.5), "1.500");
+        assert_eq!(format_number(1234.5), "1234");
+        assert_eq!(format_number(2.5e-5), "2.500e-5");
+        assert_eq!(format_number(0.0), "0");
+    }
+
+    #[test]
+    fn labels_use_the_variant_and_short_axis_names() {
+        let r = &sample().runs[1];
+        assert_eq!(r.label(), "nn+pd+fuzzy, eta=50");
+    }
+
+    #[test]
+    fn markdown_has_counts_a_row_per_run_and_plot_links() {
+        let plots = [PlotLink {
+            heading: "Paths".into(),
+            file: "paths.svg".into(),
+        }];
+        let md = render_markdown(&sample(), &plots, None);
+        assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));
+        assert!(
+            md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 | - |"),
+            "{md}"
+        );
+        assert!(md.contains("diverged at 21.50 s"));
+        assert!(!md.contains("NN validation"), "no NN column without an NN");
+        assert!(md.contains("![Paths](paths.svg)"));
+        insta::assert_snapshot!(md);
+    }
+}

@@ -726,3 +726,63 @@ fn resume_after_kill_runs_only_what_was_not_finished() {
         assert_eq!(read_parquet(&entry.path()).unwrap().height(), 10_000);
     }
 }
+
+/// Networks are a phase before the runs: each distinct one is trained once
+/// (shared by the runs that need it), cached in DIR/cache, and loaded from
+/// there next time; a network that cannot be trained fails exactly the runs
+/// that need it.
+#[test]
+fn networks_are_trained_once_cached_and_their_failures_fail_only_their_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "nn.yaml",
+        "name: nn\n\
+         base:\n  sim: {duration: 1.0}\n  controller:\n    feedforward: nn\n    \
+         nn: {hidden: [4], epochs: 100, training: {duration: 10.0}}\n\
+         grid:\n  controller.pd.kp: [[1, 1, 1], [2, 2, 2]]\n\
+         variants:\n  nn: {controller.pd: null}\n  nn+pd: {}\n  \
+         diverging: {controller.nn.learning_rate: 1.0e300}\n",
+    );
+    let results = dir.path().join("r");
+    let out = run(&file, &results, &[]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let text = stdout(&out);
+    // nn: 1 run (the gain axis does not apply), nn+pd: 2, diverging: 2.
+    assert!(
+        text.contains("5 distinct runs (5 run now, 0 already done, 2 networks of which 1 trained)"),
+        "{text}"
+    );
+    assert!(text.contains("ok 3, diverged 0, failed 2"), "{text}");
+    assert!(
+        text.contains("its network could not be trained: network training diverged"),
+        "{text}"
+    );
+    assert!(
+        stderr(&out).contains("training: FAILED network"),
+        "{}",
+        stderr(&out)
+    );
+    let table = read_parquet(&results.join("nn/runs.parquet")).unwrap();
+    let status: Vec<String> = strings(&table, "status").into_iter().flatten().collect();
+    assert_eq!(status, ["ok", "ok", "ok", "failed", "failed"]);
+    let rmse = table.column("nn_train_rmse").unwrap().f64().unwrap();
+    assert!(rmse.get(0).unwrap() > 0.0);
+    assert_eq!(rmse.get(0), rmse.get(2), "one network shared by the runs");
+    assert_eq!(fs::read_dir(results.join("cache/nn")).unwrap().count(), 1);
+
+    // Next time: only the failed runs, and only their network (which fails again).
+    let out = run(&file, &results, &[]);
+    assert!(
+        stdout(&out).contains("(2 run now, 3 already done, 1 network of which 0 trained)"),
+        "{}",
+        stdout(&out)
+    );
+    // With --force every run again, the good network loaded from the cache.
+    let out = run(&file, &results, &["--force"]);
+    assert!(
+        stdout(&out).contains("(5 run now, 0 already done, 2 networks of which 0 trained)"),
+        "{}",
+        stdout(&out)
+    );
+}

@@ -52,13 +52,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let report = run_plan(&plan, &args.out, &options)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;
     println!(
-        "{}: {} ({} run now, {} already done, {} network{}) on {jobs} thread{}",
+        "{}: {} ({} run now, {} already done, {} network{} of which {} trained) on {jobs} thread{}",
         plan.name(),
         super::plan::counts(&plan),
         report.executed,
         report.reused,
         report.networks,
         if report.networks == 1 { "" } else { "s" },
+        report.networks_trained,
         if jobs == 1 { "" } else { "s" }
     );
     // The share of time outside the simulation means little for a batch of

@@ -3,55 +3,46 @@
 //! parallel, and then shared by all the runs that use it.
 //!
 //! [`cache_key`] and [`load_or_train`] are the only two places that know
-//! the neural network module; everything else works with keys and
-//! `Arc<dyn InverseModel>`.
+//! the neural network module ([`crate::control::nn`]); everything else
+//! works with keys and `Arc<dyn InverseModel>`.
 
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use sha2::{Digest, Sha256};
 
 use super::progress::Progress;
-use crate::config::{FeedforwardKind, RunConfig};
+use crate::config::RunConfig;
 use crate::control::InverseModel;
+use crate::control::nn;
 
 /// A trained network, or why there is none.
 pub type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
-/// The key under which a run's network is trained and cached; None when
-/// the run needs no network. Two runs with the same key share one network.
+/// The key under which a run's network is trained and cached (the NN
+/// module's [`nn::cache_key`]); None when the run needs no network. Two
+/// runs with the same key share one network.
 pub fn cache_key(config: &RunConfig) -> Option<String> {
-    if config.controller.feedforward != FeedforwardKind::Nn {
-        return None;
-    }
-    // What the network depends on (SPEC §7): its own settings, the robot it
-    // learns (true parameters) and Δt. The NN module's own key replaces
-    // this one when it lands.
-    let inputs = serde_json::json!({
-        "nn": config.controller.nn,
-        "robot": config.robot,
-        "dt": config.sim.dt,
-        "known_friction": config.controller.known_friction,
-    });
-    let digest = Sha256::digest(inputs.to_string().as_bytes());
-    Some(digest[..8].iter().map(|b| format!("{b:02x}")).collect())
+    nn::cache_key(config)
 }
 
-/// Load the network of `config` from `cache_dir`, or train it there.
-pub fn load_or_train(_config: &RunConfig, _cache_dir: &Path) -> NetworkResult {
-    Err(
-        "the neural feedforward (controller.feedforward: nn) is not available in this \
-         build yet: its training lands with the NN issue; use feedforward: model"
-            .into(),
-    )
+/// Load the network of `config` from `cache_dir`, or train it and store it
+/// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
+pub fn load_or_train(
+    config: &RunConfig,
+    cache_dir: &Path,
+) -> Result<(Arc<dyn InverseModel>, bool), String> {
+    nn::load_or_train(config, cache_dir)
+        .map(|loaded| (loaded.network as Arc<dyn InverseModel>, loaded.trained))
+        .map_err(|e| e.to_string())
 }
 
 /// Networks by cache key.
 #[derive(Default)]
 pub struct Networks {
     by_key: HashMap<String, NetworkResult>,
+    trained: usize,
 }
 
 impl Networks {
@@ -74,25 +65,33 @@ impl Networks {
             return Self::default();
         }
         let phase = progress.phase("training", needed.len() as u64);
-        let by_key = needed
+        let results: Vec<(String, Result<(Arc<dyn InverseModel>, bool), String>)> = needed
             .par_iter()
             .map(|(key, config)| {
                 let result = std::panic::catch_unwind(|| load_or_train(config, cache_dir))
                     .unwrap_or_else(|panic| {
                         Err(format!("training panicked: {}", panic_message(&*panic)))
                     });
-                phase.advance(
-                    result
-                        .as_ref()
-                        .err()
-                        .map(|e| format!("network {key}: {e}"))
-                        .as_deref(),
-                );
+                let failure = result.as_ref().err().map(|e| format!("network {key}: {e}"));
+                phase.advance(failure.as_deref());
                 (key.clone(), result)
             })
             .collect();
         phase.finish();
-        Self { by_key }
+        let trained = results
+            .iter()
+            .filter(|(_, r)| matches!(r, Ok((_, true))))
+            .count();
+        let by_key = results
+            .into_iter()
+            .map(|(key, r)| (key, r.map(|(network, _)| network)))
+            .collect();
+        Self { by_key, trained }
+    }
+
+    /// How many of them were trained now (the others came from the cache).
+    pub fn trained(&self) -> usize {
+        self.trained
     }
 
     /// How many networks the plan needs.

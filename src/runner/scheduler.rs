@@ -70,8 +70,10 @@ pub struct BatchReport {
     pub reused: usize,
     /// Runs executed now.
     pub executed: usize,
-    /// Networks trained or loaded.
+    /// Networks the pending runs needed (trained now or loaded from the cache).
     pub networks: usize,
+    /// Of those, trained successfully now (the others were loaded from the cache or failed).
+    pub networks_trained: usize,
     /// Runs with status ok (reused or not).
     pub ok: usize,
     /// Runs that diverged.
@@ -184,6 +186,7 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
         reused,
         executed,
         networks: networks.len(),
+        networks_trained: networks.trained(),
         ok: count(RunStatus::Ok),
         diverged: count(RunStatus::Diverged),
         failed,

@@ -9,6 +9,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
+use rayon::prelude::*;
 use serde_yaml_ng::{Mapping, Value};
 use sha2::{Digest, Sha256};
 
@@ -56,6 +57,17 @@ pub struct Plan {
     pub excluded: usize,
     /// The distinct runs, in cell order of their first cell.
     pub runs: Vec<PlannedRun>,
+}
+
+/// What one cell of the grid gave.
+enum Cell {
+    /// Skipped by an exclusion.
+    Excluded,
+    /// Its problems: location in the file, the issue, and the cell's
+    /// description when the problem is the base's.
+    Invalid(Vec<(String, ConfigIssue, Option<String>)>),
+    /// A run (index still to be assigned).
+    Valid(Box<PlannedRun>),
 }
 
 /// Stable identity of a resolved run configuration: the first 16 hex
@@ -116,18 +128,62 @@ impl Plan {
         let mut seen_problems: HashSet<(String, String)> = HashSet::new();
         let mut by_id: HashMap<String, usize> = HashMap::new();
         let mut runs: Vec<PlannedRun> = Vec::new();
-        for (n, excluded) in excluded_flags.iter().enumerate() {
-            if *excluded {
-                continue;
-            }
-            let choice = grid.cell(n);
-            let writers = grid::writers(&spec, &grid, &choice);
-            let tree = grid::build_tree(&writers);
-            let config = match check_tree(tree.clone()) {
-                Ok(config) => config,
-                Err(found) => {
-                    for issue in found {
-                        let (source, from_base) = attribute(&issue.path, &writers);
+        // Each cell is resolved and checked on its own, in parallel; the
+        // results are then merged in cell order, so the plan is the same
+        // whatever the number of threads.
+        let outcomes: Vec<Cell> = (0..cells)
+            .into_par_iter()
+            .map(|n| {
+                if excluded_flags[n] {
+                    return Cell::Excluded;
+                }
+                let choice = grid.cell(n);
+                let writers = grid::writers(&spec, &grid, &choice);
+                let tree = grid::build_tree(&writers);
+                match check_tree(tree.clone()) {
+                    Err(found) => {
+                        let located = found
+                            .into_iter()
+                            .map(|issue| {
+                                let (source, from_base) = attribute(&issue.path, &writers);
+                                let context = (from_base && multi)
+                                    .then(|| describe_cell(&spec, &grid, &choice));
+                                (source, issue, context)
+                            })
+                            .collect();
+                        Cell::Invalid(located)
+                    }
+                    Ok(config) => {
+                        let id = run_id(&config);
+                        let json = serde_json::to_value(&config).unwrap_or_default();
+                        let axes = spec
+                            .axes()
+                            .map(|axis| {
+                                let written = grid::axis_value(&spec, &grid, &choice, &axis.path)?;
+                                grid::contains(grid::get_path(&tree, &axis.path), &written)
+                                    .then(|| json_at(&json, &axis.path))
+                                    .flatten()
+                            })
+                            .collect();
+                        let variant = grid::axis_value(&spec, &grid, &choice, VARIANT_AXIS)
+                            .and_then(|v| v.as_str().map(String::from));
+                        Cell::Valid(Box::new(PlannedRun {
+                            index: 0,
+                            id,
+                            variant,
+                            axes,
+                            config,
+                            cells: vec![n],
+                        }))
+                    }
+                }
+            })
+            .collect();
+        for (n, outcome) in outcomes.into_iter().enumerate() {
+            match outcome {
+                Cell::Excluded => {}
+                Cell::Invalid(found) => {
+                    for (source, issue, context) in found {
                         if refused_sources.contains(&source) {
                             continue;
                         }
@@ -139,46 +195,26 @@ impl Plan {
                         } else {
                             format!("`{}`: {}", issue.path, issue.message)
                         };
-                        if from_base && multi {
-                            message.push_str(&format!(
-                                " (in the cell {})",
-                                describe_cell(&spec, &grid, &choice)
-                            ));
+                        if let Some(context) = context {
+                            message.push_str(&format!(" (in the cell {context})"));
                         }
                         issues.push(ConfigIssue {
                             path: source,
                             message,
                         });
                     }
-                    continue;
                 }
-            };
-            let id = run_id(&config);
-            if let Some(&existing) = by_id.get(&id) {
-                runs[existing].cells.push(n);
-                continue;
+                Cell::Valid(run) => {
+                    if let Some(&existing) = by_id.get(&run.id) {
+                        runs[existing].cells.push(n);
+                        continue;
+                    }
+                    let mut run = *run;
+                    run.index = runs.len();
+                    by_id.insert(run.id.clone(), runs.len());
+                    runs.push(run);
+                }
             }
-            let json = serde_json::to_value(&config).unwrap_or_default();
-            let axes = spec
-                .axes()
-                .map(|axis| {
-                    let written = grid::axis_value(&spec, &grid, &choice, &axis.path)?;
-                    grid::contains(grid::get_path(&tree, &axis.path), &written)
-                        .then(|| json_at(&json, &axis.path))
-                        .flatten()
-                })
-                .collect();
-            let variant = grid::axis_value(&spec, &grid, &choice, VARIANT_AXIS)
-                .and_then(|v| v.as_str().map(String::from));
-            by_id.insert(id.clone(), runs.len());
-            runs.push(PlannedRun {
-                index: runs.len(),
-                id,
-                variant,
-                axes,
-                config,
-                cells: vec![n],
-            });
         }
         if !issues.is_empty() {
             let mut error = spec.error(issues);
@@ -257,21 +293,10 @@ impl Plan {
             }
             base = filled;
         }
-        let text = self.experiment_yaml(base);
-        // Keep the filled-in base only if it plans exactly the same runs.
-        let same = Plan::from_text(&text, &spec.file, &spec.name, &[])
-            .map(|p| {
-                p.runs
-                    .iter()
-                    .map(|r| &r.id)
-                    .eq(self.runs.iter().map(|r| &r.id))
-            })
-            .unwrap_or(false);
-        if same {
-            text
-        } else {
-            self.experiment_yaml(written_base)
-        }
+        // Filling in the defaults is safe for every section but the tagged
+        // `reference` (kept as written above when an axis or a variant
+        // changes it); tests check that the result plans the same runs.
+        self.experiment_yaml(base)
     }
 
     fn experiment_yaml(&self, base: Value) -> String {

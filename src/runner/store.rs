@@ -18,9 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::RunConfig;
 use crate::experiment::Plan;
 use crate::metrics::Metrics;
-use crate::output::atomic::{
-    remove_if_present, temporary_sibling, write_bytes_atomically, write_bytes_replacing,
-};
+use crate::output::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::output::parquet::trajectory_frame;
 use crate::sim::RunStatus;
 use crate::trajectory::{Recorder, StepRow};
@@ -177,14 +175,15 @@ impl Store {
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
 
-    /// Write `experiment.yaml` atomically.
+    /// Write `experiment.yaml` atomically (see [`write_bytes_replacing`]).
     pub fn write_experiment(&self, text: &str) -> Result<PathBuf, StoreError> {
         let path = self.dir.join("experiment.yaml");
-        write_bytes_atomically(&path, text.as_bytes()).map_err(io_error(&path))?;
+        write_bytes_replacing(&path, text.as_bytes()).map_err(io_error(&path))?;
         Ok(path)
     }
 
-    /// Write `runs.parquet`: one row per run of the plan, in run order;
+    /// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
+    /// row per run of the plan, in run order;
     /// `records[i]` belongs to `plan.runs[i]`.
     pub fn write_table(&self, plan: &Plan, records: &[RunRecord]) -> Result<PathBuf, StoreError> {
         let path = self.table_path();
@@ -192,7 +191,14 @@ impl Store {
             path: path.clone(),
             message: e.to_string(),
         })?;
-        crate::output::parquet::write_parquet(&mut frame, &path).map_err(io_error(&path))?;
+        let mut bytes = Vec::new();
+        ParquetWriter::new(&mut bytes)
+            .finish(&mut frame)
+            .map_err(|e| StoreError::Table {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        write_bytes_replacing(&path, &bytes).map_err(io_error(&path))?;
         Ok(path)
     }
 }

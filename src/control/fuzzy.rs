@@ -1,21 +1,392 @@
-//! Adaptive fuzzy compensator (SPEC §10). Not implemented yet: building one
-//! is refused with a clear error (issue: adaptive fuzzy compensator).
+//! Adaptive fuzzy compensator (Figs. 5–7, paper §III–IV, SPEC §10):
+//! simplified fuzzy reasoning — Gaussian memberships (Eq. 11), product firing
+//! (Eq. 10), weighted mean of singleton consequents (Eq. 12) — whose
+//! consequents, and optionally centres and widths, learn online by gradient
+//! descent on J = ½ Σ e_k² (Eq. 13).
+//!
+//! # Rules
+//!
+//! Rule i is one tuple of labels (a_1, …, a_n), a_j ∈ 0 … ℓ−1, enumerated in
+//! mixed radix with the first input as the most significant digit:
+//! i = ((a_1 ℓ + a_2) ℓ + …) ℓ + a_n. So with inputs [e_x, e_y] and ℓ = 2 the
+//! rules are (0,0), (0,1), (1,0), (1,1).
+//!
+//! # Two evaluation paths
+//!
+//! While centres and widths are fixed (η_c = η_wd = 0, the default) every rule
+//! that uses label a of input j sees the same membership, so only n·ℓ
+//! exponentials are needed per step; the firing strengths are then built as an
+//! outer product of the per-input membership vectors, r(1 + 1/ℓ + …) products.
+//! When antecedents learn they become per-rule parameters c_ij, w_dij and
+//! differ from rule to rule; then h_i = Π_j μ_ij is evaluated per rule as a
+//! single exp(ln 0.5 Σ_j (x_j − c_ij)² w_dij²) (Eqs. 10–11 combined), r
+//! exponentials per step. Either way a step costs O(r·n) and allocates nothing.
 
-use super::{Compensator, StepContext, Torque};
-use super::MasterModel;
-use crate::config::FuzzyConfig;
+use nalgebra::{Matrix2, Vector2};
+
+use super::{Compensator, MasterModel, StepContext, Torque};
+use crate::config::{Checker, FuzzyConfig, FuzzyInput, FuzzyOutput};
 use crate::sim::SimError;
 
-/// Simplified fuzzy reasoning with online-learned consequents.
-#[derive(Debug)]
-pub struct FuzzyCompensator {}
+/// ln 0.5, the constant of Eq. 11 (a membership is 0.5 at one "width" away).
+const LN_HALF: f64 = -std::f64::consts::LN_2;
+
+/// Smallest width w_d kept by the width update (SPEC §10).
+pub const MIN_WIDTH: f64 = 1e-6;
+
+/// Inputs are distinct names out of eight, so n ≤ 8 and per-step input
+/// vectors live on the stack.
+const MAX_INPUTS: usize = FuzzyInput::NAMES.len();
+
+/// Centres and widths as per-rule parameters (used only when they learn).
+#[derive(Debug, Clone)]
+struct RuleAntecedents {
+    /// c_ij, r×n row-major [input units].
+    centers: Vec<f64>,
+    /// w_dij, r×n row-major [1/input units].
+    widths: Vec<f64>,
+}
+
+/// Simplified fuzzy reasoning with online-learned consequents (SPEC §10).
+///
+/// Built once per run by [`FuzzyCompensator::new`]; [`Compensator::torque`]
+/// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (SPEC §11 step 3).
+#[derive(Debug, Clone)]
+pub struct FuzzyCompensator {
+    /// Selected inputs, the first `n` entries are used.
+    inputs: [FuzzyInput; MAX_INPUTS],
+    /// n.
+    n: usize,
+    /// ℓ, labels per input.
+    labels: usize,
+    /// r = ℓⁿ.
+    rules: usize,
+    /// E_j, clipping range per input.
+    range: [f64; MAX_INPUTS],
+    output: FuzzyOutput,
+    /// η, η_c, η_wd.
+    eta: f64,
+    eta_center: f64,
+    eta_width: f64,
+    /// Δt² of the output Jacobian (Eq. 23) [s²].
+    dt2: f64,
+    /// ρR̂ = m̂R̂/Î, third row of the output Jacobian (Eq. 23) [1/m].
+    rho_half_tread: f64,
+    /// T_I (Fig. 7), nominal.
+    torque_transform: Matrix2<f64>,
+    /// Initial centres per (input, label), n×ℓ row-major (SPEC §10).
+    grid_centers: Vec<f64>,
+    /// Initial widths per (input, label), n×ℓ row-major (SPEC §10).
+    grid_widths: Vec<f64>,
+    /// μ per (input, label) of the last step, n×ℓ (fixed-antecedent path).
+    label_memberships: Vec<f64>,
+    /// Per-rule antecedents, present when η_c > 0 or η_wd > 0.
+    antecedents: Option<RuleAntecedents>,
+    /// h_i of the last step, r.
+    firing: Vec<f64>,
+    /// w_il, r×2 row-major [N m for torque output, m/s² and rad/s² for acceleration].
+    consequents: Vec<f64>,
+}
 
 impl FuzzyCompensator {
-    /// Refused until the compensator lands.
-    pub fn new(_config: &FuzzyConfig, _master: &MasterModel, _dt: f64) -> Result<Self, SimError> {
-        Err(SimError::Unsupported(
-            "controller.fuzzy is not implemented yet in this build".into(),
-        ))
+    /// Build from a configuration (checked again here, so that a direct
+    /// caller gets the same key-path errors as a YAML user), the nominal
+    /// master model (ρ = m̂/Î, R̂ and T_I) and Δt [s]. All buffers are sized
+    /// here; [`Compensator::torque`] allocates nothing.
+    pub fn new(config: &FuzzyConfig, master: &MasterModel, dt: f64) -> Result<Self, SimError> {
+        Self::build(config, master, dt, false)
+    }
+
+    /// As [`FuzzyCompensator::new`]; `per_rule` forces per-rule antecedents
+    /// even when they do not learn (tests compare the two paths).
+    fn build(
+        config: &FuzzyConfig,
+        master: &MasterModel,
+        dt: f64,
+        per_rule: bool,
+    ) -> Result<Self, SimError> {
+        let mut checker = Checker::new();
+        config.validate(&mut checker);
+        if !(dt.is_finite() && dt > 0.0) {
+            checker.fail("sim.dt", format!("must be > 0 (got {dt})"));
+        }
+        let rho = master.mass / master.inertia;
+        if !(rho.is_finite() && rho > 0.0 && master.half_tread.is_finite()) {
+            checker.fail(
+                "controller.nominal",
+                format!(
+                    "the fuzzy output Jacobian (Eq. 23) needs finite m/I > 0 and R, got m = {}, I = {}, R = {}",
+                    master.mass, master.inertia, master.half_tread
+                ),
+            );
+        }
+        let issues = checker.into_issues();
+        if !issues.is_empty() {
+            return Err(SimError::Invalid(issues));
+        }
+
+        let n = config.inputs.len();
+        let labels = config.labels;
+        // Validation bounded the count by MAX_RULES, so this cannot overflow.
+        let rules = labels.pow(n as u32);
+        let mut inputs = [FuzzyInput::EX; MAX_INPUTS];
+        inputs[..n].copy_from_slice(&config.inputs);
+        let mut range = [0.0; MAX_INPUTS];
+        range[..n].copy_from_slice(&config.ranges());
+
+        // Centres evenly spaced on [−E_j, E_j], widths (ℓ−1)/E_j so that
+        // neighbours cross at 0.5; one label: centre 0, width 1/E_j (SPEC §10).
+        let mut grid_centers = Vec::with_capacity(n * labels);
+        let mut grid_widths = Vec::with_capacity(n * labels);
+        for &e in &range[..n] {
+            for a in 0..labels {
+                if labels == 1 {
+                    grid_centers.push(0.0);
+                    grid_widths.push(1.0 / e);
+                } else {
+                    let spacing = 2.0 * e / (labels - 1) as f64;
+                    grid_centers.push(-e + spacing * a as f64);
+                    grid_widths.push((labels - 1) as f64 / e);
+                }
+            }
+        }
+
+        let mut this = Self {
+            inputs,
+            n,
+            labels,
+            rules,
+            range,
+            output: config.output,
+            eta: config.eta,
+            eta_center: config.eta_center,
+            eta_width: config.eta_width,
+            dt2: dt * dt,
+            rho_half_tread: rho * master.half_tread,
+            torque_transform: master.torque_transform,
+            label_memberships: vec![0.0; n * labels],
+            grid_centers,
+            grid_widths,
+            antecedents: None,
+            firing: vec![0.0; rules],
+            consequents: vec![0.0; 2 * rules],
+        };
+        if per_rule || config.eta_center > 0.0 || config.eta_width > 0.0 {
+            let mut centers = vec![0.0; rules * n];
+            let mut widths = vec![0.0; rules * n];
+            for i in 0..rules {
+                for j in 0..n {
+                    let a = this.label_of(i, j);
+                    centers[i * n + j] = this.grid_centers[j * labels + a];
+                    widths[i * n + j] = this.grid_widths[j * labels + a];
+                }
+            }
+            this.antecedents = Some(RuleAntecedents { centers, widths });
+        }
+        Ok(this)
+    }
+
+    /// r = ℓⁿ.
+    pub fn rule_count(&self) -> usize {
+        self.rules
+    }
+
+    /// The label a_j of input j in rule i (the mixed-radix digit, see the module docs).
+    pub fn label_of(&self, rule: usize, input: usize) -> usize {
+        let below = self.labels.pow((self.n - 1 - input) as u32);
+        (rule / below) % self.labels
+    }
+
+    /// c_ij, the centre of input j in rule i [input units].
+    pub fn center(&self, rule: usize, input: usize) -> f64 {
+        match &self.antecedents {
+            Some(ant) => ant.centers[rule * self.n + input],
+            None => self.grid_centers[input * self.labels + self.label_of(rule, input)],
+        }
+    }
+
+    /// w_dij, the width (reciprocal deviation) of input j in rule i [1/input units].
+    pub fn width(&self, rule: usize, input: usize) -> f64 {
+        match &self.antecedents {
+            Some(ant) => ant.widths[rule * self.n + input],
+            None => self.grid_widths[input * self.labels + self.label_of(rule, input)],
+        }
+    }
+
+    /// μ_ij(x_j) with rule i's current centre and width (Eq. 11).
+    pub fn membership(&self, rule: usize, input: usize, x: f64) -> f64 {
+        let d = x - self.center(rule, input);
+        let w = self.width(rule, input);
+        (LN_HALF * d * d * w * w).exp()
+    }
+
+    /// Firing strengths h_i of the last step (Eq. 10).
+    pub fn firing(&self) -> &[f64] {
+        &self.firing
+    }
+
+    /// Consequents w_il, r×2 row-major: rule i's pair is `[2i]`, `[2i + 1]`.
+    pub fn consequents(&self) -> &[f64] {
+        &self.consequents
+    }
+
+    /// The input vector x(k), each component clipped to [−E_j, E_j] (SPEC §10).
+    #[inline]
+    fn inputs(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> [f64; MAX_INPUTS] {
+        let e = &step.error;
+        let de = &step.error_rate;
+        let mut x = [0.0; MAX_INPUTS];
+        for j in 0..self.n {
+            let raw = match self.inputs[j] {
+                FuzzyInput::EX => e[0],
+                FuzzyInput::EY => e[1],
+                FuzzyInput::ETheta => e[2],
+                // The error in the robot frame, θ measured (SPEC §10).
+                FuzzyInput::ELong => cos * e[0] + sin * e[1],
+                FuzzyInput::ELat => -sin * e[0] + cos * e[1],
+                FuzzyInput::DeX => de[0],
+                FuzzyInput::DeY => de[1],
+                FuzzyInput::DeTheta => de[2],
+            };
+            x[j] = raw.clamp(-self.range[j], self.range[j]);
+        }
+        x
+    }
+
+    /// Fill `firing` for the clipped inputs and return (u, S) (Eqs. 10–12).
+    /// u is zero when S is not a positive finite number (every rule silent,
+    /// which only learned antecedents can cause).
+    #[inline]
+    fn evaluate(&mut self, x: &[f64; MAX_INPUTS]) -> (Vector2<f64>, f64) {
+        let n = self.n;
+        match &self.antecedents {
+            None => {
+                let l = self.labels;
+                // n·ℓ exponentials (Eq. 11), one per (input, label).
+                for j in 0..n {
+                    for a in 0..l {
+                        let d = x[j] - self.grid_centers[j * l + a];
+                        let w = self.grid_widths[j * l + a];
+                        self.label_memberships[j * l + a] = (LN_HALF * d * d * w * w).exp();
+                    }
+                }
+                // h = μ_1 ⊗ μ_2 ⊗ … ⊗ μ_n (Eq. 10) built in place: level j
+                // widens `len` entries to len·ℓ, walking backwards so that
+                // each parent is read before its slot is overwritten.
+                let h = &mut self.firing;
+                h[0] = 1.0;
+                let mut len = 1;
+                for j in 0..n {
+                    let mu = &self.label_memberships[j * l..(j + 1) * l];
+                    for parent in (0..len).rev() {
+                        let p = h[parent];
+                        let children = &mut h[parent * l..(parent + 1) * l];
+                        for (child, &m) in children.iter_mut().zip(mu) {
+                            *child = p * m;
+                        }
+                    }
+                    len *= l;
+                }
+            }
+            Some(ant) => {
+                // h_i = Π_j exp(ln 0.5 d_ij² w_dij²) = exp(ln 0.5 Σ_j d_ij² w_dij²).
+                for ((h, c), w) in self
+                    .firing
+                    .iter_mut()
+                    .zip(ant.centers.chunks_exact(n))
+                    .zip(ant.widths.chunks_exact(n))
+                {
+                    let mut s = 0.0;
+                    for j in 0..n {
+                        let d = x[j] - c[j];
+                        s += d * d * w[j] * w[j];
+                    }
+                    *h = (LN_HALF * s).exp();
+                }
+            }
+        }
+        // S = Σ h_i and the weighted mean (Eq. 12).
+        let (mut s, mut u0, mut u1) = (0.0, 0.0, 0.0);
+        for (h, w) in self.firing.iter().zip(self.consequents.chunks_exact(2)) {
+            s += h;
+            u0 += h * w[0];
+            u1 += h * w[1];
+        }
+        if s > 0.0 && s.is_finite() {
+            (Vector2::new(u0 / s, u1 / s), s)
+        } else {
+            (Vector2::zeros(), s)
+        }
+    }
+
+    /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
+    /// for acceleration output (SPEC §10).
+    #[inline]
+    fn error_signal(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> Vector2<f64> {
+        let e = &step.error;
+        let planar = cos * e[0] + sin * e[1];
+        let turn = self.rho_half_tread * e[2];
+        let g = self.dt2 * Vector2::new(planar + turn, planar - turn);
+        match self.output {
+            FuzzyOutput::Torque => g,
+            // eᵀ G T_I = (T_Iᵀ Gᵀ e)ᵀ.
+            FuzzyOutput::Acceleration => self.torque_transform.transpose() * g,
+        }
+    }
+
+    /// One gradient step on every learned parameter (Eqs. 20/27, 39, 48 with
+    /// the chain rule of SPEC §10), all from the values before the step.
+    #[inline]
+    fn learn(&mut self, x: &[f64; MAX_INPUTS], u: &Vector2<f64>, s: f64, g: &Vector2<f64>) {
+        if !(s > 0.0 && s.is_finite()) {
+            return;
+        }
+        let inv_s = 1.0 / s;
+        // w_il ← w_il + η g_l h_i / S (Eqs. 20, 27).
+        let k0 = self.eta * g[0] * inv_s;
+        let k1 = self.eta * g[1] * inv_s;
+        let n = self.n;
+        match &mut self.antecedents {
+            None => {
+                if self.eta == 0.0 {
+                    return;
+                }
+                for (h, w) in self.firing.iter().zip(self.consequents.chunks_exact_mut(2)) {
+                    w[0] += k0 * h;
+                    w[1] += k1 * h;
+                }
+            }
+            Some(ant) => {
+                let (eta_c, eta_wd) = (self.eta_center, self.eta_width);
+                for (((&h, w), c), wd) in self
+                    .firing
+                    .iter()
+                    .zip(self.consequents.chunks_exact_mut(2))
+                    .zip(ant.centers.chunks_exact_mut(n))
+                    .zip(ant.widths.chunks_exact_mut(n))
+                {
+                    // δ_i = Σ_l g_l (w_il − u_l)/S = Σ_l g_l ∂u_l/∂h_i (Eq. 34,
+                    // summed over outputs), with w before its update.
+                    let delta = (g[0] * (w[0] - u[0]) + g[1] * (w[1] - u[1])) * inv_s;
+                    // P_ij μ_ij = h_i (Eq. 35 times μ_ij), so the centre step
+                    // η_c δ_i P_ij (−2 ln 0.5 (x_j − c_ij) w_dij² μ_ij) (Eqs. 36, 39)
+                    // and the width step η_wd δ_i P_ij (2 ln 0.5 (x_j − c_ij)² w_dij μ_ij)
+                    // (Eqs. 45, 48) share the factor δ_i h_i.
+                    let dh = delta * h;
+                    if dh != 0.0 {
+                        for j in 0..n {
+                            let d = x[j] - c[j];
+                            let old_w = wd[j];
+                            c[j] += eta_c * dh * (-2.0 * LN_HALF * d * old_w * old_w);
+                            wd[j] = (old_w + eta_wd * dh * (2.0 * LN_HALF * d * d * old_w))
+                                .max(MIN_WIDTH);
+                        }
+                    }
+                    w[0] += k0 * h;
+                    w[1] += k1 * h;
+                }
+            }
+        }
     }
 }
 
@@ -24,7 +395,22 @@ impl Compensator for FuzzyCompensator {
         "fz"
     }
 
-    fn torque(&mut self, _step: &StepContext<'_>) -> Torque {
-        Torque::zeros()
+    /// τ_FZ(k) = u (torque output) or T_I u (acceleration output, Fig. 7),
+    /// then one learning step from e(k) (SPEC §10, §11 step 3).
+    #[inline]
+    fn torque(&mut self, step: &StepContext<'_>) -> Torque {
+        let (sin, cos) = step.q[2].sin_cos();
+        let x = self.inputs(step, sin, cos);
+        let (u, s) = self.evaluate(&x);
+        let tau = match self.output {
+            FuzzyOutput::Torque => u,
+            FuzzyOutput::Acceleration => self.torque_transform * u,
+        };
+        let g = self.error_signal(step, sin, cos);
+        self.learn(&x, &u, s, &g);
+        tau
     }
 }
+
+#[cfg(test)]
+mod tests;

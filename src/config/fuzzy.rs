@@ -102,7 +102,10 @@ impl FuzzyConfig {
         if self.inputs.is_empty() {
             c.fail(
                 "controller.fuzzy.inputs",
-                format!("needs at least one input; allowed: {}", FuzzyInput::NAMES.join(", ")),
+                format!(
+                    "needs at least one input; allowed: {}",
+                    FuzzyInput::NAMES.join(", ")
+                ),
             );
         }
         for (i, input) in self.inputs.iter().enumerate() {
@@ -145,5 +148,145 @@ impl FuzzyConfig {
         c.require_non_negative("controller.fuzzy.eta", self.eta);
         c.require_non_negative("controller.fuzzy.eta_center", self.eta_center);
         c.require_non_negative("controller.fuzzy.eta_width", self.eta_width);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::{FuzzyInput, FuzzyOutput, RunConfig};
+
+    /// The problems of a `controller.fuzzy` section, as (key path, message).
+    fn problems(fuzzy: &str) -> Vec<(String, String)> {
+        let text = format!("controller:\n  pd: {{}}\n  fuzzy: {fuzzy}\n");
+        match RunConfig::from_yaml_str(&text, "test.yaml") {
+            Ok(_) => Vec::new(),
+            Err(e) => e
+                .problems
+                .into_iter()
+                .map(|p| (p.path, p.message))
+                .collect(),
+        }
+    }
+
+    fn assert_refused(fuzzy: &str, path: &str, says: &str) {
+        let found = problems(fuzzy);
+        assert!(
+            found.iter().any(|(p, m)| p == path && m.contains(says)),
+            "{fuzzy}: expected {path} saying {says:?}, got {found:?}"
+        );
+    }
+
+    #[test]
+    fn empty_section_means_on_with_defaults() {
+        let cfg = RunConfig::from_yaml_str("controller:\n  fuzzy: {}\n", "t.yaml").unwrap();
+        let fz = cfg.controller.fuzzy.unwrap();
+        assert_eq!(
+            fz.inputs,
+            [FuzzyInput::EX, FuzzyInput::EY, FuzzyInput::ETheta]
+        );
+        assert_eq!(
+            (fz.labels, fz.eta, fz.eta_center, fz.eta_width),
+            (3, 0.1, 0.0, 0.0)
+        );
+        assert_eq!(fz.output, FuzzyOutput::Torque);
+        // Resolved: the implicit ranges are written out.
+        assert_eq!(fz.range, Some(vec![0.5; 3]));
+        assert_eq!(fz.rule_count(), Some(27));
+    }
+
+    #[test]
+    fn absent_or_null_section_means_off() {
+        for text in ["controller: {}\n", "controller:\n  fuzzy: null\n"] {
+            let cfg = RunConfig::from_yaml_str(text, "t.yaml").unwrap();
+            assert!(cfg.controller.fuzzy.is_none());
+        }
+    }
+
+    #[test]
+    fn every_input_name_parses() {
+        let names = FuzzyInput::NAMES.join(", ");
+        assert!(problems(&format!("{{inputs: [{names}], labels: 2}}")).is_empty());
+    }
+
+    #[test]
+    fn duplicate_input_is_refused() {
+        assert_refused(
+            "{inputs: [e_x, e_y, e_x]}",
+            "controller.fuzzy.inputs[2]",
+            "appears twice",
+        );
+    }
+
+    #[test]
+    fn unknown_input_is_refused_with_the_allowed_names() {
+        assert_refused(
+            "{inputs: [e_x, e_z]}",
+            "controller.fuzzy.inputs[1]",
+            "e_long",
+        );
+    }
+
+    #[test]
+    fn no_inputs_is_refused() {
+        assert_refused("{inputs: []}", "controller.fuzzy.inputs", "at least one");
+    }
+
+    #[test]
+    fn range_of_the_wrong_length_is_refused() {
+        assert_refused(
+            "{range: [0.5, 0.5]}",
+            "controller.fuzzy.range",
+            "one range per input",
+        );
+    }
+
+    #[test]
+    fn non_positive_range_is_refused() {
+        assert_refused(
+            "{range: [0.5, 0.0, 0.5]}",
+            "controller.fuzzy.range[1]",
+            "> 0",
+        );
+        assert_refused(
+            "{range: [0.5, 0.5, -1]}",
+            "controller.fuzzy.range[2]",
+            "> 0",
+        );
+    }
+
+    #[test]
+    fn zero_labels_is_refused() {
+        assert_refused("{labels: 0}", "controller.fuzzy.labels", "at least 1");
+    }
+
+    #[test]
+    fn too_many_rules_is_refused_with_the_limit() {
+        // 10⁶ rules: over MAX_RULES = 10⁵.
+        assert_refused(
+            "{inputs: [e_x, e_y, e_theta, de_x, de_y, de_theta], labels: 10}",
+            "controller.fuzzy.labels",
+            "at most 100000",
+        );
+        // ℓⁿ overflowing usize is reported, not a panic.
+        assert_refused(
+            &format!(
+                "{{inputs: [{}], labels: 1000000000}}",
+                FuzzyInput::NAMES.join(", ")
+            ),
+            "controller.fuzzy.labels",
+            "too many",
+        );
+    }
+
+    #[test]
+    fn negative_learning_rates_are_refused() {
+        assert_refused("{eta: -0.1}", "controller.fuzzy.eta", ">= 0");
+        assert_refused("{eta_center: -1}", "controller.fuzzy.eta_center", ">= 0");
+        assert_refused("{eta_width: -1}", "controller.fuzzy.eta_width", ">= 0");
+    }
+
+    #[test]
+    fn unknown_key_is_refused() {
+        assert_refused("{etta: 0.1}", "controller.fuzzy.etta", "unknown field");
     }
 }

@@ -1,0 +1,53 @@
+//! Steps per second of the full simulation loop (SPEC §11): model
+//! feedforward + PD, with and without the adaptive fuzzy compensator
+//! (SPEC §10) at r = 27, 125, 343 rules (3 inputs, ℓ = 3, 5, 7), on a 60 s
+//! figure eight (3000 steps of Δt = 0.02 s). Criterion reports the
+//! throughput in elements/s, one element being one step.
+//!
+//! `cargo bench --bench fuzzy_step`
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use neurointerface::config::RunConfig;
+use neurointerface::sim::simulate;
+
+const BASE: &str = "
+sim: {dt: 0.02, duration: 60.0}
+reference: {kind: eight, size: 2.0, period: 40.0}
+disturbance:
+  mass_change: {at: 20.0, factor: 2.0}
+controller:
+  feedforward: model
+  pd: {}
+";
+
+fn config(fuzzy: &str) -> RunConfig {
+    let text = format!("{BASE}{fuzzy}");
+    RunConfig::from_yaml_str(&text, "bench").expect("bench configuration is valid")
+}
+
+fn loop_throughput(c: &mut Criterion) {
+    let mut cases = vec![("pd_only".to_string(), config(""))];
+    for labels in [3, 5, 7] {
+        cases.push((
+            format!("pd_fuzzy_r{}", labels * labels * labels),
+            config(&format!("  fuzzy: {{labels: {labels}, eta: 100.0}}\n")),
+        ));
+    }
+    // Antecedent learning uses the per-rule path (r exponentials per step).
+    cases.push((
+        "pd_fuzzy_r27_antecedents_learn".to_string(),
+        config("  fuzzy: {labels: 3, eta: 100.0, eta_center: 1.0, eta_width: 1.0}\n"),
+    ));
+    let steps = cases[0].1.sim.steps() as u64;
+    let mut group = c.benchmark_group("sim_loop");
+    group.throughput(Throughput::Elements(steps));
+    for (name, cfg) in &cases {
+        group.bench_function(name.as_str(), |b| {
+            b.iter(|| simulate(std::hint::black_box(cfg), None, &mut ()).expect("run builds"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, loop_throughput);
+criterion_main!(benches);

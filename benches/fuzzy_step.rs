@@ -20,6 +20,10 @@ controller:
   pd: {}
 ";
 
+/// The settings of `experiments/fig9_model.yaml` (every run completes its
+/// 3000 steps, so steps/s is not inflated by an early divergence).
+const TUNED: &str = "inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05]";
+
 fn config(fuzzy: &str) -> RunConfig {
     let text = format!("{BASE}{fuzzy}");
     RunConfig::from_yaml_str(&text, "bench").expect("bench configuration is valid")
@@ -30,18 +34,24 @@ fn loop_throughput(c: &mut Criterion) {
     for labels in [3, 5, 7] {
         cases.push((
             format!("pd_fuzzy_r{}", labels * labels * labels),
-            config(&format!("  fuzzy: {{labels: {labels}, eta: 100.0}}\n")),
+            config(&format!(
+                "  fuzzy: {{{TUNED}, labels: {labels}, eta: 150.0}}\n"
+            )),
         ));
     }
     // Antecedent learning uses the per-rule path (r exponentials per step).
     cases.push((
         "pd_fuzzy_r27_antecedents_learn".to_string(),
-        config("  fuzzy: {labels: 3, eta: 100.0, eta_center: 1.0, eta_width: 1.0}\n"),
+        config(&format!(
+            "  fuzzy: {{{TUNED}, labels: 3, eta: 150.0, eta_center: 3.0, eta_width: 1.0e6}}\n"
+        )),
     ));
     let steps = cases[0].1.sim.steps() as u64;
     let mut group = c.benchmark_group("sim_loop");
     group.throughput(Throughput::Elements(steps));
     for (name, cfg) in &cases {
+        let outcome = simulate(cfg, None, &mut ()).expect("run builds");
+        assert_eq!(outcome.steps as u64, steps, "{name} must run every step");
         group.bench_function(name.as_str(), |b| {
             b.iter(|| simulate(std::hint::black_box(cfg), None, &mut ()).expect("run builds"))
         });

@@ -61,7 +61,9 @@ pub struct FuzzyConfig {
     pub range: Option<Vec<f64>>,
     /// Output space; default `torque`.
     pub output: FuzzyOutput,
-    /// Consequent learning rate η (Eqs. 20, 27), ≥ 0; default 0.1.
+    /// Consequent learning rate η (Eqs. 20, 27; it absorbs 1/(m r), Eq. 23), ≥ 0;
+    /// default 0.1 (paper §V.B). The output Jacobian carries Δt², so on the
+    /// default robot 0.1 barely acts; ~150 is needed with torque output (README).
     pub eta: f64,
     /// Centre learning rate η_c (Eq. 39), ≥ 0; default 0 (fixed).
     pub eta_center: f64,

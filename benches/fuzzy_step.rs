@@ -7,7 +7,10 @@
 //! `cargo bench --bench fuzzy_step`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use neurointerface::config::RunConfig;
+use nalgebra::{Vector2, Vector3};
+use neurointerface::config::{FuzzyConfig, FuzzyInput, RunConfig};
+use neurointerface::control::fuzzy::FuzzyCompensator;
+use neurointerface::control::{Compensator, MasterModel, StepContext};
 use neurointerface::sim::simulate;
 
 const BASE: &str = "
@@ -59,5 +62,74 @@ fn loop_throughput(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, loop_throughput);
+/// The fuzzy term alone: `torque` (output, then learning) on 3000 synthetic
+/// steps, without the rest of the loop.
+fn term_throughput(c: &mut Criterion) {
+    let master = MasterModel::new(10.0, 5.0, 0.5, 0.05, 0.1, Vector2::new(0.005, 0.005));
+    let steps: Vec<StepContext<'_>> = (0..3000)
+        .map(|k| {
+            let t = k as f64 * 0.02;
+            StepContext {
+                k,
+                dt: 0.02,
+                q: Vector3::new(t.cos(), t.sin(), 0.3 * t),
+                error: Vector3::new(
+                    0.04 * t.sin(),
+                    0.03 * (0.7 * t).cos(),
+                    0.02 * (1.3 * t).sin(),
+                ),
+                error_rate: Vector3::new(
+                    0.04 * t.cos(),
+                    -0.02 * (0.7 * t).sin(),
+                    0.03 * (1.3 * t).cos(),
+                ),
+                velocity_now: Vector2::zeros(),
+                velocity_previous: Vector2::zeros(),
+                master: &master,
+            }
+        })
+        .collect();
+    let mut group = c.benchmark_group("fuzzy_term");
+    group.throughput(Throughput::Elements(steps.len() as u64));
+    for (labels, eta_center, eta_width) in [
+        (3, 0.0, 0.0),
+        (5, 0.0, 0.0),
+        (7, 0.0, 0.0),
+        (3, 3.0, 1e6),
+        (7, 3.0, 1e6),
+    ] {
+        let config = FuzzyConfig {
+            inputs: vec![FuzzyInput::ELong, FuzzyInput::ELat, FuzzyInput::ETheta],
+            labels,
+            range: Some(vec![0.05; 3]),
+            eta: 150.0,
+            eta_center,
+            eta_width,
+            ..FuzzyConfig::default()
+        };
+        let learns = if eta_center > 0.0 {
+            "_antecedents_learn"
+        } else {
+            ""
+        };
+        let name = format!("r{}{learns}", labels * labels * labels);
+        let fresh = FuzzyCompensator::new(&config, &master, 0.02).expect("valid");
+        group.bench_function(name.as_str(), |b| {
+            b.iter_batched_ref(
+                || fresh.clone(),
+                |fz| {
+                    let mut acc = Vector2::zeros();
+                    for st in &steps {
+                        acc += fz.torque(st);
+                    }
+                    acc
+                },
+                criterion::BatchSize::SmallInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, loop_throughput, term_throughput);
 criterion_main!(benches);

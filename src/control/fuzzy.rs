@@ -80,6 +80,8 @@ pub struct FuzzyCompensator {
     grid_widths: Vec<f64>,
     /// μ per (input, label) of the last step, n×ℓ (fixed-antecedent path).
     label_memberships: Vec<f64>,
+    /// Firing strengths over the first n − 1 inputs, r/ℓ (fixed-antecedent path).
+    partial_firing: Vec<f64>,
     /// Per-rule antecedents, present when η_c > 0 or η_wd > 0.
     antecedents: Option<RuleAntecedents>,
     /// h_i of the last step, r.
@@ -165,6 +167,7 @@ impl FuzzyCompensator {
             rho_half_tread: rho * master.half_tread,
             torque_transform: master.torque_transform,
             label_memberships: vec![0.0; n * labels],
+            partial_firing: vec![0.0; rules / labels],
             grid_centers,
             grid_widths,
             antecedents: None,
@@ -261,32 +264,9 @@ impl FuzzyCompensator {
         let n = self.n;
         match &self.antecedents {
             None => {
+                self.label_memberships_for(x);
                 let l = self.labels;
-                // n·ℓ exponentials (Eq. 11), one per (input, label).
-                for j in 0..n {
-                    for a in 0..l {
-                        let d = x[j] - self.grid_centers[j * l + a];
-                        let w = self.grid_widths[j * l + a];
-                        self.label_memberships[j * l + a] = (LN_HALF * d * d * w * w).exp();
-                    }
-                }
-                // h = μ_1 ⊗ μ_2 ⊗ … ⊗ μ_n (Eq. 10) built in place: level j
-                // widens `len` entries to len·ℓ, walking backwards so that
-                // each parent is read before its slot is overwritten.
-                let h = &mut self.firing;
-                h[0] = 1.0;
-                let mut len = 1;
-                for j in 0..n {
-                    let mu = &self.label_memberships[j * l..(j + 1) * l];
-                    for parent in (0..len).rev() {
-                        let p = h[parent];
-                        let children = &mut h[parent * l..(parent + 1) * l];
-                        for (child, &m) in children.iter_mut().zip(mu) {
-                            *child = p * m;
-                        }
-                    }
-                    len *= l;
-                }
+                outer_product(&self.label_memberships, l, n, &mut self.firing);
             }
             Some(ant) => {
                 // h_i = Π_j exp(ln 0.5 d_ij² w_dij²) = exp(ln 0.5 Σ_j d_ij² w_dij²).
@@ -305,18 +285,99 @@ impl FuzzyCompensator {
                 }
             }
         }
-        // S = Σ h_i and the weighted mean (Eq. 12).
-        let (mut s, mut u0, mut u1) = (0.0, 0.0, 0.0);
-        for (h, w) in self.firing.iter().zip(self.consequents.chunks_exact(2)) {
-            s += h;
-            u0 += h * w[0];
-            u1 += h * w[1];
-        }
+        let (s, u0, u1) = weighted_sums(&self.firing, &self.consequents);
         if s > 0.0 && s.is_finite() {
             (Vector2::new(u0 / s, u1 / s), s)
         } else {
             (Vector2::zeros(), s)
         }
+    }
+
+    /// μ_j(a) per (input, label) from the fixed grid (Eq. 11), into
+    /// `label_memberships`. Returns S = Σ_i h_i = Π_j Σ_a μ_j(a), which holds
+    /// because the rules are every label tuple (Eq. 10).
+    ///
+    /// Two exponentials per input instead of ℓ: on the grid, spacing times
+    /// width is exactly 2, so with z = w_d (x − c_0) the memberships are
+    /// μ(a) = 0.5^((z − 2a)²). From the nearest label a*, with δ = z − 2a* ∈
+    /// [−1, 1], the ratio of neighbours going up is 0.5^(4 − 4δ + 8m) and going
+    /// down 0.5^(4 + 4δ + 8m) (m steps out), each ratio 1/256 of the one before
+    /// (an exact scaling). Far labels underflow to 0 as exp would.
+    #[inline]
+    fn label_memberships_for(&mut self, x: &[f64; MAX_INPUTS]) -> f64 {
+        let l = self.labels;
+        let mut s = 1.0;
+        for j in 0..self.n {
+            let mu = &mut self.label_memberships[j * l..(j + 1) * l];
+            if l == 1 {
+                let d = x[j] - self.grid_centers[j];
+                let w = self.grid_widths[j];
+                mu[0] = (LN_HALF * d * d * w * w).exp();
+                s *= mu[0];
+                continue;
+            }
+            let z = self.grid_widths[j * l] * (x[j] - self.grid_centers[j * l]);
+            // x is clipped, so z ∈ [0, 2(ℓ − 1)]; the clamp guards rounding.
+            // (`as` truncates and saturates: floor(z/2 + 1/2) for z ≥ 0, 0 below.)
+            let nearest = ((0.5 * z + 0.5) as usize).min(l - 1);
+            let delta = z - 2.0 * nearest as f64;
+            mu[nearest] = (LN_HALF * delta * delta).exp();
+            let e4 = (4.0 * LN_HALF * delta).exp(); // 0.5^(4δ)
+            let mut sum = mu[nearest];
+            let mut ratio = 0.0625 / e4;
+            for a in nearest + 1..l {
+                mu[a] = mu[a - 1] * ratio;
+                sum += mu[a];
+                ratio *= 1.0 / 256.0;
+            }
+            let mut ratio = 0.0625 * e4;
+            for a in (0..nearest).rev() {
+                mu[a] = mu[a + 1] * ratio;
+                sum += mu[a];
+                ratio *= 1.0 / 256.0;
+            }
+            s *= sum;
+        }
+        s
+    }
+
+    /// Output and consequent update in one pass over the rules, for fixed
+    /// antecedents (Eqs. 10–12, then 20/27 with g of Eq. 23). Same result as
+    /// [`Self::evaluate`] followed by [`Self::learn`], up to rounding: the
+    /// last input's labels are the innermost loop, so h_i = p·μ_n(a) with p
+    /// the firing over the other inputs, and Σ_i h_i w_il = Σ_p p Σ_a μ_n(a) w_il.
+    #[inline]
+    fn step_fixed(&mut self, x: &[f64; MAX_INPUTS], g: &Vector2<f64>) -> Vector2<f64> {
+        let s = self.label_memberships_for(x);
+        if !(s > 0.0 && s.is_finite()) {
+            return Vector2::zeros();
+        }
+        let (n, l) = (self.n, self.labels);
+        outer_product(&self.label_memberships, l, n - 1, &mut self.partial_firing);
+        let last = &self.label_memberships[(n - 1) * l..n * l];
+        // w_il ← w_il + η g_l h_i / S (Eqs. 20, 27), from w before the step.
+        let k0 = self.eta * g[0] / s;
+        let k1 = self.eta * g[1] / s;
+        let (mut u0, mut u1) = (0.0, 0.0);
+        for ((&p, h), w) in self
+            .partial_firing
+            .iter()
+            .zip(self.firing.chunks_exact_mut(l))
+            .zip(self.consequents.chunks_exact_mut(2 * l))
+        {
+            let (mut t0, mut t1) = (0.0, 0.0);
+            for ((h, &mu), w) in h.iter_mut().zip(last).zip(w.chunks_exact_mut(2)) {
+                let hi = p * mu;
+                *h = hi;
+                t0 += mu * w[0];
+                t1 += mu * w[1];
+                w[0] += k0 * hi;
+                w[1] += k1 * hi;
+            }
+            u0 += p * t0;
+            u1 += p * t1;
+        }
+        Vector2::new(u0 / s, u1 / s)
     }
 
     /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
@@ -390,6 +451,57 @@ impl FuzzyCompensator {
     }
 }
 
+/// h = μ_1 ⊗ μ_2 ⊗ … ⊗ μ_inputs (Eq. 10) over the first `inputs` rows of
+/// `memberships` (ℓ = `labels` per row), into `out[..ℓ^inputs]`, in the
+/// mixed-radix rule order. Built in place: level j widens `len` entries to
+/// len·ℓ, walking backwards so that each parent is read before its slot is
+/// overwritten.
+#[inline]
+fn outer_product(memberships: &[f64], labels: usize, inputs: usize, out: &mut [f64]) {
+    out[0] = 1.0;
+    let mut len = 1;
+    for j in 0..inputs {
+        let mu = &memberships[j * labels..(j + 1) * labels];
+        for parent in (0..len).rev() {
+            let p = out[parent];
+            let children = &mut out[parent * labels..(parent + 1) * labels];
+            for (child, &m) in children.iter_mut().zip(mu) {
+                *child = p * m;
+            }
+        }
+        len *= labels;
+    }
+}
+
+/// Lanes of [`weighted_sums`]: independent accumulators hide the latency of
+/// floating-point addition (one serial chain would cost ~4 cycles per rule).
+const LANES: usize = 4;
+
+/// (S, Σ h_i w_i1, Σ h_i w_i2) of Eq. 12, summed in [`LANES`] interleaved lanes.
+#[inline]
+fn weighted_sums(firing: &[f64], consequents: &[f64]) -> (f64, f64, f64) {
+    let mut s = [0.0; LANES];
+    let mut u0 = [0.0; LANES];
+    let mut u1 = [0.0; LANES];
+    let h_chunks = firing.chunks_exact(LANES);
+    let w_chunks = consequents.chunks_exact(2 * LANES);
+    let (h_rest, w_rest) = (h_chunks.remainder(), w_chunks.remainder());
+    for (h, w) in h_chunks.zip(w_chunks) {
+        for k in 0..LANES {
+            s[k] += h[k];
+            u0[k] += h[k] * w[2 * k];
+            u1[k] += h[k] * w[2 * k + 1];
+        }
+    }
+    for (k, (h, w)) in h_rest.iter().zip(w_rest.chunks_exact(2)).enumerate() {
+        s[k] += h;
+        u0[k] += h * w[0];
+        u1[k] += h * w[1];
+    }
+    let total = |a: [f64; LANES]| (a[0] + a[1]) + (a[2] + a[3]);
+    (total(s), total(u0), total(u1))
+}
+
 impl Compensator for FuzzyCompensator {
     fn name(&self) -> &'static str {
         "fz"
@@ -401,14 +513,20 @@ impl Compensator for FuzzyCompensator {
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
         let (sin, cos) = step.q[2].sin_cos();
         let x = self.inputs(step, sin, cos);
-        let (u, s) = self.evaluate(&x);
-        let tau = match self.output {
+        // g depends on e(k) and θ(k) only, so it can be formed first; every
+        // update still uses the parameters from before the step.
+        let g = self.error_signal(step, sin, cos);
+        let u = if self.antecedents.is_none() {
+            self.step_fixed(&x, &g)
+        } else {
+            let (u, s) = self.evaluate(&x);
+            self.learn(&x, &u, s, &g);
+            u
+        };
+        match self.output {
             FuzzyOutput::Torque => u,
             FuzzyOutput::Acceleration => self.torque_transform * u,
-        };
-        let g = self.error_signal(step, sin, cos);
-        self.learn(&x, &u, s, &g);
-        tau
+        }
     }
 }
 

@@ -422,3 +422,68 @@ fn invalid_configuration_is_refused_with_its_key_path() {
     assert!(paths.contains(&"controller.fuzzy.labels"), "{paths:?}");
     assert!(paths.contains(&"controller.fuzzy.range[1]"), "{paths:?}");
 }
+
+#[test]
+fn fused_fixed_step_matches_evaluate_then_learn() {
+    // The one-pass fixed-antecedent step (used by `torque`) against the
+    // two-pass reference (Eqs. 10–12, then 20/27), over many steps.
+    let m = master();
+    for (inputs, labels) in [(&XYT[..], 3), (&XYT[..1], 4), (&XYT[..2], 1), (&XYT[..], 5)] {
+        let mut cfg = config(inputs, labels);
+        cfg.eta = 80.0;
+        let mut fused = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+        let mut reference = fused.clone();
+        for k in 0..100 {
+            let t = k as f64 * 0.07;
+            let st = step(
+                &m,
+                t,
+                [0.4 * t.sin(), 0.3 * t.cos(), 0.2 * (3.0 * t).sin()],
+                [0.0; 3],
+            );
+            let a = fused.torque(&st);
+            let (s, c) = t.sin_cos();
+            let x = reference.inputs(&st, s, c);
+            let g = reference.error_signal(&st, s, c);
+            let (u, sum) = reference.evaluate(&x);
+            reference.learn(&x, &u, sum, &g);
+            assert_relative_eq!(a, u, epsilon = 1e-14, max_relative = 1e-12);
+            for (p, q) in fused.firing.iter().zip(&reference.firing) {
+                assert_relative_eq!(*p, *q, epsilon = 1e-15, max_relative = 1e-12);
+            }
+        }
+        for (p, q) in fused.consequents.iter().zip(&reference.consequents) {
+            assert_relative_eq!(*p, *q, epsilon = 1e-14, max_relative = 1e-10);
+        }
+        assert!(fused.consequents.iter().any(|w| w.abs() > 1e-4));
+    }
+}
+
+#[test]
+fn grid_memberships_match_eq_11_for_every_label_count() {
+    // The two-exponential recurrence of the fixed grid against Eq. 11 directly.
+    let m = master();
+    for labels in 1..=12 {
+        let mut cfg = config(&[FuzzyInput::EX, FuzzyInput::DeTheta], labels);
+        cfg.range = Some(vec![0.05, 1.7]);
+        let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+        for k in 0..=200 {
+            let mut x = [0.0; MAX_INPUTS];
+            x[0] = -0.05 + 0.1 * k as f64 / 200.0;
+            x[1] = 1.7 - 3.4 * k as f64 / 200.0;
+            let s = fz.label_memberships_for(&x);
+            let mut sums = [0.0; 2];
+            for j in 0..2 {
+                for a in 0..labels {
+                    let rule = a * if j == 0 { labels } else { 1 };
+                    let want = fz.membership(rule, j, x[j]);
+                    let got = fz.label_memberships[j * labels + a];
+                    // Far labels: exp of an argument ~300 is itself only good to ~1e-13.
+                    assert_relative_eq!(got, want, epsilon = 1e-15, max_relative = 1e-12);
+                    sums[j] += want;
+                }
+            }
+            assert_relative_eq!(s, sums[0] * sums[1], max_relative = 1e-13);
+        }
+    }
+}

@@ -4,9 +4,11 @@ use serde::{Deserialize, Serialize};
 
 use super::check::Checker;
 
-/// Largest rule count ℓⁿ accepted. Each step costs O(r·n); at 10⁵ rules a
-/// 60 s run takes minutes, and no ablation of this stack needs more — a larger
-/// count is almost surely a typo in `labels` or `inputs`.
+/// Largest rule count ℓⁿ accepted. Each step costs O(r·n), measured at about
+/// 1 ns per rule with fixed antecedents and 12 ns when they learn, so at 10⁵
+/// rules one 60 s run takes 0.3–4 s and a batch of hundreds takes minutes to
+/// hours. No ablation of this stack needs more rules; a larger count is almost
+/// surely a typo in `labels` or `inputs`.
 pub const MAX_RULES: usize = 100_000;
 
 /// A fuzzy input variable (SPEC §10).
@@ -127,7 +129,7 @@ impl FuzzyConfig {
                 "controller.fuzzy.labels",
                 format!(
                     "{} labels on {} inputs give {} rules; at most {MAX_RULES} are allowed \
-                     (each step costs rules x inputs; more would take minutes per run)",
+                     (each step costs rules x inputs: a run at the limit takes seconds, a batch of them hours)",
                     self.labels,
                     self.inputs.len(),
                     count.map_or_else(|| "too many".to_string(), |r| r.to_string())

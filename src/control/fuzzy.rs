@@ -13,14 +13,26 @@
 //!
 //! # Two evaluation paths
 //!
-//! While centres and widths are fixed (η_c = η_wd = 0, the default) every rule
-//! that uses label a of input j sees the same membership, so only n·ℓ
-//! exponentials are needed per step; the firing strengths are then built as an
-//! outer product of the per-input membership vectors, r(1 + 1/ℓ + …) products.
+//! While centres and widths are fixed (η_c = η_wd = 0, the default), every rule
+//! that uses label a of input j sees the same membership μ_j(a). So only the
+//! n·ℓ values μ_j(a) are formed per step, with two exponentials per input, by
+//! an exact recurrence on the evenly spaced grid. Then
+//! S = Π_j Σ_a μ_j(a), and one pass over the rules forms h_i (an outer
+//! product of the per-input vectors), the weighted mean and the consequent
+//! update together.
 //! When antecedents learn they become per-rule parameters c_ij, w_dij and
-//! differ from rule to rule; then h_i = Π_j μ_ij is evaluated per rule as a
+//! differ from rule to rule. Then h_i = Π_j μ_ij is evaluated per rule as a
 //! single exp(ln 0.5 Σ_j (x_j − c_ij)² w_dij²) (Eqs. 10–11 combined), r
 //! exponentials per step. Either way a step costs O(r·n) and allocates nothing.
+//!
+//! # Order of operations (SPEC §10, §11 step 3)
+//!
+//! `torque` clips the inputs, forms the output from the current parameters,
+//! then takes one gradient step on every learned parameter. All of these steps
+//! use the parameters and memberships from before the update (simultaneous
+//! update). When S is not a positive finite number, which only learned
+//! antecedents can cause, the output is zero and nothing is learned on that
+//! step. SPEC §10 does not cover this case.
 
 use nalgebra::{Matrix2, Vector2};
 
@@ -239,8 +251,9 @@ impl FuzzyCompensator {
         let e = &step.error;
         let de = &step.error_rate;
         let mut x = [0.0; MAX_INPUTS];
-        for j in 0..self.n {
-            let raw = match self.inputs[j] {
+        let n = self.n;
+        for ((slot, input), &e_max) in x.iter_mut().zip(&self.inputs[..n]).zip(&self.range[..n]) {
+            let raw = match input {
                 FuzzyInput::EX => e[0],
                 FuzzyInput::EY => e[1],
                 FuzzyInput::ETheta => e[2],
@@ -251,7 +264,7 @@ impl FuzzyCompensator {
                 FuzzyInput::DeY => de[1],
                 FuzzyInput::DeTheta => de[2],
             };
-            x[j] = raw.clamp(-self.range[j], self.range[j]);
+            *slot = raw.clamp(-e_max, e_max);
         }
         x
     }
@@ -307,16 +320,20 @@ impl FuzzyCompensator {
     fn label_memberships_for(&mut self, x: &[f64; MAX_INPUTS]) -> f64 {
         let l = self.labels;
         let mut s = 1.0;
-        for j in 0..self.n {
-            let mu = &mut self.label_memberships[j * l..(j + 1) * l];
+        let rows = self
+            .label_memberships
+            .chunks_exact_mut(l)
+            .zip(self.grid_centers.chunks_exact(l))
+            .zip(self.grid_widths.chunks_exact(l));
+        for (((mu, centers), widths), &xj) in rows.zip(&x[..self.n]) {
             if l == 1 {
-                let d = x[j] - self.grid_centers[j];
-                let w = self.grid_widths[j];
+                let d = xj - centers[0];
+                let w = widths[0];
                 mu[0] = (LN_HALF * d * d * w * w).exp();
                 s *= mu[0];
                 continue;
             }
-            let z = self.grid_widths[j * l] * (x[j] - self.grid_centers[j * l]);
+            let z = widths[0] * (xj - centers[0]);
             // x is clipped, so z ∈ [0, 2(ℓ − 1)]; the clamp guards rounding.
             // (`as` truncates and saturates: floor(z/2 + 1/2) for z ≥ 0, 0 below.)
             let nearest = ((0.5 * z + 0.5) as usize).min(l - 1);

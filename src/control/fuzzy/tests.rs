@@ -406,7 +406,7 @@ fn width_update_stops_at_the_floor() {
     }
     let widths = &fz.antecedents.as_ref().unwrap().widths;
     assert!(widths.iter().all(|&w| w >= MIN_WIDTH));
-    assert!(widths.iter().any(|&w| w == MIN_WIDTH), "{widths:?}");
+    assert!(widths.contains(&MIN_WIDTH), "{widths:?}");
 }
 
 #[test]

@@ -32,10 +32,20 @@ fn allocations_for(yaml: &str, duration: f64) -> usize {
     ALLOCATIONS.load(Ordering::Relaxed) - before
 }
 
+// One test function: the counter is process-wide, and tests in one binary
+// run on parallel threads.
 #[test]
-fn model_feedforward_and_pd_loop_allocates_nothing_per_step() {
-    let yaml = "controller: {pd: {}, torque_limit: 1.0}\ndisturbance: {mass_change: {at: 1.0, factor: 2.0}}";
-    let short = allocations_for(yaml, 2.0);
-    let long = allocations_for(yaml, 20.0);
-    assert_eq!(short, long, "allocations grew with the number of steps");
+fn the_loop_allocates_nothing_per_step_for_pd_and_fuzzy_stacks() {
+    for yaml in [
+        "controller: {pd: {}, torque_limit: 1.0}\ndisturbance: {mass_change: {at: 1.0, factor: 2.0}}",
+        "controller: {pd: {}, fuzzy: {labels: 5, eta: 1.0}}",
+        "controller: {pd: {}, fuzzy: {inputs: [e_long, e_lat, de_theta], output: acceleration, eta: 1.0, eta_center: 0.1, eta_width: 0.1}}",
+    ] {
+        let short = allocations_for(yaml, 2.0);
+        let long = allocations_for(yaml, 20.0);
+        assert_eq!(
+            short, long,
+            "allocations grew with the number of steps: {yaml}"
+        );
+    }
 }

@@ -136,11 +136,11 @@ pub fn simulate<R: Recorder + ?Sized>(
 
     for k in 0..n {
         // 1. Disturbances due now; the controller is not told.
-        if let (Some(mc), Some(kc)) = (mass_change, change_step) {
-            if k == kc {
-                plant.params.mass = initial_params.mass * mc.factor;
-                plant.params.inertia = initial_params.inertia * mc.inertia_factor();
-            }
+        if let (Some(mc), Some(kc)) = (mass_change, change_step)
+            && k == kc
+        {
+            plant.params.mass = initial_params.mass * mc.factor;
+            plant.params.inertia = initial_params.inertia * mc.inertia_factor();
         }
         // 2. Error from the measured state (SPEC §8).
         let mut error = current.q - state.q;
@@ -148,7 +148,9 @@ pub fn simulate<R: Recorder + ?Sized>(
         let position_error = (error[0] * error[0] + error[1] * error[1]).sqrt();
         // Divergence is checked before anything of step k is recorded; the
         // negated comparison also catches NaN.
-        if !state.is_finite() || !(position_error <= threshold) {
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let within_threshold = position_error <= threshold;
+        if !state.is_finite() || !within_threshold {
             return Ok(RunOutcome {
                 status: RunStatus::Diverged,
                 diverged_at: Some(k as f64 * dt),

@@ -9,6 +9,9 @@
 //! results below are the same everywhere. They are branch-free, so that
 //! loops over slices vectorise. Accuracy: within a few units of 10⁻¹⁶
 //! absolute of the exact values (tested against libm below).
+// The polynomial and splitting constants are fdlibm's, kept to the digits
+// they were published with.
+#![allow(clippy::excessive_precision)]
 
 /// 1.5 · 2⁵²: adding it to |x| < 2⁵¹ rounds x to the nearest integer (ties to even).
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;

@@ -80,11 +80,11 @@ pub struct BatchReport {
     pub diverged: usize,
     /// Runs that failed, in run order.
     pub failed: Vec<FailedRun>,
-    /// Wall time of the run phase [s].
+    /// Wall time of the run phase, in s.
     pub run_seconds: f64,
-    /// Σ over executed runs of the time inside the simulation [s].
+    /// Σ over executed runs of the time inside the simulation, in s.
     pub simulation_seconds: f64,
-    /// Σ over executed runs of the whole per-run time (trajectory writing included) [s].
+    /// Σ over executed runs of the whole per-run time (trajectory writing included), in s.
     pub worker_seconds: f64,
     /// Every run's record, in run order.
     pub records: Vec<RunRecord>,

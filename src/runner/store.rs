@@ -67,15 +67,15 @@ pub struct RunRecord {
     pub status: RunStatus,
     /// Why the run failed (panic or error message).
     pub error: Option<String>,
-    /// t_k of divergence [s].
+    /// t_k of divergence, in s.
     pub diverged_at: Option<f64>,
     /// Steps simulated.
     pub steps: usize,
     /// SPEC §12 metrics (null where they do not apply).
     pub metrics: Metrics,
-    /// Wall time of the whole run, trajectory writing included [ms].
+    /// Wall time of the whole run, trajectory writing included, in ms.
     pub wall_ms: f64,
-    /// Wall time inside the simulation itself [ms].
+    /// Wall time inside the simulation itself, in ms.
     pub sim_ms: f64,
     /// The trajectory part file, when one was written.
     pub trajectory: Option<TrajectoryInfo>,

@@ -786,3 +786,55 @@ fn networks_are_trained_once_cached_and_their_failures_fail_only_their_runs() {
         stdout(&out)
     );
 }
+
+/// The shipped experiments stay valid: fig9 runs end to end (shortened
+/// with --set), ablation plans the documented counts.
+#[test]
+fn shipped_experiments_plan_and_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = bin()
+        .arg("plan")
+        .arg(root.join("experiments/ablation.yaml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("27 cells, 0 excluded, 12 merged as duplicates, 15 distinct runs"),
+        "{}",
+        stdout(&out)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(
+        &root.join("experiments/fig9.yaml"),
+        dir.path(),
+        &[
+            "--set",
+            "sim.duration=4",
+            "--set",
+            "disturbance.mass_change.at=2",
+            "--set",
+            "controller.nn.epochs=50",
+        ],
+    );
+    assert!(out.status.success(), "{}\n{}", stdout(&out), stderr(&out));
+    assert!(
+        stdout(&out).contains("ok 3, diverged 0, failed 0"),
+        "{}",
+        stdout(&out)
+    );
+    let table = read_parquet(&dir.path().join("fig9/runs.parquet")).unwrap();
+    let variants: Vec<String> = strings(&table, "variant").into_iter().flatten().collect();
+    assert_eq!(
+        variants,
+        ["feedforward", "feedforward+pd", "feedforward+pd+fuzzy"]
+    );
+    let fuzzy_rows = read_parquet(&dir.path().join(format!(
+        "fig9/trajectories/{}.parquet",
+        strings(&table, "run_id")[2].as_deref().unwrap()
+    )))
+    .unwrap();
+    // 4 s / 0.02 s = 200 steps, every 5th kept; the fuzzy term acts.
+    assert_eq!(fuzzy_rows.height(), 40);
+    let tau_fz = fuzzy_rows.column("tau_fz_r").unwrap().f64().unwrap();
+    assert!(tau_fz.into_no_null_iter().any(|t| t != 0.0));
+}

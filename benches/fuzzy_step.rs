@@ -23,7 +23,7 @@ controller:
   pd: {}
 ";
 
-/// The settings of `experiments/fig9_model.yaml` (every run completes its
+/// The settings of `experiments/runs/fig9_model.yaml` (every run completes its
 /// 3000 steps, so steps/s is not inflated by an early divergence).
 const TUNED: &str = "inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05]";
 

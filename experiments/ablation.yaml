@@ -14,9 +14,9 @@ base:
     pd: {}
 grid:
   disturbance.mass_change.factor: [1.0, 2.0, 3.0]
-  controller.fuzzy.eta: [0.03, 0.1, 0.3]
+  controller.fuzzy.eta: [30.0, 150.0, 600.0]
 variants:
   ff:          {controller.pd: null, controller.fuzzy: null}
   ff+pd:       {controller.fuzzy: null}
-  ff+pd+fuzzy: {controller.fuzzy: {labels: 3}}
+  ff+pd+fuzzy: {controller.fuzzy: {inputs: [e_long, e_lat, e_theta], labels: 3, range: [0.05, 0.05, 0.05]}}
 record: {trajectories: false}

@@ -1,11 +1,17 @@
-# The paper's Fig. 9 comparison (§V.B): feedforward only, + PD, + PD + adaptive
-# fuzzy (η = 0.1, centres and widths fixed), tracking the figure eight while the
-# robot's mass suddenly doubles at t = 20 s (the controller is not told).
-# The paper gives neither the time nor the size of the change; these are ours.
-# The feedforward is the paper's neurointerface (feedforward: nn, the default
-# network of SPEC §7), trained once before the runs and cached in results/cache.
+# The paper's Fig. 9 (§V.B): the neurointerface with PD, without and with the
+# adaptive fuzzy compensator, while the robot's mass suddenly doubles at
+# t = 20 s (the controller is not told; the paper gives neither the time nor
+# the size of the change, these are ours).
+#
+# nn+pd+fuzzy_paper uses the paper's settings (inputs e_x, e_y, e_theta,
+# 3 labels, range 0.5, eta 0.1, centres and widths fixed). On this plant they
+# change almost nothing: the output Jacobian (Eq. 23) carries dt^2 = 4e-4, so
+# eta = 0.1 moves the consequents by ~1e-6 N m per step.
+# nn+pd+fuzzy_tuned uses robot-frame inputs, a 5 cm range and eta = 150, which
+# cut the error after the change by a factor of about 5 (README, "Adaptive
+# fuzzy compensator").
 name: fig9
-description: feedforward vs +PD vs +PD+fuzzy under a sudden mass change (paper Fig. 9)
+description: NN+PD vs NN+PD+fuzzy under a sudden doubling of the mass at t = 20 s (paper Fig. 9)
 base:
   sim: {dt: 0.02, duration: 60.0}
   reference: {kind: eight, size: 2.0, period: 40.0}
@@ -14,9 +20,10 @@ base:
   controller:
     feedforward: nn
     pd: {kp: [1, 1, 1], kd: [2, 2, 2]}      # paper §V.A
-    fuzzy: {labels: 3, eta: 0.1}             # 3 labels on e_x, e_y, e_theta: 27 rules
 variants:
-  feedforward:      {controller.pd: null, controller.fuzzy: null}
-  feedforward+pd:   {controller.fuzzy: null}
-  feedforward+pd+fuzzy: {}
+  nn+pd: {}
+  nn+pd+fuzzy_paper:
+    controller.fuzzy: {inputs: [e_x, e_y, e_theta], labels: 3, range: [0.5, 0.5, 0.5], eta: 0.1}
+  nn+pd+fuzzy_tuned:
+    controller.fuzzy: {inputs: [e_long, e_lat, e_theta], labels: 3, range: [0.05, 0.05, 0.05], eta: 150.0}
 record: {trajectories: true, every: 5}

@@ -23,6 +23,18 @@ pub enum Command {
     Plan(PlanArgs),
     /// Run every run of an experiment file (resuming what is already done).
     Run(RunArgs),
+    /// Write a markdown report with plots from an experiment's results.
+    Report(ReportArgs),
+}
+
+/// `neurointerface report RESULTS_DIR [--out DIR]`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// An experiment's results directory, as written by `run` (e.g. results/fig9).
+    pub results: PathBuf,
+    /// Where to write README.md and its SVG plots; default reports/<name>.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// `neurointerface simulate CONFIG.yaml`.

@@ -109,7 +109,7 @@ fn antecedent_learning_runs_the_loop_and_changes_the_result() {
 #[test]
 fn every_compensator_combination_runs_from_the_example_configs() {
     // Feedforward only, + PD, + PD + fuzzy (both output spaces), + fuzzy only.
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/runs");
     for name in [
         "mass_change_ff.yaml",
         "mass_change_ff_pd.yaml",

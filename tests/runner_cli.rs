@@ -803,6 +803,24 @@ fn shipped_experiments_plan_and_run() {
         "{}",
         stdout(&out)
     );
+    for (file, counts) in [
+        (
+            "fig8.yaml",
+            "2 cells, 0 excluded, 0 merged as duplicates, 2 distinct runs",
+        ),
+        (
+            "fig9.yaml",
+            "3 cells, 0 excluded, 0 merged as duplicates, 3 distinct runs",
+        ),
+    ] {
+        let out = bin()
+            .arg("plan")
+            .arg(root.join("experiments").join(file))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{file}: {}", stderr(&out));
+        assert!(stdout(&out).contains(counts), "{file}: {}", stdout(&out));
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = run(
         &root.join("experiments/fig9.yaml"),
@@ -826,7 +844,7 @@ fn shipped_experiments_plan_and_run() {
     let variants: Vec<String> = strings(&table, "variant").into_iter().flatten().collect();
     assert_eq!(
         variants,
-        ["feedforward", "feedforward+pd", "feedforward+pd+fuzzy"]
+        ["nn+pd", "nn+pd+fuzzy_paper", "nn+pd+fuzzy_tuned"]
     );
     let fuzzy_rows = read_parquet(&dir.path().join(format!(
         "fig9/trajectories/{}.parquet",

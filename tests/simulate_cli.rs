@@ -180,17 +180,42 @@ fn a_diverging_run_is_reported_as_data() {
     assert!(json["rms_position_error"].is_null());
 }
 
+/// Every shipped run configuration (`experiments/runs/*.yaml`) is valid and
+/// runs; NN ones are shortened (fewer epochs) to keep the suite fast.
 #[test]
-fn shipped_examples_run() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
-    let out = simulate()
-        .args(["simulate", "--json"])
-        .arg(dir.join("eight_model_pd.yaml"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+fn shipped_run_configs_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/runs");
+    let cache = tempfile::tempdir().unwrap();
+    let mut count = 0;
+    for entry in fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("yaml") {
+            continue;
+        }
+        let text = fs::read_to_string(&path).unwrap();
+        let config = if text.contains("feedforward: nn") {
+            // Same file, fewer epochs: the network is tested in its own suite.
+            let short = cache.path().join(path.file_name().unwrap());
+            fs::write(&short, text.replace("epochs: 3000", "epochs: 30")).unwrap();
+            short
+        } else {
+            path.clone()
+        };
+        let out = simulate()
+            .args(["simulate", "--json", "--cache"])
+            .arg(cache.path())
+            .arg(&config)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            path.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(json["status"], "ok", "{}", path.display());
+        count += 1;
+    }
+    assert!(count >= 8, "found {count} run configs");
 }

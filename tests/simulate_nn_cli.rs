@@ -81,7 +81,7 @@ fn an_unwritable_cache_is_a_clear_error() {
 
 #[test]
 fn the_fig8_example_runs_and_pd_holds_the_robot_on_the_eight() {
-    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/fig8_nn.yaml");
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/runs/fig8_nn.yaml");
     let dir = tempfile::tempdir().unwrap();
     let out = simulate()
         .args(["simulate", "--json"])

@@ -1,12 +1,14 @@
 //! One module per subcommand.
 
 pub mod plan;
+pub mod report;
 pub mod run;
 pub mod simulate;
 
 use std::process::ExitCode;
 
 use neurointerface::config::ConfigError;
+use neurointerface::output::report::ReportError;
 
 /// Exit status when the input (a file, a flag) is wrong.
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -15,7 +17,14 @@ pub const EXIT_FAILURE: u8 = 1;
 
 /// Bad input → 2, anything else → 1.
 pub fn exit_code_for(error: &anyhow::Error) -> ExitCode {
-    if error.chain().any(|e| e.is::<ConfigError>()) {
+    if error.chain().any(|e| e.is::<ConfigError>())
+        || error.chain().any(|e| {
+            matches!(
+                e.downcast_ref::<ReportError>(),
+                Some(ReportError::Read { .. })
+            )
+        })
+    {
         ExitCode::from(EXIT_BAD_INPUT)
     } else {
         ExitCode::from(EXIT_FAILURE)

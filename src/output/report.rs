@@ -242,13 +242,10 @@ pub fn render_markdown(
         count("diverged"),
         count("failed")
     );
-    let show_nn = results
-        .runs
-        .iter()
-        .any(|r| r.metric("nn_validation_rmse").is_some());
+    // A metric no run has (no mass change, no network) gets no column.
     let metrics: Vec<_> = TABLE_METRICS
         .iter()
-        .filter(|(name, _)| show_nn || *name != "nn_validation_rmse")
+        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
         .collect();
     let axis_names: Vec<&str> = results
         .runs
@@ -502,11 +499,15 @@ mod tests {
         let md = render_markdown(&sample(), &plots, None);
         assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));
         assert!(
-            md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 | - |"),
+            md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 |\n"),
             "{md}"
         );
         assert!(md.contains("diverged at 21.50 s"));
         assert!(!md.contains("NN validation"), "no NN column without an NN");
+        assert!(
+            !md.contains("RMS after change"),
+            "no column that no run has"
+        );
         assert!(md.contains("![Paths](paths.svg)"));
         insta::assert_snapshot!(md);
     }

@@ -1,0 +1,88 @@
+//! The `report` command on real results: a markdown table with a row per
+//! run, SVG plots when trajectories were recorded, a clear error otherwise.
+
+use std::fs;
+
+use assert_cmd::Command;
+
+fn bin() -> Command {
+    Command::cargo_bin("neurointerface").unwrap()
+}
+
+const EXPERIMENT: &str = "name: tiny
+description: two variants on a short eight
+base:
+  sim: {duration: 3.0}
+  controller: {pd: {}}
+variants:
+  ff: {controller.pd: null}
+  ff+pd: {}
+record: {trajectories: true, every: 2}
+";
+
+#[test]
+fn report_has_a_row_per_run_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tiny.yaml");
+    fs::write(&file, EXPERIMENT).unwrap();
+    let out_dir = dir.path().join("results");
+    let status = bin()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let report_dir = dir.path().join("report");
+    let out = bin()
+        .arg("report")
+        .arg(out_dir.join("tiny"))
+        .arg("--out")
+        .arg(&report_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = fs::read_to_string(report_dir.join("README.md")).unwrap();
+    assert!(
+        md.starts_with("# tiny\n\ntwo variants on a short eight"),
+        "{md}"
+    );
+    assert!(md.contains("2 runs: 2 ok, 0 diverged, 0 failed."), "{md}");
+    assert!(
+        md.contains(" | ff | ok | ") && md.contains(" | ff+pd | ok | "),
+        "{md}"
+    );
+    assert!(md.contains("![Paths](paths.svg)"));
+    for svg in ["paths.svg", "position_error.svg"] {
+        let text = fs::read_to_string(report_dir.join(svg)).unwrap();
+        assert!(text.contains("<svg") && text.contains("ff+pd"), "{svg}");
+    }
+}
+
+#[test]
+fn report_on_missing_results_says_what_to_do_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .arg("report")
+        .arg(dir.path().join("nothing"))
+        .arg("--out")
+        .arg(dir.path().join("r"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("runs.parquet") && err.contains("neurointerface run"),
+        "{err}"
+    );
+}

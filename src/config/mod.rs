@@ -79,14 +79,7 @@ impl RunConfig {
     /// Read, parse and validate a YAML file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
-            file: file.clone(),
-            problems: vec![Problem {
-                location: None,
-                path: String::new(),
-                message: format!("cannot read the file: {e}"),
-            }],
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
         Self::from_yaml_str(&text, &file)
     }
 
@@ -194,6 +187,18 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
+    /// The file could not be read at all.
+    pub fn unreadable(file: &str, error: &std::io::Error) -> Self {
+        Self {
+            file: file.to_string(),
+            problems: vec![Problem {
+                location: None,
+                path: String::new(),
+                message: format!("cannot read the file: {error}"),
+            }],
+        }
+    }
+
     /// A YAML syntax error (with the parser's own location).
     pub fn syntax(file: &str, error: &serde_yaml_ng::Error) -> Self {
         let location = error.location().map(|l| Location {

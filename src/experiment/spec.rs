@@ -162,14 +162,7 @@ impl ExperimentSpec {
     /// find; [`crate::experiment::Plan::build`] reports those with these.
     pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
-            file: file.clone(),
-            problems: vec![Problem {
-                location: None,
-                path: String::new(),
-                message: format!("cannot read the file: {e}"),
-            }],
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

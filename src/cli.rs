@@ -25,6 +25,23 @@ pub enum Command {
     Run(RunArgs),
     /// Write a markdown report with plots from an experiment's results.
     Report(ReportArgs),
+    /// Check an experiment's results against a baseline runs.parquet (exit 1 on any difference).
+    Compare(CompareArgs),
+}
+
+/// `neurointerface compare RESULTS BASELINE [--rtol R] [--atol A]`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// The results: a runs.parquet, or the directory holding it (e.g. results/fig9).
+    pub results: PathBuf,
+    /// The baseline: a runs.parquet, or the directory holding it (e.g. results/baselines/fig9).
+    pub baseline: PathBuf,
+    /// Relative tolerance on every metric: |now − base| ≤ atol + rtol·|base|.
+    #[arg(long, default_value_t = 1e-9)]
+    pub rtol: f64,
+    /// Absolute tolerance on every metric (same units as the metric).
+    #[arg(long, default_value_t = 0.0)]
+    pub atol: f64,
 }
 
 /// `neurointerface report RESULTS_DIR [--out DIR]`.

@@ -1,0 +1,118 @@
+//! The `compare` command, and the regression check it exists for: the
+//! shipped fig9 experiment reproduces the committed baseline
+//! (`results/baselines/fig9/runs.parquet`, made with `neurointerface run
+//! experiments/fig9.yaml`). A change to the numbers of the simulation shows
+//! up here; if it is intended, bump `MODEL_VERSION` and regenerate the baseline.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+fn bin() -> Command {
+    Command::cargo_bin("neurointerface").unwrap()
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn fig9_metrics_match_the_committed_baseline() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = bin()
+        .arg("run")
+        .arg(root().join("experiments/fig9.yaml"))
+        .arg("--out")
+        .arg(dir.path())
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = bin()
+        .arg("compare")
+        .arg(dir.path().join("fig9"))
+        .arg(root().join("results/baselines/fig9"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("3 baseline runs match"), "{stdout}");
+}
+
+#[test]
+fn a_changed_experiment_is_reported_and_exits_1() {
+    // A different mass change gives different runs: the baseline's are missing.
+    let dir = tempfile::tempdir().unwrap();
+    let run = bin()
+        .arg("run")
+        .arg(root().join("experiments/fig9.yaml"))
+        .args(["--out"])
+        .arg(dir.path())
+        .args([
+            "--quiet",
+            "--set",
+            "sim.duration=2",
+            "--set",
+            "controller.nn.epochs=20",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = bin()
+        .arg("compare")
+        .arg(dir.path().join("fig9/runs.parquet"))
+        .arg(root().join("results/baselines/fig9/runs.parquet"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("3 differences from the baseline"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("in the baseline, not in the results"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn unreadable_tables_and_bad_tolerances_exit_2() {
+    let out = bin()
+        .args(["compare", "/nonexistent/a", "/nonexistent/b"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/a"));
+    let base = root().join("results/baselines/fig9");
+    let out = bin()
+        .arg("compare")
+        .arg(&base)
+        .arg(&base)
+        .arg("--rtol=-1")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rtol must be"));
+    // The baseline against itself matches exactly.
+    let out = bin()
+        .arg("compare")
+        .arg(&base)
+        .arg(&base)
+        .args(["--rtol", "0"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+}

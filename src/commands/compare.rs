@@ -39,7 +39,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
     };
     if differences.is_empty() {
         println!(
-            "{} baseline runs match (rtol {}, atol {})",
+            "{} baseline runs match (rtol {:e}, atol {:e})",
             baseline.height(),
             args.rtol,
             args.atol

@@ -8,6 +8,7 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::parquet::read_parquet;
+use super::report::run_summaries;
 use crate::metrics::Metrics;
 
 /// How close a metric must stay: |current − baseline| ≤ atol + rtol·|baseline|.
@@ -78,30 +79,6 @@ impl fmt::Display for Difference {
     }
 }
 
-/// (run_id, status, metrics by name) of every row.
-type Rows = Vec<(String, String, Vec<Option<f64>>)>;
-
-fn rows(frame: &DataFrame) -> PolarsResult<Rows> {
-    let ids = frame.column("run_id")?.str()?.clone();
-    let status = frame.column("status")?.str()?.clone();
-    let metric_columns: Vec<Option<Float64Chunked>> = Metrics::NAMES
-        .iter()
-        .map(|name| frame.column(name).ok().and_then(|c| c.f64().ok().cloned()))
-        .collect();
-    Ok((0..frame.height())
-        .map(|i| {
-            (
-                ids.get(i).unwrap_or_default().to_string(),
-                status.get(i).unwrap_or_default().to_string(),
-                metric_columns
-                    .iter()
-                    .map(|c| c.as_ref().and_then(|c| c.get(i)))
-                    .collect(),
-            )
-        })
-        .collect())
-}
-
 fn close(a: f64, b: f64, tol: Tolerance) -> bool {
     (a - b).abs() <= tol.atol + tol.rtol * b.abs() || (a.is_nan() && b.is_nan())
 }
@@ -113,33 +90,35 @@ pub fn compare_tables(
     baseline: &DataFrame,
     tol: Tolerance,
 ) -> PolarsResult<Vec<Difference>> {
-    let current = rows(current)?;
+    let current = run_summaries(current)?;
     let mut differences = Vec::new();
-    for (run_id, status, metrics) in rows(baseline)? {
-        let Some((_, now_status, now_metrics)) = current.iter().find(|(id, ..)| *id == run_id)
-        else {
-            differences.push(Difference::Missing { run_id });
+    for base in run_summaries(baseline)? {
+        let Some(now) = current.iter().find(|r| r.run_id == base.run_id) else {
+            differences.push(Difference::Missing {
+                run_id: base.run_id,
+            });
             continue;
         };
-        if *now_status != status {
+        if now.status != base.status {
             differences.push(Difference::Status {
-                run_id: run_id.clone(),
-                baseline: status,
-                current: now_status.clone(),
+                run_id: base.run_id.clone(),
+                baseline: base.status.clone(),
+                current: now.status.clone(),
             });
         }
-        for ((name, base), now) in Metrics::NAMES.iter().zip(&metrics).zip(now_metrics) {
-            let same = match (base, now) {
+        for name in Metrics::NAMES {
+            let (was, is) = (base.metric(name), now.metric(name));
+            let same = match (was, is) {
                 (None, None) => true,
-                (Some(b), Some(n)) => close(*n, *b, tol),
+                (Some(b), Some(n)) => close(n, b, tol),
                 _ => false,
             };
             if !same {
                 differences.push(Difference::Metric {
-                    run_id: run_id.clone(),
-                    metric: (*name).to_string(),
-                    baseline: *base,
-                    current: *now,
+                    run_id: base.run_id.clone(),
+                    metric: name.to_string(),
+                    baseline: was,
+                    current: is,
                 });
             }
         }

@@ -155,62 +155,74 @@ impl ExperimentResults {
                     .and_then(|d| d.as_str())
                     .map(str::to_owned)
             });
-        let fixed = [
-            "run_id",
-            "run_index",
-            "status",
-            "error",
-            "diverged_at",
-            "wall_ms",
-        ];
-        let axis_names: Vec<String> = frame
-            .get_column_names()
-            .into_iter()
-            .map(|n| n.to_string())
-            .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
-            .collect();
-        let column = |name: &str| frame.column(name).map_err(read_error(&table));
-        let text_at = |name: &str, i: usize| -> Result<Option<String>, ReportError> {
-            let value = column(name)?.get(i).map_err(read_error(&table))?;
-            Ok(match value {
-                AnyValue::Null => None,
-                v => Some(cell_text(v)),
-            })
-        };
-        let float_at = |name: &str, i: usize| -> Result<Option<f64>, ReportError> {
-            Ok(match frame.column(name) {
-                Err(_) => None,
-                Ok(c) => c.get(i).map_err(read_error(&table))?.extract::<f64>(),
-            })
-        };
-        let mut runs = Vec::with_capacity(frame.height());
-        for i in 0..frame.height() {
-            let mut axes = Vec::with_capacity(axis_names.len());
-            for axis in &axis_names {
-                axes.push((
-                    axis.clone(),
-                    text_at(axis, i)?.unwrap_or_else(|| "-".into()),
-                ));
-            }
-            let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
-            for name in Metrics::NAMES {
-                metrics.push((name.to_string(), float_at(name, i)?));
-            }
-            runs.push(RunSummary {
-                run_id: text_at("run_id", i)?.unwrap_or_default(),
-                axes,
-                status: text_at("status", i)?.unwrap_or_default(),
-                error: text_at("error", i)?,
-                diverged_at: float_at("diverged_at", i)?,
-                metrics,
-            });
-        }
+        let runs = run_summaries(&frame).map_err(read_error(&table))?;
         Ok(Self {
             name,
             description,
             runs,
         })
     }
+}
+
+/// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
+/// `run_id` and `status` are required; `error`, `diverged_at` and metric
+/// columns that are absent read as null. Every other column is an axis.
+pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
+    let fixed = [
+        "run_id",
+        "run_index",
+        "status",
+        "error",
+        "diverged_at",
+        "wall_ms",
+    ];
+    let axis_names: Vec<String> = frame
+        .get_column_names()
+        .into_iter()
+        .map(|n| n.to_string())
+        .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
+        .collect();
+    let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
+        Ok(match frame.column(name)?.get(i)? {
+            AnyValue::Null => None,
+            v => Some(cell_text(v)),
+        })
+    };
+    let optional_text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
+        match frame.column(name) {
+            Err(_) => Ok(None),
+            Ok(_) => text_at(name, i),
+        }
+    };
+    let float_at = |name: &str, i: usize| -> PolarsResult<Option<f64>> {
+        Ok(match frame.column(name) {
+            Err(_) => None,
+            Ok(c) => c.get(i)?.extract::<f64>(),
+        })
+    };
+    let mut runs = Vec::with_capacity(frame.height());
+    for i in 0..frame.height() {
+        let mut axes = Vec::with_capacity(axis_names.len());
+        for axis in &axis_names {
+            axes.push((
+                axis.clone(),
+                text_at(axis, i)?.unwrap_or_else(|| "-".into()),
+            ));
+        }
+        let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
+        for name in Metrics::NAMES {
+            metrics.push((name.to_string(), float_at(name, i)?));
+        }
+        runs.push(RunSummary {
+            run_id: text_at("run_id", i)?.unwrap_or_default(),
+            axes,
+            status: text_at("status", i)?.unwrap_or_default(),
+            error: optional_text_at("error", i)?,
+            diverged_at: float_at("diverged_at", i)?,
+            metrics,
+        });
+    }
+    Ok(runs)
 }
 
 /// A plot file the report links to.

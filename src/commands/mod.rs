@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod plan;
+pub mod progress;
 pub mod report;
 pub mod run;
 pub mod simulate;

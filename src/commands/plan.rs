@@ -4,16 +4,13 @@
 use std::process::ExitCode;
 
 use neurointerface::experiment::Plan;
+use neurointerface::output::value_text;
 
 use crate::cli::PlanArgs;
 
 /// A table cell for an axis value: `-` where the axis does not apply.
-pub fn show_value(value: Option<&serde_json::Value>) -> String {
-    match value {
-        None | Some(serde_json::Value::Null) => "-".into(),
-        Some(serde_json::Value::String(s)) => s.clone(),
-        Some(other) => other.to_string(),
-    }
+fn show_value(value: Option<&serde_json::Value>) -> String {
+    value.and_then(value_text).unwrap_or_else(|| "-".into())
 }
 
 /// `18 cells, 2 excluded, 3 merged as duplicates, 13 distinct runs`.

@@ -6,16 +6,57 @@
 
 use std::process::ExitCode;
 
+use std::path::Path;
+
 use anyhow::Context;
-use neurointerface::experiment::Plan;
-use neurointerface::runner::{ProgressMode, RunOptions, run_plan};
+use neurointerface::experiment::{Plan, PlannedRun};
+use neurointerface::runner::{Phase, RunObserver, RunOptions, run_plan};
 
 use super::EXIT_FAILURE;
+use super::progress::{ConsoleProgress, ProgressMode};
 use crate::cli::RunArgs;
 
 /// Environment variable for fault injection in tests: a comma-separated
 /// list of run indices that panic instead of running.
 pub const INJECT_PANIC_VAR: &str = "NEUROINTERFACE_INJECT_PANIC";
+
+/// Fault injection for tests ([`INJECT_PANIC_VAR`]): the runs with these
+/// indices panic on their worker just before they simulate, which
+/// exercises the real failure path end to end (the panic is caught and
+/// recorded as the run's error). Every event goes on to `inner`.
+struct PanicInjection<O> {
+    runs: Vec<usize>,
+    inner: O,
+}
+
+impl<O: RunObserver> RunObserver for PanicInjection<O> {
+    fn reused(&self, reused: usize, total: usize, dir: &Path) {
+        self.inner.reused(reused, total, dir);
+    }
+
+    fn phase_started(&self, phase: Phase, total: usize) {
+        self.inner.phase_started(phase, total);
+    }
+
+    fn run_started(&self, run: &PlannedRun) {
+        self.inner.run_started(run);
+        if self.runs.contains(&run.index) {
+            panic!("injected panic in run {} ({INJECT_PANIC_VAR})", run.index);
+        }
+    }
+
+    fn failed(&self, phase: Phase, message: &str) {
+        self.inner.failed(phase, message);
+    }
+
+    fn advanced(&self, phase: Phase) {
+        self.inner.advanced(phase);
+    }
+
+    fn phase_finished(&self, phase: Phase) {
+        self.inner.phase_finished(phase);
+    }
+}
 
 fn injected_panics() -> anyhow::Result<Vec<usize>> {
     match std::env::var(INJECT_PANIC_VAR) {
@@ -42,14 +83,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let options = RunOptions {
         jobs,
         force: args.force,
-        progress: if args.quiet {
-            ProgressMode::Quiet
-        } else {
-            ProgressMode::Auto
-        },
-        inject_panic: injected_panics()?,
     };
-    let report = run_plan(&plan, &args.out, &options)
+    let mode = if args.quiet {
+        ProgressMode::Quiet
+    } else {
+        ProgressMode::Auto
+    };
+    let observer = PanicInjection {
+        runs: injected_panics()?,
+        inner: ConsoleProgress::new(mode, plan.name()),
+    };
+    let report = run_plan(&plan, &args.out, &options, &observer)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;
     println!(
         "{}: {} ({} run now, {} already done, {} network{} of which {} trained) on {jobs} thread{}",

@@ -1,14 +1,27 @@
 //! Experiments: a YAML file describing a grid of runs → a [`Plan`] of
 //! distinct, resolved, identified runs.
 //!
-//! Data flows one way: [`spec`] (the file, checked) → [`grid`] (expansion,
-//! exclusions) → [`plan`] (resolved configurations, dedupe, run ids).
+//! Data flows one way through the modules: `spec` (the file, checked key
+//! by key against the run configuration's `schema`) → `grid` (the
+//! mixed-radix product of the axes) and `exclusion` (cells skipped) →
+//! `cell` (each cell's value tree, built by writing values at dotted
+//! paths, `key_path`) → `plan` (each cell checked as a run configuration,
+//! duplicates merged, run ids; the problems of all cells located in the
+//! file by `problems`) → `resolved` (the experiment written back as YAML).
+//! `hint` holds the wording shared by their messages.
+//!
+//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`].
 
-pub mod grid;
-pub mod plan;
-pub mod schema;
-pub mod spec;
+mod cell;
+mod exclusion;
+mod grid;
+mod hint;
+mod key_path;
+mod plan;
+mod problems;
+mod resolved;
+mod schema;
+mod spec;
 
-pub use plan::{Plan, PlannedRun, run_id};
-pub use schema::Schema;
-pub use spec::{ExperimentSpec, RecordSpec};
+pub use plan::{Plan, PlannedRun};
+pub use spec::RecordSpec;

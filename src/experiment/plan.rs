@@ -1,31 +1,32 @@
 //! The plan: every distinct run of an experiment, resolved and identified.
 //!
-//! Each non-excluded cell's value tree is checked as a run configuration
-//! (every type and range problem, attributed to the line that wrote the
-//! value), then cells whose resolved configurations are equal become one
-//! run, identified by a hash of that configuration and
-//! [`crate::MODEL_VERSION`].
+//! Each non-excluded cell's value tree ([`super::cell`]) is checked as a
+//! run configuration (every type and range problem, attributed to the line
+//! that wrote the value, [`super::problems`]), then cells whose resolved
+//! configurations are equal become one run, identified by a hash of that
+//! configuration and [`crate::MODEL_VERSION`].
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::path::Path;
 
 use rayon::prelude::*;
-use serde_yaml_ng::{Mapping, Value};
+use serde_yaml_ng::Value;
 use sha2::{Digest, Sha256};
 
-use super::grid::{self, Grid, MAX_CELLS, Writer};
-use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS, is_inside};
-use crate::config::{ConfigError, ConfigIssue, Problem, RunConfig};
-
-/// At most this many problems are listed (the rest are counted).
-pub const MAX_PROBLEMS: usize = 50;
+use super::cell;
+use super::exclusion::excluded_cells;
+use super::grid::{Grid, axis_value};
+use super::key_path::{self, contains, get_path, json_at};
+use super::problems::{self, CellProblem, FileProblems};
+use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
+use crate::config::{ConfigError, ConfigIssue, RunConfig};
 
 /// Attempts at recovering from type errors in one cell (each one found
 /// removes the offending value and tries again, so that several type
 /// errors are all reported).
 const MAX_TYPE_ERRORS_PER_CELL: usize = 20;
 
-/// One distinct run.
+/// One distinct run of a [`Plan`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannedRun {
     /// Position in the plan (0-based), the order of the tables.
@@ -44,11 +45,15 @@ pub struct PlannedRun {
     pub cells: Vec<usize>,
 }
 
-/// An expanded experiment.
+/// An experiment file, checked and expanded into its distinct runs.
+///
+/// Made by [`Plan::load`] (a file) or [`Plan::from_text`] (YAML text); run
+/// by [`crate::runner::run_plan`]. Every problem of the file is reported at
+/// once, as a [`ConfigError`] with file, line and key path.
 #[derive(Debug, Clone)]
 pub struct Plan {
     /// The checked experiment.
-    pub spec: ExperimentSpec,
+    pub(crate) spec: ExperimentSpec,
     /// Axis names (grid, then zip), without `variant`.
     pub axis_names: Vec<String>,
     /// Number of cells of the product (before exclusions).
@@ -63,9 +68,8 @@ pub struct Plan {
 enum Cell {
     /// Skipped by an exclusion.
     Excluded,
-    /// Its problems: location in the file, the issue, and the cell's
-    /// description when the problem is the base's.
-    Invalid(Vec<(String, ConfigIssue, Option<String>)>),
+    /// Its problems, located in the file.
+    Invalid(Vec<CellProblem>),
     /// A run (index still to be assigned).
     Valid(Box<PlannedRun>),
 }
@@ -73,7 +77,7 @@ enum Cell {
 /// Stable identity of a resolved run configuration: the first 16 hex
 /// digits of SHA-256 over the model version and the configuration's JSON
 /// (fields in schema order, shortest round-trip floats).
-pub fn run_id(config: &RunConfig) -> String {
+pub(crate) fn run_id(config: &RunConfig) -> String {
     let json = serde_json::to_string(config).unwrap_or_default();
     let mut hasher = Sha256::new();
     hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
@@ -83,13 +87,15 @@ pub fn run_id(config: &RunConfig) -> String {
 }
 
 impl Plan {
-    /// Load, check and expand an experiment file with `--set` overrides.
+    /// Load, check and expand an experiment file; `sets` are `--set
+    /// KEY=VALUE` overrides of its base (the value is YAML).
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
         let (spec, issues) = ExperimentSpec::load(path, sets)?;
         Self::build(spec, issues)
     }
 
-    /// Load from text (`file` names it in messages, `default_name` is the name when absent).
+    /// As [`Plan::load`], from YAML text: `file` names it in messages,
+    /// `default_name` is the experiment's name when the text gives none.
     pub fn from_text(
         text: &str,
         file: &str,
@@ -102,144 +108,41 @@ impl Plan {
 
     /// Expand a checked spec; `issues` are the spec's own problems, which
     /// are reported together with those found here.
-    pub fn build(spec: ExperimentSpec, mut issues: Vec<ConfigIssue>) -> Result<Self, ConfigError> {
+    fn build(spec: ExperimentSpec, mut issues: Vec<ConfigIssue>) -> Result<Self, ConfigError> {
         let grid = Grid::of(&spec);
-        let cells = match grid.cell_count() {
-            Some(n) if n <= MAX_CELLS => n,
-            n => {
-                issues.push(ConfigIssue {
-                    path: String::new(),
-                    message: format!(
-                        "the grid has {} cells; at most {MAX_CELLS} are allowed",
-                        n.map_or_else(|| "too many".to_string(), |n| n.to_string())
-                    ),
-                });
+        let cells = match grid.checked_cell_count() {
+            Ok(n) => n,
+            Err(issue) => {
+                issues.push(issue);
                 return Err(spec.error(issues));
             }
         };
-        let (excluded_flags, exclusion_issues) = grid::excluded_cells(&spec, &grid, cells);
+        let (excluded, exclusion_issues) = excluded_cells(&spec, &grid, cells);
         issues.extend(exclusion_issues);
-        let axis_names: Vec<String> = spec.axes().map(|a| a.path.clone()).collect();
-        let multi = cells > 1;
-
-        // A value the spec check already refused (an unknown key, a scalar
-        // where a list is needed) is not reported a second time by serde.
-        let refused_sources: HashSet<String> = issues.iter().map(|i| i.path.clone()).collect();
-        let mut seen_problems: HashSet<(String, String)> = HashSet::new();
-        let mut by_id: HashMap<String, usize> = HashMap::new();
-        let mut runs: Vec<PlannedRun> = Vec::new();
+        let mut problems = FileProblems::new(issues);
         // Each cell is resolved and checked on its own, in parallel; the
         // results are then merged in cell order, so the plan is the same
         // whatever the number of threads.
         let outcomes: Vec<Cell> = (0..cells)
             .into_par_iter()
             .map(|n| {
-                if excluded_flags[n] {
-                    return Cell::Excluded;
-                }
-                let choice = grid.cell(n);
-                let writers = grid::writers(&spec, &grid, &choice);
-                let tree = grid::build_tree(&writers);
-                match check_tree(tree.clone()) {
-                    Err(found) => {
-                        let located = found
-                            .into_iter()
-                            .map(|issue| {
-                                let (source, from_base) = attribute(&issue.path, &writers);
-                                let context = (from_base && multi)
-                                    .then(|| describe_cell(&spec, &grid, &choice));
-                                (source, issue, context)
-                            })
-                            .collect();
-                        Cell::Invalid(located)
-                    }
-                    Ok(config) => {
-                        let id = run_id(&config);
-                        let json = serde_json::to_value(&config).unwrap_or_default();
-                        let axes = spec
-                            .axes()
-                            .map(|axis| {
-                                let written = grid::axis_value(&spec, &grid, &choice, &axis.path)?;
-                                grid::contains(grid::get_path(&tree, &axis.path), &written)
-                                    .then(|| json_at(&json, &axis.path))
-                                    .flatten()
-                            })
-                            .collect();
-                        let variant = grid::axis_value(&spec, &grid, &choice, VARIANT_AXIS)
-                            .and_then(|v| v.as_str().map(String::from));
-                        Cell::Valid(Box::new(PlannedRun {
-                            index: 0,
-                            id,
-                            variant,
-                            axes,
-                            config,
-                            cells: vec![n],
-                        }))
-                    }
+                if excluded[n] {
+                    Cell::Excluded
+                } else {
+                    resolve_cell(&spec, &grid, n, cells > 1)
                 }
             })
             .collect();
-        for (n, outcome) in outcomes.into_iter().enumerate() {
-            match outcome {
-                Cell::Excluded => {}
-                Cell::Invalid(found) => {
-                    for (source, issue, context) in found {
-                        if refused_sources.contains(&source) {
-                            continue;
-                        }
-                        if !seen_problems.insert((source.clone(), issue.message.clone())) {
-                            continue;
-                        }
-                        let mut message = if names_key(&source, &issue.path) {
-                            issue.message.clone()
-                        } else {
-                            format!("`{}`: {}", issue.path, issue.message)
-                        };
-                        if let Some(context) = context {
-                            message.push_str(&format!(" (in the cell {context})"));
-                        }
-                        issues.push(ConfigIssue {
-                            path: source,
-                            message,
-                        });
-                    }
-                }
-                Cell::Valid(run) => {
-                    if let Some(&existing) = by_id.get(&run.id) {
-                        runs[existing].cells.push(n);
-                        continue;
-                    }
-                    let mut run = *run;
-                    run.index = runs.len();
-                    by_id.insert(run.id.clone(), runs.len());
-                    runs.push(run);
-                }
-            }
+        let runs = distinct_runs(outcomes, &mut problems);
+        if !problems.is_empty() {
+            return Err(problems.into_error(&spec));
         }
-        if !issues.is_empty() {
-            let mut error = spec.error(issues);
-            // In file order; problems without a line (`--set`, the whole grid) first.
-            error
-                .problems
-                .sort_by_key(|p| p.location.map(|l| (l.line, l.column)));
-            let total = error.problems.len();
-            if total > MAX_PROBLEMS {
-                error.problems.truncate(MAX_PROBLEMS);
-                error.problems.push(Problem {
-                    location: None,
-                    path: String::new(),
-                    message: format!("... and {} more problems", total - MAX_PROBLEMS),
-                });
-            }
-            return Err(error);
-        }
-        let excluded = excluded_flags.iter().filter(|e| **e).count();
         Ok(Plan {
-            spec,
-            axis_names,
+            axis_names: spec.axes().map(|a| a.path.clone()).collect(),
             cells,
-            excluded,
+            excluded: excluded.iter().filter(|e| **e).count(),
             runs,
+            spec,
         })
     }
 
@@ -258,124 +161,87 @@ impl Plan {
         &self.spec.name
     }
 
-    /// The experiment as resolved, as YAML that `run` accepts and that
-    /// plans the same runs: name and `record` filled in, `--set` applied to
-    /// the base, and the base's defaults written out (except where an axis
-    /// or a variant changes `reference`, whose keys depend on its kind).
-    pub fn resolved_yaml(&self) -> String {
-        let spec = &self.spec;
-        let mut base = spec.base.clone();
-        for set in &spec.sets {
-            grid::set_path(&mut base, &set.path, &set.value);
-        }
-        let written_base = base.clone();
-        if let Ok(filled) = serde_yaml_ng::from_value::<RunConfig>(base.clone())
-            && let Ok(mut filled) = serde_yaml_ng::to_value(&filled)
-        {
-            let touches_reference = spec
-                .axes()
-                .map(|a| a.path.as_str())
-                .chain(
-                    spec.variants
-                        .iter()
-                        .flat_map(|v| v.overrides.iter().map(|o| o.path.as_str())),
-                )
-                .any(|p| p == "reference" || is_inside(p, "reference"));
-            if touches_reference && let Value::Mapping(m) = &mut filled {
-                match grid::get_path(&written_base, "reference") {
-                    Some(r) => {
-                        m.insert("reference".into(), r.clone());
-                    }
-                    None => {
-                        m.remove("reference");
-                    }
-                }
-            }
-            base = filled;
-        }
-        // Filling in the defaults is safe for every section but the tagged
-        // `reference` (kept as written above when an axis or a variant
-        // changes it); tests check that the result plans the same runs.
-        self.experiment_yaml(base)
+    /// The experiment's description, if it has one.
+    pub fn description(&self) -> Option<&str> {
+        self.spec.description.as_deref()
     }
+}
 
-    fn experiment_yaml(&self, base: Value) -> String {
-        let spec = &self.spec;
-        let mut top = Mapping::new();
-        top.insert("name".into(), spec.name.clone().into());
-        if let Some(d) = &spec.description {
-            top.insert("description".into(), d.clone().into());
+/// Build and check the run of cell `n`: a run, or its problems.
+fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: bool) -> Cell {
+    let choice = grid.cell(n);
+    let writers = cell::writers(spec, grid, &choice);
+    let tree = cell::build_tree(&writers);
+    match check_tree(tree.clone()) {
+        Err(found) => Cell::Invalid(problems::locate(
+            found,
+            &writers,
+            spec,
+            grid,
+            &choice,
+            several_cells,
+        )),
+        Ok(config) => {
+            let id = run_id(&config);
+            let json = serde_json::to_value(&config).unwrap_or_default();
+            let axes = run_axes(spec, grid, &choice, &tree, &json);
+            let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
+                .and_then(|v| v.as_str().map(String::from));
+            Cell::Valid(Box::new(PlannedRun {
+                index: 0,
+                id,
+                variant,
+                axes,
+                config,
+                cells: vec![n],
+            }))
         }
-        top.insert("base".into(), base);
-        if !spec.grid.is_empty() {
-            let mut g = Mapping::new();
-            for axis in &spec.grid {
-                g.insert(
-                    axis.path.clone().into(),
-                    Value::Sequence(axis.values.clone()),
-                );
-            }
-            top.insert("grid".into(), Value::Mapping(g));
-        }
-        if !spec.zip.is_empty() {
-            let groups = spec
-                .zip
-                .iter()
-                .map(|group| {
-                    let mut g = Mapping::new();
-                    for axis in &group.axes {
-                        g.insert(
-                            axis.path.clone().into(),
-                            Value::Sequence(axis.values.clone()),
-                        );
-                    }
-                    Value::Mapping(g)
-                })
-                .collect();
-            top.insert("zip".into(), Value::Sequence(groups));
-        }
-        if !spec.variants.is_empty() {
-            let mut vs = Mapping::new();
-            for variant in &spec.variants {
-                let mut o = Mapping::new();
-                for ov in &variant.overrides {
-                    o.insert(ov.path.clone().into(), ov.value.clone());
-                }
-                vs.insert(variant.name.clone().into(), Value::Mapping(o));
-            }
-            top.insert("variants".into(), Value::Mapping(vs));
-        }
-        if !spec.exclude.is_empty() {
-            let list = spec
-                .exclude
-                .iter()
-                .map(|e| {
-                    let mut m = Mapping::new();
-                    for c in &e.conditions {
-                        m.insert(c.axis.clone().into(), c.value.clone());
-                    }
-                    Value::Mapping(m)
-                })
-                .collect();
-            top.insert("exclude".into(), Value::Sequence(list));
-        }
-        let mut record = Mapping::new();
-        record.insert("trajectories".into(), spec.record.trajectories.into());
-        record.insert("every".into(), (spec.record.every as u64).into());
-        top.insert("record".into(), Value::Mapping(record));
-        let body = serde_yaml_ng::to_string(&Value::Mapping(top)).unwrap_or_default();
-        format!(
-            "# Resolved from {} by neurointerface {} (model version {}): {} cells, {} excluded, {} distinct runs.\n\
-             # Run it again with `neurointerface run` to reproduce every run; each run's full\n\
-             # configuration is also in runs/<run_id>.json.\n{body}",
-            spec.file,
-            env!("CARGO_PKG_VERSION"),
-            crate::MODEL_VERSION,
-            self.cells,
-            self.excluded,
-            self.runs.len()
-        )
     }
+}
+
+/// The value of each axis in the resolved configuration `json`, or None
+/// where the cell's tree no longer holds what the axis wrote (a later
+/// writer replaced or switched it off).
+fn run_axes(
+    spec: &ExperimentSpec,
+    grid: &Grid,
+    choice: &[usize],
+    tree: &Value,
+    json: &serde_json::Value,
+) -> Vec<Option<serde_json::Value>> {
+    spec.axes()
+        .map(|axis| {
+            let written = axis_value(spec, grid, choice, &axis.path)?;
+            contains(get_path(tree, &axis.path), &written)
+                .then(|| json_at(json, &axis.path))
+                .flatten()
+        })
+        .collect()
+}
+
+/// Merge cells in cell order: the first cell of each distinct run id
+/// becomes a run (numbered in that order), later ones add their cell to
+/// it; the problems of invalid cells go to `problems`.
+fn distinct_runs(outcomes: Vec<Cell>, problems: &mut FileProblems) -> Vec<PlannedRun> {
+    let mut by_id: HashMap<String, usize> = HashMap::new();
+    let mut runs: Vec<PlannedRun> = Vec::new();
+    for (n, outcome) in outcomes.into_iter().enumerate() {
+        match outcome {
+            Cell::Excluded => {}
+            Cell::Invalid(found) => problems.add_cell(found),
+            Cell::Valid(run) => {
+                if let Some(&existing) = by_id.get(&run.id) {
+                    runs[existing].cells.push(n);
+                    continue;
+                }
+                let mut run = *run;
+                run.index = runs.len();
+                by_id.insert(run.id.clone(), runs.len());
+                runs.push(run);
+            }
+        }
+    }
+    runs
 }
 
 /// Check a cell's tree as a run configuration. A type error stops serde, so
@@ -396,7 +262,8 @@ fn check_tree(mut tree: Value) -> Result<RunConfig, Vec<ConfigIssue>> {
                 let Some(issue) = issues.into_iter().next() else {
                     return Err(found);
                 };
-                let removed = !issue.path.is_empty() && grid::remove_path(&mut tree, &issue.path);
+                let removed =
+                    !issue.path.is_empty() && key_path::remove_path(&mut tree, &issue.path);
                 found.push(issue);
                 if !removed {
                     return Err(found);
@@ -405,78 +272,6 @@ fn check_tree(mut tree: Value) -> Result<RunConfig, Vec<ConfigIssue>> {
         }
     }
     Err(found)
-}
-
-/// Which writer a problem at run-config path `path` comes from: the last
-/// one whose value holds that path, else one that wrote inside it (a
-/// missing key of a section an axis started), else the base. Returns the
-/// location in the experiment file and whether it is the base's.
-fn attribute(path: &str, writers: &[Writer]) -> (String, bool) {
-    let key_path = path.split('[').next().unwrap_or(path);
-    for w in writers.iter().rev() {
-        if w.path.is_empty() {
-            continue;
-        }
-        if key_path == w.path || is_inside(key_path, &w.path) {
-            let rest = &path[w.path.len()..];
-            let rest_keys = rest.trim_start_matches('.');
-            let rest_key_path = rest_keys.split('[').next().unwrap_or("");
-            let holds =
-                rest_key_path.is_empty() || grid::get_path(&w.value, rest_key_path).is_some();
-            if holds {
-                return (format!("{}{rest}", w.source), w.is_base);
-            }
-        }
-    }
-    for w in writers.iter().rev() {
-        if !w.path.is_empty() && is_inside(&w.path, key_path) {
-            return (w.source.clone(), w.is_base);
-        }
-    }
-    let base_path = if path.is_empty() {
-        "base".to_string()
-    } else {
-        format!("base.{path}")
-    };
-    (base_path, true)
-}
-
-/// Does the location `source` already name the run-config key `path`
-/// (`grid.sim.duration[1]` names `sim.duration`)?
-fn names_key(source: &str, path: &str) -> bool {
-    let strip = |s: &str| {
-        let mut s = s;
-        while s.ends_with(']') {
-            match s.rfind('[') {
-                Some(i) => s = &s[..i],
-                None => break,
-            }
-        }
-        s.to_string()
-    };
-    strip(source).ends_with(&strip(path))
-}
-
-/// `variant=nn, controller.fuzzy.eta=1` for messages.
-fn describe_cell(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> String {
-    let mut parts = Vec::new();
-    if let Some(v) = grid::axis_value(spec, grid, choice, VARIANT_AXIS) {
-        parts.push(format!("{VARIANT_AXIS}={}", super::spec::show(&v)));
-    }
-    for axis in spec.axes() {
-        if let Some(v) = grid::axis_value(spec, grid, choice, &axis.path) {
-            parts.push(format!("{}={}", axis.path, super::spec::show(&v)));
-        }
-    }
-    parts.join(", ")
-}
-
-fn json_at(json: &serde_json::Value, path: &str) -> Option<serde_json::Value> {
-    let mut node = json;
-    for segment in path.split('.') {
-        node = node.get(segment)?;
-    }
-    Some(node.clone())
 }
 
 #[cfg(test)]
@@ -498,51 +293,6 @@ mod tests {
         assert_eq!(explicit.runs[0].id, a);
         let other = plan("base: {robot: {mass: 11.0}}");
         assert_ne!(other.runs[0].id, a);
-    }
-
-    #[test]
-    fn problems_point_at_the_value_that_caused_them() {
-        let writers = vec![
-            Writer {
-                path: String::new(),
-                value: serde_yaml_ng::from_str("{sim: {dt: 0.02}}").unwrap(),
-                source: "base".into(),
-                is_base: true,
-            },
-            Writer {
-                path: "controller.fuzzy".into(),
-                value: serde_yaml_ng::from_str("{eta: -1}").unwrap(),
-                source: "grid.controller.fuzzy[1]".into(),
-                is_base: false,
-            },
-            Writer {
-                path: "controller.fuzzy".into(),
-                value: serde_yaml_ng::from_str("{}").unwrap(),
-                source: "variants.on.controller.fuzzy".into(),
-                is_base: false,
-            },
-            Writer {
-                path: "disturbance.mass_change.factor".into(),
-                value: serde_yaml_ng::from_str("2").unwrap(),
-                source: "grid.disturbance.mass_change.factor[0]".into(),
-                is_base: false,
-            },
-        ];
-        // The variant's {} does not hold eta; the axis value does.
-        assert_eq!(
-            attribute("controller.fuzzy.eta", &writers),
-            ("grid.controller.fuzzy[1].eta".into(), false)
-        );
-        // A missing key of a section an axis started is the axis's.
-        assert_eq!(
-            attribute("disturbance.mass_change", &writers),
-            ("grid.disturbance.mass_change.factor[0]".into(), false)
-        );
-        assert_eq!(attribute("sim.dt", &writers), ("base.sim.dt".into(), true));
-        assert_eq!(
-            attribute("robot.mass", &writers),
-            ("base.robot.mass".into(), true)
-        );
     }
 
     #[test]

@@ -17,11 +17,13 @@ use std::path::Path;
 use serde::Serialize;
 use serde_yaml_ng::{Mapping, Value};
 
+use super::hint::{did_you_mean, show};
+use super::key_path::is_inside;
 use super::schema::Schema;
 use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
 
 /// Keys allowed at the top of an experiment file.
-pub const TOP_LEVEL_KEYS: [&str; 8] = [
+const TOP_LEVEL_KEYS: [&str; 8] = [
     "name",
     "description",
     "base",
@@ -33,80 +35,75 @@ pub const TOP_LEVEL_KEYS: [&str; 8] = [
 ];
 
 /// The name of the axis formed by `variants`.
-pub const VARIANT_AXIS: &str = "variant";
+pub(crate) const VARIANT_AXIS: &str = "variant";
 
 /// One axis: a dotted key path into the run configuration and its values.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Axis {
+pub(crate) struct Axis {
     /// Dotted key path, e.g. `controller.fuzzy.eta`; also the column name.
-    pub path: String,
+    pub(crate) path: String,
     /// The values, in the order written.
-    pub values: Vec<Value>,
+    pub(crate) values: Vec<Value>,
     /// Where the axis stands in the experiment file (`grid.<path>`, `zip[0].<path>`).
-    pub source: String,
+    pub(crate) source: String,
 }
 
 /// A group of axes that advance together.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ZipGroup {
+pub(crate) struct ZipGroup {
     /// The axes, all with the same number of values.
-    pub axes: Vec<Axis>,
+    pub(crate) axes: Vec<Axis>,
     /// `zip[i]`.
-    pub source: String,
+    pub(crate) source: String,
 }
 
 impl ZipGroup {
     /// Number of positions (the common length).
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.axes.first().map_or(0, |a| a.values.len())
-    }
-
-    /// True when the group has no positions.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 }
 
 /// A value written at a key path of the run configuration.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Override {
+pub(crate) struct Override {
     /// Dotted key path.
-    pub path: String,
+    pub(crate) path: String,
     /// The value (a mapping is merged into what is there, anything else replaces it).
-    pub value: Value,
+    pub(crate) value: Value,
     /// Where it stands (`variants.<name>.<path>`, or `--set <path>`).
-    pub source: String,
+    pub(crate) source: String,
 }
 
 /// A named set of overrides; together they form the axis `variant`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Variant {
+pub(crate) struct Variant {
     /// Name, the value of the `variant` column.
-    pub name: String,
+    pub(crate) name: String,
     /// Overrides, in the order written.
-    pub overrides: Vec<Override>,
+    pub(crate) overrides: Vec<Override>,
     /// `variants.<name>`.
-    pub source: String,
+    pub(crate) source: String,
 }
 
 /// One condition of an exclusion: the axis takes one of these values.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Condition {
+pub(crate) struct Condition {
     /// Axis name (`variant` or a grid/zip path).
-    pub axis: String,
+    pub(crate) axis: String,
     /// The value as written: a value of the axis, or a list of them (any of).
-    pub value: Value,
+    pub(crate) value: Value,
     /// `exclude[i].<axis>`.
-    pub source: String,
+    pub(crate) source: String,
 }
 
 /// Cells matching every condition are skipped.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Exclusion {
+pub(crate) struct Exclusion {
     /// All must hold.
-    pub conditions: Vec<Condition>,
+    pub(crate) conditions: Vec<Condition>,
     /// `exclude[i]`.
-    pub source: String,
+    pub(crate) source: String,
 }
 
 /// What is stored of each run besides its metrics.
@@ -129,38 +126,41 @@ impl Default for RecordSpec {
 
 /// A parsed experiment file (stage one: checked, not yet expanded).
 #[derive(Debug, Clone)]
-pub struct ExperimentSpec {
+pub(crate) struct ExperimentSpec {
     /// The file as named by the user (for messages).
-    pub file: String,
+    pub(crate) file: String,
     /// Where each key stands in the file.
-    pub map: SourceMap,
+    pub(crate) map: SourceMap,
     /// Output directory name; default the file stem.
-    pub name: String,
+    pub(crate) name: String,
     /// Free text.
-    pub description: Option<String>,
+    pub(crate) description: Option<String>,
     /// The base run configuration as written (a mapping; `--set` not applied).
-    pub base: Value,
+    pub(crate) base: Value,
     /// `--set KEY=VALUE` overrides, applied to the base.
-    pub sets: Vec<Override>,
+    pub(crate) sets: Vec<Override>,
     /// Cartesian axes, in written order.
-    pub grid: Vec<Axis>,
+    pub(crate) grid: Vec<Axis>,
     /// Zipped groups, in written order.
-    pub zip: Vec<ZipGroup>,
+    pub(crate) zip: Vec<ZipGroup>,
     /// Named variants, in written order.
-    pub variants: Vec<Variant>,
+    pub(crate) variants: Vec<Variant>,
     /// Exclusions.
-    pub exclude: Vec<Exclusion>,
+    pub(crate) exclude: Vec<Exclusion>,
     /// What to store.
-    pub record: RecordSpec,
+    pub(crate) record: RecordSpec,
     /// Axis names that were refused (exclusions naming them are not checked again).
-    pub refused_axes: Vec<String>,
+    pub(crate) refused_axes: Vec<String>,
 }
 
 impl ExperimentSpec {
     /// Read and check a file; `sets` are the `--set KEY=VALUE` strings.
     /// On success the spec may still have problems that only expansion can
     /// find; [`crate::experiment::Plan::build`] reports those with these.
-    pub fn load(path: &Path, sets: &[String]) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+    pub(crate) fn load(
+        path: &Path,
+        sets: &[String],
+    ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
         let stem = path
@@ -172,7 +172,7 @@ impl ExperimentSpec {
 
     /// Check YAML text. Returns the spec (with refused parts left out) and
     /// every problem found, with paths in the experiment file's terms.
-    pub fn parse(
+    pub(crate) fn parse(
         text: &str,
         file: &str,
         default_name: &str,
@@ -180,105 +180,18 @@ impl ExperimentSpec {
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         let document: Value =
             serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
-        let map = SourceMap::from_yaml(text);
+        let top = top_mapping(document, file)?;
         let mut p = Parser {
             schema: Schema::run_config(),
             issues: Vec::new(),
         };
-        let top = match document {
-            Value::Mapping(m) => m,
-            Value::Null => Mapping::new(),
-            _ => {
-                return Err(ConfigError {
-                    file: file.into(),
-                    problems: vec![Problem {
-                        location: Some(Location { line: 1, column: 1 }),
-                        path: String::new(),
-                        message: format!(
-                            "an experiment file is a mapping with the keys {}",
-                            TOP_LEVEL_KEYS.join(", ")
-                        ),
-                    }],
-                });
-            }
-        };
-        for key in top.keys() {
-            match key.as_str() {
-                Some(k) if TOP_LEVEL_KEYS.contains(&k) => {}
-                Some(k) => {
-                    let hint = did_you_mean(k, TOP_LEVEL_KEYS.iter().copied());
-                    p.fail(
-                        k,
-                        format!(
-                            "unknown key `{k}`{}; allowed: {}",
-                            hint.map(|h| format!(" (did you mean `{h}`?)"))
-                                .unwrap_or_default(),
-                            TOP_LEVEL_KEYS.join(", ")
-                        ),
-                    );
-                }
-                None => p.fail("", "top-level keys must be strings"),
-            }
-        }
-        let name = match top.get("name") {
-            None | Some(Value::Null) => default_name.to_string(),
-            Some(Value::String(s)) => s.clone(),
-            Some(_) => {
-                p.fail("name", "must be a string");
-                default_name.to_string()
-            }
-        };
-        if name == "cache" {
-            p.fail(
-                "name",
-                "`cache` is where trained networks are kept (DIR/cache); choose another name",
-            );
-        } else if !is_safe_name(&name) {
-            p.fail(
-                "name",
-                format!(
-                    "`{name}` cannot name a directory; use letters, digits and . _ - + \
-                     (not starting with a dot)"
-                ),
-            );
-        }
-        let description = match top.get("description") {
-            None | Some(Value::Null) => None,
-            Some(Value::String(s)) => Some(s.clone()),
-            Some(_) => {
-                p.fail("description", "must be a string");
-                None
-            }
-        };
-        let base = match top.get("base") {
-            None | Some(Value::Null) => Value::Mapping(Mapping::new()),
-            Some(v @ Value::Mapping(_)) => {
-                for (rel, message) in p.schema.unknown_keys("", v) {
-                    p.fail(&format!("base.{rel}"), message);
-                }
-                v.clone()
-            }
-            Some(_) => {
-                p.fail(
-                    "base",
-                    "must be a mapping: a run configuration, as `simulate` takes",
-                );
-                Value::Mapping(Mapping::new())
-            }
-        };
+        p.top_level_keys(&top);
+        let name = p.name(top.get("name"), default_name);
+        let description = p.description(top.get("description"));
+        let base = p.base(top.get("base"));
         let sets = p.sets(sets);
         let mut refused_axes = Vec::new();
-        let grid = match top.get("grid") {
-            None | Some(Value::Null) => Vec::new(),
-            Some(Value::Mapping(m)) => m
-                .iter()
-                .filter_map(|(k, v)| p.axis("grid", k, v, &mut refused_axes))
-                .collect(),
-            Some(_) => {
-                p.fail("grid", "must be a mapping of key paths to lists of values");
-                Vec::new()
-            }
-        };
+        let grid = p.grid(top.get("grid"), &mut refused_axes);
         let zip = p.zip(top.get("zip"), &mut refused_axes);
         let variants = p.variants(top.get("variants"));
         let exclude = p.exclusions(top.get("exclude"));
@@ -286,7 +199,7 @@ impl ExperimentSpec {
         p.overlapping_axes(&grid, &zip);
         let spec = ExperimentSpec {
             file: file.to_string(),
-            map,
+            map: SourceMap::from_yaml(text),
             name,
             description,
             base,
@@ -302,41 +215,45 @@ impl ExperimentSpec {
     }
 
     /// Every axis (grid, then zip groups), in expansion order.
-    pub fn axes(&self) -> impl Iterator<Item = &Axis> {
+    pub(crate) fn axes(&self) -> impl Iterator<Item = &Axis> {
         self.grid
             .iter()
             .chain(self.zip.iter().flat_map(|g| g.axes.iter()))
     }
 
     /// Turn problems (paths in the experiment file's terms) into a located error.
-    pub fn error(&self, issues: Vec<ConfigIssue>) -> ConfigError {
+    pub(crate) fn error(&self, issues: Vec<ConfigIssue>) -> ConfigError {
         ConfigError::locate_with(&self.file, &self.map, "", issues)
     }
 }
 
-/// The closest candidate, if close enough.
-pub fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    candidates
-        .map(|c| (strsim::jaro_winkler(word, c), c))
-        .filter(|(score, _)| *score >= 0.8)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c)
+/// The document as a mapping (an empty file is an empty one); anything
+/// else is refused at once.
+fn top_mapping(document: Value, file: &str) -> Result<Mapping, ConfigError> {
+    match document {
+        Value::Mapping(m) => Ok(m),
+        Value::Null => Ok(Mapping::new()),
+        _ => Err(ConfigError {
+            file: file.into(),
+            problems: vec![Problem {
+                location: Some(Location { line: 1, column: 1 }),
+                path: String::new(),
+                message: format!(
+                    "an experiment file is a mapping with the keys {}",
+                    TOP_LEVEL_KEYS.join(", ")
+                ),
+            }],
+        }),
+    }
 }
 
+/// Can `name` name a directory on every platform without surprises?
 fn is_safe_name(name: &str) -> bool {
     !name.is_empty()
         && !name.starts_with('.')
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '+'))
-}
-
-/// Short display of a YAML value (flow style, one line).
-pub fn show(value: &Value) -> String {
-    match serde_json::to_string(value) {
-        Ok(s) => s,
-        Err(_) => format!("{value:?}"),
-    }
 }
 
 struct Parser {
@@ -381,6 +298,97 @@ impl Parser {
     fn value_keys(&mut self, path: &str, value: &Value, source: &str) {
         for (rel, message) in self.schema.unknown_keys(path, value) {
             self.fail(&format!("{source}.{rel}"), message);
+        }
+    }
+
+    /// Every top-level key must be one of [`TOP_LEVEL_KEYS`].
+    fn top_level_keys(&mut self, top: &Mapping) {
+        for key in top.keys() {
+            match key.as_str() {
+                Some(k) if TOP_LEVEL_KEYS.contains(&k) => {}
+                Some(k) => self.fail(
+                    k,
+                    format!(
+                        "unknown key `{k}`{}; allowed: {}",
+                        did_you_mean(k, TOP_LEVEL_KEYS),
+                        TOP_LEVEL_KEYS.join(", ")
+                    ),
+                ),
+                None => self.fail("", "top-level keys must be strings"),
+            }
+        }
+    }
+
+    /// `name`: a string that can name the output directory; default the file stem.
+    fn name(&mut self, value: Option<&Value>, default_name: &str) -> String {
+        let name = match value {
+            None | Some(Value::Null) => default_name.to_string(),
+            Some(Value::String(s)) => s.clone(),
+            Some(_) => {
+                self.fail("name", "must be a string");
+                default_name.to_string()
+            }
+        };
+        if name == "cache" {
+            self.fail(
+                "name",
+                "`cache` is where trained networks are kept (DIR/cache); choose another name",
+            );
+        } else if !is_safe_name(&name) {
+            self.fail(
+                "name",
+                format!(
+                    "`{name}` cannot name a directory; use letters, digits and . _ - + \
+                     (not starting with a dot)"
+                ),
+            );
+        }
+        name
+    }
+
+    /// `description`: free text.
+    fn description(&mut self, value: Option<&Value>) -> Option<String> {
+        match value {
+            None | Some(Value::Null) => None,
+            Some(Value::String(s)) => Some(s.clone()),
+            Some(_) => {
+                self.fail("description", "must be a string");
+                None
+            }
+        }
+    }
+
+    /// `base`: a run configuration (a mapping) whose keys the schema knows;
+    /// its values are checked per cell, once every override is applied.
+    fn base(&mut self, value: Option<&Value>) -> Value {
+        match value {
+            None | Some(Value::Null) => Value::Mapping(Mapping::new()),
+            Some(v @ Value::Mapping(_)) => {
+                self.value_keys("", v, "base");
+                v.clone()
+            }
+            Some(_) => {
+                self.fail(
+                    "base",
+                    "must be a mapping: a run configuration, as `simulate` takes",
+                );
+                Value::Mapping(Mapping::new())
+            }
+        }
+    }
+
+    /// `grid`: a mapping of key paths to lists of values.
+    fn grid(&mut self, value: Option<&Value>, refused: &mut Vec<String>) -> Vec<Axis> {
+        match value {
+            None | Some(Value::Null) => Vec::new(),
+            Some(Value::Mapping(m)) => m
+                .iter()
+                .filter_map(|(k, v)| self.axis("grid", k, v, refused))
+                .collect(),
+            Some(_) => {
+                self.fail("grid", "must be a mapping of key paths to lists of values");
+                Vec::new()
+            }
         }
     }
 
@@ -626,17 +634,13 @@ impl Parser {
                     "record.every",
                     format!("must be a whole number >= 1 (got {})", show(v)),
                 ),
-                (Some(other), _) => {
-                    let hint = did_you_mean(other, ["trajectories", "every"].into_iter());
-                    self.fail(
-                        &format!("record.{other}"),
-                        format!(
-                            "unknown key `{other}`{}; allowed: trajectories, every",
-                            hint.map(|h| format!(" (did you mean `{h}`?)"))
-                                .unwrap_or_default()
-                        ),
-                    );
-                }
+                (Some(other), _) => self.fail(
+                    &format!("record.{other}"),
+                    format!(
+                        "unknown key `{other}`{}; allowed: trajectories, every",
+                        did_you_mean(other, ["trajectories", "every"])
+                    ),
+                ),
                 (None, _) => self.fail("record", "keys must be strings"),
             }
         }
@@ -695,9 +699,4 @@ impl Parser {
             }
         }
     }
-}
-
-/// Is `inner` a key path below `outer` (`a.b.c` inside `a.b`)?
-pub fn is_inside(inner: &str, outer: &str) -> bool {
-    inner.len() > outer.len() && inner.starts_with(outer) && inner.as_bytes()[outer.len()] == b'.'
 }

@@ -5,32 +5,32 @@ use plotters::prelude::*;
 
 /// One named line.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Series {
+pub(crate) struct Series {
     /// Legend text.
-    pub label: String,
+    pub(crate) label: String,
     /// (x, y) points, in order.
-    pub points: Vec<(f64, f64)>,
+    pub(crate) points: Vec<(f64, f64)>,
     /// Draw dashed-looking thin black (for a reference) instead of a palette colour.
-    pub is_reference: bool,
+    pub(crate) is_reference: bool,
 }
 
 /// A plot: title, axis labels and lines.
 #[derive(Debug, Clone, PartialEq)]
-pub struct LinePlot {
+pub(crate) struct LinePlot {
     /// Caption above the plot.
-    pub title: String,
+    pub(crate) title: String,
     /// Label of the horizontal axis, with unit.
-    pub x_label: String,
+    pub(crate) x_label: String,
     /// Label of the vertical axis, with unit.
-    pub y_label: String,
+    pub(crate) y_label: String,
     /// The lines.
-    pub series: Vec<Series>,
+    pub(crate) series: Vec<Series>,
     /// Give both axes the same scale (for paths in the plane).
-    pub equal_aspect: bool,
+    pub(crate) equal_aspect: bool,
 }
 
 /// Keep at most `max` points, evenly spaced, always including the last.
-pub fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
+pub(crate) fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
     if points.len() <= max || max < 2 {
         return points.to_vec();
     }
@@ -73,7 +73,7 @@ const PALETTE: [RGBColor; 8] = [
 
 impl LinePlot {
     /// Render to an SVG document of `width`×`height` pixels.
-    pub fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
+    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
         let ((mut x0, mut x1), (mut y0, mut y1)) =
             bounds(&self.series).ok_or_else(|| "nothing finite to plot".to_string())?;
         (x0, x1) = padded(x0, x1);

@@ -13,10 +13,11 @@ use polars::prelude::*;
 use super::atomic::write_bytes_atomically;
 use super::parquet::read_parquet;
 use super::plot::{LinePlot, Series, decimate};
+use super::text::value_text;
 use crate::metrics::Metrics;
 
 /// At most this many runs are drawn in one plot (one palette colour each).
-pub const MAX_PLOTTED_RUNS: usize = 8;
+const MAX_PLOTTED_RUNS: usize = 8;
 
 /// Points kept per plotted line.
 const MAX_POINTS: usize = 1500;
@@ -98,7 +99,8 @@ impl RunSummary {
     }
 }
 
-/// What a report is made from.
+/// An experiment's results as read back from its directory
+/// ([`ExperimentResults::load`]): what a report is made from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExperimentResults {
     /// Experiment name.
@@ -116,18 +118,25 @@ fn read_error(path: &Path) -> impl FnOnce(PolarsError) -> ReportError + '_ {
     }
 }
 
-fn cell_text(value: AnyValue<'_>) -> String {
-    match value {
-        AnyValue::Null => "-".into(),
-        AnyValue::String(s) => s.to_string(),
-        AnyValue::StringOwned(s) => s.to_string(),
-        AnyValue::Float64(v) => format_number(v),
-        other => other.to_string(),
-    }
+/// A cell of `runs.parquet` as text: a float to four significant digits
+/// ([`format_number`]), anything else as [`value_text`] shows the value
+/// it holds; None for null.
+fn cell_text(value: AnyValue<'_>) -> Option<String> {
+    let value: serde_json::Value = match value {
+        AnyValue::Float64(v) => return Some(format_number(v)),
+        AnyValue::Null => serde_json::Value::Null,
+        AnyValue::Boolean(b) => b.into(),
+        AnyValue::Int64(i) => i.into(),
+        AnyValue::UInt64(u) => u.into(),
+        AnyValue::String(s) => s.into(),
+        AnyValue::StringOwned(s) => s.as_str().into(),
+        other => other.to_string().into(),
+    };
+    value_text(&value)
 }
 
 /// Four significant digits; scientific notation outside [10⁻³, 10⁵).
-pub fn format_number(v: f64) -> String {
+pub(crate) fn format_number(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
@@ -167,7 +176,7 @@ impl ExperimentResults {
 /// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
 /// `run_id` and `status` are required; `error`, `diverged_at` and metric
 /// columns that are absent read as null. Every other column is an axis.
-pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
+pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
     let fixed = [
         "run_id",
         "run_index",
@@ -183,10 +192,7 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
         .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
         .collect();
     let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
-        Ok(match frame.column(name)?.get(i)? {
-            AnyValue::Null => None,
-            v => Some(cell_text(v)),
-        })
+        Ok(cell_text(frame.column(name)?.get(i)?))
     };
     let optional_text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
         match frame.column(name) {
@@ -227,15 +233,15 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
 
 /// A plot file the report links to.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlotLink {
+pub(crate) struct PlotLink {
     /// Heading above it.
-    pub heading: String,
+    pub(crate) heading: String,
     /// File name relative to the report.
-    pub file: String,
+    pub(crate) file: String,
 }
 
 /// The markdown text of a report.
-pub fn render_markdown(
+pub(crate) fn render_markdown(
     results: &ExperimentResults,
     plots: &[PlotLink],
     note: Option<&str>,

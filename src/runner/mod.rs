@@ -1,12 +1,21 @@
-//! Running a [`crate::experiment::Plan`]: the [`scheduler`] (networks
-//! first, then runs in parallel, resume, progress) and the [`store`]
-//! (results on disk).
+//! Running a [`Plan`](crate::experiment::Plan): [`run_plan`] reuses what is
+//! already stored, trains the networks the pending runs need, runs them in
+//! parallel, stores each result the moment it is done and writes the
+//! `runs.parquet` table; a [`RunObserver`] hears how it goes.
+//!
+//! Inside: `scheduler` (the batch), `networks` (the training phase),
+//! `store` (the results directory: records, trajectory part files),
+//! `record` (one run's stored result), `table` (`runs.parquet`),
+//! `observer` (the events a batch reports).
 
-pub mod networks;
-pub mod progress;
-pub mod scheduler;
-pub mod store;
+mod networks;
+mod observer;
+mod record;
+mod scheduler;
+mod store;
+mod table;
 
-pub use progress::ProgressMode;
+pub use observer::{Phase, RunObserver};
+pub use record::{RunRecord, TrajectoryInfo};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};
-pub use store::{RunRecord, Store};
+pub use store::StoreError;

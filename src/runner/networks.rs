@@ -12,24 +12,24 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::progress::Progress;
+use super::observer::{Phase, RunObserver};
 use crate::config::RunConfig;
 use crate::control::InverseModel;
 use crate::control::nn;
 
 /// A trained network, or why there is none.
-pub type NetworkResult = Result<Arc<dyn InverseModel>, String>;
+pub(crate) type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
 /// The key under which a run's network is trained and cached (the NN
 /// module's [`nn::cache_key`]); None when the run needs no network. Two
 /// runs with the same key share one network.
-pub fn cache_key(config: &RunConfig) -> Option<String> {
+pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
     nn::cache_key(config)
 }
 
 /// Load the network of `config` from `cache_dir`, or train it and store it
 /// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
-pub fn load_or_train(
+pub(crate) fn load_or_train(
     config: &RunConfig,
     cache_dir: &Path,
 ) -> Result<(Arc<dyn InverseModel>, bool), String> {
@@ -40,18 +40,18 @@ pub fn load_or_train(
 
 /// Networks by cache key.
 #[derive(Default)]
-pub struct Networks {
+pub(crate) struct Networks {
     by_key: HashMap<String, NetworkResult>,
     trained: usize,
 }
 
 impl Networks {
     /// Train (or load) every distinct network `configs` need, in parallel
-    /// on the current rayon pool, with a progress bar.
-    pub fn prepare<'a>(
+    /// on the current rayon pool, as the [`Phase::Training`] of `observer`.
+    pub(crate) fn prepare<'a>(
         configs: impl Iterator<Item = &'a RunConfig>,
         cache_dir: &Path,
-        progress: &Progress,
+        observer: &dyn RunObserver,
     ) -> Self {
         let mut needed: Vec<(String, &RunConfig)> = Vec::new();
         for config in configs {
@@ -64,7 +64,7 @@ impl Networks {
         if needed.is_empty() {
             return Self::default();
         }
-        let phase = progress.phase("training", needed.len() as u64);
+        observer.phase_started(Phase::Training, needed.len());
         let results: Vec<(String, Result<(Arc<dyn InverseModel>, bool), String>)> = needed
             .par_iter()
             .map(|(key, config)| {
@@ -72,12 +72,14 @@ impl Networks {
                     .unwrap_or_else(|panic| {
                         Err(format!("training panicked: {}", panic_message(&*panic)))
                     });
-                let failure = result.as_ref().err().map(|e| format!("network {key}: {e}"));
-                phase.advance(failure.as_deref());
+                if let Err(e) = &result {
+                    observer.failed(Phase::Training, &format!("network {key}: {e}"));
+                }
+                observer.advanced(Phase::Training);
                 (key.clone(), result)
             })
             .collect();
-        phase.finish();
+        observer.phase_finished(Phase::Training);
         let trained = results
             .iter()
             .filter(|(_, r)| matches!(r, Ok((_, true))))
@@ -90,23 +92,21 @@ impl Networks {
     }
 
     /// How many of them were trained now (the others came from the cache).
-    pub fn trained(&self) -> usize {
+    pub(crate) fn trained(&self) -> usize {
         self.trained
     }
 
     /// How many networks the plan needs.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.by_key.len()
-    }
-
-    /// True when no run needs a network.
-    pub fn is_empty(&self) -> bool {
-        self.by_key.is_empty()
     }
 
     /// The network a run needs: None when it needs none, an error message
     /// when its network could not be trained.
-    pub fn for_run(&self, config: &RunConfig) -> Result<Option<Arc<dyn InverseModel>>, String> {
+    pub(crate) fn for_run(
+        &self,
+        config: &RunConfig,
+    ) -> Result<Option<Arc<dyn InverseModel>>, String> {
         let Some(key) = cache_key(config) else {
             return Ok(None);
         };
@@ -119,7 +119,7 @@ impl Networks {
 }
 
 /// The message of a caught panic.
-pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = panic.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = panic.downcast_ref::<String>() {

@@ -6,30 +6,26 @@
 //! deterministic and tables are ordered by run index, never by completion.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::networks::{Networks, panic_message};
-use super::progress::{Progress, ProgressMode};
-use super::store::{RunRecord, Store, StoreError, TrajectoryWriter};
+use super::observer::{Phase, RunObserver};
+use super::record::RunRecord;
+use super::store::{Store, StoreError, TrajectoryWriter};
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::metrics::Metrics;
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RunOptions {
-    /// Worker threads (0: all cores).
+    /// Worker threads; 0 (the default): one per core.
     pub jobs: usize,
-    /// Rerun every run, even those already stored.
+    /// Rerun every run, even those already stored; default false.
     pub force: bool,
-    /// Progress display.
-    pub progress: ProgressMode,
-    /// Fault injection for tests: runs with these indices panic before
-    /// they simulate (exercises the real panic path end to end).
-    pub inject_panic: Vec<usize>,
 }
 
 /// Why a batch could not run (a run failing is not one: it is recorded).
@@ -62,8 +58,8 @@ pub struct FailedRun {
 /// What a batch did.
 #[derive(Debug, Clone)]
 pub struct BatchReport {
-    /// The experiment directory.
-    pub dir: std::path::PathBuf,
+    /// The experiment directory (`out/<name>/`).
+    pub dir: PathBuf,
     /// Runs in the plan.
     pub total: usize,
     /// Runs already stored and not run again.
@@ -90,25 +86,25 @@ pub struct BatchReport {
     pub records: Vec<RunRecord>,
 }
 
-/// Run `plan` into `out/<name>/`, caching networks in `out/cache/`.
-pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchReport, RunnerError> {
+/// Run `plan` into `out/<name>/`, caching networks in `out/cache/`, and
+/// tell `observer` how it goes (`&()` for nothing).
+///
+/// Writes `experiment.yaml` first, then each run's record the moment it
+/// ends, then `runs.parquet`. A run already stored (same id, not failed,
+/// with the trajectory the plan wants) is not run again unless
+/// `options.force`. A run that fails or panics is recorded as failed and
+/// the batch goes on; only a batch that cannot store its results is an
+/// error.
+pub fn run_plan(
+    plan: &Plan,
+    out: &Path,
+    options: &RunOptions,
+    observer: &dyn RunObserver,
+) -> Result<BatchReport, RunnerError> {
     let store = Store::open(&out.join(plan.name()))?;
     store.write_experiment(&plan.resolved_yaml())?;
-    let record_spec = plan.record();
-
-    let mut records: Vec<Option<RunRecord>> = plan
-        .runs
-        .iter()
-        .map(|run| {
-            if options.force {
-                return None;
-            }
-            store
-                .load(&run.id)
-                .filter(|record| reusable(record, record_spec, &store))
-        })
-        .collect();
-    let reused = records.iter().filter(|r| r.is_some()).count();
+    let mut records = stored_records(plan, &store, options.force);
+    let reused = records.iter().flatten().count();
     let pending: Vec<&PlannedRun> = plan
         .runs
         .iter()
@@ -116,48 +112,18 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
         .filter(|(_, r)| r.is_none())
         .map(|(run, _)| run)
         .collect();
-
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .thread_name(|i| format!("neurointerface-run-{i}"))
-        .build()
-        .map_err(|e| RunnerError::Threads {
-            jobs: options.jobs,
-            message: e.to_string(),
-        })?;
-    let progress = Progress::new(options.progress);
+    let pool = thread_pool(options.jobs)?;
     if reused > 0 {
-        progress.line(&format!(
-            "{}: {reused} of {} runs already done in {}, skipped",
-            plan.name(),
-            plan.runs.len(),
-            store.dir().display()
-        ));
+        observer.reused(reused, plan.runs.len(), store.dir());
     }
     // Networks are cached beside the experiments (`DIR/cache`), so that
     // experiments sharing a network train it once between them.
     let cache_dir = out.join("cache");
-    let networks = pool
-        .install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, &progress));
+    let networks =
+        pool.install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, observer));
 
     let started = Instant::now();
-    let phase = progress.phase("runs", pending.len() as u64);
-    let done: Vec<RunRecord> = pool.install(|| {
-        pending
-            .par_iter()
-            .with_max_len(1)
-            .map(|run| {
-                let record = execute(run, &networks, &store, record_spec, options);
-                let failure = record
-                    .error
-                    .as_ref()
-                    .map(|e| format!("run {} ({}): {e}", run.index, run.id));
-                phase.advance(failure.as_deref());
-                record
-            })
-            .collect()
-    });
-    phase.finish();
+    let done = pool.install(|| run_pending(&pending, &networks, &store, plan.record(), observer));
     let run_seconds = started.elapsed().as_secs_f64();
     let executed = done.len();
     let simulation_seconds = done.iter().map(|r| r.sim_ms).sum::<f64>() / 1e3;
@@ -168,17 +134,6 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
     let records: Vec<RunRecord> = records.into_iter().flatten().collect();
     store.write_table(plan, &records)?;
 
-    let failed = plan
-        .runs
-        .iter()
-        .zip(&records)
-        .filter(|(_, r)| r.status == RunStatus::Failed)
-        .map(|(run, r)| FailedRun {
-            index: run.index,
-            id: run.id.clone(),
-            message: r.error.clone().unwrap_or_default(),
-        })
-        .collect();
     let count = |status| records.iter().filter(|r| r.status == status).count();
     Ok(BatchReport {
         dir: store.dir().to_path_buf(),
@@ -189,12 +144,81 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
         networks_trained: networks.trained(),
         ok: count(RunStatus::Ok),
         diverged: count(RunStatus::Diverged),
-        failed,
+        failed: failed_runs(plan, &records),
         run_seconds,
         simulation_seconds,
         worker_seconds,
         records,
     })
+}
+
+/// For each run of the plan, its stored record when it may stand for the
+/// run (never with `force`).
+fn stored_records(plan: &Plan, store: &Store, force: bool) -> Vec<Option<RunRecord>> {
+    let want = plan.record();
+    plan.runs
+        .iter()
+        .map(|run| {
+            if force {
+                return None;
+            }
+            store
+                .load(&run.id)
+                .filter(|record| reusable(record, want, store))
+        })
+        .collect()
+}
+
+/// A pool of `jobs` worker threads (0: one per core) for this batch alone.
+fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("neurointerface-run-{i}"))
+        .build()
+        .map_err(|e| RunnerError::Threads {
+            jobs,
+            message: e.to_string(),
+        })
+}
+
+/// Run every pending run on the current pool, one at a time per worker;
+/// their records, in the order of `pending`.
+fn run_pending(
+    pending: &[&PlannedRun],
+    networks: &Networks,
+    store: &Store,
+    record_spec: RecordSpec,
+    observer: &dyn RunObserver,
+) -> Vec<RunRecord> {
+    observer.phase_started(Phase::Runs, pending.len());
+    let done = pending
+        .par_iter()
+        .with_max_len(1)
+        .map(|run| {
+            let record = execute(run, networks, store, record_spec, observer);
+            if let Some(e) = &record.error {
+                observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
+            }
+            observer.advanced(Phase::Runs);
+            record
+        })
+        .collect();
+    observer.phase_finished(Phase::Runs);
+    done
+}
+
+/// The failed runs, in run order; `records[i]` belongs to `plan.runs[i]`.
+fn failed_runs(plan: &Plan, records: &[RunRecord]) -> Vec<FailedRun> {
+    plan.runs
+        .iter()
+        .zip(records)
+        .filter(|(_, r)| r.status == RunStatus::Failed)
+        .map(|(run, r)| FailedRun {
+            index: run.index,
+            id: run.id.clone(),
+            message: r.error.clone().unwrap_or_default(),
+        })
+        .collect()
 }
 
 /// May a stored record stand for its run? Not when it failed (failures are
@@ -215,7 +239,7 @@ fn execute(
     networks: &Networks,
     store: &Store,
     record_spec: RecordSpec,
-    options: &RunOptions,
+    observer: &dyn RunObserver,
 ) -> RunRecord {
     let started = Instant::now();
     let mut record = RunRecord {
@@ -234,12 +258,7 @@ fn execute(
     let result = match networks.for_run(&run.config) {
         Err(e) => Err(e),
         Ok(network) => catch_unwind(AssertUnwindSafe(|| {
-            if options.inject_panic.contains(&run.index) {
-                panic!(
-                    "injected panic in run {} (NEUROINTERFACE_INJECT_PANIC)",
-                    run.index
-                );
-            }
+            observer.run_started(run);
             let sim_started = Instant::now();
             if record_spec.trajectories {
                 let mut writer = TrajectoryWriter::new(

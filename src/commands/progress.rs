@@ -1,0 +1,218 @@
+//! The progress of a batch on stderr, as the `run` command shows it: an
+//! indicatif bar per phase on a terminal, a plain line every
+//! [`PLAIN_INTERVAL`] otherwise, nothing when quiet. Each failure gets a
+//! line as it happens (except when quiet).
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use neurointerface::runner::{Phase, RunObserver};
+
+/// How progress is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProgressMode {
+    /// Bars when stderr is a terminal, plain lines otherwise (default).
+    #[default]
+    Auto,
+    /// Plain lines every [`PLAIN_INTERVAL`].
+    Plain,
+    /// Nothing at all.
+    Quiet,
+}
+
+/// Time between two plain progress lines.
+pub const PLAIN_INTERVAL: Duration = Duration::from_secs(2);
+
+/// The progress display of one batch (several phases).
+pub struct ConsoleProgress {
+    /// The experiment's name, for the line about runs already done.
+    name: String,
+    /// `Auto` here means bars.
+    mode: ProgressMode,
+    multi: Option<MultiProgress>,
+    /// The state of each phase while it runs ([`Phase::Training`], [`Phase::Runs`]).
+    phases: [Mutex<Option<PhaseState>>; 2],
+}
+
+/// One phase: a bar (or periodic lines) counting finished items.
+struct PhaseState {
+    label: &'static str,
+    total: u64,
+    bar: Option<ProgressBar>,
+    done: u64,
+    failed: u64,
+    started: Instant,
+    last_line: Instant,
+}
+
+impl ConsoleProgress {
+    /// The display for the experiment `name`, resolving `Auto` against stderr.
+    pub fn new(mode: ProgressMode, name: &str) -> Self {
+        let mode = match mode {
+            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Auto,
+            ProgressMode::Auto => ProgressMode::Plain,
+            other => other,
+        };
+        let multi = (mode == ProgressMode::Auto)
+            .then(|| MultiProgress::with_draw_target(ProgressDrawTarget::stderr()));
+        Self {
+            name: name.to_string(),
+            mode,
+            multi,
+            phases: [Mutex::new(None), Mutex::new(None)],
+        }
+    }
+
+    /// A message line (not shown when quiet).
+    fn line(&self, text: &str) {
+        match (&self.multi, self.mode) {
+            (_, ProgressMode::Quiet) => {}
+            (Some(multi), _) => {
+                let _ = multi.println(text);
+            }
+            (None, _) => eprintln!("{text}"),
+        }
+    }
+
+    fn slot(&self, phase: Phase) -> &Mutex<Option<PhaseState>> {
+        &self.phases[match phase {
+            Phase::Training => 0,
+            Phase::Runs => 1,
+        }]
+    }
+
+    /// Run `f` on the state of `phase`, when it has started.
+    fn with_phase(&self, phase: Phase, f: impl FnOnce(&mut PhaseState)) {
+        // A poisoned lock means a panic while drawing: draw nothing more.
+        if let Ok(mut state) = self.slot(phase).lock()
+            && let Some(state) = state.as_mut()
+        {
+            f(state);
+        }
+    }
+}
+
+impl PhaseState {
+    fn status_line(&self) -> String {
+        let done = self.done;
+        let seconds = self.started.elapsed().as_secs_f64();
+        let rate = if seconds > 0.0 {
+            done as f64 / seconds
+        } else {
+            0.0
+        };
+        let eta = if rate > 0.0 && done < self.total {
+            format!(
+                ", ETA {:.0} s",
+                (self.total - done.min(self.total)) as f64 / rate
+            )
+        } else {
+            String::new()
+        };
+        format!(
+            "{}: {done}/{} ({:.0}%), {rate:.1}/s{eta}{}",
+            self.label,
+            self.total,
+            if self.total > 0 {
+                100.0 * done as f64 / self.total as f64
+            } else {
+                100.0
+            },
+            if self.failed > 0 {
+                format!(", {} failed", self.failed)
+            } else {
+                String::new()
+            }
+        )
+    }
+}
+
+impl RunObserver for ConsoleProgress {
+    fn reused(&self, reused: usize, total: usize, dir: &Path) {
+        self.line(&format!(
+            "{}: {reused} of {total} runs already done in {}, skipped",
+            self.name,
+            dir.display()
+        ));
+    }
+
+    fn phase_started(&self, phase: Phase, total: usize) {
+        let label = phase.as_str();
+        let total = total as u64;
+        let bar = self.multi.as_ref().map(|multi| {
+            let style = ProgressStyle::with_template(
+                "{prefix:>8} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            let bar = multi.add(ProgressBar::new(total).with_style(style));
+            bar.set_prefix(label);
+            bar
+        });
+        if self.mode == ProgressMode::Plain && total > 0 {
+            eprintln!("{label}: {total} to do");
+        }
+        let state = PhaseState {
+            label,
+            total,
+            bar,
+            done: 0,
+            failed: 0,
+            started: Instant::now(),
+            last_line: Instant::now(),
+        };
+        if let Ok(mut slot) = self.slot(phase).lock() {
+            *slot = Some(state);
+        }
+    }
+
+    fn failed(&self, phase: Phase, message: &str) {
+        self.with_phase(phase, |state| state.failed += 1);
+        self.line(&format!("{}: FAILED {message}", phase.as_str()));
+    }
+
+    fn advanced(&self, phase: Phase) {
+        let plain = self.mode == ProgressMode::Plain;
+        self.with_phase(phase, |state| {
+            state.done += 1;
+            if let Some(bar) = &state.bar {
+                bar.inc(1);
+                if state.failed > 0 {
+                    bar.set_message(format!("({} failed)", state.failed));
+                }
+            } else if plain
+                && state.last_line.elapsed() >= PLAIN_INTERVAL
+                && state.done < state.total
+            {
+                state.last_line = Instant::now();
+                eprintln!("{}", state.status_line());
+            }
+        });
+    }
+
+    fn phase_finished(&self, phase: Phase) {
+        let mode = self.mode;
+        self.with_phase(phase, |state| {
+            let summary = || {
+                format!(
+                    "{} in {:.1} s",
+                    state.status_line(),
+                    state.started.elapsed().as_secs_f64()
+                )
+            };
+            if let Some(bar) = &state.bar {
+                // A finished bar would leave the cursor on its line; replace it
+                // by a plain line so that what follows starts on a new one.
+                bar.finish_and_clear();
+                if state.total > 0 {
+                    eprintln!("{}", summary());
+                }
+            } else if mode == ProgressMode::Plain && state.total > 0 {
+                eprintln!("{}", summary());
+            }
+        });
+    }
+}

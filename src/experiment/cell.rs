@@ -1,0 +1,179 @@
+//! One cell of the grid as a value tree: the writers that put values into
+//! it (base, `--set`, grid axes, zip axes, the variant, in that order), and
+//! the tree they build, which is then checked as a run configuration.
+//!
+//! The order makes a variant's value win: a variant's
+//! `controller.fuzzy: null` switches the fuzzy term off whatever an η axis
+//! says, and runs that differ only in such a switched-off value are one run.
+
+use serde_yaml_ng::{Mapping, Value};
+
+use super::grid::{Dimension, Grid, axis_value};
+use super::hint::show;
+use super::key_path::{get_path, get_path_mut, set_path};
+use super::schema::Schema;
+use super::spec::{Axis, ExperimentSpec, VARIANT_AXIS};
+
+/// Something that wrote a value into a cell's tree, in application order.
+#[derive(Debug, Clone)]
+pub(crate) struct Writer {
+    /// Key path written ("" for the base).
+    pub(crate) path: String,
+    /// The value written.
+    pub(crate) value: Value,
+    /// Where it stands in the experiment file (`grid.a.b[1]`, `variants.v.a.b`, `base`).
+    pub(crate) source: String,
+    /// True for the base (and `--set`), whose problems are reported with the cell.
+    pub(crate) is_base: bool,
+}
+
+/// The writers of a cell: base, `--set`, grid axes, zip axes, the variant.
+pub(crate) fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> Vec<Writer> {
+    let mut out = vec![Writer {
+        path: String::new(),
+        value: spec.base.clone(),
+        source: "base".into(),
+        is_base: true,
+    }];
+    for set in &spec.sets {
+        out.push(Writer {
+            path: set.path.clone(),
+            value: set.value.clone(),
+            source: set.source.clone(),
+            is_base: true,
+        });
+    }
+    let axis_writer = |axis: &Axis, at: usize| Writer {
+        path: axis.path.clone(),
+        value: axis.values[at].clone(),
+        source: format!("{}[{at}]", axis.source),
+        is_base: false,
+    };
+    let mut variant = None;
+    for (dimension, &at) in grid.dimensions.iter().zip(choice) {
+        match *dimension {
+            Dimension::Variant => variant = Some(at),
+            Dimension::Grid(i) => out.push(axis_writer(&spec.grid[i], at)),
+            Dimension::Zip(g) => out.extend(spec.zip[g].axes.iter().map(|a| axis_writer(a, at))),
+        }
+    }
+    if let Some(v) = variant {
+        for o in &spec.variants[v].overrides {
+            out.push(Writer {
+                path: o.path.clone(),
+                value: o.value.clone(),
+                source: o.source.clone(),
+                is_base: false,
+            });
+        }
+    }
+    out
+}
+
+/// Apply writers in order to an empty tree.
+///
+/// `reference` is a tagged section: a writer that changes `reference.kind`
+/// drops the keys written before it that the new kind does not accept
+/// (switching an eight with `size: 3` to a line drops `size`), while keys
+/// written with or after the new kind are kept and checked.
+pub(crate) fn build_tree(writers: &[Writer]) -> Value {
+    let mut tree = Value::Mapping(Mapping::new());
+    for w in writers {
+        let before = get_path(&tree, "reference.kind").cloned();
+        let previous_keys: Vec<Value> = get_path(&tree, "reference")
+            .and_then(Value::as_mapping)
+            .map(|m| m.keys().cloned().collect())
+            .unwrap_or_default();
+        set_path(&mut tree, &w.path, &w.value);
+        if get_path(&tree, "reference.kind") != before.as_ref() {
+            drop_keys_of_the_old_kind(&mut tree, w, &previous_keys);
+        }
+    }
+    tree
+}
+
+/// After `writer` changed `reference.kind`: remove the keys of
+/// `previous_keys` that the new kind does not accept, unless the writer
+/// wrote them itself.
+fn drop_keys_of_the_old_kind(tree: &mut Value, writer: &Writer, previous_keys: &[Value]) {
+    let written = get_path(&writer.value, "reference").or(match writer.path.as_str() {
+        "reference" => Some(&writer.value),
+        _ => None,
+    });
+    let accepted = get_path(tree, "reference.kind")
+        .and_then(Value::as_str)
+        .and_then(Schema::reference_keys);
+    if let (Some(accepted), Some(Value::Mapping(reference))) =
+        (accepted, get_path_mut(tree, "reference"))
+    {
+        for key in previous_keys {
+            let name = key.as_str().unwrap_or_default();
+            let rewritten = written
+                .and_then(Value::as_mapping)
+                .is_some_and(|m| m.contains_key(key));
+            if !rewritten && !accepted.iter().any(|a| a == name) {
+                reference.remove(key);
+            }
+        }
+    }
+}
+
+/// `variant=nn, controller.fuzzy.eta=1` for messages.
+pub(crate) fn describe_cell(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> String {
+    let mut parts = Vec::new();
+    if let Some(v) = axis_value(spec, grid, choice, VARIANT_AXIS) {
+        parts.push(format!("{VARIANT_AXIS}={}", show(&v)));
+    }
+    for axis in spec.axes() {
+        if let Some(v) = axis_value(spec, grid, choice, &axis.path) {
+            parts.push(format!("{}={}", axis.path, show(&v)));
+        }
+    }
+    parts.join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn yaml(s: &str) -> Value {
+        serde_yaml_ng::from_str(s).unwrap()
+    }
+
+    fn writer(path: &str, value: &str) -> Writer {
+        Writer {
+            path: path.into(),
+            value: yaml(value),
+            source: format!("test.{path}"),
+            is_base: path.is_empty(),
+        }
+    }
+
+    #[test]
+    fn later_writers_win_and_mappings_merge() {
+        let tree = build_tree(&[
+            writer("", "{controller: {pd: {kp: [1, 1, 1]}}}"),
+            writer("controller.pd.kd", "[2, 2, 2]"),
+            writer("controller.pd", "null"),
+            writer("controller.fuzzy.eta", "5"),
+        ]);
+        assert_eq!(tree, yaml("{controller: {pd: null, fuzzy: {eta: 5}}}"));
+    }
+
+    #[test]
+    fn a_new_reference_kind_drops_only_the_old_kinds_keys_written_before_it() {
+        let tree = build_tree(&[
+            writer("", "{reference: {kind: eight, size: 3, period: 20}}"),
+            writer("reference", "{kind: sine, period: 7}"),
+        ]);
+        // `size` is not a sine key and was written before: dropped. `period`
+        // is not one either, but the writer that switched the kind wrote
+        // it, so it stays (and the check of the run refuses it).
+        assert_eq!(tree, yaml("{reference: {kind: sine, period: 7}}"));
+        let tree = build_tree(&[
+            writer("", "{reference: {kind: circle, speed: 0.2, radius: 3}}"),
+            writer("reference.kind", "line"),
+        ]);
+        assert_eq!(tree, yaml("{reference: {kind: line, speed: 0.2}}"));
+    }
+}

@@ -1,0 +1,78 @@
+//! What a batch tells the one who runs it, as it goes: a [`RunObserver`].
+//! The library prints nothing; the binary's observer draws progress bars
+//! on stderr, a library caller passes `&()` for silence.
+
+use std::path::Path;
+
+use crate::experiment::PlannedRun;
+
+/// A phase of a batch, in the order they happen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Phase {
+    /// Training (or loading) the neural networks the pending runs need,
+    /// one item per distinct network.
+    Training,
+    /// Running the pending runs, one item per run.
+    Runs,
+}
+
+impl Phase {
+    /// `training` or `runs`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Training => "training",
+            Self::Runs => "runs",
+        }
+    }
+}
+
+/// Receives the events of a batch ([`crate::runner::run_plan`]). Every
+/// method does nothing by default; `()` is the observer that ignores all.
+///
+/// Items finish on worker threads, in any order, so the methods take
+/// `&self` and the observer is `Sync`. The order of the events is: at most
+/// one [`RunObserver::reused`], then per phase one
+/// [`RunObserver::phase_started`], its items
+/// ([`RunObserver::run_started`] for a run, then [`RunObserver::failed`]
+/// if it failed, then [`RunObserver::advanced`]), and one
+/// [`RunObserver::phase_finished`]. A phase with nothing to do may be left
+/// out.
+pub trait RunObserver: Sync {
+    /// `reused` of the plan's `total` runs are already stored in `dir` and
+    /// do not run again (called only when `reused > 0`).
+    fn reused(&self, reused: usize, total: usize, dir: &Path) {
+        let _ = (reused, total, dir);
+    }
+
+    /// A phase starts with `total` items to do.
+    fn phase_started(&self, phase: Phase, total: usize) {
+        let _ = (phase, total);
+    }
+
+    /// A run is about to simulate, on the worker thread that runs it. A
+    /// panic here fails the run exactly as a panic in the simulation would:
+    /// it is caught and recorded as the run's error.
+    fn run_started(&self, run: &PlannedRun) {
+        let _ = run;
+    }
+
+    /// An item of `phase` failed (a run: `run 3 (1a2b…): message`; a
+    /// network: `network <key>: message`). Followed by its
+    /// [`RunObserver::advanced`].
+    fn failed(&self, phase: Phase, message: &str) {
+        let _ = (phase, message);
+    }
+
+    /// An item of `phase` is done (stored, or failed and recorded).
+    fn advanced(&self, phase: Phase) {
+        let _ = phase;
+    }
+
+    /// Every item of `phase` is done.
+    fn phase_finished(&self, phase: Phase) {
+        let _ = phase;
+    }
+}
+
+/// Ignores every event.
+impl RunObserver for () {}

@@ -1,0 +1,44 @@
+//! The stored result of one run: `runs/<run_id>.json` under the
+//! experiment's directory, written the moment the run ends.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::RunConfig;
+use crate::metrics::Metrics;
+use crate::sim::RunStatus;
+
+/// What was stored of a run's trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrajectoryInfo {
+    /// Decimation: every n-th step was kept.
+    pub every: usize,
+    /// Rows in the part file.
+    pub rows: usize,
+}
+
+/// The stored result of one run (`runs/<run_id>.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Stable identity (hash of the resolved configuration and the model version).
+    pub run_id: String,
+    /// [`crate::MODEL_VERSION`] of the simulation that produced it.
+    pub model_version: u32,
+    /// `ok`, `diverged` or `failed`.
+    pub status: RunStatus,
+    /// Why the run failed (panic or error message).
+    pub error: Option<String>,
+    /// t_k of divergence, in s.
+    pub diverged_at: Option<f64>,
+    /// Steps simulated.
+    pub steps: usize,
+    /// SPEC §12 metrics (null where they do not apply).
+    pub metrics: Metrics,
+    /// Wall time of the whole run, trajectory writing included, in ms.
+    pub wall_ms: f64,
+    /// Wall time inside the simulation itself, in ms.
+    pub sim_ms: f64,
+    /// The trajectory part file, when one was written.
+    pub trajectory: Option<TrajectoryInfo>,
+    /// The resolved configuration that was run.
+    pub config: RunConfig,
+}

@@ -8,9 +8,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Vector2, Vector3};
-use neurointerface::config::{FuzzyConfig, FuzzyInput, RunConfig};
-use neurointerface::control::fuzzy::FuzzyCompensator;
-use neurointerface::control::{Compensator, MasterModel, StepContext};
+use neurointerface::bench_support::{Compensator, StepContext, fuzzy_term};
+use neurointerface::config::{FuzzyConfig, FuzzyInput, RunConfig, ValidRunConfig};
 use neurointerface::sim::simulate;
 
 const BASE: &str = "
@@ -27,7 +26,7 @@ controller:
 /// 3000 steps, so steps/s is not inflated by an early divergence).
 const TUNED: &str = "inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05]";
 
-fn config(fuzzy: &str) -> RunConfig {
+fn config(fuzzy: &str) -> ValidRunConfig {
     let text = format!("{BASE}{fuzzy}");
     RunConfig::from_yaml_str(&text, "bench").expect("bench configuration is valid")
 }
@@ -63,9 +62,11 @@ fn loop_throughput(c: &mut Criterion) {
 }
 
 /// The fuzzy term alone: `torque` (output, then learning) on 3000 synthetic
-/// steps, without the rest of the loop.
+/// steps, without the rest of the loop. The term is built from a validated
+/// configuration (the default robot, Δt = 0.02 s) through `bench_support`.
 fn term_throughput(c: &mut Criterion) {
-    let master = MasterModel::new(10.0, 5.0, 0.5, 0.05, 0.1, Vector2::new(0.005, 0.005));
+    // The nominal master model of the default robot, the one every term below gets.
+    let (_, master) = fuzzy_term(&config("  fuzzy: {}\n")).expect("has a fuzzy term");
     let steps: Vec<StepContext<'_>> = (0..3000)
         .map(|k| {
             let t = k as f64 * 0.02;
@@ -98,7 +99,8 @@ fn term_throughput(c: &mut Criterion) {
         (3, 3.0, 1e6),
         (7, 3.0, 1e6),
     ] {
-        let config = FuzzyConfig {
+        let mut run = RunConfig::default();
+        run.controller.fuzzy = Some(FuzzyConfig {
             inputs: vec![FuzzyInput::ELong, FuzzyInput::ELat, FuzzyInput::ETheta],
             labels,
             range: Some(vec![0.05; 3]),
@@ -106,14 +108,16 @@ fn term_throughput(c: &mut Criterion) {
             eta_center,
             eta_width,
             ..FuzzyConfig::default()
-        };
+        });
+        let run = run.validate().expect("valid bench configuration");
         let learns = if eta_center > 0.0 {
             "_antecedents_learn"
         } else {
             ""
         };
         let name = format!("r{}{learns}", labels * labels * labels);
-        let fresh = FuzzyCompensator::new(&config, &master, 0.02).expect("valid");
+        let (fresh, term_master) = fuzzy_term(&run).expect("has a fuzzy term");
+        assert_eq!(term_master, master);
         group.bench_function(name.as_str(), |b| {
             b.iter_batched_ref(
                 || fresh.clone(),

@@ -8,13 +8,16 @@
 //! project's mathematical contract.
 #![warn(missing_docs)]
 
+pub(crate) mod atomic;
+#[doc(hidden)]
+pub mod bench_support;
 pub mod config;
 pub mod control;
 pub mod experiment;
 pub mod metrics;
 pub mod output;
-pub mod reference;
-pub mod robot;
+pub(crate) mod reference;
+pub(crate) mod robot;
 pub mod runner;
 pub mod sim;
 pub mod trajectory;

@@ -1,5 +1,8 @@
 //! Tracking-error metrics of one run (SPEC §12), accumulated step by step so
 //! that no trajectory needs to be kept.
+//!
+//! Public: [`Metrics`] (the values) and [`Metrics::TABLE`] (each metric's
+//! name, unit and field, the one list every table and printout follows).
 
 use serde::{Deserialize, Serialize};
 
@@ -32,45 +35,107 @@ pub struct Metrics {
     pub nn_validation_rmse: Option<f64>,
 }
 
+/// One SPEC §12 metric: its name (the `runs.parquet` column and JSON key),
+/// its unit, and where its value is in [`Metrics`].
+#[derive(Debug, Clone, Copy)]
+pub struct Metric {
+    /// The SPEC §12 name.
+    pub name: &'static str,
+    /// SI unit, as printed (`m`, `rad`, `m s`, `N^2 m^2 s`, `N m`).
+    pub unit: &'static str,
+    /// The metric's value in a [`Metrics`].
+    pub get: fn(&Metrics) -> Option<f64>,
+}
+
+/// Number of metrics, the length of [`Metrics::TABLE`].
+const COUNT: usize = 12;
+
 impl Metrics {
-    /// Metric names, in [`Metrics::values`] order (the SPEC §12 names).
-    pub const NAMES: [&'static str; 12] = [
-        "rms_position_error",
-        "max_position_error",
-        "final_position_error",
-        "rms_heading_error",
-        "iae_position",
-        "rms_position_error_before_change",
-        "rms_position_error_after_change",
-        "max_position_error_after_change",
-        "control_effort",
-        "max_abs_torque",
-        "nn_train_rmse",
-        "nn_validation_rmse",
+    /// Every metric, in the order of the tables (SPEC §12): the one place
+    /// that pairs a name with its unit and its field.
+    pub const TABLE: [Metric; COUNT] = [
+        Metric {
+            name: "rms_position_error",
+            unit: "m",
+            get: |m| m.rms_position_error,
+        },
+        Metric {
+            name: "max_position_error",
+            unit: "m",
+            get: |m| m.max_position_error,
+        },
+        Metric {
+            name: "final_position_error",
+            unit: "m",
+            get: |m| m.final_position_error,
+        },
+        Metric {
+            name: "rms_heading_error",
+            unit: "rad",
+            get: |m| m.rms_heading_error,
+        },
+        Metric {
+            name: "iae_position",
+            unit: "m s",
+            get: |m| m.iae_position,
+        },
+        Metric {
+            name: "rms_position_error_before_change",
+            unit: "m",
+            get: |m| m.rms_position_error_before_change,
+        },
+        Metric {
+            name: "rms_position_error_after_change",
+            unit: "m",
+            get: |m| m.rms_position_error_after_change,
+        },
+        Metric {
+            name: "max_position_error_after_change",
+            unit: "m",
+            get: |m| m.max_position_error_after_change,
+        },
+        Metric {
+            name: "control_effort",
+            unit: "N^2 m^2 s",
+            get: |m| m.control_effort,
+        },
+        Metric {
+            name: "max_abs_torque",
+            unit: "N m",
+            get: |m| m.max_abs_torque,
+        },
+        Metric {
+            name: "nn_train_rmse",
+            unit: "N m",
+            get: |m| m.nn_train_rmse,
+        },
+        Metric {
+            name: "nn_validation_rmse",
+            unit: "N m",
+            get: |m| m.nn_validation_rmse,
+        },
     ];
 
-    /// The values, in [`Metrics::NAMES`] order.
-    pub fn values(&self) -> [Option<f64>; 12] {
-        [
-            self.rms_position_error,
-            self.max_position_error,
-            self.final_position_error,
-            self.rms_heading_error,
-            self.iae_position,
-            self.rms_position_error_before_change,
-            self.rms_position_error_after_change,
-            self.max_position_error_after_change,
-            self.control_effort,
-            self.max_abs_torque,
-            self.nn_train_rmse,
-            self.nn_validation_rmse,
-        ]
+    /// The metric names, in [`Metrics::TABLE`] order.
+    pub(crate) const NAMES: [&'static str; COUNT] = {
+        let mut names = [""; COUNT];
+        let mut i = 0;
+        while i < COUNT {
+            names[i] = Self::TABLE[i].name;
+            i += 1;
+        }
+        names
+    };
+
+    /// The values, in [`Metrics::TABLE`] order.
+    pub(crate) fn values(&self) -> [Option<f64>; COUNT] {
+        Self::TABLE.map(|metric| (metric.get)(self))
     }
 }
 
 /// Running sums for [`Metrics`].
 #[derive(Debug, Clone)]
-pub struct MetricsAccumulator {
+pub(crate) struct MetricsAccumulator {
     dt: f64,
     change_step: Option<usize>,
     count: usize,
@@ -87,7 +152,7 @@ pub struct MetricsAccumulator {
 
 impl MetricsAccumulator {
     /// `change_step` is k_c of a mass change, if any.
-    pub fn new(dt: f64, change_step: Option<usize>) -> Self {
+    pub(crate) fn new(dt: f64, change_step: Option<usize>) -> Self {
         Self {
             dt,
             change_step,
@@ -106,7 +171,15 @@ impl MetricsAccumulator {
 
     /// Add row k with its errors and the applied torques.
     #[inline]
-    pub fn add(&mut self, k: usize, e_x: f64, e_y: f64, e_theta: f64, tau_r: f64, tau_l: f64) {
+    pub(crate) fn add(
+        &mut self,
+        k: usize,
+        e_x: f64,
+        e_y: f64,
+        e_theta: f64,
+        tau_r: f64,
+        tau_l: f64,
+    ) {
         let p2 = e_x * e_x + e_y * e_y;
         let p = p2.sqrt();
         self.count += 1;
@@ -130,7 +203,7 @@ impl MetricsAccumulator {
     }
 
     /// The metrics over every row added (all `None` when none was).
-    pub fn finish(&self) -> Metrics {
+    pub(crate) fn finish(&self) -> Metrics {
         if self.count == 0 {
             return Metrics::default();
         }
@@ -163,6 +236,72 @@ impl MetricsAccumulator {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// A `Metrics` whose every field holds a different number: field i is i + 1.
+    fn numbered() -> Metrics {
+        Metrics {
+            rms_position_error: Some(1.0),
+            max_position_error: Some(2.0),
+            final_position_error: Some(3.0),
+            rms_heading_error: Some(4.0),
+            iae_position: Some(5.0),
+            rms_position_error_before_change: Some(6.0),
+            rms_position_error_after_change: Some(7.0),
+            max_position_error_after_change: Some(8.0),
+            control_effort: Some(9.0),
+            max_abs_torque: Some(10.0),
+            nn_train_rmse: Some(11.0),
+            nn_validation_rmse: Some(12.0),
+        }
+    }
+
+    #[test]
+    fn the_table_has_one_unique_row_per_field_in_spec_order() {
+        let names: Vec<&str> = Metrics::TABLE.iter().map(|m| m.name).collect();
+        assert_eq!(
+            names,
+            [
+                "rms_position_error",
+                "max_position_error",
+                "final_position_error",
+                "rms_heading_error",
+                "iae_position",
+                "rms_position_error_before_change",
+                "rms_position_error_after_change",
+                "max_position_error_after_change",
+                "control_effort",
+                "max_abs_torque",
+                "nn_train_rmse",
+                "nn_validation_rmse",
+            ]
+        );
+        // One row per field: the struct holds exactly COUNT options.
+        assert_eq!(
+            std::mem::size_of::<Metrics>(),
+            COUNT * std::mem::size_of::<Option<f64>>()
+        );
+        // Each accessor reads its own field (every field of `numbered` differs).
+        let m = numbered();
+        let values: Vec<f64> = Metrics::TABLE
+            .iter()
+            .map(|t| (t.get)(&m).unwrap())
+            .collect();
+        assert_eq!(values, (1..=12).map(f64::from).collect::<Vec<_>>());
+        assert_eq!(Metrics::NAMES, names[..]);
+        assert_eq!(m.values().map(Option::unwrap), values[..]);
+    }
+
+    #[test]
+    fn units_follow_the_spec() {
+        let unit = |name: &str| Metrics::TABLE.iter().find(|m| m.name == name).unwrap().unit;
+        assert_eq!(unit("rms_position_error"), "m");
+        assert_eq!(unit("max_position_error_after_change"), "m");
+        assert_eq!(unit("rms_heading_error"), "rad");
+        assert_eq!(unit("iae_position"), "m s");
+        assert_eq!(unit("control_effort"), "N^2 m^2 s");
+        assert_eq!(unit("max_abs_torque"), "N m");
+        assert_eq!(unit("nn_validation_rmse"), "N m");
+    }
 
     #[test]
     fn hand_computed_metrics() {

@@ -10,7 +10,7 @@ use crate::robot::wrap;
 
 /// Position, velocity and acceleration of the axle midpoint at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathPoint {
+pub(crate) struct PathPoint {
     /// p_o [m].
     pub p: Vector2<f64>,
     /// ṗ_o [m/s].
@@ -21,7 +21,7 @@ pub struct PathPoint {
 
 /// A reference path in closed form.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Reference {
+pub(crate) enum Reference {
     /// (v t, 0).
     Line {
         /// v [m/s].
@@ -54,7 +54,7 @@ pub enum Reference {
 
 impl Reference {
     /// From the `reference:` section.
-    pub fn from_config(c: &ReferenceConfig) -> Self {
+    pub(crate) fn from_config(c: &ReferenceConfig) -> Self {
         match *c {
             ReferenceConfig::Line { speed } => Self::Line { speed },
             ReferenceConfig::Circle { speed, radius } => Self::Circle { speed, radius },
@@ -72,7 +72,7 @@ impl Reference {
     }
 
     /// p_o(t) and its derivatives.
-    pub fn point(&self, t: f64) -> PathPoint {
+    pub(crate) fn point(&self, t: f64) -> PathPoint {
         match *self {
             Self::Line { speed } => PathPoint {
                 p: Vector2::new(speed * t, 0.0),
@@ -119,7 +119,7 @@ impl Reference {
 
 /// The reference of the centre of mass at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReferenceSample {
+pub(crate) struct ReferenceSample {
     /// q_r = [x_o + d cos θ_r, y_o + d sin θ_r, θ_r], θ_r continuous.
     pub q: Vector3<f64>,
     /// (sin θ_r, cos θ_r) = ṗ_o/|ṗ_o|, exact without trigonometry.
@@ -129,7 +129,11 @@ pub struct ReferenceSample {
 }
 
 /// q_r, ν_r at a point, given the heading to unwrap against (SPEC §5).
-pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> ReferenceSample {
+pub(crate) fn sample_at(
+    point: &PathPoint,
+    d: f64,
+    previous_heading: Option<f64>,
+) -> ReferenceSample {
     let raw = point.dp[1].atan2(point.dp[0]);
     let theta = match previous_heading {
         Some(prev) => prev + wrap(raw - prev),
@@ -149,7 +153,7 @@ pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> Re
 /// Samples k = 0, 1, 2, … of a reference at t_k = kΔt, with θ_r unwrapped
 /// continuously from sample to sample.
 #[derive(Debug, Clone)]
-pub struct ReferenceStream {
+pub(crate) struct ReferenceStream {
     reference: Reference,
     dt: f64,
     offset: f64,
@@ -159,7 +163,7 @@ pub struct ReferenceStream {
 
 impl ReferenceStream {
     /// A stream starting at k = 0; `offset` is d.
-    pub fn new(reference: Reference, dt: f64, offset: f64) -> Self {
+    pub(crate) fn new(reference: Reference, dt: f64, offset: f64) -> Self {
         Self {
             reference,
             dt,
@@ -171,7 +175,7 @@ impl ReferenceStream {
 
     /// The next sample.
     #[inline]
-    pub fn next_sample(&mut self) -> ReferenceSample {
+    pub(crate) fn next_sample(&mut self) -> ReferenceSample {
         let t = self.next_k as f64 * self.dt;
         let point = self.reference.point(t);
         let sample = sample_at(&point, self.offset, self.last_heading);

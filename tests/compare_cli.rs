@@ -4,17 +4,9 @@
 //! experiments/fig9.yaml`). A change to the numbers of the simulation shows
 //! up here; if it is intended, bump `MODEL_VERSION` and regenerate the baseline.
 
-use std::path::Path;
+mod common;
 
-use assert_cmd::Command;
-
-fn bin() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{assert_success, bin, root, stderr, stdout};
 
 #[test]
 fn fig9_metrics_match_the_committed_baseline() {
@@ -27,29 +19,22 @@ fn fig9_metrics_match_the_committed_baseline() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let out = bin()
         .arg("compare")
         .arg(dir.path().join("fig9"))
         .arg(root().join("results/baselines/fig9"))
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
+    let stdout = stdout(&out);
     assert!(stdout.contains("3 baseline runs match"), "{stdout}");
 }
 
 #[test]
 fn a_changed_experiment_is_reported_and_exits_1() {
-    // A different mass change gives different runs: the baseline's are missing.
+    // A shorter duration and fewer training epochs give different runs (other
+    // resolved configurations, so other run ids): the baseline's are missing.
     let dir = tempfile::tempdir().unwrap();
     let run = bin()
         .arg("run")
@@ -65,11 +50,7 @@ fn a_changed_experiment_is_reported_and_exits_1() {
         ])
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_success(&run);
     let out = bin()
         .arg("compare")
         .arg(dir.path().join("fig9/runs.parquet"))
@@ -77,7 +58,7 @@ fn a_changed_experiment_is_reported_and_exits_1() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = stdout(&out);
     assert!(
         stdout.contains("3 differences from the baseline"),
         "{stdout}"
@@ -95,7 +76,7 @@ fn unreadable_tables_and_bad_tolerances_exit_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/a"));
+    assert!(stderr(&out).contains("/nonexistent/a"));
     let base = root().join("results/baselines/fig9");
     let out = bin()
         .arg("compare")
@@ -105,7 +86,7 @@ fn unreadable_tables_and_bad_tolerances_exit_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--rtol must be"));
+    assert!(stderr(&out).contains("--rtol must be"));
     // The baseline against itself matches exactly.
     let out = bin()
         .arg("compare")
@@ -114,5 +95,5 @@ fn unreadable_tables_and_bad_tolerances_exit_2() {
         .args(["--rtol", "0"])
         .output()
         .unwrap();
-    assert!(out.status.success());
+    assert_success(&out);
 }

@@ -1,9 +1,9 @@
 //! The NN feedforward allocates nothing per step: the network's forward pass
 //! uses the caller's scratch (SPEC §7; issue 3 "allocation-free forward pass").
 
-use std::alloc::{GlobalAlloc, Layout, System};
+mod common;
+
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector2;
 use neurointerface::config::RunConfig;
@@ -11,22 +11,8 @@ use neurointerface::control::InverseModel;
 use neurointerface::control::nn::train;
 use neurointerface::sim::simulate;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 const YAML: &str = "controller:\n  feedforward: nn\n  pd: {}\n  nn: {hidden: [8, 6], epochs: 50, training: {duration: 10.0}}\n";
 
@@ -36,7 +22,7 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
     let network: Arc<dyn InverseModel> = Arc::new(train(&config).unwrap());
 
     let mut scratch = vec![0.0; network.scratch_len()];
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = common::allocations();
     let mut total = Vector2::zeros();
     for k in 0..1000 {
         let v = 0.3 + 1e-4 * k as f64;
@@ -46,19 +32,16 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
             &mut scratch,
         );
     }
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::Relaxed),
-        before,
-        "torque() allocated"
-    );
+    assert_eq!(common::allocations(), before, "torque() allocated");
     assert!(total.iter().all(|t| t.is_finite()));
 
     let allocations_for = |duration: f64| {
-        let mut c = config.clone();
+        let mut c = config.clone().into_inner();
         c.sim.duration = duration;
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let c = c.validate().unwrap();
+        let before = common::allocations();
         simulate(&c, Some(network.clone()), &mut ()).unwrap();
-        ALLOCATIONS.load(Ordering::Relaxed) - before
+        common::allocations() - before
     };
     assert_eq!(
         allocations_for(2.0),

@@ -1,35 +1,21 @@
 //! The per-step loop allocates nothing: a run of 10× the steps makes exactly
 //! as many heap allocations as a short one (a counting global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+mod common;
 
 use neurointerface::config::RunConfig;
 use neurointerface::sim::simulate;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 fn allocations_for(yaml: &str, duration: f64) -> usize {
-    let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap();
+    let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap().into_inner();
     config.sim.duration = duration;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let config = config.validate().unwrap();
+    let before = common::allocations();
     simulate(&config, None, &mut ()).unwrap();
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    common::allocations() - before
 }
 
 // One test function: the counter is process-wide, and tests in one binary

@@ -1,13 +1,11 @@
 //! The `report` command on real results: a markdown table with a row per
 //! run, SVG plots when trajectories were recorded, a clear error otherwise.
 
+mod common;
+
 use std::fs;
 
-use assert_cmd::Command;
-
-fn bin() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
+use common::{assert_success, bin, stderr, write};
 
 const EXPERIMENT: &str = "name: tiny
 description: two variants on a short eight
@@ -23,8 +21,7 @@ record: {trajectories: true, every: 2}
 #[test]
 fn report_has_a_row_per_run_and_plots() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("tiny.yaml");
-    fs::write(&file, EXPERIMENT).unwrap();
+    let file = write(dir.path(), "tiny.yaml", EXPERIMENT);
     let out_dir = dir.path().join("results");
     let status = bin()
         .arg("run")
@@ -34,11 +31,7 @@ fn report_has_a_row_per_run_and_plots() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    assert_success(&status);
     let report_dir = dir.path().join("report");
     let out = bin()
         .arg("report")
@@ -47,11 +40,7 @@ fn report_has_a_row_per_run_and_plots() {
         .arg(&report_dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let md = fs::read_to_string(report_dir.join("README.md")).unwrap();
     assert!(
         md.starts_with("# tiny\n\ntwo variants on a short eight"),
@@ -80,7 +69,7 @@ fn report_on_missing_results_says_what_to_do_and_exits_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = stderr(&out);
     assert!(
         err.contains("runs.parquet") && err.contains("neurointerface run"),
         "{err}"

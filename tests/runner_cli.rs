@@ -3,35 +3,18 @@
 //! key path, resume after a real kill, independence from `--jobs`, failing
 //! runs, and the Parquet outputs read back.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use assert_cmd::Command;
+use common::{assert_success, assert_success_of, bin, read_parquet, stderr, stdout, write};
 use neurointerface::experiment::Plan;
 use neurointerface::metrics::Metrics;
-use neurointerface::output::parquet::read_parquet;
 use neurointerface::trajectory::StepRow;
 use polars::prelude::*;
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    fs::write(&path, text).unwrap();
-    path
-}
-
-fn bin() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 fn run(experiment: &Path, out_dir: &Path, extra: &[&str]) -> Output {
     bin()
@@ -73,7 +56,7 @@ fn plan_counts_cells_exclusions_and_duplicates() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "demo.yaml", DEMO);
     let out = bin().arg("plan").arg(&file).output().unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     let text = stdout(&out);
     // 3 variants × 3 factors × 2 η × 2 zip positions = 36 cells; the
     // exclusion removes ff with factor 2 and 3 (2 × 2 × 2 = 8 cells); the
@@ -192,10 +175,10 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
     let file = write(dir.path(), "demo.yaml", DEMO);
     let results = dir.path().join("results");
     let out = run(&file, &results, &["--jobs", "2"]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     let demo = results.join("demo");
 
-    let table = read_parquet(&demo.join("runs.parquet")).unwrap();
+    let table = read_parquet(&demo.join("runs.parquet"));
     assert_eq!(table.height(), 14);
     let names: Vec<String> = table
         .get_column_names()
@@ -217,7 +200,7 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    expected.extend(Metrics::NAMES.iter().map(|s| s.to_string()));
+    expected.extend(Metrics::TABLE.iter().map(|m| m.name.to_string()));
     expected.push("wall_ms".into());
     assert_eq!(names, expected);
     let dtype = |name: &str| table.column(name).unwrap().dtype().clone();
@@ -258,9 +241,9 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
     // One part file per run; 2 s / 0.02 s = 100 steps, every 10th kept.
     let ids: Vec<String> = strings(&table, "run_id").into_iter().flatten().collect();
     for id in &ids {
-        let part = read_parquet(&demo.join("trajectories").join(format!("{id}.parquet"))).unwrap();
+        let part = read_parquet(&demo.join("trajectories").join(format!("{id}.parquet")));
         assert_eq!(part.height(), 10);
-        assert_eq!(part.width(), 2 + StepRow::FLOAT_COLUMNS.len());
+        assert_eq!(part.width(), 2 + StepRow::COLUMNS.len());
         assert!(
             strings(&part, "run_id")
                 .iter()
@@ -279,7 +262,7 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
     // The part files share one schema: they read as one dataset.
     let mut all: Option<DataFrame> = None;
     for entry in fs::read_dir(demo.join("trajectories")).unwrap().flatten() {
-        let part = read_parquet(&entry.path()).unwrap();
+        let part = read_parquet(&entry.path());
         match &mut all {
             None => all = Some(part),
             Some(all) => {
@@ -298,7 +281,7 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
         ids
     );
     let out = run(&resolved, &results, &[]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     assert!(
         stdout(&out).contains("(0 run now, 14 already done"),
         "{}",
@@ -313,7 +296,7 @@ fn adding_an_axis_value_runs_only_the_new_cells_and_force_reruns_all() {
     let small = "name: grow\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [10, 12]\n";
     let file = write(dir.path(), "grow.yaml", small);
     let out = run(&file, &results, &["--quiet"]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     assert!(
         stdout(&out).contains("(2 run now, 0 already done"),
         "{}",
@@ -338,7 +321,7 @@ fn adding_an_axis_value_runs_only_the_new_cells_and_force_reruns_all() {
         "{}",
         stdout(&out)
     );
-    let table = read_parquet(&results.join("grow").join("runs.parquet")).unwrap();
+    let table = read_parquet(&results.join("grow").join("runs.parquet"));
     assert_eq!(table.height(), 3);
     assert_eq!(
         table
@@ -380,7 +363,7 @@ fn set_overrides_a_base_key_typed_by_the_schema() {
             "controller.pd.kp=[2, 2, 2]",
         ],
     );
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     let record: serde_json::Value = serde_json::from_slice(
         &fs::read(results.join("s/runs").join(format!("{}.json", {
             let p = Plan::load(
@@ -536,7 +519,7 @@ fn strings(frame: &DataFrame, name: &str) -> Vec<Option<String>> {
 }
 
 fn table_without_wall_time(path: &Path) -> DataFrame {
-    read_parquet(path).unwrap().drop("wall_ms").unwrap()
+    read_parquet(path).drop("wall_ms").unwrap()
 }
 
 #[test]
@@ -545,8 +528,8 @@ fn tables_are_identical_with_one_and_two_threads() {
     let file = write(dir.path(), "demo.yaml", DEMO);
     let one = dir.path().join("one");
     let two = dir.path().join("two");
-    assert!(run(&file, &one, &["--jobs", "1"]).status.success());
-    assert!(run(&file, &two, &["--jobs", "2"]).status.success());
+    assert_success(&run(&file, &one, &["--jobs", "1"]));
+    assert_success(&run(&file, &two, &["--jobs", "2"]));
     let a = table_without_wall_time(&one.join("demo/runs.parquet"));
     let b = table_without_wall_time(&two.join("demo/runs.parquet"));
     assert_eq!(a.height(), 14);
@@ -560,8 +543,8 @@ fn tables_are_identical_with_one_and_two_threads() {
         .unwrap()
         .to_string();
     let part = format!("demo/trajectories/{id}.parquet");
-    let ta = read_parquet(&one.join(&part)).unwrap();
-    let tb = read_parquet(&two.join(&part)).unwrap();
+    let ta = read_parquet(&one.join(&part));
+    let tb = read_parquet(&two.join(&part));
     assert!(ta.equals_missing(&tb));
 }
 
@@ -590,7 +573,7 @@ fn a_failing_run_does_not_stop_the_others_and_is_retried_next_time() {
     assert!(text.contains("ok 2, diverged 1, failed 1"), "{text}");
     assert!(text.contains("failed: run 1 ("), "{text}");
     assert!(stderr(&out).contains("FAILED run 1"), "{}", stderr(&out));
-    let table = read_parquet(&results.join("f/runs.parquet")).unwrap();
+    let table = read_parquet(&results.join("f/runs.parquet"));
     let status: Vec<String> = strings(&table, "status").into_iter().flatten().collect();
     assert_eq!(status, ["ok", "failed", "diverged", "ok"]);
     let error = table.column("error").unwrap().str().unwrap();
@@ -615,8 +598,8 @@ fn a_failing_run_does_not_stop_the_others_and_is_retried_next_time() {
     // The diverged run stopped before its first row: an empty part file
     // with the same columns as the others.
     let ids: Vec<String> = strings(&table, "run_id").into_iter().flatten().collect();
-    let empty = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[2]))).unwrap();
-    let full = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[0]))).unwrap();
+    let empty = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[2])));
+    let full = read_parquet(&results.join(format!("f/trajectories/{}.parquet", ids[0])));
     assert_eq!(empty.height(), 0);
     assert_eq!(full.height(), 50);
     assert_eq!(empty.schema(), full.schema());
@@ -695,14 +678,14 @@ fn resume_after_kill_runs_only_what_was_not_finished() {
     assert!(!results.join("k/runs.parquet").exists());
 
     let out = run(&file, &results, &["--jobs", "2"]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     let expected = format!("({} run now, {done} already done", 40 - done);
     assert!(
         stdout(&out).contains(&expected),
         "{expected} not in {}",
         stdout(&out)
     );
-    let table = read_parquet(&results.join("k/runs.parquet")).unwrap();
+    let table = read_parquet(&results.join("k/runs.parquet"));
     assert_eq!(table.height(), 40);
     assert!(
         strings(&table, "status")
@@ -723,7 +706,7 @@ fn resume_after_kill_runs_only_what_was_not_finished() {
         .unwrap()
         .flatten()
     {
-        assert_eq!(read_parquet(&entry.path()).unwrap().height(), 10_000);
+        assert_eq!(read_parquet(&entry.path()).height(), 10_000);
     }
 }
 
@@ -763,7 +746,7 @@ fn networks_are_trained_once_cached_and_their_failures_fail_only_their_runs() {
         "{}",
         stderr(&out)
     );
-    let table = read_parquet(&results.join("nn/runs.parquet")).unwrap();
+    let table = read_parquet(&results.join("nn/runs.parquet"));
     let status: Vec<String> = strings(&table, "status").into_iter().flatten().collect();
     assert_eq!(status, ["ok", "ok", "ok", "failed", "failed"]);
     let rmse = table.column("nn_train_rmse").unwrap().f64().unwrap();
@@ -797,7 +780,7 @@ fn shipped_experiments_plan_and_run() {
         .arg(root.join("experiments/ablation.yaml"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert_success(&out);
     assert!(
         stdout(&out).contains("27 cells, 0 excluded, 12 merged as duplicates, 15 distinct runs"),
         "{}",
@@ -818,7 +801,7 @@ fn shipped_experiments_plan_and_run() {
             .arg(root.join("experiments").join(file))
             .output()
             .unwrap();
-        assert!(out.status.success(), "{file}: {}", stderr(&out));
+        assert_success_of(file, &out);
         assert!(stdout(&out).contains(counts), "{file}: {}", stdout(&out));
     }
     let dir = tempfile::tempdir().unwrap();
@@ -834,13 +817,13 @@ fn shipped_experiments_plan_and_run() {
             "controller.nn.epochs=50",
         ],
     );
-    assert!(out.status.success(), "{}\n{}", stdout(&out), stderr(&out));
+    assert_success(&out);
     assert!(
         stdout(&out).contains("ok 3, diverged 0, failed 0"),
         "{}",
         stdout(&out)
     );
-    let table = read_parquet(&dir.path().join("fig9/runs.parquet")).unwrap();
+    let table = read_parquet(&dir.path().join("fig9/runs.parquet"));
     let variants: Vec<String> = strings(&table, "variant").into_iter().flatten().collect();
     assert_eq!(
         variants,
@@ -849,8 +832,7 @@ fn shipped_experiments_plan_and_run() {
     let fuzzy_rows = read_parquet(&dir.path().join(format!(
         "fig9/trajectories/{}.parquet",
         strings(&table, "run_id")[2].as_deref().unwrap()
-    )))
-    .unwrap();
+    )));
     // 4 s / 0.02 s = 200 steps, every 5th kept; the fuzzy term acts.
     assert_eq!(fuzzy_rows.height(), 40);
     let tau_fz = fuzzy_rows.column("tau_fz_r").unwrap().f64().unwrap();

@@ -1,22 +1,12 @@
 //! The `simulate` command, driven as a user would: metrics table, JSON,
 //! trajectory Parquet, and errors for bad files.
 
+mod common;
+
 use std::fs;
-use std::path::Path;
 
-use assert_cmd::Command;
+use common::{assert_success, assert_success_of, bin, read_parquet, root, write};
 use neurointerface::metrics::Metrics;
-use neurointerface::output::parquet::read_parquet;
-
-fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let path = dir.join(name);
-    fs::write(&path, text).unwrap();
-    path
-}
-
-fn simulate() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
 
 const SHORT_EIGHT: &str = "sim: {duration: 4.0}\ncontroller: {pd: {}}\n";
 
@@ -24,21 +14,17 @@ const SHORT_EIGHT: &str = "sim: {duration: 4.0}\ncontroller: {pd: {}}\n";
 fn json_has_status_diverged_at_and_every_metric() {
     let dir = tempfile::tempdir().unwrap();
     let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
-    let out = simulate()
+    let out = bin()
         .args(["simulate", "--json"])
         .arg(&config)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let object = json.as_object().unwrap();
     let mut keys: Vec<&str> = object.keys().map(String::as_str).collect();
     let mut expected = vec!["status", "diverged_at"];
-    expected.extend(Metrics::NAMES);
+    expected.extend(Metrics::TABLE.map(|m| m.name));
     keys.sort();
     expected.sort();
     assert_eq!(keys, expected);
@@ -53,11 +39,11 @@ fn json_has_status_diverged_at_and_every_metric() {
 fn table_lists_every_metric() {
     let dir = tempfile::tempdir().unwrap();
     let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
-    let out = simulate().arg("simulate").arg(&config).output().unwrap();
-    assert!(out.status.success());
+    let out = bin().arg("simulate").arg(&config).output().unwrap();
+    assert_success(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains(": ok"), "{text}");
-    for name in Metrics::NAMES {
+    for name in Metrics::TABLE.map(|m| m.name) {
         assert!(text.contains(name), "{name} missing from\n{text}");
     }
 }
@@ -67,19 +53,15 @@ fn trajectory_parquet_has_the_documented_columns_and_one_row_per_step() {
     let dir = tempfile::tempdir().unwrap();
     let config = write(dir.path(), "run.yaml", SHORT_EIGHT);
     let path = dir.path().join("out/traj.parquet");
-    let out = simulate()
+    let out = bin()
         .arg("simulate")
         .arg(&config)
         .arg("--trajectory")
         .arg(&path)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let frame = read_parquet(&path).unwrap();
+    assert_success(&out);
+    let frame = read_parquet(&path);
     assert_eq!(frame.height(), 200);
     for name in [
         "t",
@@ -123,7 +105,7 @@ fn a_bad_config_names_file_line_and_key_and_exits_2() {
         "bad.yaml",
         "robot:\n  mass: -3\nsim:\n  dt: 0\ncontroller:\n  pdd: {}\n",
     );
-    let out = simulate().arg("simulate").arg(&config).output().unwrap();
+    let out = bin().arg("simulate").arg(&config).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
@@ -132,7 +114,7 @@ fn a_bad_config_names_file_line_and_key_and_exits_2() {
     );
     // Range errors are reported all at once, once the types are right.
     fs::write(&config, "robot:\n  mass: -3\nsim:\n  dt: 0\n").unwrap();
-    let out = simulate().arg("simulate").arg(&config).output().unwrap();
+    let out = bin().arg("simulate").arg(&config).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
@@ -148,7 +130,7 @@ fn a_bad_config_names_file_line_and_key_and_exits_2() {
 
 #[test]
 fn a_missing_file_is_a_clear_error() {
-    let out = simulate()
+    let out = bin()
         .args(["simulate", "/nonexistent/x.yaml"])
         .output()
         .unwrap();
@@ -168,12 +150,12 @@ fn a_diverging_run_is_reported_as_data() {
         "div.yaml",
         "initial: {offset: [0.01, 0, 0]}\ncontroller: {pd: {kp: [1.0e5, 1.0e5, 1.0e5], kd: [0, 0, 0]}}\n",
     );
-    let out = simulate()
+    let out = bin()
         .args(["simulate", "--json"])
         .arg(&config)
         .output()
         .unwrap();
-    assert!(out.status.success());
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["status"], "diverged");
     assert!(json["diverged_at"].as_f64().unwrap() > 0.0);
@@ -184,7 +166,7 @@ fn a_diverging_run_is_reported_as_data() {
 /// runs; NN ones are shortened (fewer epochs) to keep the suite fast.
 #[test]
 fn shipped_run_configs_run() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/runs");
+    let dir = root().join("experiments/runs");
     let cache = tempfile::tempdir().unwrap();
     let mut count = 0;
     for entry in fs::read_dir(&dir).unwrap() {
@@ -201,18 +183,13 @@ fn shipped_run_configs_run() {
         } else {
             path.clone()
         };
-        let out = simulate()
+        let out = bin()
             .args(["simulate", "--json", "--cache"])
             .arg(cache.path())
             .arg(&config)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}: {}",
-            path.display(),
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_success_of(&path.display().to_string(), &out);
         let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(json["status"], "ok", "{}", path.display());
         count += 1;

@@ -1,14 +1,11 @@
 //! `simulate` with `feedforward: nn`: the first call trains the network and
 //! caches it under `--cache`, the second loads it; both say which.
 
+mod common;
+
 use std::fs;
-use std::path::Path;
 
-use assert_cmd::Command;
-
-fn simulate() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
+use common::{assert_success, bin, root, write};
 
 /// A cheap network (1000 samples, 200 epochs) on a short eight with PD.
 const SMALL_NN: &str = "sim: {duration: 4.0}\nreference: {kind: eight}\ncontroller:\n  feedforward: nn\n  pd: {}\n  nn: {epochs: 200, training: {duration: 20.0}}\n";
@@ -16,22 +13,17 @@ const SMALL_NN: &str = "sim: {duration: 4.0}\nreference: {kind: eight}\ncontroll
 #[test]
 fn first_run_trains_and_caches_the_network_the_second_loads_it() {
     let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("nn.yaml");
-    fs::write(&config, SMALL_NN).unwrap();
+    let config = write(dir.path(), "nn.yaml", SMALL_NN);
     let cache = dir.path().join("cache");
 
-    let out = simulate()
+    let out = bin()
         .arg("simulate")
         .arg(&config)
         .arg("--cache")
         .arg(&cache)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("network: trained in"), "{text}");
     assert!(text.contains("(200 epochs)"), "{text}");
@@ -42,14 +34,14 @@ fn first_run_trains_and_caches_the_network_the_second_loads_it() {
     assert!(text.contains(&file.display().to_string()), "{text}");
 
     // Second call, JSON: the note goes to stderr, stdout stays one JSON object.
-    let out = simulate()
+    let out = bin()
         .args(["simulate", "--json"])
         .arg(&config)
         .arg("--cache")
         .arg(&cache)
         .output()
         .unwrap();
-    assert!(out.status.success());
+    assert_success(&out);
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("network: loaded from cache"), "{err}");
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -61,12 +53,11 @@ fn first_run_trains_and_caches_the_network_the_second_loads_it() {
 #[test]
 fn an_unwritable_cache_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("nn.yaml");
-    fs::write(&config, SMALL_NN).unwrap();
+    let config = write(dir.path(), "nn.yaml", SMALL_NN);
     // A file where the cache directory should be.
     let blocker = dir.path().join("cache");
     fs::write(&blocker, "not a directory").unwrap();
-    let out = simulate()
+    let out = bin()
         .arg("simulate")
         .arg(&config)
         .arg("--cache")
@@ -81,20 +72,16 @@ fn an_unwritable_cache_is_a_clear_error() {
 
 #[test]
 fn the_fig8_example_runs_and_pd_holds_the_robot_on_the_eight() {
-    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/runs/fig8_nn.yaml");
+    let example = root().join("experiments/runs/fig8_nn.yaml");
     let dir = tempfile::tempdir().unwrap();
-    let out = simulate()
+    let out = bin()
         .args(["simulate", "--json"])
         .arg(&example)
         .arg("--cache")
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["status"], "ok");
     // Measured 6.2 mm (see control::nn::tests for the Fig. 8 comparison).

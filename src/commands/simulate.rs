@@ -1,6 +1,5 @@
 //! `neurointerface simulate CONFIG.yaml [--json] [--trajectory FILE.parquet] [--cache DIR]`.
 
-use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
@@ -8,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use neurointerface::config::{FeedforwardKind, RunConfig};
 use neurointerface::control::InverseModel;
-use neurointerface::control::nn::{LoadedNetwork, cache_key, cache_path, load_or_train};
+use neurointerface::control::nn::{LoadedNetwork, load_or_train};
 use neurointerface::metrics::Metrics;
 use neurointerface::output::parquet::{trajectory_frame, write_parquet};
 use neurointerface::sim::{RunOutcome, simulate};
@@ -16,41 +15,30 @@ use neurointerface::trajectory::StepRow;
 
 use crate::cli::SimulateArgs;
 
-/// Unit of each metric, for the table.
-fn unit(name: &str) -> &'static str {
-    match name {
-        "rms_heading_error" => "rad",
-        "iae_position" => "m s",
-        "control_effort" => "N^2 m^2 s",
-        "max_abs_torque" | "nn_train_rmse" | "nn_validation_rmse" => "N m",
-        _ => "m",
-    }
-}
-
 /// The JSON object of the `--json` output.
 pub fn outcome_json(outcome: &RunOutcome) -> serde_json::Value {
     let mut object = serde_json::Map::new();
     object.insert("status".into(), outcome.status.as_str().into());
     object.insert("diverged_at".into(), outcome.diverged_at.into());
-    for (name, value) in Metrics::NAMES.iter().zip(outcome.metrics.values()) {
-        object.insert((*name).into(), value.into());
+    for metric in &Metrics::TABLE {
+        object.insert(metric.name.into(), (metric.get)(&outcome.metrics).into());
     }
     serde_json::Value::Object(object)
 }
 
 /// One line saying where the network came from (SPEC §7, issue 3).
-fn network_line(loaded: &LoadedNetwork, file: &Path) -> String {
+fn network_line(loaded: &LoadedNetwork) -> String {
     if loaded.trained {
         format!(
             "network: trained in {:.2} s ({} epochs), cached as {}",
             loaded.seconds,
             loaded.network.epochs_run(),
-            file.display()
+            loaded.file.display()
         )
     } else {
         format!(
             "network: loaded from cache {} in {:.3} s",
-            file.display(),
+            loaded.file.display(),
             loaded.seconds
         )
     }
@@ -67,9 +55,10 @@ fn print_table(config_name: &str, outcome: &RunOutcome, seconds: f64, network: O
     }
     println!();
     println!("  {:<34} {:>14}  unit", "metric", "value");
-    for (name, value) in Metrics::NAMES.iter().zip(outcome.metrics.values()) {
-        let shown = value.map_or_else(|| "-".to_string(), |v| format!("{v:.6e}"));
-        println!("  {name:<34} {shown:>14}  {}", unit(name));
+    for metric in &Metrics::TABLE {
+        let shown =
+            (metric.get)(&outcome.metrics).map_or_else(|| "-".to_string(), |v| format!("{v:.6e}"));
+        println!("  {:<34} {shown:>14}  {}", metric.name, metric.unit);
     }
 }
 
@@ -85,8 +74,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 args.config.display()
             )
         })?;
-        let key = cache_key(&config).unwrap_or_default();
-        let note = network_line(&loaded, &cache_path(&args.cache, &key));
+        let note = network_line(&loaded);
         let model: Arc<dyn InverseModel> = loaded.network;
         (Some(model), Some(note))
     } else {

@@ -20,18 +20,18 @@ impl fmt::Display for ConfigIssue {
 
 /// Collects [`ConfigIssue`]s; the `require_*` helpers check one value each.
 #[derive(Debug, Default)]
-pub struct Checker {
+pub(crate) struct Checker {
     issues: Vec<ConfigIssue>,
 }
 
 impl Checker {
     /// An empty checker.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self::default()
     }
 
     /// Record a problem at `path`.
-    pub fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
+    pub(crate) fn fail(&mut self, path: impl Into<String>, message: impl Into<String>) {
         self.issues.push(ConfigIssue {
             path: path.into(),
             message: message.into(),
@@ -39,7 +39,7 @@ impl Checker {
     }
 
     /// The value must be a finite number.
-    pub fn require_finite(&mut self, path: &str, value: f64) -> bool {
+    pub(crate) fn require_finite(&mut self, path: &str, value: f64) -> bool {
         if value.is_finite() {
             true
         } else {
@@ -49,47 +49,47 @@ impl Checker {
     }
 
     /// The value must be finite and > 0.
-    pub fn require_positive(&mut self, path: &str, value: f64) {
+    pub(crate) fn require_positive(&mut self, path: &str, value: f64) {
         if self.require_finite(path, value) && value <= 0.0 {
             self.fail(path, format!("must be > 0 (got {value})"));
         }
     }
 
     /// The value must be finite and ≥ 0.
-    pub fn require_non_negative(&mut self, path: &str, value: f64) {
+    pub(crate) fn require_non_negative(&mut self, path: &str, value: f64) {
         if self.require_finite(path, value) && value < 0.0 {
             self.fail(path, format!("must be >= 0 (got {value})"));
         }
     }
 
     /// Every element must be finite and ≥ 0.
-    pub fn require_all_non_negative(&mut self, path: &str, values: &[f64]) {
+    pub(crate) fn require_all_non_negative(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
             self.require_non_negative(&format!("{path}[{i}]"), *v);
         }
     }
 
     /// Every element must be finite.
-    pub fn require_all_finite(&mut self, path: &str, values: &[f64]) {
+    pub(crate) fn require_all_finite(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
             self.require_finite(&format!("{path}[{i}]"), *v);
         }
     }
 
     /// Every element must be finite and > 0.
-    pub fn require_all_positive(&mut self, path: &str, values: &[f64]) {
+    pub(crate) fn require_all_positive(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
             self.require_positive(&format!("{path}[{i}]"), *v);
         }
     }
 
     /// The problems found so far.
-    pub fn issues(&self) -> &[ConfigIssue] {
+    pub(crate) fn issues(&self) -> &[ConfigIssue] {
         &self.issues
     }
 
     /// All problems found, in the order they were found.
-    pub fn into_issues(self) -> Vec<ConfigIssue> {
+    pub(crate) fn into_issues(self) -> Vec<ConfigIssue> {
         self.issues
     }
 }

@@ -48,7 +48,7 @@ pub struct NominalConfig {
 
 /// Nominal parameters with every default filled in.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NominalParams {
+pub(crate) struct NominalParams {
     /// m̂ [kg].
     pub mass: f64,
     /// Î [kg m²].
@@ -61,7 +61,7 @@ pub struct NominalParams {
 
 impl NominalConfig {
     /// Fill every absent value from the robot's.
-    pub fn resolve(&self, robot: &RobotConfig) -> NominalParams {
+    pub(crate) fn resolve(&self, robot: &RobotConfig) -> NominalParams {
         NominalParams {
             mass: self.mass.unwrap_or(robot.mass),
             inertia: self.inertia.unwrap_or(robot.inertia),
@@ -128,8 +128,9 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// Check ranges; the nominal master model needs m̂ − ... Î − m̂ d² > 0.
-    pub fn validate(&self, robot: &RobotConfig, dt: f64, c: &mut Checker) {
+    /// Check ranges: the nominal master model needs Î − m̂ d² > 0 (Eq. 49),
+    /// the fuzzy term a finite m̂/Î > 0 (Eq. 23).
+    pub(crate) fn validate(&self, robot: &RobotConfig, dt: f64, c: &mut Checker) {
         let n = &self.nominal;
         for (key, value) in [
             ("mass", n.mass),
@@ -166,6 +167,21 @@ impl ControllerConfig {
         }
         if let Some(fuzzy) = &self.fuzzy {
             fuzzy.validate(c);
+            // ρ = m̂/Î of the output Jacobian (Eq. 23): finite positive
+            // parameters can still overflow or underflow it.
+            let rho = nominal.mass / nominal.inertia;
+            let parameters_fine = [nominal.mass, nominal.inertia]
+                .iter()
+                .all(|v| v.is_finite() && *v > 0.0);
+            if parameters_fine && !(rho.is_finite() && rho > 0.0) {
+                c.fail(
+                    "controller.nominal",
+                    format!(
+                        "the fuzzy output Jacobian (Eq. 23) needs a finite m/I > 0, got m = {}, I = {}",
+                        nominal.mass, nominal.inertia
+                    ),
+                );
+            }
         }
     }
 }

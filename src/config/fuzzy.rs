@@ -9,7 +9,7 @@ use super::check::Checker;
 /// rules one 60 s run takes 0.3–4 s and a batch of hundreds takes minutes to
 /// hours. No ablation of this stack needs more rules; a larger count is almost
 /// surely a typo in `labels` or `inputs`.
-pub const MAX_RULES: usize = 100_000;
+pub(crate) const MAX_RULES: usize = 100_000;
 
 /// A fuzzy input variable (SPEC §10).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -102,7 +102,7 @@ impl FuzzyConfig {
     }
 
     /// Check names, lengths, ranges and the rule count.
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         if self.inputs.is_empty() {
             c.fail(
                 "controller.fuzzy.inputs",
@@ -183,7 +183,7 @@ mod tests {
     #[test]
     fn empty_section_means_on_with_defaults() {
         let cfg = RunConfig::from_yaml_str("controller:\n  fuzzy: {}\n", "t.yaml").unwrap();
-        let fz = cfg.controller.fuzzy.unwrap();
+        let fz = cfg.into_inner().controller.fuzzy.unwrap();
         assert_eq!(
             fz.inputs,
             [FuzzyInput::EX, FuzzyInput::EY, FuzzyInput::ETheta]
@@ -287,6 +287,37 @@ mod tests {
         assert_refused("{eta: -0.1}", "controller.fuzzy.eta", ">= 0");
         assert_refused("{eta_center: -1}", "controller.fuzzy.eta_center", ">= 0");
         assert_refused("{eta_width: -1}", "controller.fuzzy.eta_width", ">= 0");
+    }
+
+    #[test]
+    fn a_section_built_in_code_is_refused_by_validation_with_its_key_paths() {
+        // Nothing downstream checks again (the fuzzy term is built from a
+        // ValidRunConfig only), so validation must find these.
+        let mut config = RunConfig::default();
+        config.controller.fuzzy = Some(super::FuzzyConfig {
+            labels: 0,
+            range: Some(vec![0.5, -1.0, 0.5]),
+            ..super::FuzzyConfig::default()
+        });
+        let issues = config.validate().unwrap_err();
+        let paths: Vec<_> = issues.iter().map(|i| i.path.as_str()).collect();
+        assert!(paths.contains(&"controller.fuzzy.labels"), "{paths:?}");
+        assert!(paths.contains(&"controller.fuzzy.range[1]"), "{paths:?}");
+    }
+
+    #[test]
+    fn a_nominal_mass_to_inertia_ratio_that_overflows_is_refused_with_the_fuzzy_term() {
+        // m̂ and Î are each finite and > 0, but ρ = m̂/Î of Eq. 23 is not finite.
+        let text = "robot: {model: consistent, mass: 1.0e300, inertia: 1.0e-10, offset: 0.0}\n";
+        assert!(
+            RunConfig::from_yaml_str(text, "t.yaml").is_ok(),
+            "fine without the term"
+        );
+        let with_fuzzy = format!("{text}controller: {{fuzzy: {{}}}}\n");
+        let err = RunConfig::from_yaml_str(&with_fuzzy, "t.yaml").unwrap_err();
+        assert_eq!(err.problems.len(), 1, "{err}");
+        assert_eq!(err.problems[0].path, "controller.nominal");
+        assert!(err.problems[0].message.contains("m/I"), "{err}");
     }
 
     #[test]

@@ -1,8 +1,16 @@
 //! The run configuration: a serde mirror of the YAML a user writes for one
 //! run, validated as a whole so that every problem is reported at once.
 //!
-//! Stage one of two: values here are only checked; [`crate::sim`] builds the
-//! objects that run from them.
+//! Two stages, as ripgrep's `LowArgs` → `HiArgs`:
+//!
+//! 1. [`RunConfig`] is plain data (public fields, serde), unchecked: build it
+//!    in code or parse it. [`RunConfig::validate`] checks every range and
+//!    every rule that spans sections, and is the only way to obtain a
+//!    [`ValidRunConfig`] (defaults written out). [`RunConfig::load`] and
+//!    [`RunConfig::from_yaml_str`] parse and validate in one call, with
+//!    every problem located in the file ([`ConfigError`]).
+//! 2. [`crate::sim::Simulation::build`] turns a [`ValidRunConfig`] into the
+//!    objects that run, in one step and without checking anything again.
 
 mod check;
 mod controller;
@@ -15,24 +23,30 @@ mod sim;
 mod source_map;
 
 use std::fmt;
+use std::ops::Deref;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-pub use check::{Checker, ConfigIssue};
+pub(crate) use check::Checker;
+pub use check::ConfigIssue;
+pub(crate) use controller::NominalParams;
 pub use controller::{
-    ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, NominalParams, PdConfig,
+    ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, PdConfig,
 };
-pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput, MAX_RULES};
-pub use nn::{MAX_HIDDEN_UNITS, NnConfig, NnFeatures, TrainingConfig, WheelSignal};
+pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput};
+pub(crate) use nn::MAX_HIDDEN_UNITS;
+pub use nn::{NnConfig, NnFeatures, TrainingConfig, WheelSignal};
 pub use reference::ReferenceConfig;
 pub use robot::{PlantModel, RobotConfig};
 pub use scenario::{DisturbanceConfig, InitialConfig, InitialVelocity, MassChange};
-pub use sim::{MAX_STEPS, SimConfig};
-pub use source_map::{Location, SourceMap, join_key, parent_path};
+pub use sim::SimConfig;
+pub use source_map::Location;
+pub(crate) use source_map::{SourceMap, join_key};
 
 /// One run of the controller stack, exactly the schema `simulate` takes.
-/// Every section may be absent (its defaults apply).
+/// Every section may be absent (its defaults apply). Unchecked: only
+/// [`RunConfig::validate`] turns it into something that can run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunConfig {
@@ -51,9 +65,37 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
+    /// Check every range and every rule that spans sections, all at once,
+    /// and write the implicit defaults out ([`RunConfig::resolved`]). The
+    /// only way to a [`ValidRunConfig`].
+    pub fn validate(self) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
+        let issues = self.issues();
+        if issues.is_empty() {
+            Ok(ValidRunConfig(self.resolved()))
+        } else {
+            Err(issues)
+        }
+    }
+
+    /// Read, parse and validate a YAML file.
+    pub fn load(path: &Path) -> Result<ValidRunConfig, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
+        Self::from_yaml_str(&text, &file)
+    }
+
+    /// Parse and validate YAML text; `file` names it in errors.
+    pub fn from_yaml_str(text: &str, file: &str) -> Result<ValidRunConfig, ConfigError> {
+        let value: serde_yaml_ng::Value =
+            serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
+        Self::from_value(value).map_err(|issues| ConfigError::locate(file, text, "", issues))
+    }
+
     /// Deserialise and validate a YAML tree. Type errors stop at the first
     /// (serde cannot go on past one); range errors are all collected.
-    pub fn from_value(value: serde_yaml_ng::Value) -> Result<Self, Vec<ConfigIssue>> {
+    pub(crate) fn from_value(
+        value: serde_yaml_ng::Value,
+    ) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
         let value = match value {
             // An empty file is a run with every default.
             serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
@@ -61,30 +103,11 @@ impl RunConfig {
         };
         let config: RunConfig =
             serde_path_to_error::deserialize(value).map_err(|e| vec![serde_issue(&e)])?;
-        let issues = config.validate();
-        if issues.is_empty() {
-            Ok(config.resolved())
-        } else {
-            Err(issues)
-        }
-    }
-
-    /// Parse and validate YAML text; `file` names it in errors.
-    pub fn from_yaml_str(text: &str, file: &str) -> Result<Self, ConfigError> {
-        let value: serde_yaml_ng::Value =
-            serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
-        Self::from_value(value).map_err(|issues| ConfigError::locate(file, text, "", issues))
-    }
-
-    /// Read, parse and validate a YAML file.
-    pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
-        Self::from_yaml_str(&text, &file)
+        config.validate()
     }
 
     /// Every range problem of the whole configuration.
-    pub fn validate(&self) -> Vec<ConfigIssue> {
+    pub(crate) fn issues(&self) -> Vec<ConfigIssue> {
         let mut c = Checker::new();
         self.robot.validate(&mut c);
         self.sim.validate(&mut c);
@@ -116,7 +139,7 @@ impl RunConfig {
     /// The same configuration with every implicit default written out
     /// (nominal parameters, fuzzy ranges, the inertia factor), so that two
     /// configurations that run identically compare and hash equal.
-    pub fn resolved(mut self) -> Self {
+    pub(crate) fn resolved(mut self) -> Self {
         let nominal = self.controller.nominal.resolve(&self.robot);
         self.controller.nominal = NominalConfig {
             mass: Some(nominal.mass),
@@ -134,8 +157,33 @@ impl RunConfig {
     }
 
     /// The nominal parameters with defaults filled in.
-    pub fn nominal(&self) -> NominalParams {
+    pub(crate) fn nominal(&self) -> NominalParams {
         self.controller.nominal.resolve(&self.robot)
+    }
+}
+
+/// A [`RunConfig`] that passed [`RunConfig::validate`], every implicit
+/// default written out. It can only be obtained by validation (its field is
+/// private and it does not deserialise), so whatever is built from it
+/// ([`crate::sim::Simulation::build`]) relies on its ranges without checking
+/// them again. Read it through `Deref`; to change it, take it apart with
+/// [`ValidRunConfig::into_inner`] and validate again.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidRunConfig(RunConfig);
+
+impl ValidRunConfig {
+    /// The configuration, to edit (and validate again).
+    pub fn into_inner(self) -> RunConfig {
+        self.0
+    }
+}
+
+impl Deref for ValidRunConfig {
+    type Target = RunConfig;
+
+    fn deref(&self) -> &RunConfig {
+        &self.0
     }
 }
 
@@ -188,7 +236,7 @@ pub struct ConfigError {
 
 impl ConfigError {
     /// The file could not be read at all.
-    pub fn unreadable(file: &str, error: &std::io::Error) -> Self {
+    pub(crate) fn unreadable(file: &str, error: &std::io::Error) -> Self {
         Self {
             file: file.to_string(),
             problems: vec![Problem {
@@ -200,7 +248,7 @@ impl ConfigError {
     }
 
     /// A YAML syntax error (with the parser's own location).
-    pub fn syntax(file: &str, error: &serde_yaml_ng::Error) -> Self {
+    pub(crate) fn syntax(file: &str, error: &serde_yaml_ng::Error) -> Self {
         let location = error.location().map(|l| Location {
             line: l.line(),
             column: l.column(),
@@ -220,13 +268,13 @@ impl ConfigError {
     }
 
     /// Attach locations to issues whose paths are relative to `prefix` in `text`.
-    pub fn locate(file: &str, text: &str, prefix: &str, issues: Vec<ConfigIssue>) -> Self {
+    pub(crate) fn locate(file: &str, text: &str, prefix: &str, issues: Vec<ConfigIssue>) -> Self {
         let map = SourceMap::from_yaml(text);
         Self::locate_with(file, &map, prefix, issues)
     }
 
     /// As [`ConfigError::locate`], with a source map already built.
-    pub fn locate_with(
+    pub(crate) fn locate_with(
         file: &str,
         map: &SourceMap,
         prefix: &str,

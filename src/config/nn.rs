@@ -6,7 +6,7 @@ use super::check::Checker;
 
 /// Largest hidden layer accepted: far beyond what the 2-in, 2-out inverse
 /// model needs, small enough that a typo cannot exhaust memory.
-pub const MAX_HIDDEN_UNITS: usize = 4096;
+pub(crate) const MAX_HIDDEN_UNITS: usize = 4096;
 
 /// What the network is given as inputs (SPEC §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -125,7 +125,7 @@ impl Default for NnConfig {
 
 impl NnConfig {
     /// Check sizes and ranges; `dt` is the run's Δt (the training data use it too).
-    pub fn validate(&self, dt: f64, c: &mut Checker) {
+    pub(crate) fn validate(&self, dt: f64, c: &mut Checker) {
         if self.hidden.is_empty() {
             c.fail(
                 "controller.nn.hidden",

@@ -76,7 +76,7 @@ impl Default for ReferenceConfig {
 
 impl ReferenceConfig {
     /// The `kind` name as written in YAML.
-    pub fn kind(&self) -> &'static str {
+    pub(crate) fn kind(&self) -> &'static str {
         match self {
             Self::Line { .. } => "line",
             Self::Circle { .. } => "circle",
@@ -86,7 +86,7 @@ impl ReferenceConfig {
     }
 
     /// Check ranges.
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         match *self {
             Self::Line { speed } => c.require_positive("reference.speed", speed),
             Self::Circle { speed, radius } => {

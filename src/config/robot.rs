@@ -54,7 +54,7 @@ impl Default for RobotConfig {
 
 impl RobotConfig {
     /// Check ranges; `I − m d² > 0` for the Fierro–Lewis plant.
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         c.require_positive("robot.mass", self.mass);
         c.require_positive("robot.inertia", self.inertia);
         c.require_positive("robot.half_tread", self.half_tread);

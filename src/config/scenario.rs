@@ -27,7 +27,7 @@ pub struct InitialConfig {
 
 impl InitialConfig {
     /// Check that the offset is finite.
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         c.require_all_finite("initial.offset", &self.offset);
     }
 }
@@ -67,7 +67,7 @@ pub struct DisturbanceConfig {
 
 impl DisturbanceConfig {
     /// Check ranges.
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         if let Some(mc) = &self.mass_change {
             c.require_non_negative("disturbance.mass_change.at", mc.at);
             c.require_positive("disturbance.mass_change.factor", mc.factor);

@@ -6,7 +6,7 @@ use super::check::Checker;
 
 /// Largest number of steps a run may have: a guard against a typo such as
 /// `dt: 2e-9`, which would otherwise run for hours.
-pub const MAX_STEPS: f64 = 1e8;
+pub(crate) const MAX_STEPS: f64 = 1e8;
 
 /// `sim:` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,7 +37,7 @@ impl SimConfig {
     }
 
     /// Check ranges and that 1 ≤ N ≤ [`MAX_STEPS`].
-    pub fn validate(&self, c: &mut Checker) {
+    pub(crate) fn validate(&self, c: &mut Checker) {
         c.require_positive("sim.dt", self.dt);
         c.require_positive("sim.duration", self.duration);
         c.require_positive("sim.divergence_threshold", self.divergence_threshold);

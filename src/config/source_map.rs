@@ -18,14 +18,14 @@ pub struct Location {
 /// Key path → location of the key (for mapping entries) or of the element
 /// (for sequence items). Paths use the crate-wide syntax `a.b[2].c`.
 #[derive(Debug, Clone, Default)]
-pub struct SourceMap {
+pub(crate) struct SourceMap {
     locations: HashMap<String, Location>,
 }
 
 impl SourceMap {
     /// Index `text`. A document that does not parse gives an empty map (the
     /// YAML parser's own error carries the location in that case).
-    pub fn from_yaml(text: &str) -> Self {
+    pub(crate) fn from_yaml(text: &str) -> Self {
         let mut builder = Builder::default();
         let mut parser = Parser::new_from_str(text);
         if parser.load(&mut builder, false).is_err() {
@@ -38,7 +38,7 @@ impl SourceMap {
 
     /// The location of `path`, or of its nearest ancestor that is in the file
     /// (a missing key is reported where its parent mapping stands).
-    pub fn locate(&self, path: &str) -> Option<Location> {
+    pub(crate) fn locate(&self, path: &str) -> Option<Location> {
         let mut candidate = path;
         loop {
             if let Some(location) = self.locations.get(candidate) {
@@ -49,19 +49,20 @@ impl SourceMap {
     }
 
     /// The location of exactly `path`, without falling back to an ancestor.
-    pub fn get(&self, path: &str) -> Option<Location> {
+    #[cfg(test)]
+    pub(crate) fn get(&self, path: &str) -> Option<Location> {
         self.locations.get(path).copied()
     }
 }
 
 /// `a.b[2]` → `a.b`, `a.b` → `a`, `a` → None.
-pub fn parent_path(path: &str) -> Option<&str> {
+pub(crate) fn parent_path(path: &str) -> Option<&str> {
     let cut = path.rfind(['.', '['])?;
     Some(&path[..cut])
 }
 
 /// Join a key onto a path: `join("a.b", "c")` = `a.b.c`; `join("", "c")` = `c`.
-pub fn join_key(path: &str, key: &str) -> String {
+pub(crate) fn join_key(path: &str, key: &str) -> String {
     if path.is_empty() {
         key.to_string()
     } else {

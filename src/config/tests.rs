@@ -3,7 +3,7 @@
 
 use super::*;
 
-fn parse(text: &str) -> Result<RunConfig, ConfigError> {
+fn parse(text: &str) -> Result<ValidRunConfig, ConfigError> {
     RunConfig::from_yaml_str(text, "run.yaml")
 }
 
@@ -14,7 +14,7 @@ fn problems(text: &str) -> Vec<Problem> {
 #[test]
 fn empty_file_is_every_default() {
     let config = parse("").unwrap();
-    assert_eq!(config, RunConfig::default().resolved());
+    assert_eq!(*config, RunConfig::default().resolved());
     assert_eq!(config.sim.steps(), 3000);
     assert_eq!(config.controller.pd, None);
     assert_eq!(
@@ -52,7 +52,7 @@ controller:
         inertia_factor: Some(2.0),
     });
     expected.controller.pd = Some(PdConfig::default());
-    assert_eq!(config, expected.resolved());
+    assert_eq!(*config, expected.resolved());
 }
 
 #[test]
@@ -230,7 +230,7 @@ fn missing_file_is_a_clear_error() {
 fn resolved_is_idempotent_and_fills_every_default() {
     let c =
         parse("controller: {fuzzy: {}}\ndisturbance: {mass_change: {at: 1, factor: 2}}").unwrap();
-    assert_eq!(c.clone().resolved(), c);
+    assert_eq!(c.clone().into_inner().resolved(), *c);
     assert_eq!(
         c.controller.fuzzy.as_ref().unwrap().range,
         Some(vec![0.5; 3])

@@ -1,20 +1,34 @@
 //! Feedforward terms (SPEC §6): the nominal master model's inverse (Fig. 2,
-//! Eq. 8) and a learned inverse model (Fig. 3).
+//! Eq. 8) and a learned inverse model (Fig. 3), with the interface such a
+//! learned model offers.
 
+use std::fmt;
 use std::sync::Arc;
 
-use super::stack::InverseModel;
+use nalgebra::Vector2;
+
 use super::{Compensator, StepContext, Torque};
+
+/// A learned inverse of the master model: (now, previous) velocities → torque
+/// (Fig. 3). One trained model is shared by many runs; each run brings its
+/// own scratch space, so evaluation needs no lock and allocates nothing.
+/// [`crate::control::nn::TrainedNetwork`] is the one this crate trains.
+pub trait InverseModel: Send + Sync + fmt::Debug {
+    /// τ for the velocity pair; `scratch` has [`InverseModel::scratch_len`] entries.
+    fn torque(&self, now: &Vector2<f64>, previous: &Vector2<f64>, scratch: &mut [f64]) -> Torque;
+    /// Length of the scratch buffer `torque` needs.
+    fn scratch_len(&self) -> usize;
+    /// Training RMSE [N m], de-standardised (SPEC §7).
+    fn train_rmse(&self) -> f64;
+    /// Validation RMSE [N m], de-standardised (SPEC §7).
+    fn validation_rmse(&self) -> f64;
+}
 
 /// τ_FF(k) = g_M((now − previous)/Δt) with nominal parameters (Eqs. 4, 8).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct ModelFeedforward;
+pub(crate) struct ModelFeedforward;
 
 impl Compensator for ModelFeedforward {
-    fn name(&self) -> &'static str {
-        "ff"
-    }
-
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
         let acceleration = (step.velocity_now - step.velocity_previous) / step.dt;
@@ -24,24 +38,20 @@ impl Compensator for ModelFeedforward {
 
 /// τ_FF(k) = NN(now, previous) (Fig. 3), with per-run scratch space so that
 /// one trained model is shared by every run without locking.
-pub struct NnFeedforward {
+pub(crate) struct NnFeedforward {
     model: Arc<dyn InverseModel>,
     scratch: Vec<f64>,
 }
 
 impl NnFeedforward {
     /// Wrap a trained model; allocates its scratch space once, here.
-    pub fn new(model: Arc<dyn InverseModel>) -> Self {
+    pub(crate) fn new(model: Arc<dyn InverseModel>) -> Self {
         let scratch = vec![0.0; model.scratch_len()];
         Self { model, scratch }
     }
 }
 
 impl Compensator for NnFeedforward {
-    fn name(&self) -> &'static str {
-        "ff"
-    }
-
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
         self.model.torque(
@@ -57,7 +67,7 @@ mod tests {
     use super::*;
     use crate::control::MasterModel;
     use approx::assert_relative_eq;
-    use nalgebra::{Vector2, Vector3};
+    use nalgebra::Vector3;
 
     #[test]
     fn model_feedforward_is_g_m_of_the_backward_difference() {

@@ -37,14 +37,13 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::{Compensator, MasterModel, StepContext, Torque};
-use crate::config::{Checker, FuzzyConfig, FuzzyInput, FuzzyOutput};
-use crate::sim::SimError;
+use crate::config::{FuzzyConfig, FuzzyInput, FuzzyOutput};
 
 /// ln 0.5, the constant of Eq. 11 (a membership is 0.5 at one "width" away).
 const LN_HALF: f64 = -std::f64::consts::LN_2;
 
 /// Smallest width w_d kept by the width update (SPEC §10).
-pub const MIN_WIDTH: f64 = 1e-6;
+pub(crate) const MIN_WIDTH: f64 = 1e-6;
 
 /// Inputs are distinct names out of eight, so n ≤ 8 and per-step input
 /// vectors live on the stack.
@@ -63,6 +62,7 @@ struct RuleAntecedents {
 ///
 /// Built once per run by [`FuzzyCompensator::new`]; [`Compensator::torque`]
 /// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (SPEC §11 step 3).
+/// (`pub` only so that `bench_support` can re-export it.)
 #[derive(Debug, Clone)]
 pub struct FuzzyCompensator {
     /// Selected inputs, the first `n` entries are used.
@@ -71,8 +71,6 @@ pub struct FuzzyCompensator {
     n: usize,
     /// ℓ, labels per input.
     labels: usize,
-    /// r = ℓⁿ.
-    rules: usize,
     /// E_j, clipping range per input.
     range: [f64; MAX_INPUTS],
     output: FuzzyOutput,
@@ -103,42 +101,20 @@ pub struct FuzzyCompensator {
 }
 
 impl FuzzyCompensator {
-    /// Build from a configuration (checked again here, so that a direct
-    /// caller gets the same key-path errors as a YAML user), the nominal
-    /// master model (ρ = m̂/Î, R̂ and T_I) and Δt [s]. All buffers are sized
-    /// here; [`Compensator::torque`] allocates nothing.
-    pub fn new(config: &FuzzyConfig, master: &MasterModel, dt: f64) -> Result<Self, SimError> {
+    /// Build from the `controller.fuzzy` section, the nominal master model
+    /// (ρ = m̂/Î, R̂ and T_I) and Δt [s], all of a validated run
+    /// configuration: its ranges (n ≥ 1 distinct inputs, ℓ ≥ 1, r ≤
+    /// `MAX_RULES`, E_j > 0, η's ≥ 0, finite ρ > 0, Δt > 0) are relied on,
+    /// not checked again. All buffers are sized here;
+    /// [`Compensator::torque`] allocates nothing.
+    pub(crate) fn new(config: &FuzzyConfig, master: &MasterModel, dt: f64) -> Self {
         Self::build(config, master, dt, false)
     }
 
     /// As [`FuzzyCompensator::new`]; `per_rule` forces per-rule antecedents
     /// even when they do not learn (tests compare the two paths).
-    fn build(
-        config: &FuzzyConfig,
-        master: &MasterModel,
-        dt: f64,
-        per_rule: bool,
-    ) -> Result<Self, SimError> {
-        let mut checker = Checker::new();
-        config.validate(&mut checker);
-        if !(dt.is_finite() && dt > 0.0) {
-            checker.fail("sim.dt", format!("must be > 0 (got {dt})"));
-        }
+    fn build(config: &FuzzyConfig, master: &MasterModel, dt: f64, per_rule: bool) -> Self {
         let rho = master.mass / master.inertia;
-        if !(rho.is_finite() && rho > 0.0 && master.half_tread.is_finite()) {
-            checker.fail(
-                "controller.nominal",
-                format!(
-                    "the fuzzy output Jacobian (Eq. 23) needs finite m/I > 0 and R, got m = {}, I = {}, R = {}",
-                    master.mass, master.inertia, master.half_tread
-                ),
-            );
-        }
-        let issues = checker.into_issues();
-        if !issues.is_empty() {
-            return Err(SimError::Invalid(issues));
-        }
-
         let n = config.inputs.len();
         let labels = config.labels;
         // Validation bounded the count by MAX_RULES, so this cannot overflow.
@@ -169,7 +145,6 @@ impl FuzzyCompensator {
             inputs,
             n,
             labels,
-            rules,
             range,
             output: config.output,
             eta: config.eta,
@@ -198,22 +173,24 @@ impl FuzzyCompensator {
             }
             this.antecedents = Some(RuleAntecedents { centers, widths });
         }
-        Ok(this)
+        this
     }
 
     /// r = ℓⁿ.
-    pub fn rule_count(&self) -> usize {
-        self.rules
+    #[cfg(test)]
+    pub(crate) fn rule_count(&self) -> usize {
+        self.firing.len()
     }
 
     /// The label a_j of input j in rule i (the mixed-radix digit, see the module docs).
-    pub fn label_of(&self, rule: usize, input: usize) -> usize {
+    pub(crate) fn label_of(&self, rule: usize, input: usize) -> usize {
         let below = self.labels.pow((self.n - 1 - input) as u32);
         (rule / below) % self.labels
     }
 
     /// c_ij, the centre of input j in rule i [input units].
-    pub fn center(&self, rule: usize, input: usize) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn center(&self, rule: usize, input: usize) -> f64 {
         match &self.antecedents {
             Some(ant) => ant.centers[rule * self.n + input],
             None => self.grid_centers[input * self.labels + self.label_of(rule, input)],
@@ -221,7 +198,8 @@ impl FuzzyCompensator {
     }
 
     /// w_dij, the width (reciprocal deviation) of input j in rule i [1/input units].
-    pub fn width(&self, rule: usize, input: usize) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn width(&self, rule: usize, input: usize) -> f64 {
         match &self.antecedents {
             Some(ant) => ant.widths[rule * self.n + input],
             None => self.grid_widths[input * self.labels + self.label_of(rule, input)],
@@ -229,20 +207,17 @@ impl FuzzyCompensator {
     }
 
     /// μ_ij(x_j) with rule i's current centre and width (Eq. 11).
-    pub fn membership(&self, rule: usize, input: usize, x: f64) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn membership(&self, rule: usize, input: usize, x: f64) -> f64 {
         let d = x - self.center(rule, input);
         let w = self.width(rule, input);
         (LN_HALF * d * d * w * w).exp()
     }
 
     /// Firing strengths h_i of the last step (Eq. 10).
-    pub fn firing(&self) -> &[f64] {
+    #[cfg(test)]
+    pub(crate) fn firing(&self) -> &[f64] {
         &self.firing
-    }
-
-    /// Consequents w_il, r×2 row-major: rule i's pair is `[2i]`, `[2i + 1]`.
-    pub fn consequents(&self) -> &[f64] {
-        &self.consequents
     }
 
     /// The input vector x(k), each component clipped to [−E_j, E_j] (SPEC §10).
@@ -520,10 +495,6 @@ fn weighted_sums(firing: &[f64], consequents: &[f64]) -> (f64, f64, f64) {
 }
 
 impl Compensator for FuzzyCompensator {
-    fn name(&self) -> &'static str {
-        "fz"
-    }
-
     /// τ_FZ(k) = u (torque output) or T_I u (acceleration output, Fig. 7),
     /// then one learning step from e(k) (SPEC §10, §11 step 3).
     #[inline]

@@ -3,9 +3,11 @@
 
 use nalgebra::{Matrix2, Vector2};
 
+use crate::config::ValidRunConfig;
 use crate::control::Torque;
 
 /// D ν̇ + τ_d = B̄ τ with D = diag(m, I − m d²), B̄ = (1/r)[[1, 1], [R, −R]].
+/// (`pub` only so that `bench_support` can re-export it.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterModel {
     /// m [kg].
@@ -29,8 +31,39 @@ pub struct MasterModel {
 }
 
 impl MasterModel {
-    /// Build from parameters; callers validate I − m d² > 0 and r, R > 0.
-    pub fn new(
+    /// What the controller believes: the nominal parameters
+    /// (`controller.nominal`, each defaulting to the robot's), the true
+    /// offset d (always known, paper §V) and the known friction τ_d.
+    pub(crate) fn nominal(config: &ValidRunConfig) -> Self {
+        let nominal = config.nominal();
+        Self::new(
+            nominal.mass,
+            nominal.inertia,
+            nominal.half_tread,
+            nominal.wheel_radius,
+            config.robot.offset,
+            Vector2::from(config.controller.known_friction),
+        )
+    }
+
+    /// The master model with the robot's true, initial parameters and the
+    /// known friction: the source of the network's training data (SPEC §7;
+    /// the controller does not know these, and a later mass change is not seen).
+    pub(crate) fn true_robot(config: &ValidRunConfig) -> Self {
+        let r = &config.robot;
+        Self::new(
+            r.mass,
+            r.inertia,
+            r.half_tread,
+            r.wheel_radius,
+            r.offset,
+            Vector2::from(config.controller.known_friction),
+        )
+    }
+
+    /// Build from parameters; callers validate I − m d² > 0 and r, R > 0
+    /// (a [`ValidRunConfig`] guarantees them for both constructors above).
+    pub(crate) fn new(
         mass: f64,
         inertia: f64,
         half_tread: f64,
@@ -56,13 +89,13 @@ impl MasterModel {
 
     /// g_M(ν̇) = B̄⁻¹(D ν̇ + τ_d) = T_I ν̇ + B̄⁻¹τ_d (Eq. 8).
     #[inline]
-    pub fn inverse(&self, acceleration: &Vector2<f64>) -> Torque {
+    pub(crate) fn inverse(&self, acceleration: &Vector2<f64>) -> Torque {
         self.input_inverse * (self.inertia_matrix * acceleration + self.known_friction)
     }
 
     /// f_M(τ) = D⁻¹(B̄ τ − τ_d): the steering model of Eq. 49 solved for ν̇.
     #[inline]
-    pub fn forward(&self, torque: &Torque) -> Vector2<f64> {
+    pub(crate) fn forward(&self, torque: &Torque) -> Vector2<f64> {
         let r = self.wheel_radius;
         let force = Vector2::new(
             (torque[0] + torque[1]) / r,

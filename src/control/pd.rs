@@ -9,14 +9,14 @@ use crate::robot::pseudoinverse;
 
 /// Diagonal PD gains per coordinate [x, y, θ].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PdCompensator {
+pub(crate) struct PdCompensator {
     kp: Vector3<f64>,
     kd: Vector3<f64>,
 }
 
 impl PdCompensator {
-    /// From validated gains.
-    pub fn new(config: &PdConfig) -> Self {
+    /// From validated gains (≥ 0, SPEC §9).
+    pub(crate) fn new(config: &PdConfig) -> Self {
         Self {
             kp: Vector3::from(config.kp),
             kd: Vector3::from(config.kd),
@@ -25,10 +25,6 @@ impl PdCompensator {
 }
 
 impl Compensator for PdCompensator {
-    fn name(&self) -> &'static str {
-        "pd"
-    }
-
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
         let a = self.kp.component_mul(&step.error) + self.kd.component_mul(&step.error_rate);

@@ -15,7 +15,7 @@ use sha2::{Digest, Sha256};
 
 use super::grid::{self, Grid, MAX_CELLS, Writer};
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS, is_inside};
-use crate::config::{ConfigError, ConfigIssue, Problem, RunConfig};
+use crate::config::{ConfigError, ConfigIssue, Problem, RunConfig, ValidRunConfig};
 
 /// At most this many problems are listed (the rest are counted).
 pub const MAX_PROBLEMS: usize = 50;
@@ -38,8 +38,8 @@ pub struct PlannedRun {
     /// configuration, or None where the axis does not apply (a variant
     /// overrode or switched off what it sets).
     pub axes: Vec<Option<serde_json::Value>>,
-    /// The resolved run configuration.
-    pub config: RunConfig,
+    /// The resolved run configuration, validated.
+    pub config: ValidRunConfig,
     /// The grid cells that gave this run (more than one after dedupe).
     pub cells: Vec<usize>,
 }
@@ -381,7 +381,7 @@ impl Plan {
 /// Check a cell's tree as a run configuration. A type error stops serde, so
 /// the offending value is removed and the check repeated, collecting every
 /// type error, then the range problems of what remains.
-fn check_tree(mut tree: Value) -> Result<RunConfig, Vec<ConfigIssue>> {
+fn check_tree(mut tree: Value) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
     let mut found = Vec::new();
     for _ in 0..MAX_TYPE_ERRORS_PER_CELL {
         match RunConfig::from_value(tree.clone()) {

@@ -133,7 +133,7 @@ pub struct ExperimentSpec {
     /// The file as named by the user (for messages).
     pub file: String,
     /// Where each key stands in the file.
-    pub map: SourceMap,
+    pub(crate) map: SourceMap,
     /// Output directory name; default the file stem.
     pub name: String,
     /// Free text.

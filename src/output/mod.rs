@@ -1,6 +1,5 @@
-//! Results on disk: Parquet tables and atomic file writes.
+//! Results on disk: Parquet tables, reports and plots, baseline comparison.
 
-pub mod atomic;
 pub mod compare;
 pub mod parquet;
 pub mod plot;

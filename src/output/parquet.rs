@@ -5,29 +5,22 @@ use std::path::Path;
 
 use polars::prelude::*;
 
-use super::atomic::write_atomically;
+use crate::atomic::write_atomically;
 use crate::trajectory::StepRow;
 
-/// The rows as a DataFrame: `k` (u64) and every column of
-/// [`StepRow::FLOAT_COLUMNS`] (f64).
+/// The rows as a DataFrame: `k` (u64), then every column of
+/// [`StepRow::COLUMNS`] (f64), in that order.
 pub fn trajectory_frame(rows: &[StepRow]) -> PolarsResult<DataFrame> {
-    let mut columns: Vec<Vec<f64>> = (0..StepRow::FLOAT_COLUMNS.len())
-        .map(|_| Vec::with_capacity(rows.len()))
-        .collect();
-    for row in rows {
-        for (column, value) in columns.iter_mut().zip(row.values()) {
-            column.push(value);
-        }
-    }
-    let mut frame_columns = Vec::with_capacity(columns.len() + 1);
-    frame_columns.push(Column::new(
+    let mut columns = Vec::with_capacity(1 + StepRow::COLUMNS.len());
+    columns.push(Column::new(
         "k".into(),
         rows.iter().map(|r| r.k as u64).collect::<Vec<_>>(),
     ));
-    for (name, values) in StepRow::FLOAT_COLUMNS.iter().zip(columns) {
-        frame_columns.push(Column::new((*name).into(), values));
+    for column in &StepRow::COLUMNS {
+        let values: Vec<f64> = rows.iter().map(column.get).collect();
+        columns.push(Column::new(column.name.into(), values));
     }
-    DataFrame::new(rows.len(), frame_columns)
+    DataFrame::new(rows.len(), columns)
 }
 
 /// Write a DataFrame to a Parquet file atomically.
@@ -67,7 +60,12 @@ mod tests {
         write_parquet(&mut frame, &path).unwrap();
         let back = read_parquet(&path).unwrap();
         assert_eq!(back.height(), 5);
-        assert_eq!(back.width(), 1 + StepRow::FLOAT_COLUMNS.len());
+        assert_eq!(back.width(), 1 + StepRow::COLUMNS.len());
+        let names: Vec<&str> = back.get_column_names().iter().map(|n| n.as_str()).collect();
+        let expected: Vec<&str> = std::iter::once("k")
+            .chain(StepRow::COLUMNS.iter().map(|c| c.name))
+            .collect();
+        assert_eq!(names, expected);
         let x: Vec<f64> = back
             .column("x")
             .unwrap()

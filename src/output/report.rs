@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-use super::atomic::write_bytes_atomically;
 use super::parquet::read_parquet;
 use super::plot::{LinePlot, Series, decimate};
+use crate::atomic::write_bytes_atomically;
 use crate::metrics::Metrics;
 
 /// At most this many runs are drawn in one plot (one palette colour each).

@@ -8,7 +8,7 @@ use super::params::RobotParams;
 
 /// ν̇ for torques τ at velocity ν.
 #[inline]
-pub fn acceleration(p: &RobotParams, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
+pub(crate) fn acceleration(p: &RobotParams, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
     let force = p.wheel_forces(tau) - p.friction(nu);
     let (v, w) = (nu[0], nu[1]);
     let (m, d) = (p.mass, p.offset);

@@ -9,7 +9,7 @@ use super::params::RobotParams;
 
 /// ν̇ for torques τ at velocity ν.
 #[inline]
-pub fn acceleration(p: &RobotParams, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
+pub(crate) fn acceleration(p: &RobotParams, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
     let force = p.wheel_forces(tau) - p.friction(nu);
     let reduced_inertia = p.inertia - p.mass * p.offset * p.offset;
     Vector2::new(force[0] / p.mass, force[1] / reduced_inertia)

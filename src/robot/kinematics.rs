@@ -1,46 +1,47 @@
 //! Kinematics of the two-wheeled robot (SPEC §1, paper Eqs. 5–7).
 
-use nalgebra::{Matrix2x3, Matrix3x2, Vector2, Vector3};
+use nalgebra::{Matrix2x3, Vector2, Vector3};
 use std::f64::consts::PI;
 
 /// J(θ) of Eq. 5: q̇ = J(θ) ν, with d the offset of the centre of mass.
-#[inline]
-pub fn jacobian(theta: f64, d: f64) -> Matrix3x2<f64> {
+/// (The loop uses [`configuration_rate_sc`]; tests check both against it.)
+#[cfg(test)]
+pub(crate) fn jacobian(theta: f64, d: f64) -> nalgebra::Matrix3x2<f64> {
     let (s, c) = theta.sin_cos();
-    Matrix3x2::new(c, -d * s, s, d * c, 0.0, 1.0)
+    nalgebra::Matrix3x2::new(c, -d * s, s, d * c, 0.0, 1.0)
 }
 
 /// J⁺(θ) = (JᵀJ)⁻¹Jᵀ of Eqs. 6–7, in closed form since JᵀJ = diag(1, 1 + d²).
 #[inline]
-pub fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
+pub(crate) fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
     let (s, c) = theta.sin_cos();
     pseudoinverse_sc(s, c, d)
 }
 
 /// J⁺(θ) with (sin θ, cos θ) already known.
 #[inline]
-pub fn pseudoinverse_sc(s: f64, c: f64, d: f64) -> Matrix2x3<f64> {
+pub(crate) fn pseudoinverse_sc(s: f64, c: f64, d: f64) -> Matrix2x3<f64> {
     let k = 1.0 / (1.0 + d * d);
     Matrix2x3::new(c, s, 0.0, -d * s * k, d * c * k, k)
 }
 
 /// q̇ = J(θ) ν (Eq. 5), without building the matrix.
-#[inline]
-pub fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
+#[cfg(test)]
+pub(crate) fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
     let (s, c) = theta.sin_cos();
     configuration_rate_sc(s, c, d, nu)
 }
 
 /// q̇ = J(θ) ν with (sin θ, cos θ) already known.
 #[inline]
-pub fn configuration_rate_sc(s: f64, c: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
+pub(crate) fn configuration_rate_sc(s: f64, c: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
     let (v, w) = (nu[0], nu[1]);
     Vector3::new(c * v - d * s * w, s * v + d * c * w, w)
 }
 
 /// Wrap an angle to (−π, π].
 #[inline]
-pub fn wrap(angle: f64) -> f64 {
+pub(crate) fn wrap(angle: f64) -> f64 {
     if angle > -PI && angle <= PI {
         return angle; // the common case in the loop: no division
     }

@@ -1,24 +1,24 @@
 //! The slave robot: kinematics, parameters, plant models and their Euler
 //! integration (SPEC §1–3).
 
-pub mod consistent;
-pub mod fierro_lewis;
-pub mod kinematics;
-pub mod params;
+pub(crate) mod consistent;
+pub(crate) mod fierro_lewis;
+pub(crate) mod kinematics;
+pub(crate) mod params;
 
 use nalgebra::{Vector2, Vector3};
 
-pub use kinematics::{
-    configuration_rate, configuration_rate_sc, jacobian, pseudoinverse, pseudoinverse_sc, wrap,
-};
-pub use params::RobotParams;
+#[cfg(test)]
+pub(crate) use kinematics::configuration_rate;
+pub(crate) use kinematics::{configuration_rate_sc, pseudoinverse, pseudoinverse_sc, wrap};
+pub(crate) use params::RobotParams;
 
 use crate::config::PlantModel;
 
 /// State of the slave robot: configuration q = [x, y, θ] (θ continuous) and
 /// velocity ν = [v, ω].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RobotState {
+pub(crate) struct RobotState {
     /// q = [x, y, θ] [m, m, rad].
     pub q: Vector3<f64>,
     /// ν = [v, ω] [m/s, rad/s].
@@ -27,14 +27,14 @@ pub struct RobotState {
 
 impl RobotState {
     /// Whether every component is finite.
-    pub fn is_finite(&self) -> bool {
+    pub(crate) fn is_finite(&self) -> bool {
         self.q.iter().chain(self.nu.iter()).all(|v| v.is_finite())
     }
 }
 
 /// The plant: parameters and equations, integrated by explicit Euler.
 #[derive(Debug, Clone, Copy)]
-pub struct Plant {
+pub(crate) struct Plant {
     /// True parameters (changed by a mass-change disturbance).
     pub params: RobotParams,
     /// Which equations.
@@ -44,7 +44,7 @@ pub struct Plant {
 impl Plant {
     /// ν̇ for torques τ at velocity ν.
     #[inline]
-    pub fn acceleration(&self, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn acceleration(&self, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
         match self.model {
             PlantModel::FierroLewis => fierro_lewis::acceleration(&self.params, nu, tau),
             PlantModel::Consistent => consistent::acceleration(&self.params, nu, tau),
@@ -54,7 +54,7 @@ impl Plant {
     /// One explicit Euler step (SPEC §3):
     /// q(k+1) = q(k) + Δt J(θ(k)) ν(k), ν(k+1) = ν(k) + Δt ν̇(k).
     #[inline]
-    pub fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
+    pub(crate) fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
         let (s, c) = state.q[2].sin_cos();
         let q_dot = configuration_rate_sc(s, c, self.params.offset, &state.nu);
         let nu_dot = self.acceleration(&state.nu, tau);

@@ -5,11 +5,11 @@ use nalgebra::Vector2;
 use crate::config::RobotConfig;
 
 /// Width ε of the smooth Coulomb friction, tanh(ν/ε) (SPEC §3).
-pub const FRICTION_SMOOTHING: f64 = 1e-3;
+pub(crate) const FRICTION_SMOOTHING: f64 = 1e-3;
 
 /// The plant's true parameters; mass and inertia may change during a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RobotParams {
+pub(crate) struct RobotParams {
     /// m [kg].
     pub mass: f64,
     /// I [kg m²].
@@ -28,7 +28,7 @@ pub struct RobotParams {
 
 impl RobotParams {
     /// From the `robot:` section.
-    pub fn from_config(c: &RobotConfig) -> Self {
+    pub(crate) fn from_config(c: &RobotConfig) -> Self {
         Self {
             mass: c.mass,
             inertia: c.inertia,
@@ -42,7 +42,7 @@ impl RobotParams {
 
     /// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (SPEC §3).
     #[inline]
-    pub fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(
             self.coulomb_friction[0] * (nu[0] / FRICTION_SMOOTHING).tanh()
                 + self.viscous_friction[0] * nu[0],
@@ -53,7 +53,7 @@ impl RobotParams {
 
     /// B̄ τ = (1/r)[τ_r + τ_l, R(τ_r − τ_l)]: generalised force and moment [N, N m].
     #[inline]
-    pub fn wheel_forces(&self, tau: &Vector2<f64>) -> Vector2<f64> {
+    pub(crate) fn wheel_forces(&self, tau: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(
             (tau[0] + tau[1]) / self.wheel_radius,
             self.half_tread * (tau[0] - tau[1]) / self.wheel_radius,

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::progress::Progress;
-use crate::config::RunConfig;
+use crate::config::{RunConfig, ValidRunConfig};
 use crate::control::InverseModel;
 use crate::control::nn;
 
@@ -30,7 +30,7 @@ pub fn cache_key(config: &RunConfig) -> Option<String> {
 /// Load the network of `config` from `cache_dir`, or train it and store it
 /// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
 pub fn load_or_train(
-    config: &RunConfig,
+    config: &ValidRunConfig,
     cache_dir: &Path,
 ) -> Result<(Arc<dyn InverseModel>, bool), String> {
     nn::load_or_train(config, cache_dir)
@@ -49,11 +49,11 @@ impl Networks {
     /// Train (or load) every distinct network `configs` need, in parallel
     /// on the current rayon pool, with a progress bar.
     pub fn prepare<'a>(
-        configs: impl Iterator<Item = &'a RunConfig>,
+        configs: impl Iterator<Item = &'a ValidRunConfig>,
         cache_dir: &Path,
         progress: &Progress,
     ) -> Self {
-        let mut needed: Vec<(String, &RunConfig)> = Vec::new();
+        let mut needed: Vec<(String, &ValidRunConfig)> = Vec::new();
         for config in configs {
             if let Some(key) = cache_key(config)
                 && !needed.iter().any(|(k, _)| *k == key)

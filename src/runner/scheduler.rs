@@ -229,7 +229,7 @@ fn execute(
         wall_ms: 0.0,
         sim_ms: 0.0,
         trajectory: None,
-        config: run.config.clone(),
+        config: run.config.clone().into_inner(),
     };
     let result = match networks.for_run(&run.config) {
         Err(e) => Err(e),

@@ -15,10 +15,10 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::config::RunConfig;
 use crate::experiment::Plan;
 use crate::metrics::Metrics;
-use crate::output::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::output::parquet::trajectory_frame;
 use crate::sim::RunStatus;
 use crate::trajectory::{Recorder, StepRow};

@@ -3,15 +3,29 @@
 //! divergence, determinism.
 
 use super::*;
-use crate::config::{MassChange, PdConfig, PlantModel, ReferenceConfig};
-use crate::reference::sample_at;
+use crate::config::{
+    FeedforwardKind, FeedforwardTiming, InitialVelocity, MassChange, PdConfig, PlantModel,
+    ReferenceConfig, RunConfig,
+};
+use crate::control::BuildError;
+use crate::metrics::Metrics;
+use crate::reference::{Reference, sample_at};
 use crate::robot::pseudoinverse;
+use crate::trajectory::StepRow;
 use approx::assert_relative_eq;
 
 fn run(config: &RunConfig) -> (RunOutcome, Vec<StepRow>) {
     let mut rows = Vec::new();
-    let outcome = simulate(config, None, &mut rows).expect("runs");
+    let outcome = simulate(&valid(config), None, &mut rows).expect("runs");
     (outcome, rows)
+}
+
+/// The configuration, validated (as a test writes it in code).
+fn valid(config: &RunConfig) -> ValidRunConfig {
+    config
+        .clone()
+        .validate()
+        .expect("a valid test configuration")
 }
 
 fn frictionless_circle() -> RunConfig {
@@ -182,7 +196,7 @@ fn same_config_gives_bit_identical_rows() {
     assert_eq!(a, b);
     let bits = |rows: &[StepRow]| -> Vec<u64> {
         rows.iter()
-            .flat_map(|r| r.values())
+            .flat_map(|r| StepRow::COLUMNS.map(|c| (c.get)(r)))
             .map(f64::to_bits)
             .collect()
     };
@@ -274,18 +288,33 @@ fn zero_initial_velocity_starts_at_rest() {
 fn nn_feedforward_without_a_network_is_an_error() {
     let mut config = RunConfig::default();
     config.controller.feedforward = FeedforwardKind::Nn;
+    let config = valid(&config);
     assert_eq!(
         simulate(&config, None, &mut ()).unwrap_err(),
-        SimError::MissingNetwork
+        SimError::Controller(BuildError::MissingNetwork)
     );
+    assert!(Simulation::build(&config, None).is_err());
 }
 
 #[test]
-fn an_invalid_config_built_in_code_is_refused() {
+fn an_invalid_config_built_in_code_is_refused_before_it_can_run() {
+    // `simulate` takes only a validated configuration; validation refuses this one.
     let mut config = RunConfig::default();
     config.sim.dt = -1.0;
-    match simulate(&config, None, &mut ()) {
-        Err(SimError::Invalid(issues)) => assert_eq!(issues[0].path, "sim.dt"),
-        other => panic!("expected Invalid, got {other:?}"),
+    match config.validate() {
+        Err(issues) => assert_eq!(issues[0].path, "sim.dt"),
+        Ok(valid) => panic!("expected issues, got {valid:?}"),
     }
+}
+
+#[test]
+fn build_then_run_is_simulate() {
+    let config = valid(&eight_with_pd_and_change(2.0));
+    let mut rows = Vec::new();
+    let built = Simulation::build(&config, None)
+        .expect("builds")
+        .run(&mut rows);
+    let (direct, direct_rows) = run(&config);
+    assert_eq!(built, direct);
+    assert_eq!(rows, direct_rows);
 }

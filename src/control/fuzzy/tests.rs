@@ -52,8 +52,7 @@ fn two_inputs_two_labels_by_hand() {
     // e_x: label 0 → 0.6²·4 = 1.44, label 1 → 0.4²·4 = 0.64;
     // e_y: label 0 → 0.3²·4 = 0.36, label 1 → 0.7²·4 = 1.96.
     let m = master();
-    let mut fz =
-        FuzzyCompensator::new(&config(&[FuzzyInput::EX, FuzzyInput::EY], 2), &m, 0.02).unwrap();
+    let mut fz = FuzzyCompensator::new(&config(&[FuzzyInput::EX, FuzzyInput::EY], 2), &m, 0.02);
     assert_eq!(fz.rule_count(), 4);
     let x = 0.1;
     let y = -0.2;
@@ -88,7 +87,7 @@ fn two_inputs_two_labels_by_hand() {
 
 #[test]
 fn rules_enumerate_label_tuples_in_mixed_radix() {
-    let fz = FuzzyCompensator::new(&config(&XYT, 3), &master(), 0.02).unwrap();
+    let fz = FuzzyCompensator::new(&config(&XYT, 3), &master(), 0.02);
     assert_eq!(fz.rule_count(), 27);
     // Rule 11 = 1·9 + 0·3 + 2: labels (1, 0, 2).
     assert_eq!(
@@ -108,7 +107,7 @@ fn inputs_are_clipped_to_their_range() {
     let m = master();
     let mut cfg = config(&[FuzzyInput::EX, FuzzyInput::DeTheta], 3);
     cfg.range = Some(vec![0.5, 2.0]);
-    let fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+    let fz = FuzzyCompensator::new(&cfg, &m, 0.02);
     let x = fz.inputs(&step(&m, 0.0, [3.0, 0.0, 0.0], [0.0, 0.0, -7.0]), 0.0, 1.0);
     assert_eq!(&x[..2], &[0.5, -2.0]);
 }
@@ -116,8 +115,7 @@ fn inputs_are_clipped_to_their_range() {
 #[test]
 fn robot_frame_inputs_rotate_the_error_by_the_measured_heading() {
     let m = master();
-    let fz = FuzzyCompensator::new(&config(&[FuzzyInput::ELong, FuzzyInput::ELat], 3), &m, 0.02)
-        .unwrap();
+    let fz = FuzzyCompensator::new(&config(&[FuzzyInput::ELong, FuzzyInput::ELat], 3), &m, 0.02);
     // θ = π/2: e_long = e_y, e_lat = −e_x.
     let theta = std::f64::consts::FRAC_PI_2;
     let (s, c) = theta.sin_cos();
@@ -129,7 +127,7 @@ fn robot_frame_inputs_rotate_the_error_by_the_measured_heading() {
 #[test]
 fn one_label_gives_one_rule_that_always_answers_its_consequent() {
     let m = master();
-    let mut fz = FuzzyCompensator::new(&config(&XYT, 1), &m, 0.02).unwrap();
+    let mut fz = FuzzyCompensator::new(&config(&XYT, 1), &m, 0.02);
     assert_eq!(fz.rule_count(), 1);
     assert_eq!(fz.center(0, 2), 0.0);
     assert_eq!(fz.width(0, 2), 2.0); // 1/E
@@ -145,7 +143,7 @@ fn acceleration_output_goes_through_the_torque_transform() {
     let mut cfg = config(&XYT, 3);
     cfg.output = FuzzyOutput::Acceleration;
     cfg.eta = 0.0;
-    let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+    let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02);
     spread_consequents(&mut fz);
     let st = step(&m, 0.4, [0.1, -0.1, 0.05], [0.0; 3]);
     let x = fz.inputs(&st, 0.4f64.sin(), 0.4f64.cos());
@@ -198,7 +196,7 @@ fn check_updates_against_finite_differences(output: FuzzyOutput, eta_center: f64
     cfg.eta = 0.7;
     cfg.eta_center = eta_center;
     cfg.eta_width = eta_width;
-    let mut fz = FuzzyCompensator::new(&cfg, &m, dt).unwrap();
+    let mut fz = FuzzyCompensator::new(&cfg, &m, dt);
     spread_consequents(&mut fz);
     if let Some(ant) = &mut fz.antecedents {
         // Move the antecedents off the grid so that no derivative vanishes by symmetry.
@@ -305,7 +303,7 @@ fn error_signal_matches_the_output_jacobian() {
     for output in [FuzzyOutput::Torque, FuzzyOutput::Acceleration] {
         let mut cfg = config(&XYT, 2);
         cfg.output = output;
-        let fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+        let fz = FuzzyCompensator::new(&cfg, &m, 0.02);
         let e = [0.1, -0.3, 0.05];
         let st = step(&m, 1.1, e, [0.0; 3]);
         let got = fz.error_signal(&st, 1.1f64.sin(), 1.1f64.cos());
@@ -323,7 +321,7 @@ fn zero_learning_rates_leave_every_parameter_unchanged() {
     for per_rule in [false, true] {
         let mut cfg = config(&XYT, 3);
         cfg.eta = 0.0;
-        let mut fz = FuzzyCompensator::build(&cfg, &m, 0.02, per_rule).unwrap();
+        let mut fz = FuzzyCompensator::build(&cfg, &m, 0.02, per_rule);
         spread_consequents(&mut fz);
         let before = fz.clone();
         for k in 0..50 {
@@ -355,8 +353,8 @@ fn fixed_and_per_rule_antecedent_paths_agree() {
         4,
     );
     cfg.eta = 50.0;
-    let mut fast = FuzzyCompensator::build(&cfg, &m, 0.02, false).unwrap();
-    let mut general = FuzzyCompensator::build(&cfg, &m, 0.02, true).unwrap();
+    let mut fast = FuzzyCompensator::build(&cfg, &m, 0.02, false);
+    let mut general = FuzzyCompensator::build(&cfg, &m, 0.02, true);
     assert!(fast.antecedents.is_none() && general.antecedents.is_some());
     for k in 0..200 {
         let t = k as f64 * 0.05;
@@ -383,7 +381,7 @@ fn silent_rules_give_zero_output_and_no_update() {
     let m = master();
     let mut cfg = config(&XYT, 2);
     cfg.eta_width = 1.0;
-    let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+    let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02);
     spread_consequents(&mut fz);
     fz.antecedents.as_mut().unwrap().widths.fill(1e6);
     let before = fz.clone();
@@ -398,7 +396,7 @@ fn width_update_stops_at_the_floor() {
     let mut cfg = config(&[FuzzyInput::EX], 2);
     cfg.eta = 0.0;
     cfg.eta_width = 1e12;
-    let mut fz = FuzzyCompensator::new(&cfg, &m, 1.0).unwrap();
+    let mut fz = FuzzyCompensator::new(&cfg, &m, 1.0);
     fz.consequents.copy_from_slice(&[1.0, 1.0, -1.0, -1.0]);
     // Try both error signs: one of them pushes some width down hard.
     for e in [0.3, -0.3] {
@@ -410,20 +408,6 @@ fn width_update_stops_at_the_floor() {
 }
 
 #[test]
-fn invalid_configuration_is_refused_with_its_key_path() {
-    let m = master();
-    let mut cfg = config(&XYT, 0);
-    cfg.range = Some(vec![0.5, -1.0, 0.5]);
-    let err = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap_err();
-    let SimError::Invalid(issues) = err else {
-        panic!("expected Invalid, got {err:?}");
-    };
-    let paths: Vec<_> = issues.iter().map(|i| i.path.as_str()).collect();
-    assert!(paths.contains(&"controller.fuzzy.labels"), "{paths:?}");
-    assert!(paths.contains(&"controller.fuzzy.range[1]"), "{paths:?}");
-}
-
-#[test]
 fn fused_fixed_step_matches_evaluate_then_learn() {
     // The one-pass fixed-antecedent step (used by `torque`) against the
     // two-pass reference (Eqs. 10–12, then 20/27), over many steps.
@@ -431,7 +415,7 @@ fn fused_fixed_step_matches_evaluate_then_learn() {
     for (inputs, labels) in [(&XYT[..], 3), (&XYT[..1], 4), (&XYT[..2], 1), (&XYT[..], 5)] {
         let mut cfg = config(inputs, labels);
         cfg.eta = 80.0;
-        let mut fused = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+        let mut fused = FuzzyCompensator::new(&cfg, &m, 0.02);
         let mut reference = fused.clone();
         for k in 0..100 {
             let t = k as f64 * 0.07;
@@ -466,7 +450,7 @@ fn grid_memberships_match_eq_11_for_every_label_count() {
     for labels in 1..=12 {
         let mut cfg = config(&[FuzzyInput::EX, FuzzyInput::DeTheta], labels);
         cfg.range = Some(vec![0.05, 1.7]);
-        let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02).unwrap();
+        let mut fz = FuzzyCompensator::new(&cfg, &m, 0.02);
         for k in 0..=200 {
             let mut x = [0.0; MAX_INPUTS];
             x[0] = -0.05 + 0.1 * k as f64 / 200.0;

@@ -13,8 +13,8 @@ use sha2::{Digest, Sha256};
 
 use super::network::{FORMAT_VERSION, TrainedNetwork};
 use super::{NnError, train};
-use crate::config::{FeedforwardKind, NnConfig, RunConfig};
-use crate::output::atomic::write_bytes_atomically;
+use crate::atomic::write_bytes_atomically;
+use crate::config::{FeedforwardKind, NnConfig, RunConfig, ValidRunConfig};
 
 /// Everything a trained network depends on, and nothing else (not the PD
 /// gains, the reference, the duration, the plant model, the friction of the
@@ -36,7 +36,8 @@ struct KeyMaterial<'a> {
 /// `controller.nn` section, the robot's true mass, inertia, half tread,
 /// wheel radius and offset, `sim.dt`, `controller.known_friction` and
 /// [`FORMAT_VERSION`]. `None` unless `controller.feedforward` is `nn`.
-pub fn cache_key(config: &RunConfig) -> Option<String> {
+/// (Any configuration has a key, valid or not: it only names a file.)
+pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
     if config.controller.feedforward != FeedforwardKind::Nn {
         return None;
     }
@@ -60,7 +61,7 @@ pub fn cache_key(config: &RunConfig) -> Option<String> {
 }
 
 /// `<cache_dir>/nn/<key>.json`.
-pub fn cache_path(cache_dir: &Path, key: &str) -> PathBuf {
+pub(crate) fn cache_path(cache_dir: &Path, key: &str) -> PathBuf {
     cache_dir.join("nn").join(format!("{key}.json"))
 }
 
@@ -73,6 +74,8 @@ pub struct LoadedNetwork {
     pub trained: bool,
     /// Wall time of this call [s] (training, or reading the cache file).
     pub seconds: f64,
+    /// The cache file it was read from or written to (`<cache>/nn/<key>.json`).
+    pub file: PathBuf,
 }
 
 /// The cache file: the key it was stored under, then the network.
@@ -124,13 +127,9 @@ fn read_cached(path: &Path, key: &str) -> Result<Result<TrainedNetwork, Miss>, N
 /// present and sound, else trained (SPEC §7) and written there atomically.
 /// A corrupt or stale file is retrained and overwritten. Safe to call from
 /// many threads: callers needing the same key wait for one training.
-pub fn load_or_train(config: &RunConfig, cache_dir: &Path) -> Result<LoadedNetwork, NnError> {
+pub fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Result<LoadedNetwork, NnError> {
     let started = Instant::now();
     let key = cache_key(config).ok_or(NnError::NotNn)?;
-    let issues = config.validate();
-    if !issues.is_empty() {
-        return Err(NnError::InvalidConfig(issues));
-    }
     let path = cache_path(cache_dir, &key);
     let lock = key_lock(&key);
     let _guard = lock.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
@@ -140,6 +139,7 @@ pub fn load_or_train(config: &RunConfig, cache_dir: &Path) -> Result<LoadedNetwo
                 network: Arc::new(network),
                 trained: false,
                 seconds: started.elapsed().as_secs_f64(),
+                file: path,
             });
         }
         Err(Miss::Absent | Miss::Corrupt) => {}
@@ -161,5 +161,6 @@ pub fn load_or_train(config: &RunConfig, cache_dir: &Path) -> Result<LoadedNetwo
         network: Arc::new(network),
         trained: true,
         seconds: started.elapsed().as_secs_f64(),
+        file: path,
     })
 }

@@ -9,14 +9,14 @@ use crate::config::{NnFeatures, TrainingConfig, WheelSignal};
 use crate::control::MasterModel;
 
 /// Number of network inputs: both features are 2 velocity pairs (SPEC §7).
-pub const INPUTS: usize = 4;
+pub(crate) const INPUTS: usize = 4;
 /// Number of network outputs: [τ_r, τ_l].
-pub const OUTPUTS: usize = 2;
+pub(crate) const OUTPUTS: usize = 2;
 
 /// The network's input vector for a velocity pair (SPEC §7, `nn.features`):
 /// `taps` = [now, previous], `taps_and_difference` = [now, (now − previous)/Δt].
 #[inline]
-pub fn features(
+pub(crate) fn features(
     kind: NnFeatures,
     now: &Vector2<f64>,
     previous: &Vector2<f64>,
@@ -37,7 +37,7 @@ pub fn features(
 /// [`OUTPUTS`] [N m]; column-major, so that each feature is one contiguous
 /// column over the samples (what the batched products of `mlp.rs` stream over).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Dataset {
+pub(crate) struct Dataset {
     /// Features of each sample (not standardised).
     pub inputs: DMatrix<f64>,
     /// τ(k) of each sample [N m].
@@ -46,13 +46,9 @@ pub struct Dataset {
 
 impl Dataset {
     /// Number of samples.
-    pub fn len(&self) -> usize {
+    #[cfg(test)]
+    pub(crate) fn len(&self) -> usize {
         self.inputs.nrows()
-    }
-
-    /// True when there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 }
 
@@ -69,7 +65,7 @@ fn sinusoids(signal: &WheelSignal, t: f64, shift: f64) -> f64 {
 }
 
 /// Number of samples K = round(duration/Δt) (SPEC §7: k = 0 … duration/Δt − 1).
-pub fn sample_count(training: &TrainingConfig, dt: f64) -> usize {
+pub(crate) fn sample_count(training: &TrainingConfig, dt: f64) -> usize {
     (training.duration / dt).round() as usize
 }
 
@@ -78,7 +74,7 @@ pub fn sample_count(training: &TrainingConfig, dt: f64) -> usize {
 /// and pair "now" = ν(k+1), "previous" = ν(k) with the target τ(k) (SPEC §7,
 /// Eq. 4's backward difference). `shift` is 0 for the training set and π/2
 /// for the validation set.
-pub fn generate(
+pub(crate) fn generate(
     training: &TrainingConfig,
     truth: &MasterModel,
     dt: f64,

@@ -52,7 +52,7 @@ fn exp_non_positive(z: f64) -> f64 {
 /// tanh x = sign(x) (1 − t)/(1 + t), t = e^{−2|x|}; |x| is capped at 20,
 /// where tanh already rounds to ±1. NaN propagates.
 #[inline(always)]
-pub fn tanh(x: f64) -> f64 {
+pub(crate) fn tanh(x: f64) -> f64 {
     let y = x.abs();
     let y = if y > 20.0 { 20.0 } else { y };
     let t = exp_non_positive(-2.0 * y);
@@ -63,7 +63,7 @@ pub fn tanh(x: f64) -> f64 {
 /// radians): x = n π/2 + r with the fdlibm three-part π/2, then fdlibm's
 /// kernel polynomials for sin and cos on |r| ≤ π/4. Larger |x| lose accuracy
 /// gradually (still deterministic).
-pub fn sin(x: f64) -> f64 {
+pub(crate) fn sin(x: f64) -> f64 {
     const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
     // π/2 = PIO2_1 + PIO2_2 + PIO2_3 (+ 8.5e−32), each with 33 significant
     // bits so that n · PIO2_k is exact for |n| < 2²⁰.

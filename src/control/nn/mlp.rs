@@ -28,7 +28,7 @@ const CHUNK: usize = 128;
 /// A fully connected network `widths[0] → … → widths[L]`, tanh on every
 /// hidden layer, identity on the last.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Mlp {
+pub(crate) struct Mlp {
     widths: Vec<usize>,
     params: Vec<f64>,
 }
@@ -43,7 +43,7 @@ struct LayerSlice {
 }
 
 /// Number of parameters of a network with these widths.
-pub fn parameter_count(widths: &[usize]) -> usize {
+pub(crate) fn parameter_count(widths: &[usize]) -> usize {
     widths.windows(2).map(|w| w[1] * w[0] + w[1]).sum()
 }
 
@@ -53,7 +53,7 @@ impl Mlp {
     /// `seed`: u = (next_u64 >> 11) · 2⁻⁵³ ∈ [0, 1), p = a (2u − 1).
     /// The mapping is written out here so that it never depends on a
     /// library's choice of float sampling.
-    pub fn new(widths: &[usize], init_range: f64, seed: u64) -> Self {
+    pub(crate) fn new(widths: &[usize], init_range: f64, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let params = (0..parameter_count(widths))
             .map(|_| {
@@ -69,7 +69,7 @@ impl Mlp {
 
     /// A network from its widths and flat parameters; `None` when the
     /// lengths disagree or there are fewer than two layers of widths.
-    pub fn from_parts(widths: Vec<usize>, params: Vec<f64>) -> Option<Self> {
+    pub(crate) fn from_parts(widths: Vec<usize>, params: Vec<f64>) -> Option<Self> {
         let ok = widths.len() >= 2
             && widths.iter().all(|&w| w > 0)
             && params.len() == parameter_count(&widths);
@@ -77,23 +77,23 @@ impl Mlp {
     }
 
     /// Layer widths, inputs first.
-    pub fn widths(&self) -> &[usize] {
+    pub(crate) fn widths(&self) -> &[usize] {
         &self.widths
     }
 
     /// The flat parameter vector (layout in the module docs).
-    pub fn params(&self) -> &[f64] {
+    pub(crate) fn params(&self) -> &[f64] {
         &self.params
     }
 
     /// Mutable parameters, for the optimiser.
-    pub fn params_mut(&mut self) -> &mut [f64] {
+    pub(crate) fn params_mut(&mut self) -> &mut [f64] {
         &mut self.params
     }
 
     /// Scratch length the single-sample [`Mlp::forward_one`] needs: two
     /// buffers of the widest layer.
-    pub fn scratch_len(&self) -> usize {
+    pub(crate) fn scratch_len(&self) -> usize {
         2 * self.widths.iter().copied().max().unwrap_or(0)
     }
 
@@ -123,7 +123,7 @@ impl Mlp {
     /// `widths[0]` entries, `scratch` at least [`Mlp::scratch_len`]; the
     /// output is written to `output` (`widths[L]` entries). Same arithmetic,
     /// in the same order, as the batched pass.
-    pub fn forward_one(&self, input: &[f64], scratch: &mut [f64], output: &mut [f64]) {
+    pub(crate) fn forward_one(&self, input: &[f64], scratch: &mut [f64], output: &mut [f64]) {
         let width = self.scratch_len() / 2;
         let (mut current, mut next) = scratch[..2 * width].split_at_mut(width);
         current[..input.len()].copy_from_slice(input);
@@ -145,7 +145,7 @@ impl Mlp {
 
     /// Batched forward pass: `ws.activations[l]` ← layer l's outputs for
     /// every row of `x` (samples × widths[0]); the last one is the output.
-    pub fn forward_batch(&self, x: &DMatrix<f64>, ws: &mut Workspace) {
+    pub(crate) fn forward_batch(&self, x: &DMatrix<f64>, ws: &mut Workspace) {
         ws.ensure(&self.widths, x.nrows());
         let n = x.nrows();
         let last = self.widths.len() - 2;
@@ -187,7 +187,7 @@ impl Mlp {
     /// order whatever the CPU. It runs with AVX-512 or AVX2 instructions
     /// when the CPU has them (never FMA, so every operation rounds as in
     /// the portable build and the result is bit-identical).
-    pub fn loss_and_gradient(
+    pub(crate) fn loss_and_gradient(
         &self,
         x: &DMatrix<f64>,
         y: &DMatrix<f64>,
@@ -339,7 +339,7 @@ impl Mlp {
     }
 
     /// Mean squared error of the batch without the gradient.
-    pub fn loss(&self, x: &DMatrix<f64>, y: &DMatrix<f64>, ws: &mut Workspace) -> f64 {
+    pub(crate) fn loss(&self, x: &DMatrix<f64>, y: &DMatrix<f64>, ws: &mut Workspace) -> f64 {
         self.forward_batch(x, ws);
         let out = ws.output();
         let sum: f64 = out
@@ -363,7 +363,7 @@ fn lane_block(lanes: &mut [f64], p: usize) -> &mut [f64; LANES] {
 /// Preallocated matrices, reused every epoch (no allocation in the
 /// training loop).
 #[derive(Debug, Clone, Default)]
-pub struct Workspace {
+pub(crate) struct Workspace {
     /// Outputs of each layer for the whole batch (samples × widths[l+1]),
     /// for [`Mlp::forward_batch`].
     activations: Vec<DMatrix<f64>>,
@@ -377,7 +377,7 @@ pub struct Workspace {
 
 impl Workspace {
     /// Matrices for `samples` rows of a network with these widths.
-    pub fn new(widths: &[usize], samples: usize) -> Self {
+    pub(crate) fn new(widths: &[usize], samples: usize) -> Self {
         let mut ws = Self::default();
         ws.ensure(widths, samples);
         ws.ensure_blocks(widths, parameter_count(widths));
@@ -415,7 +415,7 @@ impl Workspace {
     }
 
     /// The network output of the last batched pass (samples × outputs).
-    pub fn output(&self) -> &DMatrix<f64> {
+    pub(crate) fn output(&self) -> &DMatrix<f64> {
         &self.activations[self.activations.len() - 1]
     }
 }

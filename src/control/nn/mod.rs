@@ -1,30 +1,35 @@
 //! Neural inverse model of the master robot: the neurointerface's
 //! feedforward (Fig. 3, SPEC §7).
 //!
-//! - [`data`]: training and validation data from the master model (Eq. 49)
+//! Public: [`train`] a network for a validated run configuration, or
+//! [`load_or_train`] it through the cache; either gives a
+//! [`TrainedNetwork`], the [`crate::control::InverseModel`] that
+//! [`crate::sim::simulate`] takes for `feedforward: nn`.
+//!
+//! Internal modules:
+//! - `data`: training and validation data from the master model (Eq. 49)
 //!   with the robot's true parameters, driven by sums of sinusoids;
-//! - [`mlp`]: the network (tanh hidden layers, linear output), batched
+//! - `mlp`: the network (tanh hidden layers, linear output), batched
 //!   forward/backward passes and an allocation-free single-sample pass;
-//! - [`train`]: standardisation and full-batch Adam;
-//! - [`network`]: [`TrainedNetwork`], the [`crate::control::InverseModel`] runs use;
-//! - [`cache`]: [`cache_key`] and [`load_or_train`] (`<cache>/nn/<key>.json`);
-//! - [`math`]: portable `tanh`/`sin` so that weights are bit-identical on
+//! - `train`: standardisation and full-batch Adam;
+//! - `network`: [`TrainedNetwork`], the inverse model runs use;
+//! - `cache`: the cache key and [`load_or_train`] (`<cache>/nn/<key>.json`);
+//! - `math`: portable `tanh`/`sin` so that weights are bit-identical on
 //!   every machine.
 
-pub mod cache;
-pub mod data;
-pub mod math;
-pub mod mlp;
-pub mod network;
-pub mod train;
+mod cache;
+mod data;
+mod math;
+mod mlp;
+mod network;
+mod train;
 
 use std::path::PathBuf;
 
-pub use cache::{LoadedNetwork, cache_key, cache_path, load_or_train};
-pub use network::{FORMAT_VERSION, Standardiser, TrainedNetwork};
-pub use train::{train, train_on, true_master};
-
-use crate::config::ConfigIssue;
+pub(crate) use cache::cache_key;
+pub use cache::{LoadedNetwork, load_or_train};
+pub use network::TrainedNetwork;
+pub use train::train;
 
 /// Why a network could not be obtained.
 #[derive(thiserror::Error, Debug)]
@@ -32,9 +37,6 @@ pub enum NnError {
     /// The configuration does not use a network.
     #[error("controller.feedforward is not nn, so there is no network to train")]
     NotNn,
-    /// The configuration breaks a rule of the schema.
-    #[error("invalid run configuration: {}", .0.iter().map(|i| i.to_string()).collect::<Vec<_>>().join("; "))]
-    InvalidConfig(Vec<ConfigIssue>),
     /// The loss became NaN or infinite.
     #[error(
         "network training diverged at epoch {epoch} (MSE = {loss}); \

@@ -13,11 +13,11 @@ use crate::control::{InverseModel, Torque};
 /// its numbers (data, initialisation, training). Bump it whenever a change
 /// would train a different network from the same configuration: it is part
 /// of the cache key, so stale cache files are never reused.
-pub const FORMAT_VERSION: u32 = 1;
+pub(crate) const FORMAT_VERSION: u32 = 1;
 
 /// Per-column affine map x_s = (x − mean)/std (SPEC §7: training-set mean and std).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Standardiser {
+pub(crate) struct Standardiser {
     /// Column means.
     #[serde(with = "exact::vec")]
     pub mean: Vec<f64>,
@@ -191,29 +191,10 @@ impl TrainedNetwork {
         }
     }
 
-    /// Input features the network was trained with.
-    pub fn features(&self) -> NnFeatures {
-        self.features
-    }
-
-    /// Δt [s] of its training data.
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
-
-    /// Layer widths [4, hidden…, 2].
-    pub fn widths(&self) -> &[usize] {
-        &self.widths
-    }
-
     /// Flat weights and biases (layout in `mlp.rs`).
-    pub fn parameters(&self) -> &[f64] {
+    #[cfg(test)]
+    pub(crate) fn parameters(&self) -> &[f64] {
         &self.params
-    }
-
-    /// Input and target standardisation.
-    pub fn standardisation(&self) -> (&Standardiser, &Standardiser) {
-        (&self.inputs, &self.targets)
     }
 
     /// Adam epochs run (≤ `nn.epochs`).
@@ -227,7 +208,8 @@ impl TrainedNetwork {
     }
 
     /// Final training MSE of the standardised targets.
-    pub fn train_mse(&self) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn train_mse(&self) -> f64 {
         self.train_mse
     }
 }
@@ -265,7 +247,7 @@ impl InverseModel for TrainedNetwork {
 /// rounded `parse`. serde_json's own number parser is not correctly rounded
 /// without its `float_roundtrip` feature, which would lose the last bit of
 /// some weights and break "a cache hit returns the identical network".
-pub mod exact {
+pub(crate) mod exact {
     use serde::de::Error;
     use serde::{Deserialize, Deserializer, Serializer};
 

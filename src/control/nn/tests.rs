@@ -6,14 +6,15 @@ use std::sync::{Arc, OnceLock};
 
 use nalgebra::Vector2;
 
+use super::cache::cache_path;
 use super::*;
-use crate::config::RunConfig;
-use crate::control::InverseModel;
+use crate::config::{RunConfig, ValidRunConfig};
+use crate::control::{InverseModel, MasterModel};
 use crate::reference::{Reference, ReferenceStream};
 use crate::robot::pseudoinverse;
 use crate::sim::{RunStatus, simulate};
 
-fn config(yaml: &str) -> RunConfig {
+fn config(yaml: &str) -> ValidRunConfig {
     RunConfig::from_yaml_str(yaml, "test.yaml").expect("valid test config")
 }
 
@@ -59,7 +60,7 @@ fn default_network_reproduces_g_m_on_held_out_points() {
     assert!(net.train_rmse() < net.validation_rmse() * 2.0);
 
     let run = config("controller: {feedforward: nn}");
-    let truth = true_master(&run);
+    let truth = MasterModel::true_robot(&run);
     let (dt, d) = (run.sim.dt, run.robot.offset);
     let mut stream = ReferenceStream::new(Reference::from_config(&run.reference), dt, d);
     let mut scratch = vec![0.0; net.scratch_len()];
@@ -262,16 +263,25 @@ fn an_unreadable_cache_path_is_a_clear_error() {
 }
 
 #[test]
-fn load_or_train_refuses_runs_without_nn_and_invalid_configs() {
+fn load_or_train_refuses_runs_without_nn_and_invalid_configs_cannot_reach_it() {
     let dir = tempfile::tempdir().unwrap();
     assert!(matches!(
         load_or_train(&config("controller: {feedforward: model}"), dir.path()),
         Err(NnError::NotNn)
     ));
-    let mut bad = config(SMALL);
+    assert!(matches!(
+        train(&config("controller: {feedforward: none}")),
+        Err(NnError::NotNn)
+    ));
+    // `load_or_train` and `train` take a validated configuration; validation
+    // refuses this one.
+    let mut bad = config(SMALL).into_inner();
     bad.controller.nn.epochs = 0;
-    let err = load_or_train(&bad, dir.path()).unwrap_err();
-    assert!(err.to_string().contains("controller.nn.epochs"), "{err}");
+    let issues = bad.validate().unwrap_err();
+    assert!(
+        issues.iter().any(|i| i.path == "controller.nn.epochs"),
+        "{issues:?}"
+    );
 }
 
 #[test]
@@ -285,7 +295,7 @@ fn cache_key_is_none_without_nn() {
 
 #[test]
 fn cache_key_changes_with_everything_that_shapes_the_network() {
-    let base = config(SMALL);
+    let base = config(SMALL).into_inner();
     let key = cache_key(&base).unwrap();
     let changes: Vec<(&str, Box<dyn Fn(&mut RunConfig)>)> = vec![
         ("robot.mass", Box::new(|c| c.robot.mass = 11.0)),

@@ -2,26 +2,26 @@
 //! full-batch Adam on the mean squared error until `nn.epochs` or
 //! `nn.target_mse`.
 
-use nalgebra::{DMatrix, Vector2};
+use nalgebra::DMatrix;
 
 use super::NnError;
 use super::data::{self, Dataset, INPUTS, OUTPUTS};
 use super::mlp::{Mlp, Workspace};
 use super::network::{Standardiser, TrainedNetwork};
-use crate::config::{FeedforwardKind, NnConfig, RunConfig};
+use crate::config::{FeedforwardKind, NnConfig, ValidRunConfig};
 use crate::control::MasterModel;
 
 /// Adam's β₁ (SPEC §7).
-pub const BETA1: f64 = 0.9;
+pub(crate) const BETA1: f64 = 0.9;
 /// Adam's β₂ (SPEC §7).
-pub const BETA2: f64 = 0.999;
+pub(crate) const BETA2: f64 = 0.999;
 /// Adam's ε (SPEC §7).
-pub const EPSILON: f64 = 1e-8;
+pub(crate) const EPSILON: f64 = 1e-8;
 
 impl Standardiser {
     /// Column means and population standard deviations of `m`, summed in
     /// row order (deterministic). A constant column gets std 1.
-    pub fn fit(m: &DMatrix<f64>) -> Self {
+    pub(crate) fn fit(m: &DMatrix<f64>) -> Self {
         let n = m.nrows() as f64;
         let (mut mean, mut std) = (Vec::new(), Vec::new());
         for column in m.column_iter() {
@@ -39,7 +39,7 @@ impl Standardiser {
     }
 
     /// (x − mean)/std, column by column.
-    pub fn apply(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
+    pub(crate) fn apply(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
         let mut out = m.clone();
         for (j, mut column) in out.column_iter_mut().enumerate() {
             for v in column.iter_mut() {
@@ -50,33 +50,19 @@ impl Standardiser {
     }
 }
 
-/// The master model with the robot's true, initial parameters and the
-/// known friction (SPEC §7: the data come from the master robot, whose
-/// parameters the controller does not know; a later mass change is not seen).
-pub fn true_master(config: &RunConfig) -> MasterModel {
-    let r = &config.robot;
-    MasterModel::new(
-        r.mass,
-        r.inertia,
-        r.half_tread,
-        r.wheel_radius,
-        r.offset,
-        Vector2::from(config.controller.known_friction),
-    )
-}
-
 /// Train the network `config.controller.nn` describes for this robot and Δt
-/// (no cache; see [`super::load_or_train`]). The configuration must be valid
-/// and have `feedforward: nn`.
-pub fn train(config: &RunConfig) -> Result<TrainedNetwork, NnError> {
+/// (no cache; see [`super::load_or_train`]), on data of the master model
+/// with the robot's true parameters (SPEC §7). The configuration must have
+/// `feedforward: nn`, else [`NnError::NotNn`].
+pub fn train(config: &ValidRunConfig) -> Result<TrainedNetwork, NnError> {
     if config.controller.feedforward != FeedforwardKind::Nn {
         return Err(NnError::NotNn);
     }
-    let issues = config.validate();
-    if !issues.is_empty() {
-        return Err(NnError::InvalidConfig(issues));
-    }
-    train_on(&config.controller.nn, &true_master(config), config.sim.dt)
+    train_on(
+        &config.controller.nn,
+        &MasterModel::true_robot(config),
+        config.sim.dt,
+    )
 }
 
 /// Root mean squared error [N m] of the de-standardised outputs of the last
@@ -101,8 +87,13 @@ fn rmse(
     (sum / (targets.len() as f64)).sqrt()
 }
 
-/// Train on the data of `truth` (SPEC §7) with the settings of `nn`.
-pub fn train_on(nn: &NnConfig, truth: &MasterModel, dt: f64) -> Result<TrainedNetwork, NnError> {
+/// Train on the data of `truth` (SPEC §7) with the settings of `nn`
+/// (validated, as part of a [`ValidRunConfig`]).
+pub(crate) fn train_on(
+    nn: &NnConfig,
+    truth: &MasterModel,
+    dt: f64,
+) -> Result<TrainedNetwork, NnError> {
     let training: Dataset = data::generate(&nn.training, truth, dt, nn.features, 0.0);
     let validation: Dataset = data::generate(
         &nn.training,

@@ -1,12 +1,14 @@
 //! Atomic file writes: write a sibling temporary file, then rename it into
 //! place, so that a reader (or a killed process) never sees half a file.
+//! A leaf shared by the lower layers (the network cache) and the higher
+//! ones (results, tables, reports), so it lives beside neither.
 
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// A temporary path beside `path`, unique to this process and call.
-pub fn temporary_sibling(path: &Path) -> PathBuf {
+pub(crate) fn temporary_sibling(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -19,7 +21,7 @@ pub fn temporary_sibling(path: &Path) -> PathBuf {
 
 /// Write the file through `fill`, then move it into place atomically.
 /// Creates parent directories as needed.
-pub fn write_atomically<F>(path: &Path, fill: F) -> io::Result<()>
+pub(crate) fn write_atomically<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
@@ -36,7 +38,7 @@ where
 /// *over* an existing file forces the new data to disk, which costs
 /// milliseconds; a rename to a free name does not. In between, the file is
 /// absent, never partial.
-pub fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
+pub(crate) fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomically_with(path, false, |f| {
         f.write_all(bytes)?;
         remove_if_present(path)
@@ -44,7 +46,7 @@ pub fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
 }
 
 /// Remove a file; a file that is not there is not an error.
-pub fn remove_if_present(path: &Path) -> io::Result<()> {
+pub(crate) fn remove_if_present(path: &Path) -> io::Result<()> {
     match fs::remove_file(path) {
         Err(e) if e.kind() != io::ErrorKind::NotFound => Err(e),
         _ => Ok(()),
@@ -53,7 +55,7 @@ pub fn remove_if_present(path: &Path) -> io::Result<()> {
 
 /// Write through `fill` to a sibling temporary file, optionally fsync it,
 /// then rename it over `path`.
-pub fn write_atomically_with<F>(path: &Path, sync: bool, fill: F) -> io::Result<()>
+pub(crate) fn write_atomically_with<F>(path: &Path, sync: bool, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
@@ -77,7 +79,7 @@ where
 }
 
 /// Write `bytes` to `path` atomically.
-pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
+pub(crate) fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomically(path, |f| f.write_all(bytes))
 }
 

@@ -1,0 +1,185 @@
+//! The loop of a built run (SPEC §11), one function per job of a step.
+//! Nothing here allocates or checks a configuration value.
+
+use nalgebra::Vector3;
+
+use super::build::{MassStep, Settings, Simulation};
+use super::{RunOutcome, RunStatus};
+use crate::control::{StepContext, Torque, TorqueParts};
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::reference::ReferenceSample;
+use crate::robot::{Plant, RobotState, wrap};
+use crate::trajectory::{Recorder, StepRow};
+
+impl Simulation {
+    /// Run every step, sending row k to `recorder` before step k moves the
+    /// robot. Stops early, with status `diverged`, at the first step whose
+    /// state is not finite or whose position error exceeds the threshold.
+    pub fn run<R: Recorder + ?Sized>(self, recorder: &mut R) -> RunOutcome {
+        // Locals rather than fields of `self`, so that the optimiser keeps
+        // them in registers across the controller's dynamic calls.
+        let Self {
+            settings,
+            master,
+            mut stack,
+            mut plant,
+            mass_change,
+            mut reference,
+            mut state,
+            nn_rmse,
+        } = self;
+        let dt = settings.dt;
+        let mut metrics = MetricsAccumulator::new(dt, mass_change.map(|mc| mc.step));
+        let mut previous_error = Vector3::zeros();
+        recorder.begin(settings.steps);
+
+        for k in 0..settings.steps {
+            // 1. Disturbances due now; the controller is not told.
+            apply_mass_change(&mut plant, mass_change, k);
+            // 2. Error from the measured state (SPEC §8), checked before
+            // anything of step k is recorded.
+            let current = reference.current();
+            let error = tracking_error(current, &state);
+            if diverged(&state, &error, settings.divergence_threshold) {
+                return diverged_at(k, dt);
+            }
+            let error_rate = if k == 0 {
+                Vector3::zeros()
+            } else {
+                (error - previous_error) / dt
+            };
+            // 3. τ = τ_FF + τ_PD + τ_FZ.
+            let (velocity_now, velocity_previous) =
+                reference.feedforward_velocities(settings.lookahead);
+            let parts = stack.torques(&StepContext {
+                k,
+                dt,
+                q: state.q,
+                error,
+                error_rate,
+                velocity_now,
+                velocity_previous,
+                master: &master,
+            });
+            // 4. Per-wheel saturation.
+            let tau = saturate(parts.total(), settings.torque_limit);
+            // 5. Record row k.
+            metrics.add(k, error[0], error[1], error[2], tau[0], tau[1]);
+            recorder.record(&row(k, dt, &state, current, &error, &tau, &parts, &plant));
+            // 6. Euler step of the slave; advance the reference window.
+            state = plant.step(&state, &tau, dt);
+            previous_error = error;
+            reference.advance();
+        }
+        completed(&settings, &metrics, nn_rmse)
+    }
+}
+
+/// From step k_c on the plant has the changed mass and inertia (SPEC §11).
+#[inline]
+fn apply_mass_change(plant: &mut Plant, change: Option<MassStep>, k: usize) {
+    if let Some(mc) = change
+        && k == mc.step
+    {
+        plant.params.mass = mc.mass;
+        plant.params.inertia = mc.inertia;
+    }
+}
+
+/// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (SPEC §8).
+#[inline]
+fn tracking_error(reference: &ReferenceSample, state: &RobotState) -> Vector3<f64> {
+    let mut error = reference.q - state.q;
+    error[2] = wrap(error[2]);
+    error
+}
+
+/// The state is not finite or the position error √(e_x² + e_y²) exceeds
+/// `threshold` [m] (SPEC §11). The negated comparison also catches NaN.
+#[inline]
+fn diverged(state: &RobotState, error: &Vector3<f64>, threshold: f64) -> bool {
+    let position_error = (error[0] * error[0] + error[1] * error[1]).sqrt();
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let within_threshold = position_error <= threshold;
+    !state.is_finite() || !within_threshold
+}
+
+/// Each wheel's torque clamped to [−limit, limit].
+#[inline]
+fn saturate(tau: Torque, limit: Option<f64>) -> Torque {
+    match limit {
+        Some(limit) => tau.map(|t| t.clamp(-limit, limit)),
+        None => tau,
+    }
+}
+
+/// Row k: the state before the step, the reference, the error, the applied
+/// torque, each term's torque and the true mass in force.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn row(
+    k: usize,
+    dt: f64,
+    state: &RobotState,
+    reference: &ReferenceSample,
+    error: &Vector3<f64>,
+    tau: &Torque,
+    parts: &TorqueParts,
+    plant: &Plant,
+) -> StepRow {
+    StepRow {
+        k,
+        t: k as f64 * dt,
+        x: state.q[0],
+        y: state.q[1],
+        theta: state.q[2],
+        v: state.nu[0],
+        omega: state.nu[1],
+        x_ref: reference.q[0],
+        y_ref: reference.q[1],
+        theta_ref: reference.q[2],
+        v_ref: reference.nu[0],
+        omega_ref: reference.nu[1],
+        e_x: error[0],
+        e_y: error[1],
+        e_theta: error[2],
+        tau_r: tau[0],
+        tau_l: tau[1],
+        tau_ff_r: parts.feedforward[0],
+        tau_ff_l: parts.feedforward[1],
+        tau_pd_r: parts.pd[0],
+        tau_pd_l: parts.pd[1],
+        tau_fz_r: parts.fuzzy[0],
+        tau_fz_l: parts.fuzzy[1],
+        mass: plant.params.mass,
+    }
+}
+
+/// A run stopped at step k: rows 0 … k−1 were recorded, metrics are null.
+fn diverged_at(k: usize, dt: f64) -> RunOutcome {
+    RunOutcome {
+        status: RunStatus::Diverged,
+        diverged_at: Some(k as f64 * dt),
+        steps: k,
+        metrics: Metrics::default(),
+    }
+}
+
+/// Every step ran: the metrics, with the network's errors when it had one.
+fn completed(
+    settings: &Settings,
+    metrics: &MetricsAccumulator,
+    nn_rmse: Option<(f64, f64)>,
+) -> RunOutcome {
+    let mut final_metrics = metrics.finish();
+    if let Some((train, validation)) = nn_rmse {
+        final_metrics.nn_train_rmse = Some(train);
+        final_metrics.nn_validation_rmse = Some(validation);
+    }
+    RunOutcome {
+        status: RunStatus::Ok,
+        diverged_at: None,
+        steps: settings.steps,
+        metrics: final_metrics,
+    }
+}

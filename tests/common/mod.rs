@@ -1,0 +1,89 @@
+//! Helpers shared by the integration tests: `mod common;` in each test
+//! file. Every test binary uses a different subset of them.
+#![allow(dead_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use assert_cmd::Command;
+use polars::prelude::{DataFrame, ParquetReader, SerReader};
+
+/// The `neurointerface` binary of this build.
+pub fn bin() -> Command {
+    Command::cargo_bin("neurointerface").unwrap()
+}
+
+/// The crate's root directory (where `experiments/` and `results/` are).
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Standard output as text.
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Standard error as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The command exited with status 0; otherwise fail, showing its exit
+/// status, standard output and standard error.
+#[track_caller]
+pub fn assert_success(out: &Output) {
+    assert_success_of("the command", out);
+}
+
+/// As [`assert_success`], naming `what` ran (a file, a case) in the message.
+#[track_caller]
+pub fn assert_success_of(what: &str, out: &Output) {
+    assert!(
+        out.status.success(),
+        "{what} failed ({})\n--- stdout\n{}\n--- stderr\n{}",
+        out.status,
+        stdout(out),
+        stderr(out)
+    );
+}
+
+/// Write `text` to `dir/name`; the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// A whole Parquet file, read with polars directly (not through the crate).
+pub fn read_parquet(path: &Path) -> DataFrame {
+    let file = fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    ParquetReader::new(file)
+        .finish()
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A global allocator that counts allocations. A test binary installs it
+/// with `#[global_allocator] static GLOBAL: common::Counting = common::Counting;`
+/// and reads the count with [`allocations`]. The count is process-wide, so
+/// such a binary should hold one test function.
+pub struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+/// Heap allocations made so far by this process (under [`Counting`]).
+pub fn allocations() -> usize {
+    ALLOCATIONS.load(Ordering::Relaxed)
+}

@@ -57,7 +57,7 @@ pub enum FuzzyOutput {
 pub struct FuzzyConfig {
     /// Input variables, distinct; default [e_x, e_y, e_theta].
     pub inputs: Vec<FuzzyInput>,
-    /// Labels ℓ per input, ≥ 1; rules r = ℓⁿ ≤ [`MAX_RULES`]; default 3.
+    /// Labels ℓ per input, ≥ 1; rules r = ℓⁿ ≤ `MAX_RULES` (100 000); default 3.
     pub labels: usize,
     /// Clipping range E_j per input (same length as `inputs`), > 0; default 0.5 each.
     pub range: Option<Vec<f64>>,

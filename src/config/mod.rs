@@ -66,8 +66,8 @@ pub struct RunConfig {
 
 impl RunConfig {
     /// Check every range and every rule that spans sections, all at once,
-    /// and write the implicit defaults out ([`RunConfig::resolved`]). The
-    /// only way to a [`ValidRunConfig`].
+    /// and write the implicit defaults out (nominal parameters, fuzzy
+    /// ranges, the inertia factor). The only way to a [`ValidRunConfig`].
     pub fn validate(self) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
         let issues = self.issues();
         if issues.is_empty() {

@@ -60,7 +60,7 @@ struct RuleAntecedents {
 
 /// Simplified fuzzy reasoning with online-learned consequents (SPEC §10).
 ///
-/// Built once per run by [`FuzzyCompensator::new`]; [`Compensator::torque`]
+/// Built once per run by `FuzzyCompensator::new`; [`Compensator::torque`]
 /// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (SPEC §11 step 3).
 /// (`pub` only so that `bench_support` can re-export it.)
 #[derive(Debug, Clone)]

@@ -21,7 +21,7 @@ use crate::control::nn;
 pub type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
 /// The key under which a run's network is trained and cached (the NN
-/// module's [`nn::cache_key`]); None when the run needs no network. Two
+/// module's `cache_key`); None when the run needs no network. Two
 /// runs with the same key share one network.
 pub fn cache_key(config: &RunConfig) -> Option<String> {
     nn::cache_key(config)

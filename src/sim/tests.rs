@@ -8,6 +8,7 @@ use crate::config::{
     ReferenceConfig, RunConfig,
 };
 use crate::control::BuildError;
+use crate::control::nn::tests::default_network;
 use crate::metrics::Metrics;
 use crate::reference::{Reference, sample_at};
 use crate::robot::pseudoinverse;
@@ -317,4 +318,46 @@ fn build_then_run_is_simulate() {
     let (direct, direct_rows) = run(&config);
     assert_eq!(built, direct);
     assert_eq!(rows, direct_rows);
+}
+
+fn parse(yaml: &str) -> ValidRunConfig {
+    RunConfig::from_yaml_str(yaml, "test.yaml").expect("valid test config")
+}
+
+#[test]
+fn nn_feedforward_with_pd_tracks_the_untrained_eight_far_better_than_alone() {
+    // Fig. 8's claim (paper §V.A): the NN feedforward alone drifts from the
+    // untrained reference (mapping errors integrate, nothing corrects them);
+    // adding the PD compensator (k_p = 1, k_d = 2) holds the robot on it.
+    let net: Arc<dyn InverseModel> = default_network().clone();
+    let alone = parse("reference: {kind: eight}\ncontroller: {feedforward: nn}");
+    let with_pd = parse("reference: {kind: eight}\ncontroller: {feedforward: nn, pd: {}}");
+    let a = simulate(&alone, Some(net.clone()), &mut ()).expect("runs");
+    let b = simulate(&with_pd, Some(net), &mut ()).expect("runs");
+    assert_eq!((a.status, b.status), (RunStatus::Ok, RunStatus::Ok));
+    let (ea, eb) = (
+        a.metrics.rms_position_error.unwrap(),
+        b.metrics.rms_position_error.unwrap(),
+    );
+    let (fa, fb) = (
+        a.metrics.final_position_error.unwrap(),
+        b.metrics.final_position_error.unwrap(),
+    );
+    eprintln!("eight, 60 s: NN alone rms {ea:e} final {fa:e}; NN + PD rms {eb:e} final {fb:e}");
+    assert!(eb < 0.2 * ea, "NN + PD {eb} m vs NN alone {ea} m");
+    assert!(
+        fb < 0.2 * fa,
+        "final error NN + PD {fb} m vs NN alone {fa} m"
+    );
+    // Measured: alone 2.09 m RMS (2.0 m at the end), with PD 6.2 mm (7.8 mm).
+    assert!(eb < 0.02, "NN + PD RMS position error {eb} m");
+    // The metrics report the network's own errors.
+    assert_eq!(
+        b.metrics.nn_validation_rmse,
+        Some(default_network().validation_rmse())
+    );
+    assert_eq!(
+        b.metrics.nn_train_rmse,
+        Some(default_network().train_rmse())
+    );
 }

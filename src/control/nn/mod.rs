@@ -69,4 +69,4 @@ pub enum NnError {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

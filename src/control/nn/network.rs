@@ -28,7 +28,7 @@ pub(crate) struct Standardiser {
 }
 
 /// A trained network: immutable, shared by every run that needs it.
-/// Serialises to JSON with every float written exactly (see [`exact`]), so
+/// Serialises to JSON with every float written exactly (see `exact`), so
 /// a network read back from the cache is bit-identical to the one trained;
 /// deserialising checks that the parts fit together, so every
 /// `TrainedNetwork` value can be evaluated.

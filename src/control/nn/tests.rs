@@ -1,6 +1,6 @@
 //! Whole-model tests of the neural inverse model (SPEC §7, issue 3): what the
-//! default network learns, determinism, the cache, Fig. 8 through the
-//! simulation loop, and the config errors.
+//! default network learns, determinism, the cache, and the config errors.
+//! (Fig. 8, the network inside the simulation loop, is in `sim::tests`.)
 
 use std::sync::{Arc, OnceLock};
 
@@ -12,7 +12,6 @@ use crate::config::{RunConfig, ValidRunConfig};
 use crate::control::{InverseModel, MasterModel};
 use crate::reference::{Reference, ReferenceStream};
 use crate::robot::pseudoinverse;
-use crate::sim::{RunStatus, simulate};
 
 fn config(yaml: &str) -> ValidRunConfig {
     RunConfig::from_yaml_str(yaml, "test.yaml").expect("valid test config")
@@ -22,8 +21,9 @@ fn config(yaml: &str) -> ValidRunConfig {
 const SMALL: &str =
     "controller:\n  feedforward: nn\n  nn: {epochs: 300, training: {duration: 20.0}}\n";
 
-/// The default network (SPEC §7 defaults), trained once for every test here.
-fn default_network() -> &'static Arc<TrainedNetwork> {
+/// The default network (SPEC §7 defaults), trained once for every test of
+/// this crate that needs it (`sim::tests` runs Fig. 8 with it).
+pub(crate) fn default_network() -> &'static Arc<TrainedNetwork> {
     static NETWORK: OnceLock<Arc<TrainedNetwork>> = OnceLock::new();
     NETWORK.get_or_init(|| {
         Arc::new(train(&config("controller: {feedforward: nn}")).expect("default training"))
@@ -82,44 +82,6 @@ fn default_network_reproduces_g_m_on_held_out_points() {
     eprintln!("eight: RMS {rms:e} N m, max {worst:e} N m");
     assert!(rms < 3e-3, "RMS error on the eight {rms} N m");
     assert!(worst < 0.01, "max error on the eight {worst} N m");
-}
-
-#[test]
-fn nn_feedforward_with_pd_tracks_the_untrained_eight_far_better_than_alone() {
-    // Fig. 8's claim (paper §V.A): the NN feedforward alone drifts from the
-    // untrained reference (mapping errors integrate, nothing corrects them);
-    // adding the PD compensator (k_p = 1, k_d = 2) holds the robot on it.
-    let net: Arc<dyn InverseModel> = default_network().clone();
-    let alone = config("reference: {kind: eight}\ncontroller: {feedforward: nn}");
-    let with_pd = config("reference: {kind: eight}\ncontroller: {feedforward: nn, pd: {}}");
-    let a = simulate(&alone, Some(net.clone()), &mut ()).expect("runs");
-    let b = simulate(&with_pd, Some(net), &mut ()).expect("runs");
-    assert_eq!((a.status, b.status), (RunStatus::Ok, RunStatus::Ok));
-    let (ea, eb) = (
-        a.metrics.rms_position_error.unwrap(),
-        b.metrics.rms_position_error.unwrap(),
-    );
-    let (fa, fb) = (
-        a.metrics.final_position_error.unwrap(),
-        b.metrics.final_position_error.unwrap(),
-    );
-    eprintln!("eight, 60 s: NN alone rms {ea:e} final {fa:e}; NN + PD rms {eb:e} final {fb:e}");
-    assert!(eb < 0.2 * ea, "NN + PD {eb} m vs NN alone {ea} m");
-    assert!(
-        fb < 0.2 * fa,
-        "final error NN + PD {fb} m vs NN alone {fa} m"
-    );
-    // Measured: alone 2.09 m RMS (2.0 m at the end), with PD 6.2 mm (7.8 mm).
-    assert!(eb < 0.02, "NN + PD RMS position error {eb} m");
-    // The metrics report the network's own errors.
-    assert_eq!(
-        b.metrics.nn_validation_rmse,
-        Some(default_network().validation_rmse())
-    );
-    assert_eq!(
-        b.metrics.nn_train_rmse,
-        Some(default_network().train_rmse())
-    );
 }
 
 #[test]

@@ -17,6 +17,21 @@
 //! [`simulate`] does both. `window` holds the reference samples and the
 //! estimated velocities the feedforward reads (SPEC §6); `outcome` the
 //! result types.
+//!
+//! ```
+//! use neurointerface::config::RunConfig;
+//! use neurointerface::sim::{RunStatus, simulate};
+//! use neurointerface::trajectory::StepRow;
+//!
+//! let yaml = "sim: {duration: 2.0}\ncontroller: {pd: {}}\n";
+//! let config = RunConfig::from_yaml_str(yaml, "example.yaml")?;
+//! let mut rows: Vec<StepRow> = Vec::new(); // or `&mut ()` to record nothing
+//! let outcome = simulate(&config, None, &mut rows)?;
+//! assert_eq!(outcome.status, RunStatus::Ok);
+//! assert_eq!(rows.len(), 100); // N = 2.0 s / 0.02 s
+//! assert!(outcome.metrics.rms_position_error.unwrap() < 0.01);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod build;
 mod outcome;

@@ -11,6 +11,20 @@
 //!    every problem located in the file ([`ConfigError`]).
 //! 2. [`crate::sim::Simulation::build`] turns a [`ValidRunConfig`] into the
 //!    objects that run, in one step and without checking anything again.
+//!
+//! ```
+//! use neurointerface::config::{PdConfig, RunConfig};
+//!
+//! let mut config = RunConfig::default();
+//! config.controller.pd = Some(PdConfig::default());
+//! config.sim.dt = 0.0;
+//! let issues = config.clone().validate().unwrap_err();
+//! assert_eq!(issues[0].path, "sim.dt");
+//!
+//! config.sim.dt = 0.01;
+//! let valid = config.validate().expect("now valid");
+//! assert_eq!(valid.sim.steps(), 6000); // read through Deref
+//! ```
 
 mod check;
 mod controller;

@@ -6,6 +6,21 @@
 //! [`TrainedNetwork`], the [`crate::control::InverseModel`] that
 //! [`crate::sim::simulate`] takes for `feedforward: nn`.
 //!
+//! ```
+//! use std::sync::Arc;
+//! use neurointerface::config::RunConfig;
+//! use neurointerface::control::InverseModel;
+//! use neurointerface::control::nn::train;
+//! use neurointerface::sim::simulate;
+//!
+//! let yaml = "sim: {duration: 1.0}\ncontroller:\n  feedforward: nn\n  pd: {}\n  nn: {epochs: 20, training: {duration: 2.0}}\n";
+//! let config = RunConfig::from_yaml_str(yaml, "nn.yaml")?;
+//! let network: Arc<dyn InverseModel> = Arc::new(train(&config)?);
+//! let outcome = simulate(&config, Some(network), &mut ())?;
+//! assert!(outcome.metrics.nn_train_rmse.is_some());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Internal modules:
 //! - `data`: training and validation data from the master model (Eq. 49)
 //!   with the robot's true parameters, driven by sums of sinusoids;

@@ -19,7 +19,7 @@ use super::grid::{Grid, axis_value};
 use super::key_path::{self, contains, get_path, json_at};
 use super::problems::{self, CellProblem, FileProblems};
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
-use crate::config::{ConfigError, ConfigIssue, RunConfig};
+use crate::config::{ConfigError, ConfigIssue, RunConfig, ValidRunConfig};
 
 /// Attempts at recovering from type errors in one cell (each one found
 /// removes the offending value and tries again, so that several type
@@ -39,8 +39,8 @@ pub struct PlannedRun {
     /// configuration, or None where the axis does not apply (a variant
     /// overrode or switched off what it sets).
     pub axes: Vec<Option<serde_json::Value>>,
-    /// The resolved run configuration.
-    pub config: RunConfig,
+    /// The resolved run configuration, validated.
+    pub config: ValidRunConfig,
     /// The grid cells that gave this run (more than one after dedupe).
     pub cells: Vec<usize>,
 }
@@ -247,7 +247,7 @@ fn distinct_runs(outcomes: Vec<Cell>, problems: &mut FileProblems) -> Vec<Planne
 /// Check a cell's tree as a run configuration. A type error stops serde, so
 /// the offending value is removed and the check repeated, collecting every
 /// type error, then the range problems of what remains.
-fn check_tree(mut tree: Value) -> Result<RunConfig, Vec<ConfigIssue>> {
+fn check_tree(mut tree: Value) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
     let mut found = Vec::new();
     for _ in 0..MAX_TYPE_ERRORS_PER_CELL {
         match RunConfig::from_value(tree.clone()) {

@@ -3,9 +3,8 @@
 //! ([`report`]), the regression check against a baseline ([`compare`]),
 //! and how a value is shown as table text ([`value_text`]).
 //!
-//! Inside: `atomic` (write-then-rename file writes), `plot` (SVG line plots).
+//! Inside: `plot` (SVG line plots).
 
-pub(crate) mod atomic;
 pub mod compare;
 pub mod parquet;
 pub(crate) mod plot;

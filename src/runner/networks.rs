@@ -13,7 +13,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::observer::{Phase, RunObserver};
-use crate::config::RunConfig;
+use crate::config::{RunConfig, ValidRunConfig};
 use crate::control::InverseModel;
 use crate::control::nn;
 
@@ -21,7 +21,7 @@ use crate::control::nn;
 pub(crate) type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
 /// The key under which a run's network is trained and cached (the NN
-/// module's [`nn::cache_key`]); None when the run needs no network. Two
+/// module's `cache_key`); None when the run needs no network. Two
 /// runs with the same key share one network.
 pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
     nn::cache_key(config)
@@ -30,7 +30,7 @@ pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
 /// Load the network of `config` from `cache_dir`, or train it and store it
 /// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
 pub(crate) fn load_or_train(
-    config: &RunConfig,
+    config: &ValidRunConfig,
     cache_dir: &Path,
 ) -> Result<(Arc<dyn InverseModel>, bool), String> {
     nn::load_or_train(config, cache_dir)
@@ -49,11 +49,11 @@ impl Networks {
     /// Train (or load) every distinct network `configs` need, in parallel
     /// on the current rayon pool, as the [`Phase::Training`] of `observer`.
     pub(crate) fn prepare<'a>(
-        configs: impl Iterator<Item = &'a RunConfig>,
+        configs: impl Iterator<Item = &'a ValidRunConfig>,
         cache_dir: &Path,
         observer: &dyn RunObserver,
     ) -> Self {
-        let mut needed: Vec<(String, &RunConfig)> = Vec::new();
+        let mut needed: Vec<(String, &ValidRunConfig)> = Vec::new();
         for config in configs {
             if let Some(key) = cache_key(config)
                 && !needed.iter().any(|(k, _)| *k == key)

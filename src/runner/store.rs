@@ -17,7 +17,7 @@ use polars::prelude::*;
 use super::record::{RunRecord, TrajectoryInfo};
 use super::table::runs_frame;
 use crate::experiment::Plan;
-use crate::output::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
+use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::output::parquet::trajectory_frame;
 use crate::trajectory::{Recorder, StepRow};
 

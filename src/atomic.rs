@@ -1,5 +1,7 @@
 //! Atomic file writes: write a sibling temporary file, then rename it into
 //! place, so that a reader (or a killed process) never sees half a file.
+//! A leaf shared by the lower layers (the network cache) and the higher
+//! ones (results, tables, reports), so it lives beside neither.
 
 use std::fs;
 use std::io::{self, Write};

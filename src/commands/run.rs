@@ -10,7 +10,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use neurointerface::experiment::{Plan, PlannedRun};
-use neurointerface::runner::{Phase, RunObserver, RunOptions, run_plan};
+use neurointerface::runner::{BatchReport, Phase, RunObserver, RunOptions, run_plan};
 
 use super::EXIT_FAILURE;
 use super::progress::{ConsoleProgress, ProgressMode};
@@ -95,10 +95,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     let report = run_plan(&plan, &args.out, &options, &observer)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;
+    print_summary(&plan, &report, jobs);
+    if report.failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        Ok(ExitCode::from(EXIT_FAILURE))
+    }
+}
+
+/// The summary on stdout: counts, throughput, each failed run, the table's path.
+fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) {
     println!(
         "{}: {} ({} run now, {} already done, {} network{} of which {} trained) on {jobs} thread{}",
         plan.name(),
-        super::plan::counts(&plan),
+        super::plan::counts(plan),
         report.executed,
         report.reused,
         report.networks,
@@ -133,9 +143,4 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         );
     }
     println!("  results: {}", report.dir.join("runs.parquet").display());
-    if report.failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        Ok(ExitCode::from(EXIT_FAILURE))
-    }
 }

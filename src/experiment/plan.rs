@@ -160,11 +160,6 @@ impl Plan {
     pub fn name(&self) -> &str {
         &self.spec.name
     }
-
-    /// The experiment's description, if it has one.
-    pub fn description(&self) -> Option<&str> {
-        self.spec.description.as_deref()
-    }
 }
 
 /// Build and check the run of cell `n`: a run, or its problems.

@@ -5,6 +5,7 @@ use serde_yaml_ng::{Mapping, Value};
 
 use super::key_path::{get_path, is_inside, set_path};
 use super::plan::Plan;
+use super::spec::{Axis, Exclusion, Variant};
 use crate::config::RunConfig;
 
 impl Plan {
@@ -49,6 +50,8 @@ impl Plan {
         self.experiment_yaml(base)
     }
 
+    /// The experiment file for `base`: every section of the spec as
+    /// written (`record` filled in), under a comment saying where it came from.
     fn experiment_yaml(&self, base: Value) -> String {
         let spec = &self.spec;
         let mut top = Mapping::new();
@@ -58,56 +61,17 @@ impl Plan {
         }
         top.insert("base".into(), base);
         if !spec.grid.is_empty() {
-            let mut g = Mapping::new();
-            for axis in &spec.grid {
-                g.insert(
-                    axis.path.clone().into(),
-                    Value::Sequence(axis.values.clone()),
-                );
-            }
-            top.insert("grid".into(), Value::Mapping(g));
+            top.insert("grid".into(), axes_yaml(&spec.grid));
         }
         if !spec.zip.is_empty() {
-            let groups = spec
-                .zip
-                .iter()
-                .map(|group| {
-                    let mut g = Mapping::new();
-                    for axis in &group.axes {
-                        g.insert(
-                            axis.path.clone().into(),
-                            Value::Sequence(axis.values.clone()),
-                        );
-                    }
-                    Value::Mapping(g)
-                })
-                .collect();
+            let groups = spec.zip.iter().map(|g| axes_yaml(&g.axes)).collect();
             top.insert("zip".into(), Value::Sequence(groups));
         }
         if !spec.variants.is_empty() {
-            let mut vs = Mapping::new();
-            for variant in &spec.variants {
-                let mut o = Mapping::new();
-                for ov in &variant.overrides {
-                    o.insert(ov.path.clone().into(), ov.value.clone());
-                }
-                vs.insert(variant.name.clone().into(), Value::Mapping(o));
-            }
-            top.insert("variants".into(), Value::Mapping(vs));
+            top.insert("variants".into(), variants_yaml(&spec.variants));
         }
         if !spec.exclude.is_empty() {
-            let list = spec
-                .exclude
-                .iter()
-                .map(|e| {
-                    let mut m = Mapping::new();
-                    for c in &e.conditions {
-                        m.insert(c.axis.clone().into(), c.value.clone());
-                    }
-                    Value::Mapping(m)
-                })
-                .collect();
-            top.insert("exclude".into(), Value::Sequence(list));
+            top.insert("exclude".into(), exclusions_yaml(&spec.exclude));
         }
         let mut record = Mapping::new();
         record.insert("trajectories".into(), spec.record.trajectories.into());
@@ -126,4 +90,44 @@ impl Plan {
             self.runs.len()
         )
     }
+}
+
+/// `{path: [values...], ...}`: a grid, or one zip group.
+fn axes_yaml(axes: &[Axis]) -> Value {
+    let mut m = Mapping::new();
+    for axis in axes {
+        m.insert(
+            axis.path.clone().into(),
+            Value::Sequence(axis.values.clone()),
+        );
+    }
+    Value::Mapping(m)
+}
+
+/// `{name: {path: value, ...}, ...}`.
+fn variants_yaml(variants: &[Variant]) -> Value {
+    let mut vs = Mapping::new();
+    for variant in variants {
+        let mut o = Mapping::new();
+        for ov in &variant.overrides {
+            o.insert(ov.path.clone().into(), ov.value.clone());
+        }
+        vs.insert(variant.name.clone().into(), Value::Mapping(o));
+    }
+    Value::Mapping(vs)
+}
+
+/// `[{axis: value, ...}, ...]`.
+fn exclusions_yaml(exclude: &[Exclusion]) -> Value {
+    let list = exclude
+        .iter()
+        .map(|e| {
+            let mut m = Mapping::new();
+            for c in &e.conditions {
+                m.insert(c.axis.clone().into(), c.value.clone());
+            }
+            Value::Mapping(m)
+        })
+        .collect();
+    Value::Sequence(list)
 }

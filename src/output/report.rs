@@ -64,7 +64,7 @@ pub struct RunSummary {
     pub status: String,
     /// The failure message.
     pub error: Option<String>,
-    /// Divergence time [s].
+    /// Divergence time, in s.
     pub diverged_at: Option<f64>,
     /// Every SPEC §12 metric, by name.
     pub metrics: Vec<(String, Option<f64>)>,
@@ -260,35 +260,8 @@ pub(crate) fn render_markdown(
         count("diverged"),
         count("failed")
     );
-    // A metric no run has (no mass change, no network) gets no column.
-    let metrics: Vec<_> = TABLE_METRICS
-        .iter()
-        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
-        .collect();
-    let axis_names: Vec<&str> = results
-        .runs
-        .first()
-        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
-        .unwrap_or_default();
     let _ = writeln!(md, "## Runs\n");
-    let mut header = vec!["run".to_string()];
-    header.extend(axis_names.iter().map(|n| format!("`{n}`")));
-    header.push("status".into());
-    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
-    let _ = writeln!(md, "| {} |", header.join(" | "));
-    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
-    for run in &results.runs {
-        let mut cells = vec![format!("`{}`", run.run_id)];
-        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
-        cells.push(match (run.status.as_str(), run.diverged_at) {
-            ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
-            (s, _) => s.to_string(),
-        });
-        for (name, _) in &metrics {
-            cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
-        }
-        let _ = writeln!(md, "| {} |", cells.join(" | "));
-    }
+    runs_table(&mut md, results);
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
     if !failures.is_empty() {
         let _ = writeln!(md, "\n### Failures\n");
@@ -316,6 +289,39 @@ pub(crate) fn render_markdown(
         let _ = writeln!(md, "\n{note}");
     }
     md
+}
+
+/// The table of every run: its id, axis values, status and the main
+/// metrics (a metric no run has, such as one after a mass change that no
+/// run makes, gets no column).
+fn runs_table(md: &mut String, results: &ExperimentResults) {
+    let metrics: Vec<_> = TABLE_METRICS
+        .iter()
+        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
+        .collect();
+    let axis_names: Vec<&str> = results
+        .runs
+        .first()
+        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
+        .unwrap_or_default();
+    let mut header = vec!["run".to_string()];
+    header.extend(axis_names.iter().map(|n| format!("`{n}`")));
+    header.push("status".into());
+    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
+    let _ = writeln!(md, "| {} |", header.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    for run in &results.runs {
+        let mut cells = vec![format!("`{}`", run.run_id)];
+        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
+        cells.push(match (run.status.as_str(), run.diverged_at) {
+            ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
+            (s, _) => s.to_string(),
+        });
+        for (name, _) in &metrics {
+            cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
+        }
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
 }
 
 /// Per-step series of one run read from its trajectory part file.
@@ -359,19 +365,7 @@ fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
     let results = ExperimentResults::load(results_dir)?;
-    let mut trajectories = Vec::new();
-    let mut with_trajectory = 0;
-    for run in &results.runs {
-        let path = results_dir
-            .join("trajectories")
-            .join(format!("{}.parquet", run.run_id));
-        if path.is_file() {
-            with_trajectory += 1;
-            if trajectories.len() < MAX_PLOTTED_RUNS {
-                trajectories.push(read_trajectory(&path, run.label())?);
-            }
-        }
-    }
+    let (trajectories, recorded) = read_trajectories(results_dir, &results)?;
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
         write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
@@ -379,68 +373,105 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
             message: e.to_string(),
         })
     };
-    let mut plots = Vec::new();
-    if let Some(first) = trajectories.first() {
-        let mut series = vec![Series {
-            label: "reference".into(),
-            points: zip_points(&first.x_ref, &first.y_ref),
-            is_reference: true,
-        }];
-        series.extend(trajectories.iter().map(|t| Series {
-            label: t.label.clone(),
-            points: zip_points(&t.x, &t.y),
-            is_reference: false,
-        }));
-        let paths = LinePlot {
-            title: format!("{}: paths of the centre of mass", results.name),
-            x_label: "x [m]".into(),
-            y_label: "y [m]".into(),
-            series,
-            equal_aspect: true,
-        };
-        let errors = LinePlot {
-            title: format!("{}: position error", results.name),
-            x_label: "t [s]".into(),
-            y_label: "position error [m]".into(),
-            series: trajectories
-                .iter()
-                .map(|t| Series {
-                    label: t.label.clone(),
-                    points: zip_points(&t.t, &t.p),
-                    is_reference: false,
-                })
-                .collect(),
-            equal_aspect: false,
-        };
-        for (plot, file, heading) in [
-            (paths, "paths.svg", "Paths"),
-            (errors, "position_error.svg", "Position error over time"),
-        ] {
-            let svg = plot
-                .to_svg(900, 650)
-                .map_err(|message| ReportError::Write {
-                    path: out_dir.join(file),
-                    message,
-                })?;
-            write(file, &svg)?;
-            plots.push(PlotLink {
-                heading: heading.into(),
-                file: file.into(),
-            });
+    let mut links = Vec::new();
+    for (plot, file, heading) in plots(&results.name, &trajectories) {
+        let svg = plot
+            .to_svg(900, 650)
+            .map_err(|message| ReportError::Write {
+                path: out_dir.join(file),
+                message,
+            })?;
+        write(file, &svg)?;
+        links.push(PlotLink {
+            heading: heading.into(),
+            file: file.into(),
+        });
+    }
+    let md = render_markdown(&results, &links, plot_note(recorded).as_deref());
+    write("README.md", &md)?;
+    Ok(out_dir.join("README.md"))
+}
+
+/// The trajectories of the first [`MAX_PLOTTED_RUNS`] runs that have a
+/// part file, and how many runs have one.
+fn read_trajectories(
+    results_dir: &Path,
+    results: &ExperimentResults,
+) -> Result<(Vec<RunTrajectory>, usize), ReportError> {
+    let mut trajectories = Vec::new();
+    let mut recorded = 0;
+    for run in &results.runs {
+        let path = results_dir
+            .join("trajectories")
+            .join(format!("{}.parquet", run.run_id));
+        if path.is_file() {
+            recorded += 1;
+            if trajectories.len() < MAX_PLOTTED_RUNS {
+                trajectories.push(read_trajectory(&path, run.label())?);
+            }
         }
     }
-    let note = if with_trajectory > MAX_PLOTTED_RUNS {
+    Ok((trajectories, recorded))
+}
+
+/// The plots of the report (none without trajectories): the paths against
+/// the reference, and the position error over time; each with its file
+/// name and heading.
+fn plots(
+    name: &str,
+    trajectories: &[RunTrajectory],
+) -> Vec<(LinePlot, &'static str, &'static str)> {
+    let Some(first) = trajectories.first() else {
+        return Vec::new();
+    };
+    let mut series = vec![Series {
+        label: "reference".into(),
+        points: zip_points(&first.x_ref, &first.y_ref),
+        is_reference: true,
+    }];
+    series.extend(trajectories.iter().map(|t| Series {
+        label: t.label.clone(),
+        points: zip_points(&t.x, &t.y),
+        is_reference: false,
+    }));
+    let paths = LinePlot {
+        title: format!("{name}: paths of the centre of mass"),
+        x_label: "x [m]".into(),
+        y_label: "y [m]".into(),
+        series,
+        equal_aspect: true,
+    };
+    let errors = LinePlot {
+        title: format!("{name}: position error"),
+        x_label: "t [s]".into(),
+        y_label: "position error [m]".into(),
+        series: trajectories
+            .iter()
+            .map(|t| Series {
+                label: t.label.clone(),
+                points: zip_points(&t.t, &t.p),
+                is_reference: false,
+            })
+            .collect(),
+        equal_aspect: false,
+    };
+    vec![
+        (paths, "paths.svg", "Paths"),
+        (errors, "position_error.svg", "Position error over time"),
+    ]
+}
+
+/// What the report says about its plots, given how many runs recorded a trajectory.
+fn plot_note(recorded: usize) -> Option<String> {
+    if recorded > MAX_PLOTTED_RUNS {
         Some(format!(
-            "The plots show the first {MAX_PLOTTED_RUNS} of {with_trajectory} runs with a recorded trajectory."
+            "The plots show the first {MAX_PLOTTED_RUNS} of {recorded} runs with a recorded trajectory."
         ))
-    } else if with_trajectory == 0 {
+    } else if recorded == 0 {
         Some("No trajectories were recorded (`record: {trajectories: true}` in the experiment), so there are no plots.".into())
     } else {
         None
-    };
-    let md = render_markdown(&results, &plots, note.as_deref());
-    write("README.md", &md)?;
-    Ok(out_dir.join("README.md"))
+    }
 }
 
 #[cfg(test)]

@@ -20,6 +20,10 @@ use crate::control::nn;
 /// A trained network, or why there is none.
 pub(crate) type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
+/// A network and whether it was trained now (false: read from the cache),
+/// or why there is none.
+type Loaded = Result<(Arc<dyn InverseModel>, bool), String>;
+
 /// The key under which a run's network is trained and cached (the NN
 /// module's [`nn::cache_key`]); None when the run needs no network. Two
 /// runs with the same key share one network.
@@ -29,10 +33,7 @@ pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
 
 /// Load the network of `config` from `cache_dir`, or train it and store it
 /// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
-pub(crate) fn load_or_train(
-    config: &RunConfig,
-    cache_dir: &Path,
-) -> Result<(Arc<dyn InverseModel>, bool), String> {
+pub(crate) fn load_or_train(config: &RunConfig, cache_dir: &Path) -> Loaded {
     nn::load_or_train(config, cache_dir)
         .map(|loaded| (loaded.network as Arc<dyn InverseModel>, loaded.trained))
         .map_err(|e| e.to_string())
@@ -65,7 +66,7 @@ impl Networks {
             return Self::default();
         }
         observer.phase_started(Phase::Training, needed.len());
-        let results: Vec<(String, Result<(Arc<dyn InverseModel>, bool), String>)> = needed
+        let results: Vec<(String, Loaded)> = needed
             .par_iter()
             .map(|(key, config)| {
                 let result = std::panic::catch_unwind(|| load_or_train(config, cache_dir))

@@ -32,11 +32,12 @@ impl Phase {
 /// Items finish on worker threads, in any order, so the methods take
 /// `&self` and the observer is `Sync`. The order of the events is: at most
 /// one [`RunObserver::reused`], then per phase one
-/// [`RunObserver::phase_started`], its items
-/// ([`RunObserver::run_started`] for a run, then [`RunObserver::failed`]
-/// if it failed, then [`RunObserver::advanced`]), and one
-/// [`RunObserver::phase_finished`]. A phase with nothing to do may be left
-/// out.
+/// [`RunObserver::phase_started`], its items ([`RunObserver::run_started`]
+/// for a run that gets to simulate, then [`RunObserver::failed`] if the
+/// item failed, then [`RunObserver::advanced`]), and one
+/// [`RunObserver::phase_finished`]. The training phase is left out when no
+/// run needs a network. A panic in any method but `run_started` is not
+/// caught: it ends the batch.
 pub trait RunObserver: Sync {
     /// `reused` of the plan's `total` runs are already stored in `dir` and
     /// do not run again (called only when `reused > 0`).

@@ -297,3 +297,110 @@ fn execute(
     }
     record
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Mutex;
+
+    use super::*;
+
+    /// Writes down every event; panics in `run_started` of one run.
+    #[derive(Default)]
+    struct Recording {
+        events: Mutex<Vec<String>>,
+        panic_in: Option<usize>,
+    }
+
+    impl Recording {
+        fn push(&self, event: String) {
+            self.events.lock().unwrap().push(event);
+        }
+
+        fn events(&self) -> Vec<String> {
+            self.events.lock().unwrap().clone()
+        }
+    }
+
+    impl RunObserver for Recording {
+        fn reused(&self, reused: usize, total: usize, _dir: &Path) {
+            self.push(format!("reused {reused} of {total}"));
+        }
+        fn phase_started(&self, phase: Phase, total: usize) {
+            self.push(format!("start {} {total}", phase.as_str()));
+        }
+        fn run_started(&self, run: &PlannedRun) {
+            if self.panic_in == Some(run.index) {
+                panic!("observer refuses run {}", run.index);
+            }
+        }
+        fn failed(&self, phase: Phase, message: &str) {
+            self.push(format!("failed {}: {message}", phase.as_str()));
+        }
+        fn advanced(&self, phase: Phase) {
+            self.push(format!("advanced {}", phase.as_str()));
+        }
+        fn phase_finished(&self, phase: Phase) {
+            self.push(format!("finish {}", phase.as_str()));
+        }
+    }
+
+    #[test]
+    fn a_batch_tells_its_observer_and_a_panic_in_run_started_fails_only_that_run() {
+        let plan = Plan::from_text(
+            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11, 12]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let options = RunOptions {
+            jobs: 2,
+            force: false,
+        };
+        let observer = Recording {
+            panic_in: Some(1),
+            ..Recording::default()
+        };
+        let report = run_plan(&plan, dir.path(), &options, &observer).unwrap();
+        assert_eq!((report.ok, report.executed), (2, 3));
+        let message = "panicked: observer refuses run 1";
+        assert_eq!(
+            report.failed,
+            [FailedRun {
+                index: 1,
+                id: plan.runs[1].id.clone(),
+                message: message.into()
+            }]
+        );
+        let mut events = observer.events();
+        // Workers finish in any order: the phase brackets its items.
+        assert_eq!(events.first().map(String::as_str), Some("start runs 3"));
+        assert_eq!(events.pop().as_deref(), Some("finish runs"));
+        events.sort();
+        assert_eq!(
+            events[..4],
+            [
+                "advanced runs".to_string(),
+                "advanced runs".into(),
+                "advanced runs".into(),
+                format!("failed runs: run 1 ({}): {message}", plan.runs[1].id),
+            ]
+        );
+        assert_eq!(events.len(), 5);
+
+        // The next batch reuses the two stored runs and retries the failed one.
+        let observer = Recording::default();
+        let report = run_plan(&plan, dir.path(), &options, &observer).unwrap();
+        assert_eq!((report.ok, report.reused, report.executed), (3, 2, 1));
+        assert_eq!(
+            observer.events(),
+            [
+                "reused 2 of 3",
+                "start runs 1",
+                "advanced runs",
+                "finish runs"
+            ]
+        );
+    }
+}

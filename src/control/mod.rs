@@ -1,7 +1,7 @@
 //! The controller stack: τ = τ_FF + τ_PD + τ_FZ, each an additive
-//! [`Compensator`] term (SPEC §6, §9, §10, §11 step 3).
+//! `Compensator` term (SPEC §6, §9, §10, §11 step 3).
 //!
-//! - `term`: what every term is and what it may read ([`StepContext`]);
+//! - `term`: what every term is and what it may read (`StepContext`);
 //! - `master`: the nominal master model g_M and T_I (SPEC §4);
 //! - `feedforward`: τ_FF from g_M or from a learned [`InverseModel`] (SPEC §6);
 //! - `pd`: τ_PD (SPEC §9); `fuzzy`: τ_FZ (SPEC §10);

@@ -16,8 +16,9 @@ impl Simulation {
     /// robot. Stops early, with status `diverged`, at the first step whose
     /// state is not finite or whose position error exceeds the threshold.
     pub fn run<R: Recorder + ?Sized>(self, recorder: &mut R) -> RunOutcome {
-        // Locals rather than fields of `self`, so that the optimiser keeps
-        // them in registers across the controller's dynamic calls.
+        // Moved out of `self` into separate locals: only `stack` and `master`
+        // are lent to the controller's dynamic calls, so the rest of the
+        // loop state can stay in registers across them.
         let Self {
             settings,
             master,

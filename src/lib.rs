@@ -17,6 +17,7 @@ pub mod reference;
 pub mod robot;
 pub mod runner;
 pub mod sim;
+pub mod stats;
 pub mod trajectory;
 
 /// Bumped whenever the simulation's numbers change for the same

@@ -185,7 +185,8 @@ pub fn mean_interval(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
+    use crate::stats::test_support::normal_pair;
+    use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
     fn summary(sample: &[f64]) -> Summary {
@@ -303,17 +304,6 @@ mod tests {
         // 99 %: t_{0.995, 9} = 3.249835541592126 (mpmath), SE = 2/√10.
         let ci = mean_interval(0.0, 2.0, 10, 0.99).unwrap().unwrap();
         assert!((ci.hi - 3.249_835_541_592_126 * 2.0 / 10f64.sqrt()).abs() < 1e-13);
-    }
-
-    /// Standard normal draws by Box–Muller on the platform's libm: an
-    /// independent generator, so the coverage check does not rest on this
-    /// module's own normal quantile.
-    pub(crate) fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
-        let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-        let u2: f64 = rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let angle = std::f64::consts::TAU * u2;
-        (r * angle.cos(), r * angle.sin())
     }
 
     #[test]

@@ -1,5 +1,56 @@
-//! Statistics (placeholder, being written).
+//! Statistics for replicated experiments (issue 9): descriptive summaries
+//! with Student t confidence intervals, the Wilcoxon signed-rank test, the
+//! paired comparison of a variant against a reference, and reproducible
+//! replicate draws (common random numbers).
+//!
+//! Pure functions of their arguments, depending on nothing else in the
+//! crate; they print nothing and never panic on bad input (errors say what
+//! is allowed: [`StatsError`], [`DrawError`]).
+//!
+//! | concept | items | file |
+//! |---|---|---|
+//! | one sample | [`describe`] → [`Summary`] (n, mean, std, SE, 95 % CI, median, min, max), [`mean_interval`] | `describe.rs` |
+//! | Student t | [`t_quantile`], [`t_critical`], [`t_sf`] | `student_t.rs` |
+//! | paired test | [`signed_rank_test`] → [`SignedRankTest`] | `wilcoxon.rs` |
+//! | variant vs reference | [`compare_paired`] → [`PairedComparison`], [`Verdict`] | `paired.rs` |
+//! | replicate draws | [`Distribution`], [`draw`], [`stream`] | `draw.rs` |
+//!
+//! Internals: the standard normal (`normal.rs`: tail and AS 241 quantile),
+//! ln Γ, ln B, I_x(a, b), Q(a, x) (`special.rs`), and portable `exp`/`ln`
+//! (`portable.rs`).
+//!
+//! # Assumptions
+//!
+//! - Confidence intervals of a mean, x̄ ± t_{0.975, n−1} s/√n: independent
+//!   values whose mean is normally distributed — exact for normal data,
+//!   approximate otherwise; with few replicates, skewed or heavy-tailed
+//!   metrics make it too narrow. Checked by simulation: 2,000 seeded trials
+//!   cover the true mean 93–97 % of the time (single samples and paired
+//!   differences).
+//! - Wilcoxon signed-rank: differences independent and symmetric about
+//!   their centre under the null; zeros dropped, ties averaged; exact
+//!   p-value for n ≤ 50 without ties, normal approximation otherwise.
+//!   With n pairs the smallest exact p is 2/2ⁿ: a verdict at α = 0.05
+//!   needs n ≥ 6 replicates (n = 5 gives at best p = 0.0625).
+//!
+//! # Numerics and portability
+//!
+//! Every elementary function comes from `portable.rs` (fdlibm's `exp` and
+//! `ln`, only `+ − × ÷ sqrt` and bit operations, which IEEE 754 rounds
+//! exactly), so every statistic, p-value and draw is bit-identical on every
+//! machine, not only on one platform's libm. Sums are compensated
+//! (Neumaier). Accuracy, tested against mpmath at 40–60 digits and SciPy:
+//! t quantiles within 10⁻¹⁴ relative for ν from 0.05 to 10¹⁵ (7·10⁻¹⁵ worst
+//! over a 228-point grid), p-values within about 10⁻¹⁴ relative.
+//!
+//! The t quantile is hand-written rather than taken from `statrs` (0.19):
+//! statrs uses the platform libm (not portable bit for bit), loses accuracy
+//! for large ν (t_{0.975}(10⁶) off by 6·10⁻⁵ relative; 2·10⁻¹³ at ν = 1000),
+//! panics on p outside [0, 1], and has no signed-rank test, which was needed
+//! anyway. Its build cost would have been small (about 20 s, `num-traits`
+//! and `approx` with default features off).
 mod describe;
+mod draw;
 mod error;
 mod normal;
 mod paired;
@@ -9,7 +60,9 @@ mod student_t;
 #[cfg(test)]
 mod test_support;
 mod wilcoxon;
+
 pub use describe::{CONFIDENCE_95, Interval, Summary, describe, mean_interval};
+pub use draw::{Distribution, DrawError, DrawProblem, Drawn, Param, SEED_LIMIT, draw, stream};
 pub use error::StatsError;
 pub use paired::{ALPHA, Direction, PairedComparison, Verdict, compare_paired};
 pub use student_t::{t_critical, t_quantile, t_sf};

@@ -30,8 +30,9 @@ pub fn normal_sf(z: f64) -> f64 {
 ///
 /// Wichura's algorithm AS 241 (PPND16, Applied Statistics 37 (1988) 477–484):
 /// rational minimax approximations on |p − ½| ≤ 0.425 and, in the tails, in
-/// r = √(−ln min(p, 1 − p)); relative accuracy about 10⁻¹⁶. Uses only
-/// `+ − × ÷ sqrt` and the portable [`ln`].
+/// r = √(−ln min(p, 1 − p)); within 3 ulp (≈ 5·10⁻¹⁶ relative) of the
+/// exact quantile as evaluated here (checked against mpmath on 400 points
+/// down to p = 10⁻³⁰⁰). Uses only `+ − × ÷ sqrt` and the portable [`ln`].
 pub fn normal_quantile(p: f64) -> f64 {
     if p.is_nan() || !(0.0..=1.0).contains(&p) {
         return f64::NAN;
@@ -154,7 +155,7 @@ mod tests {
     }
 
     #[test]
-    fn normal_quantile_against_scipy() {
+    fn normal_quantile_against_mpmath() {
         // mpmath 1.3.0 at 40 significant digits, rounded to f64 (repr); the
         // three branches of AS 241 and both signs.
         // reference: normal_quantile
@@ -189,7 +190,7 @@ mod tests {
     }
 
     #[test]
-    fn normal_sf_against_scipy() {
+    fn normal_sf_against_mpmath() {
         // ½ erfc(z/√2) by mpmath 1.3.0 at 40 significant digits, rounded to f64.
         // reference: normal_sf
         let table = [

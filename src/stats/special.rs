@@ -3,7 +3,7 @@
 //! gamma function Q(a, x). Built on [`super::portable`] only, so their values
 //! are the same on every machine.
 //!
-//! Accuracy (tested against SciPy below): ln Γ within about 2·10⁻¹⁵
+//! Accuracy (tested against mpmath below): ln Γ within about 2·10⁻¹⁵
 //! absolute below 10 and a few 10⁻¹⁶ relative above; I_x and Q within about
 //! 10⁻¹⁴ relative over the parameters the t and normal distributions use.
 #![allow(clippy::excessive_precision)]
@@ -356,7 +356,7 @@ mod tests {
     }
 
     #[test]
-    fn ln_beta_against_scipy() {
+    fn ln_beta_against_mpmath() {
         // ln B(½, ½) = ln π exactly.
         assert!((ln_beta(0.5, 0.5) - std::f64::consts::PI.ln()).abs() < 6e-15);
         // mpmath 1.3.0 at 40 significant digits, rounded to f64 (repr).
@@ -380,7 +380,7 @@ mod tests {
     }
 
     #[test]
-    fn beta_inc_against_scipy() {
+    fn beta_inc_against_mpmath() {
         // Closed forms: I_x(1, 1) = x; I_x(a, 1) = x^a; I_x(½, ½) = (2/π) asin √x.
         assert_rel(beta_inc(1.0, 1.0, 0.3, 0.7), 0.3, 5e-15, "I(1,1)");
         assert_rel(beta_inc(3.0, 1.0, 0.6, 0.4), 0.216, 5e-15, "I(3,1)");
@@ -418,7 +418,7 @@ mod tests {
     }
 
     #[test]
-    fn gamma_q_against_scipy() {
+    fn gamma_q_against_mpmath() {
         // Q(1, x) = e^{−x}; Q(½, x²) = erfc(x).
         assert_rel(gamma_q(1.0, 2.5), (-2.5f64).exp(), 2e-15, "Q(1, 2.5)");
         // mpmath 1.3.0 at 40 significant digits, rounded to f64 (repr). (SciPy's

@@ -3,7 +3,7 @@
 //! and the two-sided critical value of a confidence interval.
 //!
 //! Portable (same bits on every machine). The quantile is accurate to about
-//! 10⁻¹⁴ relative (tested against tabulated values and SciPy).
+//! 10⁻¹⁴ relative (tested against printed tables and mpmath).
 
 use super::StatsError;
 use super::normal::{normal_quantile, normal_sf};
@@ -262,7 +262,7 @@ mod tests {
     }
 
     #[test]
-    fn quantiles_match_scipy() {
+    fn quantiles_against_mpmath() {
         // The root of ½ I_{ν/(ν+t²)}(ν/2, ½) = 1 − p found by mpmath 1.3.0 at 60
         // digits (p exactly as the f64 given), rounded to f64; SciPy 1.17.1's
         // t.ppf agrees to 1e-15 except in the far tail.
@@ -352,7 +352,7 @@ mod tests {
     }
 
     #[test]
-    fn tail_matches_scipy() {
+    fn tail_against_mpmath() {
         // ½ I_{ν/(ν+t²)}(ν/2, ½) by mpmath 1.3.0 at 40 significant digits.
         // reference: t_sf
         let table = [

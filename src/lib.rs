@@ -73,6 +73,7 @@ pub(crate) mod reference;
 pub(crate) mod robot;
 pub mod runner;
 pub mod sim;
+pub mod stats;
 pub mod trajectory;
 
 /// Bumped whenever the simulation's numbers change for the same

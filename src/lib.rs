@@ -8,6 +8,7 @@
 //! project's mathematical contract.
 #![warn(missing_docs)]
 
+pub mod cluster;
 pub mod config;
 pub mod control;
 pub mod experiment;

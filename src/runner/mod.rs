@@ -2,6 +2,7 @@
 //! first, then runs in parallel, resume, progress) and the [`store`]
 //! (results on disk).
 
+pub mod lock;
 pub mod networks;
 pub mod progress;
 pub mod scheduler;

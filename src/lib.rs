@@ -64,6 +64,9 @@
 pub(crate) mod atomic;
 #[doc(hidden)]
 pub mod bench_support;
+#[allow(dead_code, unused_imports)]
+// wired into `run --shard`, `merge` and `slurm` by the shards work
+pub(crate) mod cluster;
 pub mod config;
 pub mod control;
 pub mod experiment;

@@ -8,6 +8,8 @@
 //! `record` (one run's stored result), `table` (`runs.parquet`),
 //! `observer` (the events a batch reports).
 
+#[allow(dead_code)] // wired into `run` and `merge` by the lock work
+pub(crate) mod lock;
 mod networks;
 mod observer;
 mod record;

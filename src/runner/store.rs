@@ -16,8 +16,8 @@ use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
 use super::table::runs_frame;
-use crate::experiment::Plan;
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
+use crate::experiment::Plan;
 use crate::output::parquet::trajectory_frame;
 use crate::trajectory::{Recorder, StepRow};
 

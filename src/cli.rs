@@ -25,23 +25,61 @@ pub enum Command {
     Run(RunArgs),
     /// Write a markdown report with plots from an experiment's results.
     Report(ReportArgs),
-    /// Check an experiment's results against a baseline runs.parquet (exit 1 on any difference).
+    /// Check an experiment's results against a baseline runs.parquet (exit 1 when something got worse).
     Compare(CompareArgs),
 }
 
-/// `neurointerface compare RESULTS BASELINE [--rtol R] [--atol A]`.
+/// `neurointerface compare RESULTS BASELINE [--rule M=FIELDS]... [--rules FILE] [--format F] ...`.
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
     /// The results: a runs.parquet, or the directory holding it (e.g. results/fig9).
     pub results: PathBuf,
     /// The baseline: a runs.parquet, or the directory holding it (e.g. results/baselines/fig9).
     pub baseline: PathBuf,
-    /// Relative tolerance on every metric: |now − base| ≤ atol + rtol·|base|.
-    #[arg(long, default_value_t = 1e-9)]
-    pub rtol: f64,
-    /// Absolute tolerance on every metric (same units as the metric).
-    #[arg(long, default_value_t = 0.0)]
-    pub atol: f64,
+    /// A metric's rule, e.g. `rms_position_error=lower,rtol=0.01,atol=1e-6` (direction:
+    /// lower, higher, either or info; each field optional). Repeatable; beats every other source.
+    #[arg(long = "rule", value_name = "METRIC=FIELDS")]
+    pub rules: Vec<String>,
+    /// A YAML rules file: metric → {direction, rtol, atol}. Beats the experiment's `regression:`.
+    #[arg(long = "rules", value_name = "FILE")]
+    pub rules_file: Option<PathBuf>,
+    /// Take the `regression:` section from this experiment file instead of RESULTS/experiment.yaml.
+    #[arg(long, value_name = "FILE")]
+    pub experiment: Option<PathBuf>,
+    /// Relative tolerance of every metric: |now − base| ≤ atol + rtol·|base|
+    /// (with --strict: default 1e-9).
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of every metric, in the metric's unit (with --strict: default 0).
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Any change beyond the tolerance fails, better or worse (a bit-for-bit check).
+    #[arg(long)]
+    pub strict: bool,
+    /// Missing runs and metrics do not fail the gate (they are still listed).
+    #[arg(long)]
+    pub allow_missing: bool,
+    /// A baseline without rows is accepted (otherwise it is bad input).
+    #[arg(long)]
+    pub allow_empty: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = CompareFormat::Text)]
+    pub format: CompareFormat,
+    /// After printing the comparison, copy the results' runs.parquet over the baseline
+    /// (refused when a run failed).
+    #[arg(long)]
+    pub accept: bool,
+}
+
+/// `compare --format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CompareFormat {
+    /// Lines for a terminal or a CI log.
+    Text,
+    /// A table for a pull-request comment.
+    Markdown,
+    /// One JSON object.
+    Json,
 }
 
 /// `neurointerface report RESULTS_DIR [--out DIR]`.

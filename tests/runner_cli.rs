@@ -219,6 +219,7 @@ fn run_writes_tables_trajectories_and_resolved_experiment() {
     .collect();
     expected.extend(Metrics::NAMES.iter().map(|s| s.to_string()));
     expected.push("wall_ms".into());
+    expected.push("model_version".into());
     assert_eq!(names, expected);
     let dtype = |name: &str| table.column(name).unwrap().dtype().clone();
     assert_eq!(dtype("run_id"), DataType::String);

@@ -363,6 +363,9 @@ impl Plan {
         record.insert("trajectories".into(), spec.record.trajectories.into());
         record.insert("every".into(), (spec.record.every as u64).into());
         top.insert("record".into(), Value::Mapping(record));
+        if let Some(regression) = &spec.regression {
+            top.insert("regression".into(), regression.clone());
+        }
         let body = serde_yaml_ng::to_string(&Value::Mapping(top)).unwrap_or_default();
         format!(
             "# Resolved from {} by neurointerface {} (model version {}): {} cells, {} excluded, {} distinct runs.\n\

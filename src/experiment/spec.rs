@@ -10,6 +10,7 @@
 //! variants: { name: { dotted.path: value, ... }, ... } # the axis `variant`
 //! exclude: [ { axis: value or [values...], ... }, ... ]
 //! record:  { trajectories: false, every: 1 }
+//! regression: { metric: {direction: lower, rtol: 0.01, atol: 0}, ... }   # rules for `compare`
 //! ```
 
 use std::path::Path;
@@ -21,7 +22,7 @@ use super::schema::Schema;
 use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
 
 /// Keys allowed at the top of an experiment file.
-pub const TOP_LEVEL_KEYS: [&str; 8] = [
+pub const TOP_LEVEL_KEYS: [&str; 9] = [
     "name",
     "description",
     "base",
@@ -30,6 +31,7 @@ pub const TOP_LEVEL_KEYS: [&str; 8] = [
     "variants",
     "exclude",
     "record",
+    "regression",
 ];
 
 /// The name of the axis formed by `variants`.
@@ -154,6 +156,8 @@ pub struct ExperimentSpec {
     pub record: RecordSpec,
     /// Axis names that were refused (exclusions naming them are not checked again).
     pub refused_axes: Vec<String>,
+    /// The `regression:` section (rules for `compare`), checked, kept as written.
+    pub regression: Option<Value>,
 }
 
 impl ExperimentSpec {
@@ -284,6 +288,11 @@ impl ExperimentSpec {
         let exclude = p.exclusions(top.get("exclude"));
         let record = p.record(top.get("record"));
         p.overlapping_axes(&grid, &zip);
+        let regression = top.get("regression").filter(|v| !v.is_null()).cloned();
+        if let Some(section) = &regression {
+            let (_, issues) = crate::output::compare::rules::parse_section(section, "regression");
+            p.issues.extend(issues);
+        }
         let spec = ExperimentSpec {
             file: file.to_string(),
             map,
@@ -297,6 +306,7 @@ impl ExperimentSpec {
             exclude,
             record,
             refused_axes,
+            regression,
         };
         Ok((spec, p.issues))
     }

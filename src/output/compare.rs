@@ -1,215 +1,273 @@
-//! Regression check of an experiment's results against a baseline
-//! `runs.parquet`: the same runs (by run id), the same statuses, and every
-//! SPEC §12 metric within a tolerance. Made for a nightly job.
+//! Regression gate: an experiment's `runs.parquet` against a baseline one.
+//!
+//! - [`rules`]: per-metric direction and tolerance, in layers;
+//! - [`classify`]: each run and metric as a regression, an improvement,
+//!   unchanged, new, missing or a status change;
+//! - [`render`]: text, a markdown table for a pull request, JSON.
+//!
+//! This file reads and checks the tables: a table that cannot be used (no
+//! `run_id` or `status`, a trajectory file, duplicate run ids, an unknown
+//! status) is an error, never a silent pass.
 
-use std::fmt;
-use std::path::Path;
+pub mod classify;
+pub mod render;
+pub mod rules;
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
 use super::parquet::read_parquet;
-use super::report::run_summaries;
-use crate::metrics::Metrics;
+use super::report::{RunSummary, run_summaries};
+use rules::QUANTITIES;
 
-/// How close a metric must stay: |current − baseline| ≤ atol + rtol·|baseline|.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerance {
-    /// Relative tolerance, ≥ 0.
-    pub rtol: f64,
-    /// Absolute tolerance, ≥ 0.
-    pub atol: f64,
-}
+/// Statuses a run can have, best first.
+pub const STATUSES: [&str; 3] = ["ok", "diverged", "failed"];
 
-/// One difference between the results and the baseline.
+/// A checked `runs.parquet`.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Difference {
-    /// A baseline run is not in the results (its configuration or the model version changed).
-    Missing {
-        /// Run id.
-        run_id: String,
+pub struct RunsTable {
+    /// The file.
+    pub path: PathBuf,
+    /// Every row, in table order.
+    pub runs: Vec<RunSummary>,
+    /// The `model_version` of every row, when the column is there and holds
+    /// one value (tables written before the column existed: `None`, unknown).
+    pub model_version: Option<u32>,
+}
+
+/// Why a table cannot be compared.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    /// Missing, unreadable, or not Parquet.
+    #[error("cannot read the runs table {}: {message}", path.display())]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
     },
-    /// The run ended differently.
-    Status {
-        /// Run id.
-        run_id: String,
-        /// Baseline status.
-        baseline: String,
-        /// Current status.
-        current: String,
-    },
-    /// A metric moved beyond the tolerance (or appeared, or vanished).
-    Metric {
-        /// Run id.
-        run_id: String,
-        /// SPEC §12 name.
-        metric: String,
-        /// Baseline value.
-        baseline: Option<f64>,
-        /// Current value.
-        current: Option<f64>,
+    /// Readable, but not a runs table that can be compared.
+    #[error("{} is not a usable runs table: {message}", path.display())]
+    Unusable {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
     },
 }
 
-impl fmt::Display for Difference {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let show = |v: &Option<f64>| v.map_or_else(|| "null".to_string(), |v| format!("{v:e}"));
-        match self {
-            Self::Missing { run_id } => write!(f, "{run_id}: in the baseline, not in the results"),
-            Self::Status {
-                run_id,
-                baseline,
-                current,
-            } => {
-                write!(f, "{run_id}: status {baseline} -> {current}")
-            }
-            Self::Metric {
-                run_id,
-                metric,
-                baseline,
-                current,
-            } => {
-                write!(
-                    f,
-                    "{run_id}: {metric} {} -> {}",
-                    show(baseline),
-                    show(current)
-                )
-            }
-        }
+/// `DIR/runs.parquet` for a directory, the path itself otherwise.
+pub fn runs_table_path(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.join("runs.parquet")
+    } else {
+        path.to_path_buf()
     }
-}
-
-fn close(a: f64, b: f64, tol: Tolerance) -> bool {
-    (a - b).abs() <= tol.atol + tol.rtol * b.abs() || (a.is_nan() && b.is_nan())
-}
-
-/// Every difference of `current` from `baseline` (both `runs.parquet` tables).
-/// Runs only in `current` are not differences: an experiment may grow.
-pub fn compare_tables(
-    current: &DataFrame,
-    baseline: &DataFrame,
-    tol: Tolerance,
-) -> PolarsResult<Vec<Difference>> {
-    let current = run_summaries(current)?;
-    let mut differences = Vec::new();
-    for base in run_summaries(baseline)? {
-        let Some(now) = current.iter().find(|r| r.run_id == base.run_id) else {
-            differences.push(Difference::Missing {
-                run_id: base.run_id,
-            });
-            continue;
-        };
-        if now.status != base.status {
-            differences.push(Difference::Status {
-                run_id: base.run_id.clone(),
-                baseline: base.status.clone(),
-                current: now.status.clone(),
-            });
-        }
-        for name in Metrics::NAMES {
-            let (was, is) = (base.metric(name), now.metric(name));
-            let same = match (was, is) {
-                (None, None) => true,
-                (Some(b), Some(n)) => close(n, b, tol),
-                _ => false,
-            };
-            if !same {
-                differences.push(Difference::Metric {
-                    run_id: base.run_id.clone(),
-                    metric: name.to_string(),
-                    baseline: was,
-                    current: is,
-                });
-            }
-        }
-    }
-    Ok(differences)
 }
 
 /// Read a `runs.parquet`, given it or the directory holding it.
 pub fn read_runs_table(path: &Path) -> PolarsResult<DataFrame> {
-    if path.is_dir() {
-        read_parquet(&path.join("runs.parquet"))
-    } else {
-        read_parquet(path)
+    read_parquet(&runs_table_path(path))
+}
+
+/// Read and check a runs table (see the module docs for what is refused).
+pub fn load_runs_table(path: &Path) -> Result<RunsTable, TableError> {
+    let path = runs_table_path(path);
+    let frame = read_parquet(&path).map_err(|e| TableError::Unreadable {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    check_frame(&frame).map_err(|message| TableError::Unusable {
+        path: path.clone(),
+        message,
+    })?;
+    let runs = run_summaries(&frame).map_err(|e| TableError::Unusable {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let model_version = model_version(&frame);
+    Ok(RunsTable {
+        path,
+        runs,
+        model_version,
+    })
+}
+
+/// Everything [`load_runs_table`] refuses, as one message.
+pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
+    let has = |name: &str| frame.column(name).is_ok();
+    if !has("status") && has("k") && has("t") {
+        return Err(
+            "it is a trajectory file (one row per step: k, t, x, …), not a runs table; \
+             give the experiment's runs.parquet or its directory"
+                .into(),
+        );
     }
+    let lacking: Vec<&str> = ["run_id", "status"]
+        .into_iter()
+        .filter(|c| !has(c))
+        .collect();
+    if !lacking.is_empty() {
+        return Err(format!(
+            "it lacks the column{} {}; a runs table as written by `neurointerface run` has \
+             run_id, status and the metrics",
+            if lacking.len() == 1 { "" } else { "s" },
+            lacking
+                .iter()
+                .map(|c| format!("`{c}`"))
+                .collect::<Vec<_>>()
+                .join(" and ")
+        ));
+    }
+    let strings = |name: &str| -> Result<Vec<Option<String>>, String> {
+        let column = frame.column(name).map_err(|e| e.to_string())?;
+        let column = column.str().map_err(|_| {
+            format!(
+                "column `{name}` must hold strings (it is {})",
+                column.dtype()
+            )
+        })?;
+        Ok(column.iter().map(|v| v.map(str::to_owned)).collect())
+    };
+    let ids = strings("run_id")?;
+    let mut seen = HashSet::new();
+    for (row, id) in ids.iter().enumerate() {
+        match id {
+            None => return Err(format!("row {row} has no run_id")),
+            Some(id) if !seen.insert(id.as_str()) => {
+                return Err(format!("run id {id} appears twice"));
+            }
+            Some(_) => {}
+        }
+    }
+    for (row, status) in strings("status")?.iter().enumerate() {
+        match status.as_deref() {
+            Some(s) if STATUSES.contains(&s) => {}
+            other => {
+                return Err(format!(
+                    "row {row} has status {}; allowed: {}",
+                    other.map_or_else(|| "null".to_string(), |s| format!("`{s}`")),
+                    STATUSES.join(", ")
+                ));
+            }
+        }
+    }
+    for name in QUANTITIES {
+        if let Ok(column) = frame.column(name) {
+            let dtype = column.dtype();
+            if !(dtype.is_primitive_numeric() || matches!(dtype, DataType::Null)) {
+                return Err(format!("column `{name}` must hold numbers (it is {dtype})"));
+            }
+        }
+    }
+    if let Ok(column) = frame.column("model_version")
+        && !(column.dtype().is_integer() || matches!(column.dtype(), DataType::Null))
+    {
+        return Err(format!(
+            "column `model_version` must hold whole numbers (it is {})",
+            column.dtype()
+        ));
+    }
+    Ok(())
+}
+
+/// The single model version of a table, if it records one.
+fn model_version(frame: &DataFrame) -> Option<u32> {
+    let column = frame.column("model_version").ok()?;
+    let column = column.cast(&DataType::UInt32).ok()?;
+    let mut versions = column.u32().ok()?.iter();
+    let first = versions.next()??;
+    versions.all(|v| v == Some(first)).then_some(first)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn table(ids: &[&str], status: &[&str], rms: &[Option<f64>]) -> DataFrame {
-        let mut columns = vec![
-            Column::new(
-                "run_id".into(),
-                ids.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    fn frame(columns: Vec<Column>) -> DataFrame {
+        let height = columns.first().map_or(0, |c| c.len());
+        DataFrame::new(height, columns).unwrap()
+    }
+
+    fn ids(values: &[&str]) -> Column {
+        Column::new("run_id".into(), values.to_vec())
+    }
+
+    fn status(values: &[&str]) -> Column {
+        Column::new("status".into(), values.to_vec())
+    }
+
+    #[test]
+    fn unusable_tables_are_refused_with_the_reason() {
+        let cases = [
+            (frame(vec![ids(&["a"])]), "lacks the column `status`"),
+            (
+                frame(vec![Column::new("x".into(), [1.0])]),
+                "lacks the columns `run_id` and `status`",
             ),
-            Column::new(
-                "status".into(),
-                status.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+            (
+                frame(vec![
+                    ids(&["a"]),
+                    Column::new("k".into(), [0u64]),
+                    Column::new("t".into(), [0.0]),
+                ]),
+                "trajectory file",
             ),
-            Column::new("rms_position_error".into(), rms.to_vec()),
+            (
+                frame(vec![ids(&["a", "a"]), status(&["ok", "ok"])]),
+                "run id a appears twice",
+            ),
+            (
+                frame(vec![ids(&["a"]), status(&["fine"])]),
+                "row 0 has status `fine`; allowed: ok, diverged, failed",
+            ),
+            (
+                frame(vec![
+                    ids(&["a"]),
+                    status(&["ok"]),
+                    Column::new("rms_position_error".into(), ["0.1"]),
+                ]),
+                "column `rms_position_error` must hold numbers",
+            ),
+            (
+                frame(vec![Column::new("run_id".into(), [1u64]), status(&["ok"])]),
+                "column `run_id` must hold strings",
+            ),
+            (
+                frame(vec![
+                    Column::new("run_id".into(), [None::<&str>]),
+                    status(&["ok"]),
+                ]),
+                "row 0 has no run_id",
+            ),
         ];
-        columns.push(Column::new(
-            "max_abs_torque".into(),
-            vec![Some(1.0); ids.len()],
-        ));
-        DataFrame::new(ids.len(), columns).unwrap()
-    }
-
-    const TOL: Tolerance = Tolerance {
-        rtol: 1e-6,
-        atol: 0.0,
-    };
-
-    #[test]
-    fn identical_tables_have_no_difference_and_extra_runs_are_fine() {
-        let base = table(&["a", "b"], &["ok", "diverged"], &[Some(0.1), None]);
-        let now = table(
-            &["c", "b", "a"],
-            &["ok", "diverged", "ok"],
-            &[Some(9.0), None, Some(0.1)],
-        );
-        assert_eq!(compare_tables(&now, &base, TOL).unwrap(), vec![]);
+        for (f, expected) in cases {
+            let e = check_frame(&f).unwrap_err();
+            assert!(e.contains(expected), "{expected}: {e}");
+        }
+        assert_eq!(check_frame(&frame(vec![ids(&[]), status(&[])])), Ok(()));
     }
 
     #[test]
-    fn every_kind_of_difference_is_reported() {
-        let base = table(
-            &["a", "b", "c", "d"],
-            &["ok", "ok", "ok", "ok"],
-            &[Some(0.1), Some(0.2), Some(0.3), Some(0.4)],
-        );
-        let now = table(
-            &["a", "b", "c"],
-            &["ok", "diverged", "ok"],
-            &[Some(0.1 * (1.0 + 1e-7)), None, Some(0.31)],
-        );
-        let d = compare_tables(&now, &base, TOL).unwrap();
+    fn model_version_is_known_only_when_recorded_and_single() {
+        let with = |v: Vec<Option<u32>>| {
+            let n = v.len();
+            let names: Vec<String> = (0..n).map(|i| i.to_string()).collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            frame(vec![
+                ids(&names),
+                status(&vec!["ok"; n]),
+                Column::new("model_version".into(), v),
+            ])
+        };
+        assert_eq!(model_version(&with(vec![Some(3), Some(3)])), Some(3));
+        assert_eq!(model_version(&with(vec![Some(3), Some(4)])), None);
+        assert_eq!(model_version(&with(vec![Some(3), None])), None);
         assert_eq!(
-            d,
-            vec![
-                Difference::Status {
-                    run_id: "b".into(),
-                    baseline: "ok".into(),
-                    current: "diverged".into()
-                },
-                Difference::Metric {
-                    run_id: "b".into(),
-                    metric: "rms_position_error".into(),
-                    baseline: Some(0.2),
-                    current: None
-                },
-                Difference::Metric {
-                    run_id: "c".into(),
-                    metric: "rms_position_error".into(),
-                    baseline: Some(0.3),
-                    current: Some(0.31)
-                },
-                Difference::Missing { run_id: "d".into() },
-            ]
+            model_version(&frame(vec![ids(&["a"]), status(&["ok"])])),
+            None
         );
-        assert_eq!(d[2].to_string(), "c: rms_position_error 3e-1 -> 3.1e-1");
     }
 }

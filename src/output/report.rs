@@ -175,6 +175,7 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
         "error",
         "diverged_at",
         "wall_ms",
+        "model_version",
     ];
     let axis_names: Vec<String> = frame
         .get_column_names()

@@ -203,7 +203,8 @@ impl Store {
     }
 }
 
-/// The `runs.parquet` table. Axis columns take their type from the
+/// The `runs.parquet` table (the last column, `model_version`, is the
+/// [`crate::MODEL_VERSION`] of each record). Axis columns take their type from the
 /// resolved values: Boolean, Int64, Float64 or String; a list or mapping
 /// value is stored as its JSON text (e.g. `[1.0,1.0,1.0]`); null where the
 /// axis does not apply to the run.
@@ -260,6 +261,11 @@ pub fn runs_frame(plan: &Plan, records: &[RunRecord]) -> PolarsResult<DataFrame>
     columns.push(Column::new(
         "wall_ms".into(),
         records.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
+    ));
+    // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
+    columns.push(Column::new(
+        "model_version".into(),
+        records.iter().map(|r| r.model_version).collect::<Vec<_>>(),
     ));
     DataFrame::new(height, columns)
 }

@@ -32,10 +32,12 @@ fn fig9_metrics_match_the_committed_baseline() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    // --strict: any change of the numbers fails, better or worse.
     let out = bin()
         .arg("compare")
         .arg(dir.path().join("fig9"))
         .arg(root().join("results/baselines/fig9"))
+        .arg("--strict")
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -44,7 +46,7 @@ fn fig9_metrics_match_the_committed_baseline() {
         "{stdout}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(stdout.contains("3 baseline runs match"), "{stdout}");
+    assert!(stdout.contains("3 baseline runs: 3 unchanged"), "{stdout}");
 }
 
 #[test]
@@ -78,14 +80,8 @@ fn a_changed_experiment_is_reported_and_exits_1() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("3 differences from the baseline"),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("in the baseline, not in the results"),
-        "{stdout}"
-    );
+    assert!(stdout.contains("FAIL: 3 runs missing"), "{stdout}");
+    assert!(stdout.contains("run: present -> absent"), "{stdout}");
 }
 
 #[test]

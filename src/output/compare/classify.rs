@@ -3,7 +3,9 @@
 //! Non-finite values compare by identity: +∞ equals +∞ and −∞ equals −∞,
 //! nothing else; NaN equals nothing, itself included (a NaN metric is a
 //! broken run, never "unchanged"). A tolerance never applies to them, so a
-//! baseline of ∞ cannot absorb every current value.
+//! baseline of ∞ cannot absorb every current value, and any other pairing
+//! with a non-finite value is a regression whatever the direction (only an
+//! `info` rule shows it as changed).
 
 use super::RunsTable;
 use super::STATUSES;
@@ -215,7 +217,10 @@ pub fn classify_value(
     if !moved {
         return Class::Unchanged;
     }
-    let comparable = !(b.is_nan() || n.is_nan());
+    // A move from or to a non-finite value is no measurement of better or
+    // worse: it fails under every direction but `info`, so that a
+    // degenerate baseline (∞, NaN) can never let the gate pass.
+    let comparable = b.is_finite() && n.is_finite();
     match rule.direction {
         Direction::Info => Class::Changed,
         Direction::Either => Class::Regression,
@@ -441,22 +446,26 @@ mod tests {
             classify_value(Some(1.0), Some(inf), &loose, false),
             Class::Regression
         );
-        // With a direction the order still holds: −∞ < x < +∞.
+        // Whatever the direction: a non-finite value on one side only is a
+        // regression, even when the order would call it better.
+        for d in [Direction::Lower, Direction::Higher] {
+            for (b, n) in [
+                (inf, 1.0),
+                (1.0, inf),
+                (-inf, 1.0),
+                (1.0, -inf),
+                (inf, -inf),
+            ] {
+                assert_eq!(
+                    classify_value(Some(b), Some(n), &with(d), false),
+                    Class::Regression,
+                    "{d:?} {b} {n}"
+                );
+            }
+        }
         assert_eq!(
-            classify_value(Some(inf), Some(1.0), &LOWER, false),
-            Class::Improvement
-        );
-        assert_eq!(
-            classify_value(Some(1.0), Some(inf), &LOWER, false),
-            Class::Regression
-        );
-        assert_eq!(
-            classify_value(Some(-inf), Some(1.0), &LOWER, false),
-            Class::Regression
-        );
-        assert_eq!(
-            classify_value(Some(1.0), Some(-inf), &with(Direction::Higher), false),
-            Class::Regression
+            classify_value(Some(inf), Some(1.0), &with(Direction::Info), false),
+            Class::Changed
         );
     }
 

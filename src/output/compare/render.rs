@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use serde_json::{Map, Value as J, json};
 
 use super::classify::{Class, Comparison, Finding, Subject};
-use super::rules::{RuleSet, Source};
+use super::rules::{RuleSet, Source, short};
 
 /// What a rendering says besides the comparison itself.
 #[derive(Debug, Clone, Copy)]
@@ -214,8 +214,9 @@ pub fn text(c: &Comparison, ctx: &Context<'_>) -> String {
         let rule = ctx.rules.get("rms_position_error");
         let _ = writeln!(
             out,
-            "strict: any change fails (rtol {:e}, atol {:e})",
-            rule.rtol, rule.atol
+            "strict: any change fails (rtol {}, atol {})",
+            short(rule.rtol),
+            short(rule.atol)
         );
     }
     let _ = writeln!(out, "{}", summary_line(c));
@@ -297,10 +298,10 @@ pub fn markdown(c: &Comparison, ctx: &Context<'_>) -> String {
     for (q, r, s) in ctx.rules.iter() {
         let _ = writeln!(
             md,
-            "| `{q}` | {} | {:e} | {:e} | {} |",
+            "| `{q}` | {} | {} | {} | {} |",
             r.direction.as_str(),
-            r.rtol,
-            r.atol,
+            short(r.rtol),
+            short(r.atol),
             s.as_str()
         );
     }

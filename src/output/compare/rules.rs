@@ -86,11 +86,20 @@ impl fmt::Display for Rule {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{}, rtol {:e}, atol {:e}",
+            "{}, rtol {}, atol {}",
             self.direction.as_str(),
-            self.rtol,
-            self.atol
+            short(self.rtol),
+            short(self.atol)
         )
+    }
+}
+
+/// A tolerance in short scientific notation (`1e-3`), `0` for zero.
+pub fn short(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -193,6 +202,9 @@ impl RuleSet {
     /// Apply a layer over what is there (its fields win).
     pub fn apply(&mut self, layer: &[(String, RulePatch)], source: Source) {
         for (name, patch) in layer {
+            if *patch == RulePatch::default() {
+                continue;
+            }
             if let Some((_, rule, from)) = self.rules.iter_mut().find(|(q, _, _)| q == name) {
                 rule.direction = patch.direction.unwrap_or(rule.direction);
                 rule.rtol = patch.rtol.unwrap_or(rule.rtol);
@@ -540,6 +552,13 @@ mod tests {
         );
         let (_, _, source) = rules.iter().next().unwrap();
         assert_eq!(source, Source::CommandLine);
+        // A layer that names no field changes nothing, not even the source.
+        rules.apply_to_all(RulePatch::default(), Source::CommandLine);
+        assert!(
+            rules
+                .iter()
+                .any(|(q, _, s)| q == "iae_position" && s == Source::Default)
+        );
         // Untouched metrics keep their defaults and source.
         assert_eq!(rules.get("control_effort").direction, Direction::Info);
         assert!(

@@ -318,11 +318,23 @@ pub fn compare(
     }
     for now in &current.runs {
         if !baseline.runs.iter().any(|b| b.run_id == now.run_id) {
+            // A new run is fine, unless it failed: a failure never is.
+            let (class, subject) = if now.status == "failed" {
+                (
+                    Class::Regression,
+                    Subject::Status {
+                        baseline: "absent".into(),
+                        current: now.status.clone(),
+                    },
+                )
+            } else {
+                (Class::New, Subject::Run)
+            };
             out.findings.push(Finding {
                 run_id: now.run_id.clone(),
                 axes: now.axes.clone(),
-                class: Class::New,
-                subject: Subject::Run,
+                class,
+                subject,
             });
         }
     }
@@ -605,6 +617,30 @@ mod tests {
         let c = compare(&now, &old, &RuleSet::default(), false);
         assert_eq!(c.versions.stale(), None);
         assert_eq!(c.findings[0].class, Class::Missing);
+    }
+
+    #[test]
+    fn a_new_run_that_failed_is_a_regression() {
+        let base = table(vec![run("a", "ok", Some(1.0), None)], None);
+        let now = table(
+            vec![
+                run("a", "ok", Some(1.0), None),
+                run("b", "failed", None, None),
+                run("c", "diverged", None, None),
+            ],
+            None,
+        );
+        let c = compare(&now, &base, &RuleSet::default(), false);
+        let classes: Vec<_> = c
+            .findings
+            .iter()
+            .map(|f| (f.run_id.as_str(), f.class))
+            .collect();
+        assert_eq!(classes, [("b", Class::Regression), ("c", Class::New)]);
+        assert_eq!(c.counts().regressed, 1);
+        assert_eq!(c.counts().new, 1);
+        assert_eq!(c.failed_runs, ["b"]);
+        assert!(c.fails(true));
     }
 
     #[test]

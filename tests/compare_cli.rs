@@ -20,15 +20,17 @@ fn fig9_metrics_match_the_committed_baseline() {
         .output()
         .unwrap();
     assert_success(&run);
+    // --strict: any change of the numbers fails, better or worse.
     let out = bin()
         .arg("compare")
         .arg(dir.path().join("fig9"))
         .arg(root().join("results/baselines/fig9"))
+        .arg("--strict")
         .output()
         .unwrap();
     assert_success(&out);
     let stdout = stdout(&out);
-    assert!(stdout.contains("3 baseline runs match"), "{stdout}");
+    assert!(stdout.contains("3 baseline runs: 3 unchanged"), "{stdout}");
 }
 
 #[test]
@@ -59,14 +61,8 @@ fn a_changed_experiment_is_reported_and_exits_1() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stdout = stdout(&out);
-    assert!(
-        stdout.contains("3 differences from the baseline"),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("in the baseline, not in the results"),
-        "{stdout}"
-    );
+    assert!(stdout.contains("FAIL: 3 runs missing"), "{stdout}");
+    assert!(stdout.contains("run: present -> absent"), "{stdout}");
 }
 
 #[test]

@@ -66,6 +66,11 @@ pub(crate) fn runs_frame(plan: &Plan, records: &[RunRecord]) -> PolarsResult<Dat
         "wall_ms".into(),
         records.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
     ));
+    // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
+    columns.push(Column::new(
+        "model_version".into(),
+        records.iter().map(|r| r.model_version).collect::<Vec<_>>(),
+    ));
     DataFrame::new(height, columns)
 }
 

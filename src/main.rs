@@ -10,7 +10,21 @@ use clap::Parser;
 
 use cli::{Cli, Command};
 
+/// A closed stdout (`… | head`) ends the program quietly, as for any Unix
+/// tool: restore the default SIGPIPE action, which Rust's runtime ignores
+/// (then `println!` would panic with "Broken pipe"). The status is then the
+/// shell's 141 (128 + SIGPIPE).
+fn restore_default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at the start of main, before any thread exists;
+    // SIG_DFL is a valid handler for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(&args),

@@ -67,7 +67,14 @@ pub fn table(plan: &Plan) -> String {
         cells
             .iter()
             .zip(&widths)
-            .map(|(cell, w)| format!("{cell:<w$}"))
+            // Padded by hand: a `{:<w$}` width above 65,535 panics.
+            .map(|(cell, w)| {
+                let pad = w.saturating_sub(cell.chars().count());
+                let mut padded = String::with_capacity(cell.len() + pad);
+                padded.push_str(cell);
+                padded.extend(std::iter::repeat_n(' ', pad));
+                padded
+            })
             .collect::<Vec<_>>()
             .join("  ")
             .trim_end()

@@ -1,9 +1,20 @@
-//! Trajectories as polars DataFrames and Parquet files.
+//! Trajectories as polars DataFrames and Parquet files, and the one
+//! Parquet writer every table goes through ([`write_frame`],
+//! [`StreamWriter`]).
+//!
+//! Polars' own `ParquetWriter` declares strings with the Arrow type
+//! `string_view` (its in-memory type), which pyarrow cannot sort. The writer
+//! here converts each batch at the oldest compat level, so that strings are
+//! declared `large_string` (`LargeUtf8`) in the file's `ARROW:schema`, which
+//! pyarrow, pandas, DuckDB and polars all read, sort and filter.
 
-use std::io;
+use std::io::{self, Write};
 use std::path::Path;
 
 use polars::prelude::*;
+use polars_parquet::write::{
+    CompressionOptions, FileWriter, RowGroupIterator, Version, WriteOptions, get_dtype_encoding,
+};
 
 use crate::atomic::write_atomically;
 use crate::trajectory::StepRow;
@@ -23,11 +34,87 @@ pub fn trajectory_frame(rows: &[StepRow]) -> PolarsResult<DataFrame> {
     DataFrame::new(rows.len(), columns)
 }
 
+/// Rows per row group of [`write_frame`] (polars' default).
+const ROW_GROUP_ROWS: usize = 512 * 512;
+
+/// A Parquet writer with every column converted at the oldest compat level
+/// (strings `large_string`), zstd-compressed, with column statistics. Write
+/// frames of one schema with [`StreamWriter::write`], then
+/// [`StreamWriter::finish`] once.
+pub struct StreamWriter<W: Write> {
+    writer: FileWriter<W>,
+    options: WriteOptions,
+    encodings: Vec<Vec<polars_parquet::write::Encoding>>,
+}
+
+impl<W: Write> StreamWriter<W> {
+    /// A writer for frames with this schema.
+    pub fn new(out: W, schema: &Schema) -> PolarsResult<Self> {
+        let arrow = schema.to_arrow(CompatLevel::oldest());
+        let options = WriteOptions {
+            statistics: StatisticsOptions::default(),
+            compression: CompressionOptions::from(ParquetCompression::default()),
+            version: Version::V1,
+            data_page_size: None,
+        };
+        let encodings = arrow
+            .iter_values()
+            .map(|f| get_dtype_encoding(&f.dtype))
+            .collect();
+        let writer = FileWriter::try_new(out, arrow, options)?;
+        Ok(Self {
+            writer,
+            options,
+            encodings,
+        })
+    }
+
+    /// Append a frame (its schema must be the one given to `new`) as row
+    /// groups of at most [`ROW_GROUP_ROWS`] rows.
+    pub fn write(&mut self, frame: &DataFrame) -> PolarsResult<()> {
+        if frame.height() == 0 {
+            return Ok(());
+        }
+        let mut frame = frame.clone();
+        frame.rechunk_mut();
+        let schema = self.writer.schema().clone();
+        let mut offset = 0;
+        while offset < frame.height() {
+            let len = ROW_GROUP_ROWS.min(frame.height() - offset);
+            let part = frame.slice(offset as i64, len);
+            let batches = part.iter_chunks(CompatLevel::oldest(), false).map(Ok);
+            let groups = RowGroupIterator::try_new(
+                batches,
+                &schema,
+                self.options,
+                self.encodings.clone().into(),
+            )?;
+            for group in groups {
+                self.writer.write(len as u64, group?)?;
+            }
+            offset += len;
+        }
+        Ok(())
+    }
+
+    /// Write the footer (with the `ARROW:schema` key); the total file size.
+    pub fn finish(mut self) -> PolarsResult<u64> {
+        self.writer.end(None)
+    }
+}
+
+/// Write a whole frame as one Parquet file into `out`: the writer every
+/// table uses (runs, trajectories, summaries).
+pub fn write_frame<W: Write>(frame: &DataFrame, out: W) -> PolarsResult<u64> {
+    let mut writer = StreamWriter::new(out, frame.schema())?;
+    writer.write(frame)?;
+    writer.finish()
+}
+
 /// Write a DataFrame to a Parquet file atomically.
 pub fn write_parquet(frame: &mut DataFrame, path: &Path) -> io::Result<()> {
     write_atomically(path, |file| {
-        ParquetWriter::new(file)
-            .finish(frame)
+        write_frame(frame, file)
             .map(|_| ())
             .map_err(io::Error::other)
     })
@@ -42,6 +129,76 @@ pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The column types of an `ARROW:schema` value as written (base64 of an
+    /// IPC schema message, with or without the continuation marker), decoded
+    /// without polars' reading conversion (which turns every string type
+    /// into a view).
+    fn declared_dtypes(encoded: &str) -> Vec<ArrowDataType> {
+        use base64::Engine as _;
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(encoded)
+            .unwrap();
+        let message = if bytes[0..4] == [255u8; 4] {
+            &bytes[8..]
+        } else {
+            &bytes[..]
+        };
+        let (schema, _, _) = polars_arrow::io::ipc::read::deserialize_schema(message).unwrap();
+        schema.iter_values().map(|f| f.dtype.clone()).collect()
+    }
+
+    #[test]
+    fn strings_are_declared_large_string_in_the_file() {
+        let frame = DataFrame::new(
+            2,
+            vec![
+                Column::new("run_id".into(), ["b", "a"]),
+                Column::new("x".into(), [1.5f64, 2.5]),
+            ],
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write_parquet(&mut frame.clone(), &path).unwrap();
+        // The footer really carries the Arrow schema, and it says LargeUtf8.
+        let mut file = std::fs::File::open(&path).unwrap();
+        let metadata = polars_parquet::read::read_metadata(&mut file).unwrap();
+        let keys: Vec<String> = metadata
+            .key_value_metadata()
+            .iter()
+            .flatten()
+            .map(|kv| kv.key.clone())
+            .collect();
+        assert!(keys.iter().any(|k| k == "ARROW:schema"), "{keys:?}");
+        let encoded = metadata
+            .key_value_metadata()
+            .iter()
+            .flatten()
+            .find(|kv| kv.key == "ARROW:schema")
+            .and_then(|kv| kv.value.clone())
+            .unwrap();
+        let dtypes = declared_dtypes(&encoded);
+        assert_eq!(dtypes, [ArrowDataType::LargeUtf8, ArrowDataType::Float64]);
+        // And polars still reads it back unchanged.
+        assert!(read_parquet(&path).unwrap().equals(&frame));
+    }
+
+    #[test]
+    fn long_frames_are_split_into_row_groups() {
+        let n = ROW_GROUP_ROWS + 10;
+        let frame = DataFrame::new(
+            n,
+            vec![Column::new("k".into(), (0..n as u64).collect::<Vec<_>>())],
+        )
+        .unwrap();
+        let mut bytes = Vec::new();
+        write_frame(&frame, &mut bytes).unwrap();
+        let metadata =
+            polars_parquet::read::read_metadata(&mut std::io::Cursor::new(&bytes)).unwrap();
+        assert_eq!(metadata.row_groups.len(), 2);
+        assert_eq!(metadata.num_rows, n);
+    }
 
     #[test]
     fn trajectory_round_trips_through_parquet() {

@@ -18,7 +18,7 @@ use super::record::{RunRecord, TrajectoryInfo};
 use super::table::runs_frame;
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::experiment::Plan;
-use crate::output::parquet::trajectory_frame;
+use crate::output::parquet::{StreamWriter, trajectory_frame, write_frame};
 use crate::trajectory::{Recorder, StepRow};
 
 /// Rows buffered before a row group is written to a trajectory part file.
@@ -161,17 +161,15 @@ impl Store {
         records: &[RunRecord],
     ) -> Result<PathBuf, StoreError> {
         let path = self.table_path();
-        let mut frame = runs_frame(plan, records).map_err(|e| StoreError::Table {
+        let frame = runs_frame(plan, records).map_err(|e| StoreError::Table {
             path: path.clone(),
             message: e.to_string(),
         })?;
         let mut bytes = Vec::new();
-        ParquetWriter::new(&mut bytes)
-            .finish(&mut frame)
-            .map_err(|e| StoreError::Table {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+        write_frame(&frame, &mut bytes).map_err(|e| StoreError::Table {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))?;
         Ok(path)
     }
@@ -187,7 +185,7 @@ pub(crate) struct TrajectoryWriter {
     path: PathBuf,
     tmp: PathBuf,
     buffer: Vec<StepRow>,
-    writer: Option<BatchedWriter<fs::File>>,
+    writer: Option<StreamWriter<fs::File>>,
     rows: usize,
     error: Option<String>,
 }
@@ -227,16 +225,13 @@ impl TrajectoryWriter {
             if self.writer.is_none() {
                 let file = fs::File::create(&self.tmp)
                     .map_err(|e| format!("cannot create {}: {e}", self.tmp.display()))?;
-                let writer = ParquetWriter::new(file)
-                    .set_parallel(false)
-                    .batched(frame.schema())
-                    .map_err(|e| e.to_string())?;
+                let writer = StreamWriter::new(file, frame.schema()).map_err(|e| e.to_string())?;
                 self.writer = Some(writer);
             }
             if frame.height() > 0
                 && let Some(writer) = &mut self.writer
             {
-                writer.write_batch(&frame).map_err(|e| e.to_string())?;
+                writer.write(&frame).map_err(|e| e.to_string())?;
             }
             Ok(())
         })();

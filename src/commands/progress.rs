@@ -131,6 +131,16 @@ impl PhaseState {
 }
 
 impl RunObserver for ConsoleProgress {
+    fn distrusted(&self, message: &str) {
+        // Shown even when quiet: a stored result was thrown away.
+        match (&self.multi, self.mode) {
+            (Some(multi), _) => {
+                let _ = multi.println(format!("{}: not trusted: {message}", self.name));
+            }
+            (None, _) => eprintln!("{}: not trusted: {message}", self.name),
+        }
+    }
+
     fn reused(&self, reused: usize, total: usize, dir: &Path) {
         self.line(&format!(
             "{}: {reused} of {total} runs already done in {}, skipped",

@@ -28,9 +28,13 @@ pub fn outcome_json(outcome: &RunOutcome) -> serde_json::Value {
 
 /// One line saying where the network came from (SPEC §7, issue 3).
 fn network_line(loaded: &LoadedNetwork) -> String {
+    let distrusted = match &loaded.distrusted {
+        Some(why) => format!("cache file not trusted: {why}; "),
+        None => String::new(),
+    };
     if loaded.trained {
         format!(
-            "network: trained in {:.2} s ({} epochs), cached as {}",
+            "network: {distrusted}trained in {:.2} s ({} epochs), cached as {}",
             loaded.seconds,
             loaded.network.epochs_run(),
             loaded.file.display()

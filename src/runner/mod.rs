@@ -8,7 +8,7 @@
 //! `record` (one run's stored result), `table` (`runs.parquet`),
 //! `observer` (the events a batch reports).
 
-#[allow(dead_code)] // wired into `run` and `merge` by the lock work
+#[allow(dead_code)] // shard mode and `merge` are wired by the shards work
 pub(crate) mod lock;
 mod networks;
 mod observer;

@@ -22,7 +22,7 @@ pub(crate) type NetworkResult = Result<Arc<dyn InverseModel>, String>;
 
 /// A network and whether it was trained now (false: read from the cache),
 /// or why there is none.
-type Loaded = Result<(Arc<dyn InverseModel>, bool), String>;
+type Loaded = Result<(Arc<dyn InverseModel>, bool, Option<String>), String>;
 
 /// The key under which a run's network is trained and cached (the NN
 /// module's `cache_key`); None when the run needs no network. Two
@@ -32,10 +32,14 @@ pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
 }
 
 /// Load the network of `config` from `cache_dir`, or train it and store it
-/// there (`<cache_dir>/nn/<key>.json`); whether it was trained.
+/// there (`<cache_dir>/nn/<key>.json`); whether it was trained, and why a
+/// cache file there was not used.
 pub(crate) fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Loaded {
     nn::load_or_train(config, cache_dir)
-        .map(|loaded| (loaded.network as Arc<dyn InverseModel>, loaded.trained))
+        .map(|loaded| {
+            let network = loaded.network as Arc<dyn InverseModel>;
+            (network, loaded.trained, loaded.distrusted)
+        })
         .map_err(|e| e.to_string())
 }
 
@@ -73,8 +77,12 @@ impl Networks {
                     .unwrap_or_else(|panic| {
                         Err(format!("training panicked: {}", panic_message(&*panic)))
                     });
-                if let Err(e) = &result {
-                    observer.failed(Phase::Training, &format!("network {key}: {e}"));
+                match &result {
+                    Err(e) => observer.failed(Phase::Training, &format!("network {key}: {e}")),
+                    Ok((_, _, Some(why))) => {
+                        observer.distrusted(&format!("{why}; the network was retrained"))
+                    }
+                    Ok(_) => {}
                 }
                 observer.advanced(Phase::Training);
                 (key.clone(), result)
@@ -83,11 +91,11 @@ impl Networks {
         observer.phase_finished(Phase::Training);
         let trained = results
             .iter()
-            .filter(|(_, r)| matches!(r, Ok((_, true))))
+            .filter(|(_, r)| matches!(r, Ok((_, true, _))))
             .count();
         let by_key = results
             .into_iter()
-            .map(|(key, r)| (key, r.map(|(network, _)| network)))
+            .map(|(key, r)| (key, r.map(|(network, _, _)| network)))
             .collect();
         Self { by_key, trained }
     }

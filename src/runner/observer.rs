@@ -45,6 +45,14 @@ pub trait RunObserver: Sync {
         let _ = (reused, total, dir);
     }
 
+    /// A stored file failed verification and is treated as absent (its run
+    /// runs again): one line naming the file and why, e.g. `DIR/runs/1a2b….json:
+    /// checksum does not match the content (edited or damaged); run 3 runs
+    /// again`. Comes before the phases.
+    fn distrusted(&self, message: &str) {
+        let _ = message;
+    }
+
     /// A phase starts with `total` items to do.
     fn phase_started(&self, phase: Phase, total: usize) {
         let _ = (phase, total);

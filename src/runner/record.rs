@@ -41,4 +41,13 @@ pub struct RunRecord {
     pub trajectory: Option<TrajectoryInfo>,
     /// The resolved configuration that was run.
     pub config: RunConfig,
+    /// Hex SHA-256 of the part file's bytes, when one was written.
+    #[serde(default)]
+    pub trajectory_sha256: Option<String>,
+    /// Hex SHA-256 of the record's canonical content: the compact JSON of
+    /// every other field, in this order. Written by [`crate::runner`] when
+    /// it stores the record and checked when it reads it back; a record
+    /// without one (written by an older build) is not trusted.
+    #[serde(default)]
+    pub checksum: Option<String>,
 }

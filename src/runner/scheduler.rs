@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::lock::{LockMode, ResultsLock};
 use super::networks::{Networks, panic_message};
 use super::observer::{Phase, RunObserver};
 use super::record::RunRecord;
@@ -34,6 +35,11 @@ pub enum RunnerError {
     /// Results could not be stored.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// Another process writes into the experiment directory (it holds its
+    /// `.lock`), or the lock could not be taken.
+    /// The message names the directory, the lock file and the holder's pid.
+    #[error("{0}")]
+    Locked(String),
     /// The thread pool could not be built.
     #[error("cannot start {jobs} worker threads: {message}")]
     Threads {
@@ -89,6 +95,9 @@ pub struct BatchReport {
 /// Run `plan` into `out/<name>/`, caching networks in `out/cache/`, and
 /// tell `observer` how it goes (`&()` for nothing).
 ///
+/// Takes the exclusive lock on `out/<name>/.lock` first (see
+/// [`super::lock`]): while another process holds it, this returns
+/// [`RunnerError::Locked`] naming the holder's pid, and does nothing.
 /// Writes `experiment.yaml` first, then each run's record the moment it
 /// ends, then `runs.parquet`. A run already stored (same id, not failed,
 /// with the trajectory the plan wants) is not run again unless
@@ -101,9 +110,13 @@ pub fn run_plan(
     options: &RunOptions,
     observer: &dyn RunObserver,
 ) -> Result<BatchReport, RunnerError> {
-    let store = Store::open(&out.join(plan.name()))?;
+    let dir = out.join(plan.name());
+    // One writer per experiment directory: held until the batch returns.
+    let _lock = ResultsLock::acquire(&dir, LockMode::Exclusive)
+        .map_err(|e| RunnerError::Locked(e.to_string()))?;
+    let store = Store::open(&dir)?;
     store.write_experiment(&plan.resolved_yaml())?;
-    let mut records = stored_records(plan, &store, options.force);
+    let mut records = stored_records(plan, &store, options.force, observer);
     let reused = records.iter().flatten().count();
     let pending: Vec<&PlannedRun> = plan
         .runs
@@ -153,8 +166,15 @@ pub fn run_plan(
 }
 
 /// For each run of the plan, its stored record when it may stand for the
-/// run (never with `force`).
-fn stored_records(plan: &Plan, store: &Store, force: bool) -> Vec<Option<RunRecord>> {
+/// run (never with `force`). A record or part file that fails verification
+/// is treated as absent, and `observer` hears why
+/// ([`RunObserver::distrusted`]).
+fn stored_records(
+    plan: &Plan,
+    store: &Store,
+    force: bool,
+    observer: &dyn RunObserver,
+) -> Vec<Option<RunRecord>> {
     let want = plan.record();
     plan.runs
         .iter()
@@ -162,9 +182,23 @@ fn stored_records(plan: &Plan, store: &Store, force: bool) -> Vec<Option<RunReco
             if force {
                 return None;
             }
-            store
-                .load(&run.id)
-                .filter(|record| reusable(record, want, store))
+            let record = match store.load(&run.id) {
+                Ok(record) => record?,
+                Err(why) => {
+                    observer.distrusted(&format!("{why}; run {} runs again", run.index));
+                    return None;
+                }
+            };
+            if !reusable(&record, want) {
+                return None;
+            }
+            if want.trajectories
+                && let Err(why) = store.verify_trajectory(&record)
+            {
+                observer.distrusted(&format!("{why}; run {} runs again", run.index));
+                return None;
+            }
+            Some(record)
         })
         .collect()
 }
@@ -223,13 +257,12 @@ fn failed_runs(plan: &Plan, records: &[RunRecord]) -> Vec<FailedRun> {
 
 /// May a stored record stand for its run? Not when it failed (failures are
 /// retried), when another model version made it, or when this experiment
-/// wants a trajectory the record does not have.
-fn reusable(record: &RunRecord, want: RecordSpec, store: &Store) -> bool {
+/// wants a trajectory the record does not have (whether the part file is
+/// sound is checked apart, [`Store::verify_trajectory`]).
+fn reusable(record: &RunRecord, want: RecordSpec) -> bool {
     record.status != RunStatus::Failed
         && record.model_version == crate::MODEL_VERSION
-        && (!want.trajectories
-            || (record.trajectory.is_some_and(|t| t.every == want.every)
-                && store.trajectory_path(&record.run_id).is_file()))
+        && (!want.trajectories || record.trajectory.is_some_and(|t| t.every == want.every))
 }
 
 /// One run, start to stored record. Never panics: a panic inside the
@@ -254,6 +287,8 @@ fn execute(
         sim_ms: 0.0,
         trajectory: None,
         config: run.config.clone().into_inner(),
+        trajectory_sha256: None,
+        checksum: None,
     };
     let result = match networks.for_run(&run.config) {
         Err(e) => Err(e),
@@ -274,7 +309,11 @@ fn execute(
             } else {
                 let outcome = simulate(&run.config, network, &mut ()).map_err(|e| e.to_string());
                 let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3;
-                Ok((outcome?, None, sim_ms))
+                Ok((
+                    outcome?,
+                    None::<(super::record::TrajectoryInfo, String)>,
+                    sim_ms,
+                ))
             }
         }))
         .unwrap_or_else(|panic| Err(format!("panicked: {}", panic_message(&*panic)))),
@@ -285,13 +324,16 @@ fn execute(
             record.diverged_at = outcome.diverged_at;
             record.steps = outcome.steps;
             record.metrics = outcome.metrics;
-            record.trajectory = trajectory;
+            if let Some((info, hash)) = trajectory {
+                record.trajectory = Some(info);
+                record.trajectory_sha256 = Some(hash);
+            }
             record.sim_ms = sim_ms;
         }
         Err(message) => record.error = Some(message),
     }
     record.wall_ms = started.elapsed().as_secs_f64() * 1e3;
-    if let Err(e) = store.save(&record) {
+    if let Err(e) = store.save(&mut record) {
         record.status = RunStatus::Failed;
         record.error = Some(format!("cannot store the result: {e}"));
     }

@@ -128,20 +128,42 @@ impl Store {
         self.dir.join("runs.parquet")
     }
 
-    /// The stored record of a run, if there is a readable one.
-    pub(crate) fn load(&self, id: &str) -> Option<RunRecord> {
-        let text = fs::read(self.record_path(id)).ok()?;
-        let record: RunRecord = serde_json::from_slice(&text).ok()?;
-        (record.run_id == id).then_some(record)
+    /// The stored record of a run: `Ok(None)` when there is none, `Err`
+    /// with the reason when there is one that cannot be trusted (unreadable,
+    /// not JSON, another run's, no checksum or a checksum that does not match
+    /// its content; see [`RunRecord::checksum`]).
+    pub(crate) fn load(&self, id: &str) -> Result<Option<RunRecord>, String> {
+        let path = self.record_path(id);
+        let text = match fs::read(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
+        };
+        verify_record(&text, id)
+            .map(Some)
+            .map_err(|why| format!("{}: {why}", path.display()))
     }
 
-    /// Store a record atomically (see [`write_bytes_replacing`]).
-    pub(crate) fn save(&self, record: &RunRecord) -> Result<(), StoreError> {
+    /// Whether the part file of `record` is there with the bytes it was
+    /// written with (`Err`: why not).
+    pub(crate) fn verify_trajectory(&self, record: &RunRecord) -> Result<(), String> {
+        let path = self.trajectory_path(&record.run_id);
+        verify_trajectory_file(&path, record.trajectory_sha256.as_deref())
+            .map_err(|why| format!("{}: {why}", path.display()))
+    }
+
+    /// Store a record atomically (see [`write_bytes_replacing`]), first
+    /// setting its [`RunRecord::checksum`].
+    pub(crate) fn save(&self, record: &mut RunRecord) -> Result<(), StoreError> {
         let path = self.record_path(&record.run_id);
-        let bytes = serde_json::to_vec(record).map_err(|e| StoreError::Encode {
+        let encode = |e: serde_json::Error| StoreError::Encode {
             path: path.clone(),
             message: e.to_string(),
-        })?;
+        };
+        record.checksum = None;
+        let value = serde_json::to_value(&*record).map_err(encode)?;
+        record.checksum = Some(canonical_checksum(value).map_err(encode)?);
+        let bytes = serde_json::to_vec(&*record).map_err(encode)?;
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
 
@@ -175,6 +197,56 @@ impl Store {
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))?;
         Ok(path)
     }
+}
+
+/// Hex SHA-256 of `bytes`.
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The checksum of a record's JSON value without its `checksum` key: the
+/// SHA-256 of its compact JSON, keys in the order written.
+fn canonical_checksum(mut value: serde_json::Value) -> Result<String, serde_json::Error> {
+    if let Some(map) = value.as_object_mut() {
+        map.shift_remove("checksum");
+    }
+    Ok(sha256_hex(&serde_json::to_vec(&value)?))
+}
+
+/// Parse and verify the bytes of `runs/<id>.json`; `Err`: why it cannot be trusted.
+pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, String> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|e| format!("not a run record ({e})"))?;
+    let stored = value.get("checksum").cloned();
+    let Some(stored) = stored.as_ref().and_then(serde_json::Value::as_str) else {
+        return Err("no checksum (written by an older version)".into());
+    };
+    let actual = canonical_checksum(value.clone()).map_err(|e| e.to_string())?;
+    if actual != stored {
+        return Err("checksum does not match the content (edited or damaged)".into());
+    }
+    let record: RunRecord =
+        serde_json::from_value(value).map_err(|e| format!("not a run record ({e})"))?;
+    if record.run_id != id {
+        return Err(format!("holds run {}, not {id}", record.run_id));
+    }
+    Ok(record)
+}
+
+/// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).
+pub(crate) fn verify_trajectory_file(path: &Path, expected: Option<&str>) -> Result<(), String> {
+    let Some(expected) = expected else {
+        return Err("its record holds no checksum of it".into());
+    };
+    let bytes = fs::read(path).map_err(|e| format!("cannot read it ({e})"))?;
+    if sha256_hex(&bytes) != expected {
+        return Err("checksum does not match the record (truncated, edited or damaged)".into());
+    }
+    Ok(())
 }
 
 /// Streams a run's rows (every n-th step) into its part file: a temporary
@@ -247,24 +319,33 @@ impl TrajectoryWriter {
         self.buffer.clear();
     }
 
-    /// Write what is left and move the file into place; the rows written.
-    pub(crate) fn finish(mut self) -> Result<TrajectoryInfo, String> {
+    /// Write what is left and move the file into place; the rows written
+    /// and the hex SHA-256 of the file's bytes.
+    pub(crate) fn finish(mut self) -> Result<(TrajectoryInfo, String), String> {
         self.flush();
         let result = match (self.error.take(), self.writer.take()) {
             (Some(e), _) => Err(e),
             (None, Some(writer)) => writer.finish().map_err(|e| e.to_string()).and_then(|_| {
                 // See `write_bytes_replacing` for why the old file goes first.
-                remove_if_present(&self.path)
-                    .and_then(|()| fs::rename(&self.tmp, &self.path))
-                    .map_err(|e| e.to_string())
+                // The checksum is of the bytes as they reached the file.
+                let hash = fs::read(&self.tmp).map(|bytes| sha256_hex(&bytes));
+                hash.and_then(|hash| {
+                    remove_if_present(&self.path)?;
+                    fs::rename(&self.tmp, &self.path)?;
+                    Ok(hash)
+                })
+                .map_err(|e| e.to_string())
             }),
             (None, None) => Err("no trajectory was written".into()),
         };
         match result {
-            Ok(()) => Ok(TrajectoryInfo {
-                every: self.every,
-                rows: self.rows,
-            }),
+            Ok(hash) => Ok((
+                TrajectoryInfo {
+                    every: self.every,
+                    rows: self.rows,
+                },
+                hash,
+            )),
             Err(e) => {
                 let _ = fs::remove_file(&self.tmp);
                 Err(format!("cannot write {}: {e}", self.path.display()))

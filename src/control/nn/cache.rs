@@ -76,14 +76,27 @@ pub struct LoadedNetwork {
     pub seconds: f64,
     /// The cache file it was read from or written to (`<cache>/nn/<key>.json`).
     pub file: PathBuf,
+    /// Why a cache file that was there was not used (it was retrained):
+    /// unreadable, another format, another key, or weights that do not
+    /// match their checksum. None when there was no file or it was used.
+    pub distrusted: Option<String>,
 }
 
-/// The cache file: the key it was stored under, then the network.
+/// The cache file: the key it was stored under, the network, and the hex
+/// SHA-256 of the network's compact JSON (checked before it is used).
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CacheFile<T> {
     key: String,
     network: T,
+    sha256: String,
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// One lock per cache key in this process, so that parallel runs needing
@@ -102,8 +115,8 @@ enum Miss {
     /// No file: train.
     Absent,
     /// A file that cannot be used (truncated, edited, another format version):
-    /// train and overwrite it.
-    Corrupt,
+    /// train and overwrite it; why.
+    Corrupt(String),
 }
 
 fn read_cached(path: &Path, key: &str) -> Result<Result<TrainedNetwork, Miss>, NnError> {
@@ -117,15 +130,31 @@ fn read_cached(path: &Path, key: &str) -> Result<Result<TrainedNetwork, Miss>, N
             });
         }
     };
-    match serde_json::from_slice::<CacheFile<TrainedNetwork>>(&bytes) {
-        Ok(file) if file.key == key => Ok(Ok(file.network)),
-        _ => Ok(Err(Miss::Corrupt)),
+    // The network is checked as a JSON value first: floats round-trip
+    // exactly, so its compact JSON is the bytes its checksum was taken of.
+    let file = match serde_json::from_slice::<CacheFile<serde_json::Value>>(&bytes) {
+        Ok(file) => file,
+        Err(e) => return Ok(Err(Miss::Corrupt(format!("not a cache file ({e})")))),
+    };
+    if file.key != key {
+        return Ok(Err(Miss::Corrupt(format!("holds key {}", file.key))));
+    }
+    let canonical = serde_json::to_vec(&file.network).unwrap_or_default();
+    if sha256_hex(&canonical) != file.sha256 {
+        return Ok(Err(Miss::Corrupt(
+            "checksum does not match the network (edited or damaged)".into(),
+        )));
+    }
+    match serde_json::from_value::<TrainedNetwork>(file.network) {
+        Ok(network) => Ok(Ok(network)),
+        Err(e) => Ok(Err(Miss::Corrupt(format!("not a network ({e})")))),
     }
 }
 
 /// The network `config` needs: read from `<cache_dir>/nn/<key>.json` when
 /// present and sound, else trained (SPEC §7) and written there atomically.
-/// A corrupt or stale file is retrained and overwritten. Safe to call from
+/// A corrupt or stale file, or one whose network does not match its
+/// checksum, is retrained and overwritten ([`LoadedNetwork::distrusted`] says why). Safe to call from
 /// many threads: callers needing the same key wait for one training.
 pub fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Result<LoadedNetwork, NnError> {
     let started = Instant::now();
@@ -133,21 +162,31 @@ pub fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Result<Loaded
     let path = cache_path(cache_dir, &key);
     let lock = key_lock(&key);
     let _guard = lock.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-    match read_cached(&path, &key)? {
+    let distrusted = match read_cached(&path, &key)? {
         Ok(network) => {
             return Ok(LoadedNetwork {
                 network: Arc::new(network),
                 trained: false,
                 seconds: started.elapsed().as_secs_f64(),
                 file: path,
+                distrusted: None,
             });
         }
-        Err(Miss::Absent | Miss::Corrupt) => {}
-    }
+        Err(Miss::Absent) => None,
+        Err(Miss::Corrupt(why)) => Some(format!("{}: {why}", path.display())),
+    };
     let network = train(config)?;
+    let encode = |e: serde_json::Error| NnError::WriteCache {
+        path: path.clone(),
+        source: io::Error::other(e),
+    };
+    let sha256 = sha256_hex(
+        &serde_json::to_vec(&serde_json::to_value(&network).map_err(encode)?).map_err(encode)?,
+    );
     let file = CacheFile {
         key,
         network: &network,
+        sha256,
     };
     let bytes = serde_json::to_vec(&file).map_err(|e| NnError::WriteCache {
         path: path.clone(),
@@ -162,5 +201,6 @@ pub fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Result<Loaded
         trained: true,
         seconds: started.elapsed().as_secs_f64(),
         file: path,
+        distrusted,
     })
 }

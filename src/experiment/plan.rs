@@ -15,7 +15,7 @@ use sha2::{Digest, Sha256};
 
 use super::cell;
 use super::exclusion::excluded_cells;
-use super::grid::{Grid, axis_value};
+use super::grid::{Dimension, Grid, axis_value};
 use super::key_path::{self, contains, get_path, json_at};
 use super::problems::{self, CellProblem, FileProblems};
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
@@ -39,6 +39,8 @@ pub struct PlannedRun {
     /// configuration, or None where the axis does not apply (a variant
     /// overrode or switched off what it sets).
     pub axes: Vec<Option<serde_json::Value>>,
+    /// The replicate index (0-based), when the experiment has `replicates:`.
+    pub replicate: Option<u32>,
     /// The resolved run configuration, validated.
     pub config: ValidRunConfig,
     /// The grid cells that gave this run (more than one after dedupe).
@@ -151,6 +153,11 @@ impl Plan {
         !self.spec.variants.is_empty()
     }
 
+    /// Number of replicates of each cell, when the experiment has `replicates:`.
+    pub fn replicates(&self) -> Option<u32> {
+        self.spec.replicates.as_ref().map(|r| r.count)
+    }
+
     /// What to store of each run.
     pub fn record(&self) -> RecordSpec {
         self.spec.record
@@ -182,10 +189,17 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
             let axes = run_axes(spec, grid, &choice, &tree, &json);
             let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
                 .and_then(|v| v.as_str().map(String::from));
+            let replicate = spec.replicate_group.and_then(|g| {
+                grid.dimensions
+                    .iter()
+                    .position(|d| *d == Dimension::Zip(g))
+                    .map(|d| choice[d] as u32)
+            });
             Cell::Valid(Box::new(PlannedRun {
                 index: 0,
                 id,
                 variant,
+                replicate,
                 axes,
                 config,
                 cells: vec![n],
@@ -275,6 +289,97 @@ mod tests {
 
     fn plan(text: &str) -> Plan {
         Plan::from_text(text, "t.yaml", "t", &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    const REPLICATED: &str = "base: {sim: {duration: 1}}\n\
+        grid: {robot.mass: [10.0, 12.0]}\n\
+        variants: {a: {controller.pd.kp: [10, 10, 10]}, b: {controller.pd.kp: [20, 20, 20]}}\n\
+        replicates:\n  count: COUNT\n  seed: 7\n  draw:\n    controller.nn.seed: seed\n    \
+        initial.offset: {uniform: {lo: [-0.1, -0.1, 0.0], hi: [0.1, 0.1, 0.0]}}\n";
+
+    fn replicated(count: u32) -> Plan {
+        plan(&REPLICATED.replace("COUNT", &count.to_string()))
+    }
+
+    fn drawn(run: &PlannedRun) -> (u64, Vec<f64>) {
+        let json = serde_json::to_value(&*run.config).unwrap();
+        let seed = json["controller"]["nn"]["seed"].as_u64().unwrap();
+        let offset = json["initial"]["offset"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        (seed, offset)
+    }
+
+    #[test]
+    fn replicate_draws_are_common_to_every_cell_and_variant_and_match_the_draw_function() {
+        let p = replicated(5);
+        // 2 variants × 2 factors × 5 replicates, the replicate fastest.
+        assert_eq!(p.runs.len(), 20);
+        assert_eq!(p.replicates(), Some(5));
+        let seed = crate::stats::Distribution::Seed;
+        for run in &p.runs {
+            let r = run.replicate.unwrap();
+            assert_eq!(r as usize, run.index % 5);
+            let (s, offset) = drawn(run);
+            // Independent value: the draw function on (experiment seed, key, r).
+            assert_eq!(
+                crate::stats::draw(7, "controller.nn.seed", r, &seed).unwrap(),
+                crate::stats::Drawn::Seed(s)
+            );
+            // Same replicate, same draws: the first cell's run of this replicate.
+            assert_eq!(drawn(&p.runs[r as usize]), (s, offset.clone()));
+            assert!(offset[0].abs() <= 0.1 && offset[1].abs() <= 0.1 && offset[2] == 0.0);
+        }
+        // Replicates differ from each other.
+        assert_ne!(drawn(&p.runs[0]).0, drawn(&p.runs[1]).0);
+    }
+
+    #[test]
+    fn growing_the_replicates_keeps_the_existing_run_ids() {
+        let five: std::collections::HashSet<String> =
+            replicated(5).runs.into_iter().map(|r| r.id).collect();
+        let ten = replicated(10);
+        let kept = ten.runs.iter().filter(|r| five.contains(&r.id)).count();
+        assert_eq!((five.len(), ten.runs.len(), kept), (20, 40, 20));
+        for run in &ten.runs {
+            assert_eq!(five.contains(&run.id), run.replicate.unwrap() < 5);
+        }
+        // The resolved experiment plans the same runs again.
+        let again = Plan::from_text(&ten.resolved_yaml(), "r.yaml", "t", &[]).unwrap();
+        let ids = |p: &Plan| p.runs.iter().map(|r| r.id.clone()).collect::<Vec<_>>();
+        assert_eq!(ids(&again), ids(&ten));
+    }
+
+    #[test]
+    fn bad_distributions_are_refused_with_their_location_and_key_path() {
+        let bad = |draw: &str| {
+            let text = format!(
+                "base: {{sim: {{duration: 1}}}}\nreplicates:\n  count: 3\n  draw:\n    {draw}\n"
+            );
+            Plan::from_text(&text, "t.yaml", "t", &[])
+                .unwrap_err()
+                .to_string()
+        };
+        let e = bad("robot.mass: {normal: {mean: 10, std: -1}}");
+        assert!(
+            e.contains("t.yaml:5:")
+                && e.contains("replicates.draw.robot.mass")
+                && e.contains("negative"),
+            "{e}"
+        );
+        let e = bad("initial.offset: {uniform: {lo: [0, 0, 1], hi: [0, 0, 0]}}");
+        assert!(
+            e.contains("t.yaml:5:") && e.contains("replicates.draw.initial.offset"),
+            "{e}"
+        );
+        // A key that cannot take the drawn value: a mass drawn negative.
+        let e = bad("robot.mass: {uniform: {lo: -2, hi: -1}}");
+        assert!(e.contains("t.yaml:5:") && e.contains("robot.mass"), "{e}");
+        let e = bad("robot.nope: seed");
+        assert!(e.contains("t.yaml:5:") && e.contains("robot.nope"), "{e}");
     }
 
     #[test]

@@ -63,8 +63,14 @@ impl Plan {
         if !spec.grid.is_empty() {
             top.insert("grid".into(), axes_yaml(&spec.grid));
         }
-        if !spec.zip.is_empty() {
-            let groups = spec.zip.iter().map(|g| axes_yaml(&g.axes)).collect();
+        let groups: Vec<Value> = spec
+            .zip
+            .iter()
+            .enumerate()
+            .filter(|(g, _)| Some(*g) != spec.replicate_group)
+            .map(|(_, g)| axes_yaml(&g.axes))
+            .collect();
+        if !groups.is_empty() {
             top.insert("zip".into(), Value::Sequence(groups));
         }
         if !spec.variants.is_empty() {
@@ -79,6 +85,20 @@ impl Plan {
         top.insert("record".into(), Value::Mapping(record));
         if let Some(regression) = &spec.regression {
             top.insert("regression".into(), regression.clone());
+        }
+        if let Some(r) = &spec.replicates {
+            let mut m = Mapping::new();
+            m.insert("count".into(), u64::from(r.count).into());
+            m.insert("seed".into(), r.seed.into());
+            let mut draw = Mapping::new();
+            for (path, dist) in &r.draws {
+                draw.insert(
+                    path.clone().into(),
+                    serde_yaml_ng::to_value(dist).unwrap_or(Value::Null),
+                );
+            }
+            m.insert("draw".into(), Value::Mapping(draw));
+            top.insert("replicates".into(), Value::Mapping(m));
         }
         let body = serde_yaml_ng::to_string(&Value::Mapping(top)).unwrap_or_default();
         format!(

@@ -11,7 +11,12 @@
 //! exclude: [ { axis: value or [values...], ... }, ... ]
 //! record:  { trajectories: false, every: 1 }
 //! regression: { metric: {direction: lower, rtol: 0.01, atol: 0}, ... }   # rules for `compare`
+//! replicates: { count: 8, seed: 0, draw: { controller.nn.seed: seed, ... } }
 //! ```
+//!
+//! `replicates` becomes one more zip group (the last dimension, axis
+//! `replicate`): replicate r of every cell and variant writes the same drawn
+//! values (common random numbers, [`crate::stats::draw`]).
 
 use std::path::Path;
 
@@ -24,7 +29,7 @@ use super::schema::Schema;
 use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
 
 /// Keys allowed at the top of an experiment file.
-const TOP_LEVEL_KEYS: [&str; 9] = [
+const TOP_LEVEL_KEYS: [&str; 10] = [
     "name",
     "description",
     "base",
@@ -34,7 +39,23 @@ const TOP_LEVEL_KEYS: [&str; 9] = [
     "exclude",
     "record",
     "regression",
+    "replicates",
 ];
+
+/// Most replicates an experiment may ask for.
+const MAX_REPLICATES: u64 = 10_000;
+
+/// The `replicates:` section: `count` replicates of every cell, each
+/// setting the `draw` keys to values drawn from the experiment `seed`.
+#[derive(Debug, Clone)]
+pub(crate) struct Replicates {
+    /// Number of replicates (≥ 1).
+    pub(crate) count: u32,
+    /// The experiment seed of the draws (default 0).
+    pub(crate) seed: u64,
+    /// Key path and distribution of each drawn key, in written order.
+    pub(crate) draws: Vec<(String, crate::stats::Distribution)>,
+}
 
 /// The name of the axis formed by `variants`.
 pub(crate) const VARIANT_AXIS: &str = "variant";
@@ -155,6 +176,10 @@ pub(crate) struct ExperimentSpec {
     pub(crate) refused_axes: Vec<String>,
     /// The `regression:` section (rules for `compare`), checked, kept as written.
     pub(crate) regression: Option<Value>,
+    /// The `replicates:` section, when given.
+    pub(crate) replicates: Option<Replicates>,
+    /// Index in `zip` of the group the replicates' draws form.
+    pub(crate) replicate_group: Option<usize>,
 }
 
 impl ExperimentSpec {
@@ -196,10 +221,17 @@ impl ExperimentSpec {
         let sets = p.sets(sets);
         let mut refused_axes = Vec::new();
         let grid = p.grid(top.get("grid"), &mut refused_axes);
-        let zip = p.zip(top.get("zip"), &mut refused_axes);
+        let mut zip = p.zip(top.get("zip"), &mut refused_axes);
         let variants = p.variants(top.get("variants"));
         let exclude = p.exclusions(top.get("exclude"));
         let record = p.record(top.get("record"));
+        let (replicates, replicate_group) = match p.replicates(top.get("replicates")) {
+            Some((replicates, group)) => {
+                zip.push(group);
+                (Some(replicates), Some(zip.len() - 1))
+            }
+            None => (None, None),
+        };
         p.overlapping_axes(&grid, &zip);
         let regression = top.get("regression").filter(|v| !v.is_null()).cloned();
         if let Some(section) = &regression {
@@ -220,6 +252,8 @@ impl ExperimentSpec {
             record,
             refused_axes,
             regression,
+            replicates,
+            replicate_group,
         };
         Ok((spec, p.issues))
     }
@@ -689,6 +723,124 @@ impl Parser {
     }
 
     /// Two axes on the same path, or one inside the other, cannot both apply.
+    /// `replicates: {count, seed, draw}`: the section and the zip group of
+    /// its draws (one axis per drawn key, `count` values), or None (with the
+    /// problems recorded) when absent or wrong. Every distribution is
+    /// checked here, so a bad one is refused before anything runs.
+    fn replicates(&mut self, value: Option<&Value>) -> Option<(Replicates, ZipGroup)> {
+        const KEYS: [&str; 3] = ["count", "seed", "draw"];
+        let m = match value {
+            None | Some(Value::Null) => return None,
+            Some(Value::Mapping(m)) => m,
+            Some(_) => {
+                self.fail(
+                    "replicates",
+                    "must be a mapping {count: N, seed: S, draw: {key.path: distribution, ...}}",
+                );
+                return None;
+            }
+        };
+        for key in m.keys() {
+            let k = key.as_str().unwrap_or("?");
+            if !KEYS.contains(&k) {
+                self.fail(
+                    &format!("replicates.{k}"),
+                    format!(
+                        "unknown key `{k}`{}; allowed: {}",
+                        did_you_mean(k, KEYS),
+                        KEYS.join(", ")
+                    ),
+                );
+            }
+        }
+        let count = match m.get("count").and_then(Value::as_u64) {
+            Some(n) if (1..=MAX_REPLICATES).contains(&n) => n as u32,
+            _ => {
+                self.fail(
+                    "replicates.count",
+                    format!("must be an integer from 1 to {MAX_REPLICATES}"),
+                );
+                return None;
+            }
+        };
+        let seed = match m.get("seed") {
+            None | Some(Value::Null) => 0,
+            Some(v) => match v.as_u64() {
+                Some(s) => s,
+                None => {
+                    self.fail("replicates.seed", "must be a non-negative integer");
+                    return None;
+                }
+            },
+        };
+        let Some(Value::Mapping(draw)) = m.get("draw") else {
+            self.fail(
+                "replicates.draw",
+                "must be a mapping of key paths to distributions                  (seed, {uniform: {lo, hi}} or {normal: {mean, std}})",
+            );
+            return None;
+        };
+        let mut draws = Vec::new();
+        let mut axes = Vec::new();
+        let issues_before = self.issues.len();
+        for (k, v) in draw {
+            let source = format!("replicates.draw.{}", k.as_str().unwrap_or("?"));
+            let Some(path) = self.key_path(&source, k) else {
+                continue;
+            };
+            let dist: crate::stats::Distribution = match serde_yaml_ng::from_value(v.clone()) {
+                Ok(d) => d,
+                Err(e) => {
+                    self.fail(&source, e.to_string());
+                    continue;
+                }
+            };
+            let problems = dist.problems(&path);
+            if !problems.is_empty() {
+                for problem in problems {
+                    self.fail(&source, problem.problem.to_string());
+                }
+                continue;
+            }
+            let mut values = Vec::with_capacity(count as usize);
+            for r in 0..count {
+                match crate::stats::draw(seed, &path, r, &dist) {
+                    Ok(drawn) => {
+                        values.push(serde_yaml_ng::to_value(drawn.to_json()).unwrap_or(Value::Null))
+                    }
+                    Err(e) => {
+                        self.fail(&source, e.problem.to_string());
+                        break;
+                    }
+                }
+            }
+            draws.push((path.clone(), dist));
+            axes.push(Axis {
+                path,
+                values,
+                source,
+            });
+        }
+        if self.issues.len() > issues_before {
+            return None;
+        }
+        if axes.is_empty() {
+            // Replicates that draw nothing would be identical runs.
+            self.fail(
+                "replicates.draw",
+                "names no key; each replicate must draw at least one key                  (e.g. controller.nn.seed: seed)",
+            );
+            return None;
+        }
+        Some((
+            Replicates { count, seed, draws },
+            ZipGroup {
+                axes,
+                source: "replicates".into(),
+            },
+        ))
+    }
+
     fn overlapping_axes(&mut self, grid: &[Axis], zip: &[ZipGroup]) {
         let all: Vec<&Axis> = grid
             .iter()

@@ -19,7 +19,8 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::parquet::read_parquet;
-use super::report::{RunSummary, run_summaries};
+use super::report::RunSummary;
+use super::runs_table::{MODEL_VERSION, RUN_ID, STATUS, run_summaries};
 use rules::QUANTITIES;
 
 /// Statuses a run can have, best first.
@@ -105,17 +106,14 @@ pub fn load_runs_table(path: &Path) -> Result<RunsTable, TableError> {
 /// Everything [`load_runs_table`] refuses, as one message.
 pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
     let has = |name: &str| frame.column(name).is_ok();
-    if !has("status") && has("k") && has("t") {
+    if !has(STATUS) && has("k") && has("t") {
         return Err(
             "it is a trajectory file (one row per step: k, t, x, …), not a runs table; \
              give the experiment's runs.parquet or its directory"
                 .into(),
         );
     }
-    let lacking: Vec<&str> = ["run_id", "status"]
-        .into_iter()
-        .filter(|c| !has(c))
-        .collect();
+    let lacking: Vec<&str> = [RUN_ID, STATUS].into_iter().filter(|c| !has(c)).collect();
     if !lacking.is_empty() {
         return Err(format!(
             "it lacks the column{} {}; a runs table as written by `neurointerface run` has \
@@ -138,7 +136,7 @@ pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
         })?;
         Ok(column.iter().map(|v| v.map(str::to_owned)).collect())
     };
-    let ids = strings("run_id")?;
+    let ids = strings(RUN_ID)?;
     let mut seen = HashSet::new();
     for (row, id) in ids.iter().enumerate() {
         match id {
@@ -149,7 +147,7 @@ pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
             Some(_) => {}
         }
     }
-    for (row, status) in strings("status")?.iter().enumerate() {
+    for (row, status) in strings(STATUS)?.iter().enumerate() {
         match status.as_deref() {
             Some(s) if STATUSES.contains(&s) => {}
             other => {
@@ -169,7 +167,7 @@ pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
             }
         }
     }
-    if let Ok(column) = frame.column("model_version")
+    if let Ok(column) = frame.column(MODEL_VERSION)
         && !(column.dtype().is_integer() || matches!(column.dtype(), DataType::Null))
     {
         return Err(format!(
@@ -182,7 +180,7 @@ pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
 
 /// The single model version of a table, if it records one.
 fn model_version(frame: &DataFrame) -> Option<u32> {
-    let column = frame.column("model_version").ok()?;
+    let column = frame.column(MODEL_VERSION).ok()?;
     let column = column.cast(&DataType::UInt32).ok()?;
     let mut versions = column.u32().ok()?.iter();
     let first = versions.next()??;

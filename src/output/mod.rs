@@ -3,12 +3,14 @@
 //! ([`report`]), the regression check against a baseline ([`compare`]),
 //! and how a value is shown as table text ([`value_text`]).
 //!
-//! Inside: `plot` (SVG line plots).
+//! Inside: `plot` (SVG line plots), `runs_table` (the one owner of the
+//! `runs.parquet` columns: names, writer, reader).
 
 pub mod compare;
 pub mod parquet;
 pub(crate) mod plot;
 pub mod report;
+pub(crate) mod runs_table;
 mod text;
 
 pub use text::value_text;

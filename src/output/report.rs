@@ -12,7 +12,9 @@ use polars::prelude::*;
 
 use super::parquet::read_parquet;
 use super::plot::{LinePlot, Series, decimate};
-use super::text::value_text;
+pub use super::runs_table::RunSummary;
+use super::runs_table::run_summaries;
+pub(crate) use super::text::format_number;
 use crate::atomic::write_bytes_atomically;
 use crate::metrics::Metrics;
 
@@ -53,52 +55,6 @@ pub enum ReportError {
     },
 }
 
-/// One row of `runs.parquet`, as text for the report.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunSummary {
-    /// Run id.
-    pub run_id: String,
-    /// (axis name, value) for every axis column, `-` where it does not apply.
-    pub axes: Vec<(String, String)>,
-    /// `ok`, `diverged` or `failed`.
-    pub status: String,
-    /// The failure message.
-    pub error: Option<String>,
-    /// Divergence time, in s.
-    pub diverged_at: Option<f64>,
-    /// Every SPEC §12 metric, by name.
-    pub metrics: Vec<(String, Option<f64>)>,
-}
-
-impl RunSummary {
-    /// A metric by name.
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        self.metrics
-            .iter()
-            .find(|(n, _)| n == name)
-            .and_then(|(_, v)| *v)
-    }
-
-    /// A short label: the axis values, `name=value` joined by commas.
-    pub fn label(&self) -> String {
-        if self.axes.is_empty() {
-            return self.run_id.clone();
-        }
-        self.axes
-            .iter()
-            .map(|(name, value)| {
-                let short = name.rsplit('.').next().unwrap_or(name);
-                if name == "variant" {
-                    value.clone()
-                } else {
-                    format!("{short}={value}")
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-}
-
 /// An experiment's results as read back from its directory
 /// ([`ExperimentResults::load`]): what a report is made from.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,35 +71,6 @@ fn read_error(path: &Path) -> impl FnOnce(PolarsError) -> ReportError + '_ {
     move |e| ReportError::Read {
         path: path.to_path_buf(),
         message: e.to_string(),
-    }
-}
-
-/// A cell of `runs.parquet` as text: a float to four significant digits
-/// ([`format_number`]), anything else as [`value_text`] shows the value
-/// it holds; None for null.
-fn cell_text(value: AnyValue<'_>) -> Option<String> {
-    let value: serde_json::Value = match value {
-        AnyValue::Float64(v) => return Some(format_number(v)),
-        AnyValue::Null => serde_json::Value::Null,
-        AnyValue::Boolean(b) => b.into(),
-        AnyValue::Int64(i) => i.into(),
-        AnyValue::UInt64(u) => u.into(),
-        AnyValue::String(s) => s.into(),
-        AnyValue::StringOwned(s) => s.as_str().into(),
-        other => other.to_string().into(),
-    };
-    value_text(&value)
-}
-
-/// Four significant digits; scientific notation outside [10⁻³, 10⁵).
-pub(crate) fn format_number(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
-        format!("{v:.3e}")
-    } else {
-        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
-        format!("{v:.digits$}")
     }
 }
 
@@ -171,65 +98,6 @@ impl ExperimentResults {
             runs,
         })
     }
-}
-
-/// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
-/// `run_id` and `status` are required; `error`, `diverged_at` and metric
-/// columns that are absent read as null. Every other column is an axis.
-pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
-    let fixed = [
-        "run_id",
-        "run_index",
-        "status",
-        "error",
-        "diverged_at",
-        "wall_ms",
-        "model_version",
-    ];
-    let axis_names: Vec<String> = frame
-        .get_column_names()
-        .into_iter()
-        .map(|n| n.to_string())
-        .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
-        .collect();
-    let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
-        Ok(cell_text(frame.column(name)?.get(i)?))
-    };
-    let optional_text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
-        match frame.column(name) {
-            Err(_) => Ok(None),
-            Ok(_) => text_at(name, i),
-        }
-    };
-    let float_at = |name: &str, i: usize| -> PolarsResult<Option<f64>> {
-        Ok(match frame.column(name) {
-            Err(_) => None,
-            Ok(c) => c.get(i)?.extract::<f64>(),
-        })
-    };
-    let mut runs = Vec::with_capacity(frame.height());
-    for i in 0..frame.height() {
-        let mut axes = Vec::with_capacity(axis_names.len());
-        for axis in &axis_names {
-            axes.push((
-                axis.clone(),
-                text_at(axis, i)?.unwrap_or_else(|| "-".into()),
-            ));
-        }
-        let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
-        for name in Metrics::NAMES {
-            metrics.push((name.to_string(), float_at(name, i)?));
-        }
-        runs.push(RunSummary {
-            run_id: text_at("run_id", i)?.unwrap_or_default(),
-            axes,
-            status: text_at("status", i)?.unwrap_or_default(),
-            error: optional_text_at("error", i)?,
-            diverged_at: float_at("diverged_at", i)?,
-            metrics,
-        });
-    }
-    Ok(runs)
 }
 
 /// A plot file the report links to.

@@ -13,6 +13,18 @@ pub fn value_text(value: &serde_json::Value) -> Option<String> {
     }
 }
 
+/// Four significant digits; scientific notation outside [10⁻³, 10⁵).
+pub(crate) fn format_number(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
+        format!("{v:.3e}")
+    } else {
+        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@
 //!
 //! Inside: `scheduler` (the batch), `networks` (the training phase),
 //! `store` (the results directory: records, trajectory part files),
-//! `record` (one run's stored result), `table` (`runs.parquet`),
+//! `record` (one run's stored result),
 //! `observer` (the events a batch reports).
 
 #[allow(dead_code)] // wired into `run` and `merge` by the lock work
@@ -15,7 +15,6 @@ mod observer;
 mod record;
 mod scheduler;
 mod store;
-mod table;
 
 pub use observer::{Phase, RunObserver};
 pub use record::{RunRecord, TrajectoryInfo};

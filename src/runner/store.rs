@@ -15,10 +15,10 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
-use super::table::runs_frame;
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::experiment::Plan;
 use crate::output::parquet::trajectory_frame;
+use crate::output::runs_table::runs_frame;
 use crate::trajectory::{Recorder, StepRow};
 
 /// Rows buffered before a row group is written to a trajectory part file.

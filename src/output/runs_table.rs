@@ -1,0 +1,299 @@
+//! The `runs.parquet` table of an experiment, one row per run of the plan in
+//! run order: its column names (the one place they are spelled), the writer
+//! ([`runs_frame`], used by the runner) and the reader ([`run_summaries`],
+//! used by `report`, `compare` and the summary).
+
+use polars::prelude::*;
+
+use super::text::{format_number, value_text};
+use crate::experiment::Plan;
+use crate::metrics::Metrics;
+use crate::runner::RunRecord;
+
+/// Column: the run id (16 hex digits).
+pub(crate) const RUN_ID: &str = "run_id";
+/// Column: the run's position in the plan (0-based).
+pub(crate) const RUN_INDEX: &str = "run_index";
+/// Column: the variant name (only when the experiment has variants).
+pub(crate) const VARIANT: &str = "variant";
+/// Column: the replicate index, 0-based (only with `replicates:`).
+pub(crate) const REPLICATE: &str = "replicate";
+/// Column: `ok`, `diverged` or `failed`.
+pub(crate) const STATUS: &str = "status";
+/// Column: the failure message of a failed run.
+pub(crate) const ERROR: &str = "error";
+/// Column: the divergence time [s] of a diverged run.
+pub(crate) const DIVERGED_AT: &str = "diverged_at";
+/// Column: wall-clock time of the run [ms].
+pub(crate) const WALL_MS: &str = "wall_ms";
+/// Column: the model version the run was made with.
+pub(crate) const MODEL_VERSION: &str = "model_version";
+
+/// The `runs.parquet` table. Axis columns take their type from the
+/// resolved values: Boolean, Int64, Float64 or String; a list or mapping
+/// value is stored as its JSON text (e.g. `[1.0,1.0,1.0]`); null where the
+/// axis does not apply to the run.
+pub(crate) fn runs_frame(plan: &Plan, records: &[RunRecord]) -> PolarsResult<DataFrame> {
+    let height = records.len();
+    let mut columns = vec![
+        Column::new(
+            RUN_ID.into(),
+            records.iter().map(|r| r.run_id.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            RUN_INDEX.into(),
+            plan.runs.iter().map(|r| r.index as u64).collect::<Vec<_>>(),
+        ),
+    ];
+    if plan.has_variants() {
+        columns.push(Column::new(
+            VARIANT.into(),
+            plan.runs
+                .iter()
+                .map(|r| r.variant.clone())
+                .collect::<Vec<_>>(),
+        ));
+    }
+    if plan.replicates().is_some() {
+        columns.push(Column::new(
+            REPLICATE.into(),
+            plan.runs
+                .iter()
+                .map(|r| r.replicate.map(i64::from))
+                .collect::<Vec<_>>(),
+        ));
+    }
+    for (a, name) in plan.axis_names.iter().enumerate() {
+        let values: Vec<Option<&serde_json::Value>> =
+            plan.runs.iter().map(|r| r.axes[a].as_ref()).collect();
+        columns.push(axis_column(name, &values));
+    }
+    columns.push(Column::new(
+        STATUS.into(),
+        records
+            .iter()
+            .map(|r| r.status.as_str())
+            .collect::<Vec<_>>(),
+    ));
+    columns.push(Column::new(
+        ERROR.into(),
+        records.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+    ));
+    columns.push(Column::new(
+        DIVERGED_AT.into(),
+        records.iter().map(|r| r.diverged_at).collect::<Vec<_>>(),
+    ));
+    for (m, name) in Metrics::NAMES.iter().enumerate() {
+        columns.push(Column::new(
+            (*name).into(),
+            records
+                .iter()
+                .map(|r| r.metrics.values()[m])
+                .collect::<Vec<_>>(),
+        ));
+    }
+    columns.push(Column::new(
+        WALL_MS.into(),
+        records.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
+    ));
+    // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
+    columns.push(Column::new(
+        MODEL_VERSION.into(),
+        records.iter().map(|r| r.model_version).collect::<Vec<_>>(),
+    ));
+    DataFrame::new(height, columns)
+}
+
+fn axis_column(name: &str, values: &[Option<&serde_json::Value>]) -> Column {
+    use serde_json::Value as J;
+    let present = || values.iter().flatten();
+    let any = values.iter().any(Option::is_some);
+    if any && present().all(|v| v.is_boolean()) {
+        return Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.and_then(J::as_bool))
+                .collect::<Vec<_>>(),
+        );
+    }
+    if any && present().all(|v| v.is_i64()) {
+        return Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.and_then(J::as_i64))
+                .collect::<Vec<_>>(),
+        );
+    }
+    if any && present().all(|v| v.is_number()) {
+        return Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.and_then(J::as_f64))
+                .collect::<Vec<_>>(),
+        );
+    }
+    Column::new(
+        name.into(),
+        values
+            .iter()
+            .map(|v| v.and_then(value_text))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// One row of `runs.parquet`, as text for the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// Run id.
+    pub run_id: String,
+    /// (axis name, value) for every axis column, `-` where it does not apply.
+    pub axes: Vec<(String, String)>,
+    /// `ok`, `diverged` or `failed`.
+    pub status: String,
+    /// The failure message.
+    pub error: Option<String>,
+    /// Divergence time, in s.
+    pub diverged_at: Option<f64>,
+    /// Every SPEC §12 metric, by name.
+    pub metrics: Vec<(String, Option<f64>)>,
+}
+
+impl RunSummary {
+    /// A metric by name.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| *v)
+    }
+
+    /// A short label: the axis values, `name=value` joined by commas.
+    pub fn label(&self) -> String {
+        if self.axes.is_empty() {
+            return self.run_id.clone();
+        }
+        self.axes
+            .iter()
+            .map(|(name, value)| {
+                let short = name.rsplit('.').next().unwrap_or(name);
+                if name == "variant" {
+                    value.clone()
+                } else {
+                    format!("{short}={value}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A cell of `runs.parquet` as text: a float to four significant digits
+/// ([`format_number`]), anything else as [`value_text`] shows the value
+/// it holds; None for null.
+fn cell_text(value: AnyValue<'_>) -> Option<String> {
+    let value: serde_json::Value = match value {
+        AnyValue::Float64(v) => return Some(format_number(v)),
+        AnyValue::Null => serde_json::Value::Null,
+        AnyValue::Boolean(b) => b.into(),
+        AnyValue::Int64(i) => i.into(),
+        AnyValue::UInt64(u) => u.into(),
+        AnyValue::String(s) => s.into(),
+        AnyValue::StringOwned(s) => s.as_str().into(),
+        other => other.to_string().into(),
+    };
+    value_text(&value)
+}
+
+/// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
+/// `run_id` and `status` are required; `error`, `diverged_at` and metric
+/// columns that are absent read as null. Every other column is an axis.
+pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
+    let fixed = [
+        RUN_ID,
+        RUN_INDEX,
+        STATUS,
+        ERROR,
+        DIVERGED_AT,
+        WALL_MS,
+        MODEL_VERSION,
+    ];
+    let axis_names: Vec<String> = frame
+        .get_column_names()
+        .into_iter()
+        .map(|n| n.to_string())
+        .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
+        .collect();
+    let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
+        Ok(cell_text(frame.column(name)?.get(i)?))
+    };
+    let optional_text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
+        match frame.column(name) {
+            Err(_) => Ok(None),
+            Ok(_) => text_at(name, i),
+        }
+    };
+    let float_at = |name: &str, i: usize| -> PolarsResult<Option<f64>> {
+        Ok(match frame.column(name) {
+            Err(_) => None,
+            Ok(c) => c.get(i)?.extract::<f64>(),
+        })
+    };
+    let mut runs = Vec::with_capacity(frame.height());
+    for i in 0..frame.height() {
+        let mut axes = Vec::with_capacity(axis_names.len());
+        for axis in &axis_names {
+            axes.push((
+                axis.clone(),
+                text_at(axis, i)?.unwrap_or_else(|| "-".into()),
+            ));
+        }
+        let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
+        for name in Metrics::NAMES {
+            metrics.push((name.to_string(), float_at(name, i)?));
+        }
+        runs.push(RunSummary {
+            run_id: text_at(RUN_ID, i)?.unwrap_or_default(),
+            axes,
+            status: text_at(STATUS, i)?.unwrap_or_default(),
+            error: optional_text_at(ERROR, i)?,
+            diverged_at: float_at(DIVERGED_AT, i)?,
+            metrics,
+        });
+    }
+    Ok(runs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn column(values: &[Option<serde_json::Value>]) -> Column {
+        let values: Vec<Option<&serde_json::Value>> = values.iter().map(Option::as_ref).collect();
+        axis_column("a", &values)
+    }
+
+    #[test]
+    fn axis_columns_are_typed_from_their_values() {
+        let c = column(&[Some(json!(true)), None]);
+        assert_eq!(c.dtype(), &DataType::Boolean);
+        let c = column(&[Some(json!(3)), Some(json!(4))]);
+        assert_eq!(c.dtype(), &DataType::Int64);
+        // 10 and 12.5 together are floats, 10 read back as 10.0.
+        let c = column(&[Some(json!(10)), Some(json!(12.5)), None]);
+        assert_eq!(c.dtype(), &DataType::Float64);
+        assert_eq!(c.f64().unwrap().get(0), Some(10.0));
+        assert_eq!(c.null_count(), 1);
+        // Anything else is text: strings as themselves, lists as JSON, null as null.
+        let c = column(&[
+            Some(json!("circle")),
+            Some(json!([1.0, 2.5])),
+            Some(serde_json::Value::Null),
+        ]);
+        let text: Vec<Option<&str>> = c.str().unwrap().iter().collect();
+        assert_eq!(text, [Some("circle"), Some("[1.0,2.5]"), None]);
+    }
+}

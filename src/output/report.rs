@@ -16,7 +16,6 @@ pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
 pub(crate) use super::text::format_number;
 use crate::atomic::write_bytes_atomically;
-use crate::metrics::Metrics;
 
 /// At most this many runs are drawn in one plot (one palette colour each).
 const MAX_PLOTTED_RUNS: usize = 8;
@@ -346,6 +345,7 @@ fn plot_note(recorded: usize) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::Metrics;
 
     fn sample() -> ExperimentResults {
         let metrics = |rms: Option<f64>| -> Vec<(String, Option<f64>)> {

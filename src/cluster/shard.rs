@@ -146,13 +146,18 @@ impl FromStr for ShardSpec {
 ///   model interpolates linearly between the measured points, extends the
 ///   first segment down to r = 0 (101.7 ns: the fixed part) and the last one
 ///   beyond 343. With centres and widths learning (27 rules) the loop runs at
-///   2.20 M steps/s, 454.5 ns: 8.41 ns per rule above the same fixed part,
-///   taken as linear in r (the only measured point).
-/// - The split of the 125.6 ns into the bare loop (plant, reference, errors,
-///   metrics), the model feedforward and PD, and the NN feedforward's cost,
-///   are ratios measured on the runner's own per-run timings (`sim_ms` of the
-///   records) for those variants, scaled to the 125.6 ns above: see the
-///   README, "Running on a cluster".
+///   2.20 M steps/s, 454.5 ns: the term costs 328.9 ns.
+/// - `scripts/shard_costs.sh` for what the benches do not give: the runner's
+///   own per-run timings (`sim_ms`), scaled so that model feedforward + PD is
+///   the 125.6 ns above; medians of three runs on a loaded machine, good to
+///   about ±20 %. The bare loop with PD and no feedforward is 119 ns, without
+///   PD but with the model feedforward 121.7 ns: bare loop 115 ns, model
+///   feedforward 6.6 ns, PD 4 ns. NN feedforward (4 → hidden → 2) over the
+///   bare loop: 313 ns for [20], 646 ns for [40], 817 ns for [20, 20]; a
+///   least-squares fit is 0.61 ns per multiply–add and 12.9 ns per hidden unit
+///   (tanh), with no fixed part (within 6 % at each point). With centres and
+///   widths learning, 125 rules cost 3.9 times what 27 rules cost (over the
+///   loop), i.e. 1,291 ns at the bench's scale: 9.8 ns per added rule.
 /// - `scripts/bench_runner.sh` (README, "Performance"): 998–1,181 runs/s at
 ///   `--jobs 1` with 8.8–9.6 % of the wall time outside the simulation, i.e.
 ///   about 80 µs per run of overhead (planning share, record, rename); 6 M
@@ -162,26 +167,30 @@ pub mod per_step {
     /// Fixed cost of one run outside its steps (record, rename, bookkeeping).
     pub const RUN_PS: u64 = 80_000_000;
     /// The bare loop: plant, reference, errors, metrics, divergence check.
-    pub const BASE_PS: u64 = 50_000;
+    pub const BASE_PS: u64 = 115_000;
     /// The exact model feedforward (Eq. 49 inverse dynamics).
-    pub const MODEL_FEEDFORWARD_PS: u64 = 60_000;
+    pub const MODEL_FEEDFORWARD_PS: u64 = 6_600;
     /// The PD compensator.
-    pub const PD_PS: u64 = 15_600;
+    pub const PD_PS: u64 = 4_000;
     /// NN feedforward: per multiply–add of a layer's weights.
-    pub const NN_MAC_PS: u64 = 1_000;
+    pub const NN_MAC_PS: u64 = 610;
     /// NN feedforward: per hidden unit (one tanh and its bias).
-    pub const NN_UNIT_PS: u64 = 10_000;
-    /// NN feedforward: fixed part (feature vector, standardisation).
-    pub const NN_FIXED_PS: u64 = 20_000;
+    pub const NN_UNIT_PS: u64 = 12_900;
+    /// NN feedforward: fixed part (feature vector, standardisation); the fit
+    /// leaves none.
+    pub const NN_FIXED_PS: u64 = 0;
     /// Fuzzy term with fixed antecedents at 3 inputs: (rules, cost per
     /// step) at the measured points, with the fixed part at 0 rules.
     pub const FUZZY_POINTS: [(u64, u64); 4] =
         [(0, 101_670), (27, 134_100), (125, 251_800), (343, 403_500)];
     /// Fuzzy term with fixed antecedents: per rule beyond the last point.
     pub const FUZZY_RULE_PS: u64 = 696;
-    /// Fuzzy term with learning centres and widths: per rule at 3 inputs,
-    /// above the fixed part `FUZZY_POINTS[0]`.
-    pub const FUZZY_LEARNING_RULE_PS: u64 = 8_415;
+    /// Fuzzy term with learning centres and widths at 3 inputs: (rules,
+    /// cost per step), the same fixed part at 0 rules.
+    pub const FUZZY_LEARNING_POINTS: [(u64, u64); 3] =
+        [(0, 101_670), (27, 328_900), (125, 1_291_000)];
+    /// Fuzzy term with learning centres and widths: per rule beyond the last point.
+    pub const FUZZY_LEARNING_RULE_PS: u64 = 9_800;
     /// One recorded trajectory row (conversion, Parquet encoding, write).
     pub const RECORDED_ROW_PS: u64 = 1_800_000;
 }
@@ -244,18 +253,26 @@ fn fuzzy_step_picoseconds(fuzzy: FuzzyCost) -> u128 {
     let r = u128::from(fuzzy.rules);
     let fixed = u128::from(FUZZY_POINTS[0].1);
     let at_three_inputs = if fuzzy.learns_antecedents {
-        fixed + r * u128::from(FUZZY_LEARNING_RULE_PS)
+        piecewise_linear(&FUZZY_LEARNING_POINTS, FUZZY_LEARNING_RULE_PS, r)
     } else {
-        let points = FUZZY_POINTS.map(|(r, ps)| (u128::from(r), u128::from(ps)));
-        let last = points[points.len() - 1];
-        match points.windows(2).find(|w| r <= w[1].0) {
-            // Linear between two measured points (costs rise with r).
-            Some(w) => w[0].1 + (r - w[0].0) * (w[1].1 - w[0].1) / (w[1].0 - w[0].0),
-            None => last.1 + (r - last.0) * u128::from(FUZZY_RULE_PS),
-        }
+        piecewise_linear(&FUZZY_POINTS, FUZZY_RULE_PS, r)
     };
     let inputs = u128::from(fuzzy.inputs.max(1));
     fixed + (at_three_inputs - fixed) * inputs / 3
+}
+
+/// Linear between rising measured points (x, y), with `slope` per unit
+/// beyond the last one; integer arithmetic, so the same on every machine.
+fn piecewise_linear(points: &[(u64, u64)], slope: u64, x: u128) -> u128 {
+    let points: Vec<(u128, u128)> = points
+        .iter()
+        .map(|&(x, y)| (u128::from(x), u128::from(y)))
+        .collect();
+    let last = points[points.len() - 1];
+    match points.windows(2).find(|w| x <= w[1].0) {
+        Some(w) => w[0].1 + (x - w[0].0) * (w[1].1 - w[0].1) / (w[1].0 - w[0].0),
+        None => last.1 + (x - last.0) * u128::from(slope),
+    }
 }
 
 impl RunCost {
@@ -506,7 +523,24 @@ mod tests {
             learns_antecedents: true,
         });
         let model = run.step_picoseconds() as f64 / 1e3;
-        assert!((model / 454.5 - 1.0).abs() < 0.02, "{model}");
+        assert!((model / 454.5 - 1.0).abs() < 0.005, "{model}");
+        // scripts/shard_costs.sh: bare loop + PD 119 ns, model feedforward
+        // without PD 121.7 ns; NN over the bare loop 313 / 646 / 817 ns for
+        // [20] / [40] / [20, 20], within 6 %.
+        let mut bare = pd_run(1);
+        bare.feedforward = FeedforwardCost::None;
+        let bare_pd = bare.step_picoseconds() as f64 / 1e3;
+        assert!((bare_pd - 119.0).abs() < 0.5, "{bare_pd}");
+        let mut model_only = pd_run(1);
+        model_only.pd = false;
+        let model_only = model_only.step_picoseconds() as f64 / 1e3;
+        assert!((model_only - 121.7).abs() < 0.5, "{model_only}");
+        for (hidden, ns) in [(vec![20], 313.0), (vec![40], 646.0), (vec![20, 20], 817.0)] {
+            let mut nn = bare.clone();
+            nn.feedforward = FeedforwardCost::Nn { hidden };
+            let over_bare = nn.step_picoseconds() as f64 / 1e3 - bare_pd;
+            assert!((over_bare / ns - 1.0).abs() < 0.06, "{over_bare} vs {ns}");
+        }
     }
 
     #[test]
@@ -526,9 +560,13 @@ mod tests {
         assert_eq!(fuzzy(1, 3, false), 101_670 + 32_430 / 27);
         // Six inputs, 27 rules: the part above the fixed 101.67 ns doubles.
         assert_eq!(fuzzy(27, 6, false), 101_670 + 2 * 32_430);
-        // Learning: 101.67 + 27 · 8.415 = 328.875 ns; at one input a third of that part.
-        assert_eq!(fuzzy(27, 3, true), 328_875);
-        assert_eq!(fuzzy(27, 1, true), 101_670 + 27 * 8_415 / 3);
+        // Learning: 328.9 ns at 27 rules; at one input a third of the part
+        // above the fixed one; halfway to 125 rules (1,291 ns): 809.95 ns;
+        // beyond: 9.8 ns per rule.
+        assert_eq!(fuzzy(27, 3, true), 328_900);
+        assert_eq!(fuzzy(27, 1, true), 101_670 + (328_900 - 101_670) / 3);
+        assert_eq!(fuzzy(76, 3, true), 809_950);
+        assert_eq!(fuzzy(225, 3, true), 1_291_000 + 100 * 9_800);
     }
 
     #[test]

@@ -27,6 +27,50 @@ pub enum Command {
     Report(ReportArgs),
     /// Check an experiment's results against a baseline runs.parquet (exit 1 when something got worse).
     Compare(CompareArgs),
+    /// Assemble runs.parquet from the records of shards (exit 1 when runs are missing or failed).
+    Merge(MergeArgs),
+    /// Write (and with --submit, submit) Slurm batch scripts that run an experiment as shards.
+    Slurm(SlurmArgs),
+}
+
+/// `neurointerface merge RESULTS_DIR [SHARD_DIR...]`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The experiment's results directory (DIR/<name>), where runs.parquet goes.
+    pub results: PathBuf,
+    /// Experiment directories of shards run elsewhere; their records and trajectories are copied in.
+    pub shard_dirs: Vec<PathBuf>,
+}
+
+/// `neurointerface slurm EXPERIMENT --shards N [...]`.
+#[derive(Debug, clap::Args)]
+pub struct SlurmArgs {
+    /// Experiment file (YAML).
+    pub experiment: PathBuf,
+    /// Number of shards (array tasks).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+    pub shards: u32,
+    /// Results go to DIR/<experiment name>/, the scripts to DIR/<name>/slurm/.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// Slurm partition of every job; default: the cluster's default.
+    #[arg(long, value_name = "P")]
+    pub partition: Option<String>,
+    /// Time limit of every job (Slurm's format, e.g. 30, 2:00:00, 1-12).
+    #[arg(long, value_name = "T")]
+    pub time: Option<String>,
+    /// CPUs per task; each shard runs with that many threads.
+    #[arg(long, value_name = "C", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub cpus_per_task: u32,
+    /// Largest array size (MaxArraySize); default: the cluster's, from `scontrol show config`, else 1001.
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_array_size: Option<u32>,
+    /// Override a key of the base run configuration (as for `run`). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Submit the jobs with sbatch, in order with their dependencies, and print their ids.
+    #[arg(long)]
+    pub submit: bool,
 }
 
 /// `neurointerface compare RESULTS BASELINE [--rule M=FIELDS]... [--rules FILE] [--format F] ...`.
@@ -141,4 +185,10 @@ pub struct RunArgs {
     /// No progress output on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run only the K-th of N cost-balanced parts (K from 1 to N); writes no runs.parquet (see `merge`).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<neurointerface::runner::ShardSpec>,
+    /// Only train (or load) the networks the experiment needs into the cache, then stop.
+    #[arg(long, conflicts_with = "shard")]
+    pub networks_only: bool,
 }

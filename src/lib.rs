@@ -66,7 +66,7 @@ pub(crate) mod atomic;
 pub mod bench_support;
 #[allow(dead_code, unused_imports)]
 // wired into `run --shard`, `merge` and `slurm` by the shards work
-pub(crate) mod cluster;
+pub mod cluster;
 pub mod config;
 pub mod control;
 pub mod experiment;

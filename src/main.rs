@@ -18,6 +18,8 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run::run(&args),
         Command::Report(args) => commands::report::run(&args),
         Command::Compare(args) => commands::compare::run(&args),
+        Command::Merge(args) => commands::merge::run(&args),
+        Command::Slurm(args) => commands::slurm::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -1,11 +1,13 @@
 //! One module per subcommand.
 
 pub mod compare;
+pub mod merge;
 pub mod plan;
 pub mod progress;
 pub mod report;
 pub mod run;
 pub mod simulate;
+pub mod slurm;
 
 use std::process::ExitCode;
 

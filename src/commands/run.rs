@@ -83,6 +83,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let options = RunOptions {
         jobs,
         force: args.force,
+        shard: args.shard,
+        networks_only: args.networks_only,
     };
     let mode = if args.quiet {
         ProgressMode::Quiet
@@ -142,5 +144,14 @@ fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) {
             failed.index, failed.id, failed.message
         );
     }
-    println!("  results: {}", report.dir.join("runs.parquet").display());
+    match (&report.table, report.shard) {
+        (Some(table), _) => println!("  results: {}", table.display()),
+        (None, Some(shard)) => println!(
+            "  shard {shard}: {} runs, records in {}; `neurointerface merge {}` assembles runs.parquet",
+            report.total,
+            report.dir.join("runs").display(),
+            report.dir.display()
+        ),
+        (None, None) => println!("  networks ready in the cache; no run was run (--networks-only)"),
+    }
 }

@@ -13,7 +13,7 @@ impl Plan {
     /// plans the same runs: name and `record` filled in, `--set` applied to
     /// the base, and the base's defaults written out (except where an axis
     /// or a variant changes `reference`, whose keys depend on its kind).
-    pub(crate) fn resolved_yaml(&self) -> String {
+    pub fn resolved_yaml(&self) -> String {
         let spec = &self.spec;
         let mut base = spec.base.clone();
         for set in &spec.sets {

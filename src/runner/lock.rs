@@ -218,11 +218,6 @@ impl ResultsLock {
         }
     }
 
-    /// The mode it was taken in.
-    pub fn mode(&self) -> LockMode {
-        self.mode
-    }
-
     /// Deletes the `.lock.shard-*` files of earlier shards. Only an
     /// exclusive holder may (no shard can hold one meanwhile); a shard's
     /// call does nothing. Returns how many were deleted.

@@ -8,15 +8,20 @@
 //! `record` (one run's stored result), `table` (`runs.parquet`),
 //! `observer` (the events a batch reports).
 
-#[allow(dead_code)] // wired into `run` and `merge` by the lock work
 pub(crate) mod lock;
+mod merge;
 mod networks;
 mod observer;
 mod record;
 mod scheduler;
+mod sharding;
+pub use sharding::shard_balance;
 mod store;
 mod table;
 
+pub use crate::cluster::ShardSpec;
+pub use lock::LockError;
+pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
 pub use record::{RunRecord, TrajectoryInfo};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};

@@ -11,10 +11,13 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::lock::{LockMode, ResultsLock};
 use super::networks::{Networks, panic_message};
 use super::observer::{Phase, RunObserver};
 use super::record::RunRecord;
+use super::sharding::assignment;
 use super::store::{Store, StoreError, TrajectoryWriter};
+use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::metrics::Metrics;
 use crate::sim::{RunStatus, simulate};
@@ -26,6 +29,14 @@ pub struct RunOptions {
     pub jobs: usize,
     /// Rerun every run, even those already stored; default false.
     pub force: bool,
+    /// Run only this shard's part of the plan (see [`crate::cluster::shard`]).
+    /// A shard writes its runs' records and trajectories, its manifest
+    /// `shards/shard-K-of-N.json`, and `experiment.yaml` only when absent;
+    /// never `runs.parquet` (that is `merge`'s job). Default: the whole plan.
+    pub shard: Option<ShardSpec>,
+    /// Only train (or load) the networks the plan's pending runs need into
+    /// the cache, write `experiment.yaml`, and stop; default false.
+    pub networks_only: bool,
 }
 
 /// Why a batch could not run (a run failing is not one: it is recorded).
@@ -34,6 +45,9 @@ pub enum RunnerError {
     /// Results could not be stored.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// The experiment directory is in use by another process.
+    #[error(transparent)]
+    Lock(#[from] super::lock::LockError),
     /// The thread pool could not be built.
     #[error("cannot start {jobs} worker threads: {message}")]
     Threads {
@@ -60,8 +74,12 @@ pub struct FailedRun {
 pub struct BatchReport {
     /// The experiment directory (`out/<name>/`).
     pub dir: PathBuf,
-    /// Runs in the plan.
+    /// Runs in the plan (in the shard, for a shard).
     pub total: usize,
+    /// The shard that ran, if any.
+    pub shard: Option<ShardSpec>,
+    /// `runs.parquet`, when written (not by a shard or `networks_only`).
+    pub table: Option<PathBuf>,
     /// Runs already stored and not run again.
     pub reused: usize,
     /// Runs executed now.
@@ -101,26 +119,86 @@ pub fn run_plan(
     options: &RunOptions,
     observer: &dyn RunObserver,
 ) -> Result<BatchReport, RunnerError> {
-    let store = Store::open(&out.join(plan.name()))?;
-    store.write_experiment(&plan.resolved_yaml())?;
+    let dir = out.join(plan.name());
+    let mode = match options.shard {
+        Some(shard) => LockMode::Shard(shard),
+        None => LockMode::Exclusive,
+    };
+    let lock = ResultsLock::acquire(&dir, mode)?;
+    // Under the exclusive lock no other process writes here, so leftover
+    // temporaries are stale whoever made them; a shard cleans nothing (its
+    // neighbours may be writing from other machines).
+    let store = if options.shard.is_some() {
+        Store::open_shared(&dir)?
+    } else {
+        Store::open(&dir)?
+    };
+    let in_part: Vec<bool> = match options.shard {
+        None => vec![true; plan.runs.len()],
+        Some(shard) => {
+            let count = std::num::NonZeroU32::new(shard.count()).expect("N >= 1");
+            let split = assignment(plan, count);
+            (0..plan.runs.len())
+                .map(|i| split.belongs_to(i, shard))
+                .collect()
+        }
+    };
+    match options.shard {
+        None => {
+            store.write_experiment(&plan.resolved_yaml())?;
+        }
+        Some(_) => {
+            store.write_experiment_if_absent(&plan.resolved_yaml())?;
+        }
+    }
     let mut records = stored_records(plan, &store, options.force);
+    for (i, keep) in in_part.iter().enumerate() {
+        if !keep {
+            records[i] = None;
+        }
+    }
     let reused = records.iter().flatten().count();
     let pending: Vec<&PlannedRun> = plan
         .runs
         .iter()
         .zip(&records)
-        .filter(|(_, r)| r.is_none())
-        .map(|(run, _)| run)
+        .zip(&in_part)
+        .filter(|((_, r), keep)| r.is_none() && **keep)
+        .map(|((run, _), _)| run)
         .collect();
+    let part_total = in_part.iter().filter(|k| **k).count();
+    if let Some(shard) = options.shard {
+        store.write_manifest(shard, part_total, None)?;
+    }
     let pool = thread_pool(options.jobs)?;
     if reused > 0 {
-        observer.reused(reused, plan.runs.len(), store.dir());
+        observer.reused(reused, part_total, store.dir());
     }
     // Networks are cached beside the experiments (`DIR/cache`), so that
     // experiments sharing a network train it once between them.
     let cache_dir = out.join("cache");
     let networks =
         pool.install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, observer));
+    if options.networks_only {
+        drop(lock);
+        return Ok(BatchReport {
+            dir: store.dir().to_path_buf(),
+            total: part_total,
+            shard: options.shard,
+            table: None,
+            reused,
+            executed: 0,
+            networks: networks.len(),
+            networks_trained: networks.trained(),
+            ok: 0,
+            diverged: 0,
+            failed: Vec::new(),
+            run_seconds: 0.0,
+            simulation_seconds: 0.0,
+            worker_seconds: 0.0,
+            records: Vec::new(),
+        });
+    }
 
     let started = Instant::now();
     let done = pool.install(|| run_pending(&pending, &networks, &store, plan.record(), observer));
@@ -131,20 +209,41 @@ pub fn run_plan(
     for (run, record) in pending.iter().zip(done) {
         records[run.index] = Some(record);
     }
-    let records: Vec<RunRecord> = records.into_iter().flatten().collect();
-    store.write_table(plan, &records)?;
+    // Run order is kept: `records` and `runs` stay aligned.
+    let (runs, records): (Vec<&PlannedRun>, Vec<RunRecord>) = plan
+        .runs
+        .iter()
+        .zip(records)
+        .filter_map(|(run, r)| r.map(|r| (run, r)))
+        .unzip();
+    let table = match options.shard {
+        None => Some(store.write_table(plan, &records)?),
+        Some(_) => None,
+    };
 
     let count = |status| records.iter().filter(|r| r.status == status).count();
+    let failed = failed_runs(&runs, &records);
+    if let Some(shard) = options.shard {
+        let counts = [
+            count(RunStatus::Ok),
+            count(RunStatus::Diverged),
+            failed.len(),
+        ];
+        store.write_manifest(shard, part_total, Some(counts))?;
+    }
+    drop(lock);
     Ok(BatchReport {
         dir: store.dir().to_path_buf(),
-        total: plan.runs.len(),
+        total: part_total,
+        shard: options.shard,
+        table,
         reused,
         executed,
         networks: networks.len(),
         networks_trained: networks.trained(),
         ok: count(RunStatus::Ok),
         diverged: count(RunStatus::Diverged),
-        failed: failed_runs(plan, &records),
+        failed,
         run_seconds,
         simulation_seconds,
         worker_seconds,
@@ -207,10 +306,9 @@ fn run_pending(
     done
 }
 
-/// The failed runs, in run order; `records[i]` belongs to `plan.runs[i]`.
-fn failed_runs(plan: &Plan, records: &[RunRecord]) -> Vec<FailedRun> {
-    plan.runs
-        .iter()
+/// The failed runs, in run order; `records[i]` belongs to `runs[i]`.
+fn failed_runs(runs: &[&PlannedRun], records: &[RunRecord]) -> Vec<FailedRun> {
+    runs.iter()
         .zip(records)
         .filter(|(_, r)| r.status == RunStatus::Failed)
         .map(|(run, r)| FailedRun {
@@ -356,7 +454,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let options = RunOptions {
             jobs: 2,
-            force: false,
+            ..RunOptions::default()
         };
         let observer = Recording {
             panic_in: Some(1),

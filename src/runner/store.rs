@@ -53,6 +53,23 @@ pub enum StoreError {
     },
 }
 
+/// A shard's manifest, `shards/shard-K-of-N.json`.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ShardManifest {
+    /// `K/N`.
+    pub shard: String,
+    /// Runs in the shard.
+    pub runs: usize,
+    /// Whether the shard ran to its end.
+    pub finished: bool,
+    /// Runs ok, when finished.
+    pub ok: Option<usize>,
+    /// Runs diverged, when finished.
+    pub diverged: Option<usize>,
+    /// Runs failed, when finished.
+    pub failed: Option<usize>,
+}
+
 /// The results directory of one experiment.
 #[derive(Debug, Clone)]
 pub(crate) struct Store {
@@ -78,6 +95,70 @@ impl Store {
         };
         store.remove_stale_temporaries();
         Ok(store)
+    }
+
+    /// `dir` to read from, creating nothing.
+    pub(crate) fn at(dir: &Path) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+        }
+    }
+
+    /// Open (creating) `dir` as one of several writers (a shard): as
+    /// [`Store::open`], but leaves every temporary file alone, since other
+    /// shards, maybe on other machines, may be writing theirs.
+    pub(crate) fn open_shared(dir: &Path) -> Result<Self, StoreError> {
+        for sub in ["runs", "trajectories", "shards"] {
+            let path = dir.join(sub);
+            fs::create_dir_all(&path).map_err(io_error(&path))?;
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// Write `experiment.yaml` only when there is none (a shard: the first
+    /// one writes it, by an atomic hard link, the others leave it).
+    pub(crate) fn write_experiment_if_absent(&self, text: &str) -> Result<(), StoreError> {
+        let path = self.dir.join("experiment.yaml");
+        if path.exists() {
+            return Ok(());
+        }
+        let temporary = temporary_sibling(&path);
+        fs::write(&temporary, text).map_err(io_error(&temporary))?;
+        let linked = fs::hard_link(&temporary, &path);
+        let _ = fs::remove_file(&temporary);
+        match linked {
+            Err(e) if e.kind() != io::ErrorKind::AlreadyExists => Err(io_error(&path)(e)),
+            _ => Ok(()),
+        }
+    }
+
+    /// Write the shard's manifest `shards/shard-K-of-N.json`: its run
+    /// count, and, once finished, its counts of ok, diverged and failed runs.
+    pub(crate) fn write_manifest(
+        &self,
+        shard: crate::cluster::ShardSpec,
+        runs: usize,
+        finished: Option<[usize; 3]>,
+    ) -> Result<(), StoreError> {
+        let path = self
+            .dir
+            .join("shards")
+            .join(format!("{}.json", shard.file_tag()));
+        let manifest = ShardManifest {
+            shard: shard.to_string(),
+            runs,
+            finished: finished.is_some(),
+            ok: finished.map(|c| c[0]),
+            diverged: finished.map(|c| c[1]),
+            failed: finished.map(|c| c[2]),
+        };
+        let bytes = serde_json::to_vec(&manifest).map_err(|e| StoreError::Encode {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
 
     /// Remove temporary files left by a process that was killed mid-write

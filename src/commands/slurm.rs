@@ -1,0 +1,152 @@
+//! `neurointerface slurm EXPERIMENT --shards N [--out DIR] [--partition P]
+//! [--time T] [--cpus-per-task C] [--max-array-size M] [--submit]`: write
+//! the batch scripts of a sharded run under DIR/<name>/slurm/ (see
+//! `neurointerface::cluster::slurm`), and with `--submit` submit them.
+
+use std::num::NonZeroU32;
+use std::path::Path;
+use std::process::{Command, ExitCode};
+
+use anyhow::{Context, bail};
+use neurointerface::cluster::slurm::{
+    SlurmSetup, effective_max_array_size, generate, parse_job_id, parse_scontrol_config,
+    sbatch_args,
+};
+use neurointerface::config::FeedforwardKind;
+use neurointerface::experiment::Plan;
+use neurointerface::runner::shard_balance;
+
+use crate::cli::SlurmArgs;
+
+fn absolute(path: &Path) -> anyhow::Result<std::path::PathBuf> {
+    std::path::absolute(path).with_context(|| format!("cannot resolve {}", path.display()))
+}
+
+/// The cluster's MaxArraySize, when `scontrol` answers.
+fn cluster_max_array_size() -> Option<u32> {
+    let out = Command::new("scontrol")
+        .args(["show", "config"])
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    parse_scontrol_config(&String::from_utf8_lossy(&out.stdout))
+        .ok()?
+        .max_array_size
+}
+
+/// Run the command.
+pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
+    let plan = Plan::load(&args.experiment, &args.set)?;
+    let shards = NonZeroU32::new(args.shards).context("--shards must be at least 1")?;
+    let out = absolute(&args.out)?;
+    let dir = out.join(plan.name());
+    let slurm_dir = dir.join("slurm");
+    std::fs::create_dir_all(&slurm_dir)
+        .with_context(|| format!("cannot create {}", slurm_dir.display()))?;
+    // The jobs run a frozen copy of the resolved experiment; the results
+    // directory gets the same text, so shards and merge plan the same runs.
+    let resolved = plan.resolved_yaml();
+    let frozen = slurm_dir.join("experiment.yaml");
+    std::fs::write(&frozen, &resolved)
+        .with_context(|| format!("cannot write {}", frozen.display()))?;
+    std::fs::write(dir.join("experiment.yaml"), &resolved)
+        .with_context(|| format!("cannot write {}", dir.join("experiment.yaml").display()))?;
+    let cap = effective_max_array_size(
+        args.max_array_size.and_then(NonZeroU32::new),
+        cluster_max_array_size(),
+    )?;
+    let setup = SlurmSetup {
+        name: plan.name().to_owned(),
+        binary: std::env::current_exe().context("cannot find this program's path")?,
+        experiment: frozen,
+        out: out.clone(),
+        shards,
+        partition: args.partition.clone(),
+        time: args.time.clone(),
+        cpus_per_task: NonZeroU32::new(args.cpus_per_task)
+            .context("--cpus-per-task must be at least 1")?,
+        max_array_size: cap,
+        networks: plan
+            .runs
+            .iter()
+            .any(|r| r.config.controller.feedforward == FeedforwardKind::Nn),
+    };
+    let scripts = generate(&setup)?;
+    // Scripts of an earlier, larger split would be confusing: remove them.
+    for entry in std::fs::read_dir(&slurm_dir)?.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with("shards-") && name.ends_with(".sh") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+    std::fs::create_dir_all(&scripts.log_dir)?;
+    for script in &scripts.scripts {
+        let path = slurm_dir.join(&script.file_name);
+        std::fs::write(&path, &script.text)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
+    }
+    let (loads, imbalance) = shard_balance(&plan, shards);
+    let busiest = loads.iter().max().copied().unwrap_or(0) as f64 / 1e12;
+    println!(
+        "{}: {} runs in {} shards ({} array{} of at most {} tasks{}); expected cost of the busiest shard {:.3} s, {:.4} x the mean",
+        plan.name(),
+        plan.runs.len(),
+        shards,
+        scripts
+            .steps
+            .iter()
+            .filter(|s| matches!(
+                s.kind,
+                neurointerface::cluster::slurm::JobKind::Shards { .. }
+            ))
+            .count(),
+        if scripts.steps.len() > 2 + usize::from(setup.networks) {
+            "s"
+        } else {
+            ""
+        },
+        cap,
+        if setup.networks {
+            ", after a network job"
+        } else {
+            ""
+        },
+        busiest,
+        imbalance
+    );
+    println!("  scripts: {}", slurm_dir.display());
+    if !args.submit {
+        println!("  submit with {}", slurm_dir.join("submit.sh").display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut ids: Vec<String> = Vec::new();
+    for step in &scripts.steps {
+        let script = slurm_dir.join(&step.script);
+        let out = Command::new("sbatch")
+            .args(sbatch_args(step, &ids, &script))
+            .output()
+            .context("cannot run sbatch (is Slurm installed here?)")?;
+        if !out.status.success() {
+            bail!(
+                "sbatch {} failed: {}",
+                script.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            );
+        }
+        let id = parse_job_id(&String::from_utf8_lossy(&out.stdout))?;
+        let label = match step.kind {
+            neurointerface::cluster::slurm::JobKind::Networks => "networks".to_owned(),
+            neurointerface::cluster::slurm::JobKind::Shards { first, last } => {
+                format!("shards {first}-{last}")
+            }
+            neurointerface::cluster::slurm::JobKind::Merge => "merge".to_owned(),
+        };
+        println!("{label}: {id}");
+        ids.push(id);
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -8,14 +8,19 @@
 //! `record` (one run's stored result),
 //! `observer` (the events a batch reports).
 
-#[allow(dead_code)] // shard mode and `merge` are wired by the shards work
 pub(crate) mod lock;
+mod merge;
 mod networks;
 mod observer;
 mod record;
 mod scheduler;
+mod sharding;
+pub use sharding::shard_balance;
 mod store;
 
+pub use crate::cluster::ShardSpec;
+pub use lock::LockError;
+pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
 pub use record::{RunRecord, TrajectoryInfo};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};

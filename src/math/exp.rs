@@ -1,0 +1,117 @@
+//! e^x and tanh x (portable, branch-free; see the module docs of `math`).
+// The splitting constants are fdlibm's, kept to the digits they were published with.
+#![allow(clippy::excessive_precision)]
+
+use super::round_with_int;
+
+/// e^x for every f64: x = n ln 2 + r with |r| ≤ ln 2 / 2 (Cody–Waite, the
+/// fdlibm split of ln 2), e^r by its Taylor polynomial to degree 13
+/// (remainder < 5·10⁻¹⁸ there), then scaled by 2ⁿ = 2^⌊n/2⌋ · 2^(n−⌊n/2⌋)
+/// through the exponent bits, so that results down to the subnormals and up
+/// to overflow round once. x is clamped to [−746, 710] first (e^x is 0
+/// below, ∞ above after rounding); NaN propagates.
+///
+/// Where the result is normal this gives the same bits as the `exp` inside
+/// the NN's portable `tanh` (one scale, 2ⁿ, instead of two exact ones).
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    const LOG2_E: f64 = std::f64::consts::LOG2_E;
+    // ln 2 = LN2_HI + LN2_LO, LN2_HI with 21 trailing zero bits so n · LN2_HI is exact.
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // Comparisons, not min/max: NaN must pass through.
+    let z = if x > 710.0 { 710.0 } else { x };
+    let z = if z < -746.0 { -746.0 } else { z };
+    let (n, n_int) = round_with_int(z * LOG2_E);
+    let r = (z - n * LN2_HI) - n * LN2_LO;
+    // Horner form of Σ_{j=0}^{13} r^j / j!.
+    let mut p = 1.0 / 6_227_020_800.0;
+    p = p * r + 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    // n ∈ [−1077, 1025]: both halves are normal exponents. For NaN, n_int
+    // is some integer and p is NaN.
+    let half = n_int >> 1;
+    let rest = n_int - half;
+    let scale_a = f64::from_bits(((half + 1023) as u64) << 52);
+    let scale_b = f64::from_bits(((rest + 1023) as u64) << 52);
+    (p * scale_a) * scale_b
+}
+
+/// tanh x = sign(x) (1 − t)/(1 + t), t = e^{−2|x|}; |x| is capped at 20,
+/// where tanh already rounds to ±1. NaN propagates. The same bits as the
+/// NN's portable `tanh` (`control::nn::math`).
+#[inline(always)]
+pub fn tanh(x: f64) -> f64 {
+    let y = x.abs();
+    let y = if y > 20.0 { 20.0 } else { y };
+    let t = exp(-2.0 * y);
+    ((1.0 - t) / (1.0 + t)).copysign(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{grid, ulps};
+    use super::*;
+
+    #[test]
+    fn exp_is_within_one_ulp_of_libm_over_the_normal_range() {
+        let worst = grid(-708.0, 709.0, 400_001)
+            .map(|x| ulps(exp(x), x.exp()))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1.0, "max ulps = {worst}");
+        // The fuzzy term's arguments: ln 0.5 δ² and 4 ln 0.5 δ, δ ∈ [−1, 1].
+        let worst = grid(-3.0, 3.0, 600_001)
+            .map(|x| ulps(exp(x), x.exp()))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1.0, "max ulps on [−3, 3] = {worst}");
+    }
+
+    #[test]
+    fn exp_hand_values_and_edges() {
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-0.0), 1.0);
+        assert!((exp(1.0) - std::f64::consts::E).abs() <= f64::EPSILON * 3.0);
+        assert_eq!(exp(-1000.0), 0.0);
+        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp(1000.0), f64::INFINITY);
+        assert_eq!(exp(f64::INFINITY), f64::INFINITY);
+        assert!(exp(f64::NAN).is_nan());
+        // Subnormal results keep their relative accuracy to about the last bit kept.
+        for x in [-709.5, -720.0, -740.0, -744.0] {
+            let (a, b) = (exp(x), x.exp());
+            assert!(
+                (a - b).abs() <= f64::from_bits(1),
+                "exp({x}) = {a:e}, libm {b:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn tanh_matches_libm_and_the_network_tanh_bit_for_bit() {
+        let worst = grid(-25.0, 25.0, 200_001)
+            .map(|x| (tanh(x) - x.tanh()).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 4e-16, "max |tanh − libm tanh| = {worst:e}");
+        for x in grid(-30.0, 30.0, 60_001) {
+            assert_eq!(
+                tanh(x).to_bits(),
+                crate::control::nn::math::tanh(x).to_bits(),
+                "x = {x}"
+            );
+        }
+        assert_eq!(tanh(1e3), 1.0);
+        assert_eq!(tanh(-1e3), -1.0);
+        assert!(tanh(f64::NAN).is_nan());
+    }
+}

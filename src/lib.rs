@@ -11,6 +11,7 @@
 pub mod config;
 pub mod control;
 pub mod experiment;
+pub mod lanes;
 pub mod math;
 pub mod metrics;
 pub mod output;

@@ -1,0 +1,258 @@
+//! Lane-batched simulation: runs of one [`LaneShape`] advance together, one
+//! run per SIMD lane (structure of arrays), with results bit-identical to
+//! [`crate::sim::simulate`] run by run.
+//!
+//! # Why the bits are the same
+//!
+//! Each lane performs the scalar loop's IEEE operations in the scalar
+//! order (no FMA: Rust never contracts, also under `target_feature`), and
+//! the elementary functions are the portable ones of [`crate::math`], which
+//! give the same bits per lane as per scalar call. Lanes never mix, so a
+//! run's bits do not depend on its batch, its lane, the batch's other runs,
+//! their durations or the thread that runs the batch. A lane whose run
+//! ends (its N steps, or divergence) is masked: its outcome is taken at
+//! that step and nothing it computes afterwards is read.
+//!
+//! # Dispatch
+//!
+//! [`simulate_batch`] runs the same kernel compiled for AVX-512F, AVX2 or
+//! the baseline target, chosen at run time like the NN training
+//! (`control::nn::mlp`); with [`LANES`] = 8, a vector op covers a whole
+//! batch with AVX-512 and half of one with AVX2.
+//!
+//! # What runs in lanes
+//!
+//! Shapes with feedforward none, model or NN (each lane its own network or a
+//! shared one; a shared network is evaluated once per step per reference
+//! stream), PD on or off, the fuzzy term off or with fixed antecedents
+//! (torque or acceleration output, any inputs and labels), either plant,
+//! a torque limit or none, every reference. Learned antecedents
+//! ([`LaneShape::of`] is `None`) and recorded trajectories stay on the
+//! scalar path.
+
+mod fuzzy;
+mod kernel;
+mod reference;
+mod shape;
+
+use std::sync::Arc;
+
+pub use shape::{FuzzyShape, LaneShape};
+
+use crate::config::{FeedforwardKind, RunConfig};
+use crate::control::InverseModel;
+use crate::control::fuzzy::FuzzyCompensator;
+use crate::sim::{RunOutcome, SimError};
+use kernel::{Kernel, LaneInput};
+
+/// Runs per lane batch: one AVX-512 vector of f64.
+pub const LANES: usize = 8;
+
+/// The elementary functions the kernel calls, per lane.
+pub trait Math {
+    /// (sin, cos) of every lane.
+    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]);
+    /// exp of every lane.
+    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L];
+    /// tanh of every lane.
+    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L];
+}
+
+/// The portable functions of [`crate::math`] (vectorisable).
+pub struct Portable;
+
+impl Math for Portable {
+    #[inline(always)]
+    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
+        crate::math::lanes::sin_cos(x)
+    }
+    #[inline(always)]
+    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        crate::math::lanes::exp(x)
+    }
+    #[inline(always)]
+    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        crate::math::lanes::tanh(x)
+    }
+}
+
+/// The platform libm, lane by lane (what the scalar path calls today).
+pub struct Libm;
+
+impl Math for Libm {
+    #[inline(always)]
+    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
+        for i in 0..L {
+            (s[i], c[i]) = x[i].sin_cos();
+        }
+        (s, c)
+    }
+    #[inline(always)]
+    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        x.map(f64::exp)
+    }
+    #[inline(always)]
+    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        x.map(f64::tanh)
+    }
+}
+
+/// Instruction set of a kernel call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// AVX-512F.
+    Avx512,
+    /// AVX2.
+    Avx2,
+    /// The build's baseline target.
+    Portable,
+}
+
+impl Isa {
+    /// The best this CPU runs.
+    pub fn best() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return Self::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return Self::Avx2;
+            }
+        }
+        Self::Portable
+    }
+
+    /// Whether this CPU can run it.
+    pub fn available(self) -> bool {
+        match self {
+            Self::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// One run of a batch.
+#[derive(Clone)]
+pub struct LaneRun<'a> {
+    /// Its configuration.
+    pub config: &'a RunConfig,
+    /// The trained network, for `feedforward: nn`.
+    pub network: Option<Arc<dyn InverseModel>>,
+}
+
+/// Simulate runs of one shape in lane batches of [`LANES`], with the
+/// portable functions and the best instruction set of this CPU. The
+/// outcome of each run is what `simulate` gives for it (the same errors for
+/// invalid runs); a run whose shape differs from the first valid run's is
+/// refused with [`SimError::Unsupported`].
+pub fn simulate_batch(runs: &[LaneRun<'_>]) -> Vec<Result<RunOutcome, SimError>> {
+    simulate_batch_with::<Portable>(runs, Isa::best())
+}
+
+/// [`simulate_batch`] with a chosen math and instruction set (tests and
+/// benchmarks; an `isa` this CPU lacks falls back to the baseline).
+pub fn simulate_batch_with<M: Math>(
+    runs: &[LaneRun<'_>],
+    isa: Isa,
+) -> Vec<Result<RunOutcome, SimError>> {
+    let mut results: Vec<Option<Result<RunOutcome, SimError>>> = vec![None; runs.len()];
+    let mut valid: Vec<usize> = Vec::with_capacity(runs.len());
+    let mut shape: Option<LaneShape> = None;
+    for (i, run) in runs.iter().enumerate() {
+        match check(run) {
+            Err(e) => results[i] = Some(Err(e)),
+            Ok(s) => match &shape {
+                None => {
+                    shape = Some(s);
+                    valid.push(i);
+                }
+                Some(first) if *first == s => valid.push(i),
+                Some(_) => {
+                    results[i] = Some(Err(SimError::Unsupported(
+                        "a lane batch holds runs of one shape only".into(),
+                    )))
+                }
+            },
+        }
+    }
+    if let Some(shape) = shape {
+        for chunk in valid.chunks(LANES) {
+            let inputs: Vec<LaneInput<'_>> = chunk
+                .iter()
+                .map(|&i| LaneInput {
+                    config: runs[i].config,
+                    network: runs[i].network.clone(),
+                })
+                .collect();
+            let kernel = Kernel::<LANES>::new(&shape, &inputs);
+            let outcomes = run_dispatched::<M>(kernel, isa);
+            for (&i, outcome) in chunk.iter().zip(outcomes) {
+                results[i] = Some(Ok(outcome));
+            }
+        }
+    }
+    results
+        .into_iter()
+        .map(|r| r.expect("every run has a result"))
+        .collect()
+}
+
+/// The checks `simulate` makes before it runs, and the run's shape.
+fn check(run: &LaneRun<'_>) -> Result<LaneShape, SimError> {
+    let config = run.config;
+    let issues = config.validate();
+    if !issues.is_empty() {
+        return Err(SimError::Invalid(issues));
+    }
+    if config.controller.feedforward == FeedforwardKind::Nn && run.network.is_none() {
+        return Err(SimError::MissingNetwork);
+    }
+    if let Some(fz) = &config.controller.fuzzy {
+        // The same key-path errors as the scalar term (Δt, nominal m/I, R).
+        let nominal = config.nominal();
+        let master = crate::control::MasterModel::new(
+            nominal.mass,
+            nominal.inertia,
+            nominal.half_tread,
+            nominal.wheel_radius,
+            config.robot.offset,
+            nalgebra::Vector2::from(config.controller.known_friction),
+        );
+        FuzzyCompensator::new(fz, &master, config.sim.dt)?;
+    }
+    LaneShape::of(config)
+        .ok_or_else(|| SimError::Unsupported("learned antecedents run on the scalar path".into()))
+}
+
+fn run_dispatched<M: Math>(kernel: Kernel<LANES>, isa: Isa) -> Vec<RunOutcome> {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn avx512<M: Math>(kernel: Kernel<LANES>) -> Vec<RunOutcome> {
+        kernel.run::<M>()
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2<M: Math>(kernel: Kernel<LANES>) -> Vec<RunOutcome> {
+        kernel.run::<M>()
+    }
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX-512F (checked by `available`).
+        Isa::Avx512 if isa.available() => unsafe { avx512::<M>(kernel) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked by `available`).
+        Isa::Avx2 if isa.available() => unsafe { avx2::<M>(kernel) },
+        _ => kernel.run::<M>(),
+    }
+}
+
+#[cfg(test)]
+mod tests;

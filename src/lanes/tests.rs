@@ -1,0 +1,234 @@
+//! The lanes against the scalar loop, bit for bit. While the scalar loop
+//! calls the platform libm, the kernel is checked with [`Libm`]; the
+//! portable math is checked lane against scalar in `math::lanes`.
+
+use std::sync::Arc;
+
+use super::*;
+use crate::config::RunConfig;
+use crate::control::InverseModel;
+use crate::sim::{RunStatus, simulate};
+
+fn config(yaml: &str) -> RunConfig {
+    RunConfig::from_yaml_str(yaml, "test").expect("valid test configuration")
+}
+
+/// Every number of an outcome as bits (so that −0 ≠ +0 and NaN = NaN).
+fn bits(o: &RunOutcome) -> (RunStatus, Option<u64>, usize, Vec<Option<u64>>) {
+    (
+        o.status,
+        o.diverged_at.map(f64::to_bits),
+        o.steps,
+        o.metrics
+            .values()
+            .iter()
+            .map(|v| v.map(f64::to_bits))
+            .collect(),
+    )
+}
+
+/// Each run through the lanes (every instruction set, libm) against `simulate`.
+fn assert_same_as_scalar(configs: &[RunConfig], network: Option<Arc<dyn InverseModel>>) {
+    let runs: Vec<LaneRun<'_>> = configs
+        .iter()
+        .map(|c| LaneRun {
+            config: c,
+            network: network.clone(),
+        })
+        .collect();
+    let scalar: Vec<_> = configs
+        .iter()
+        .map(|c| simulate(c, network.clone(), &mut ()).expect("scalar run"))
+        .collect();
+    for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
+        let lanes = simulate_batch_with::<Libm>(&runs, isa);
+        for (i, (l, s)) in lanes.iter().zip(&scalar).enumerate() {
+            let l = l.as_ref().expect("lane run");
+            assert_eq!(
+                bits(l),
+                bits(s),
+                "run {i} with {isa:?}: lanes {l:?}\nscalar {s:?}"
+            );
+        }
+    }
+}
+
+const BENCH: &str = "
+sim: {duration: 6.0}
+reference: {kind: eight}
+disturbance: {mass_change: {at: 2.0, factor: 2.0}}
+controller: {feedforward: model, pd: {}, fuzzy: {}}
+";
+
+/// The benchmark family: η × mass factor × k_d, shortened.
+fn bench_grid(extra: &str, count: usize) -> Vec<RunConfig> {
+    let mut v = Vec::new();
+    for (n, (eta, factor, kd)) in [
+        (0.1, 1.0, 1.0),
+        (6.0, 2.8, 2.8),
+        (150.0, 2.0, 1.4),
+        (1.5, 1.4, 2.2),
+        (3.0, 2.6, 1.0),
+        (0.5, 1.2, 2.6),
+        (5.0, 1.8, 1.6),
+        (2.0, 2.2, 2.0),
+        (4.0, 1.6, 1.2),
+        (1.0, 2.4, 2.4),
+        (0.2, 1.0, 1.8),
+    ]
+    .into_iter()
+    .enumerate()
+    .take(count)
+    {
+        let mut c = config(&format!("{BENCH}{extra}"));
+        c.controller.fuzzy.as_mut().unwrap().eta = eta;
+        c.disturbance.mass_change.as_mut().unwrap().factor = factor;
+        c.disturbance.mass_change.as_mut().unwrap().inertia_factor = Some(factor);
+        c.controller.pd.as_mut().unwrap().kd = [kd; 3];
+        c.initial.offset = [0.01 * n as f64, -0.005 * n as f64, 0.02];
+        v.push(c.resolved());
+    }
+    v
+}
+
+#[test]
+fn benchmark_shape_matches_the_scalar_loop_in_full_and_partial_batches() {
+    // 11 runs: one full batch of 8 and a partial one of 3.
+    assert_same_as_scalar(&bench_grid("", 11), None);
+    // Alone.
+    assert_same_as_scalar(&bench_grid("", 1), None);
+}
+
+#[test]
+fn mixed_durations_and_a_diverging_lane() {
+    let mut runs = bench_grid("", 8);
+    runs[1].sim.duration = 2.5;
+    runs[3].sim.duration = 0.04;
+    runs[5].sim.duration = 7.3;
+    // η = 10⁵ diverges within a few seconds (README); threshold lowered so it does so early.
+    runs[6].controller.fuzzy.as_mut().unwrap().eta = 1e7;
+    runs[6].sim.divergence_threshold = 0.05;
+    // Diverges at once: the initial error is beyond the threshold.
+    runs[7].initial.offset = [2.0, 0.0, 0.0];
+    runs[7].sim.divergence_threshold = 1.0;
+    let scalar: Vec<_> = runs
+        .iter()
+        .map(|c| simulate(c, None, &mut ()).unwrap())
+        .collect();
+    assert_eq!(scalar[6].status, RunStatus::Diverged, "{:?}", scalar[6]);
+    assert_eq!(scalar[7].status, RunStatus::Diverged);
+    assert_eq!(scalar[7].steps, 0);
+    assert_same_as_scalar(&runs, None);
+}
+
+#[test]
+fn robot_frame_inputs_acceleration_output_other_label_counts() {
+    for extra in [
+        "controller: {feedforward: model, pd: {}, fuzzy: {inputs: [e_long, e_lat, e_theta], range: [0.05, 0.04, 0.06]}}\n",
+        "controller: {feedforward: model, pd: {}, fuzzy: {labels: 5, output: acceleration}}\n",
+        "controller: {feedforward: model, pd: {}, fuzzy: {labels: 1, inputs: [e_long, e_theta]}}\n",
+        "controller: {feedforward: model, pd: {}, fuzzy: {labels: 7, inputs: [de_x, de_y, de_theta, e_x]}}\n",
+        "controller: {feedforward: model, pd: {}, fuzzy: {labels: 2, inputs: [e_y]}}\n",
+    ] {
+        // The base's controller line replaced by this one.
+        let base = BENCH.replace(
+            "controller: {feedforward: model, pd: {}, fuzzy: {}}\n",
+            extra,
+        );
+        let mut v = Vec::new();
+        for (n, eta) in [0.1, 150.0, 2400.0, 30.0, 1.0].into_iter().enumerate() {
+            let mut c = config(&base);
+            c.controller.fuzzy.as_mut().unwrap().eta = eta;
+            c.initial.offset = [0.02 * n as f64, 0.01, -0.03 * n as f64];
+            v.push(c.resolved());
+        }
+        assert_same_as_scalar(&v, None);
+    }
+}
+
+#[test]
+fn other_shapes_plants_references_limits_and_numbers() {
+    let cases = [
+        // PD only, consistent plant, circle, lookahead, zero start velocity.
+        "robot: {model: consistent}\nreference: {kind: circle}\ninitial: {velocity: zero}\ncontroller: {feedforward: model, feedforward_timing: lookahead, pd: {kp: [2, 1, 3]}}\n",
+        // Feedforward only, sine, friction.
+        "robot: {viscous_friction: [0.1, 0.05]}\nreference: {kind: sine}\ncontroller: {feedforward: model}\n",
+        // No feedforward, torque limit, line.
+        "reference: {kind: line}\ncontroller: {feedforward: none, pd: {}, fuzzy: {eta: 5.0}, torque_limit: 0.3}\n",
+        // Nominal parameters off the true ones.
+        "controller: {nominal: {mass: 12.0, inertia: 6.0}, pd: {}, fuzzy: {eta: 10.0}}\n",
+    ];
+    for case in cases {
+        let mut v = Vec::new();
+        for n in 0..5 {
+            let mut c = config(&format!("sim: {{duration: 4.0}}\n{case}"));
+            c.robot.mass = 10.0 + 0.5 * n as f64;
+            c.robot.offset = 0.1 + 0.01 * n as f64;
+            c.sim.dt = [0.02, 0.01, 0.02, 0.05, 0.02][n];
+            c.initial.offset = [0.01 * n as f64, 0.0, 0.01];
+            v.push(c.resolved());
+        }
+        assert_same_as_scalar(&v, None);
+    }
+}
+
+#[test]
+fn mixed_references_share_a_batch() {
+    let mut v = Vec::new();
+    for (n, kind) in ["eight", "circle", "line", "sine", "eight"]
+        .iter()
+        .enumerate()
+    {
+        let mut c = config(&format!(
+            "sim: {{duration: 3.0}}\nreference: {{kind: {kind}}}\ncontroller: {{pd: {{}}, fuzzy: {{}}}}\n"
+        ));
+        c.controller.fuzzy.as_mut().unwrap().eta = 10.0 * n as f64;
+        v.push(c.resolved());
+    }
+    if let crate::config::ReferenceConfig::Eight { size, .. } = &mut v[4].reference {
+        *size = 3.0;
+    }
+    assert_same_as_scalar(&v, None);
+}
+
+#[test]
+fn nn_feedforward_with_a_shared_network() {
+    let base = "sim: {duration: 4.0}\ncontroller:\n  feedforward: nn\n  nn: {hidden: [6], epochs: 50, training: {duration: 10.0}}\n  pd: {}\n  fuzzy: {}\n";
+    let first = config(base);
+    let network: Arc<dyn InverseModel> =
+        Arc::new(crate::control::nn::train::train(&first).expect("small network trains"));
+    let mut v = Vec::new();
+    for n in 0..6 {
+        let mut c = first.clone();
+        c.controller.fuzzy.as_mut().unwrap().eta = n as f64;
+        if n == 4 {
+            c.reference = crate::config::ReferenceConfig::Circle {
+                speed: 0.5,
+                radius: 2.0,
+            };
+        }
+        v.push(c.resolved());
+    }
+    assert_same_as_scalar(&v, Some(network));
+}
+
+#[test]
+fn errors_are_those_of_simulate() {
+    let good = config(BENCH);
+    let mut learning = good.clone();
+    learning.controller.fuzzy.as_mut().unwrap().eta_center = 1.0;
+    let mut nn = good.clone();
+    nn.controller.feedforward = crate::config::FeedforwardKind::Nn;
+    let mut other_shape = good.clone();
+    other_shape.controller.pd = None;
+    let runs = [&good, &learning, &nn, &other_shape].map(|c| LaneRun {
+        config: c,
+        network: None,
+    });
+    let out = simulate_batch(&runs);
+    assert!(out[0].is_ok());
+    assert!(matches!(out[1], Err(SimError::Unsupported(_))));
+    assert_eq!(out[2], Err(SimError::MissingNetwork));
+    assert!(matches!(out[3], Err(SimError::Unsupported(_))));
+    assert_eq!(LaneShape::of(&learning), None);
+}

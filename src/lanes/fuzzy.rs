@@ -89,7 +89,7 @@ impl<const L: usize> FuzzyLanes<L> {
             memberships: vec![[0.0; L]; n * l],
             partial: vec![[0.0; L]; rules / l],
             consequents: vec![[0.0; L]; 2 * rules],
-            saved: Vec::new(),
+            saved: vec![[0.0; L]; 2 * rules],
         }
     }
 
@@ -153,7 +153,7 @@ impl<const L: usize> FuzzyLanes<L> {
             all_ok &= ok[i];
         }
         if !all_ok {
-            self.saved.clone_from(&self.consequents);
+            self.saved.copy_from_slice(&self.consequents);
         }
         // h over the first n − 1 inputs, in place, in the mixed-radix order.
         self.partial[0] = [1.0; L];

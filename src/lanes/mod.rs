@@ -32,11 +32,13 @@
 
 mod fuzzy;
 mod kernel;
+mod plan;
 mod reference;
 mod shape;
 
 use std::sync::Arc;
 
+pub use plan::{WorkItem, work_items};
 pub use shape::{FuzzyShape, LaneShape};
 
 use crate::config::{FeedforwardKind, RunConfig};

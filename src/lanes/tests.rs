@@ -129,6 +129,8 @@ fn robot_frame_inputs_acceleration_output_other_label_counts() {
         "controller: {feedforward: model, pd: {}, fuzzy: {labels: 1, inputs: [e_long, e_theta]}}\n",
         "controller: {feedforward: model, pd: {}, fuzzy: {labels: 7, inputs: [de_x, de_y, de_theta, e_x]}}\n",
         "controller: {feedforward: model, pd: {}, fuzzy: {labels: 2, inputs: [e_y]}}\n",
+        // More labels than the vectorised recurrence holds: lane by lane.
+        "controller: {feedforward: model, pd: {}, fuzzy: {labels: 17, inputs: [e_x, e_theta]}}\n",
     ] {
         // The base's controller line replaced by this one.
         let base = BENCH.replace(

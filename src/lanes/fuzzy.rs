@@ -108,19 +108,22 @@ impl<const L: usize> FuzzyLanes<L> {
         // x(k), clipped (SPEC §10), and S = Π_j Σ_a μ_j(a).
         let mut s = [1.0; L];
         for j in 0..n {
-            let mut x = [0.0; L];
+            let mut x = match self.inputs[j] {
+                FuzzyInput::EX => e[0],
+                FuzzyInput::EY => e[1],
+                FuzzyInput::ETheta => e[2],
+                FuzzyInput::DeX => de[0],
+                FuzzyInput::DeY => de[1],
+                FuzzyInput::DeTheta => de[2],
+                // The error in the robot frame, θ measured (SPEC §10).
+                FuzzyInput::ELong => std::array::from_fn(|i| cos[i] * e[0][i] + sin[i] * e[1][i]),
+                FuzzyInput::ELat => std::array::from_fn(|i| -sin[i] * e[0][i] + cos[i] * e[1][i]),
+            };
+            let range = &self.range[j];
             for i in 0..L {
-                let raw = match self.inputs[j] {
-                    FuzzyInput::EX => e[0][i],
-                    FuzzyInput::EY => e[1][i],
-                    FuzzyInput::ETheta => e[2][i],
-                    FuzzyInput::ELong => cos[i] * e[0][i] + sin[i] * e[1][i],
-                    FuzzyInput::ELat => -sin[i] * e[0][i] + cos[i] * e[1][i],
-                    FuzzyInput::DeX => de[0][i],
-                    FuzzyInput::DeY => de[1][i],
-                    FuzzyInput::DeTheta => de[2][i],
-                };
-                x[i] = raw.clamp(-self.range[j][i], self.range[j][i]);
+                // f64::clamp without its assert (E > 0 is validated).
+                let v = if x[i] < -range[i] { -range[i] } else { x[i] };
+                x[i] = if v > range[i] { range[i] } else { v };
             }
             let sum = self.memberships_of::<M>(j, &x);
             for i in 0..L {
@@ -132,18 +135,15 @@ impl<const L: usize> FuzzyLanes<L> {
         for i in 0..L {
             let planar = cos[i] * e[0][i] + sin[i] * e[1][i];
             let turn = self.rho_half_tread[i] * e[2][i];
-            let g0 = self.dt2[i] * (planar + turn);
-            let g1 = self.dt2[i] * (planar - turn);
-            match self.output {
-                FuzzyOutput::Torque => {
-                    g[0][i] = g0;
-                    g[1][i] = g1;
-                }
-                FuzzyOutput::Acceleration => {
-                    let t = &self.torque_transform;
-                    g[0][i] = t[0][i] * g0 + t[2][i] * g1;
-                    g[1][i] = t[1][i] * g0 + t[3][i] * g1;
-                }
+            g[0][i] = self.dt2[i] * (planar + turn);
+            g[1][i] = self.dt2[i] * (planar - turn);
+        }
+        if self.output == FuzzyOutput::Acceleration {
+            let t = &self.torque_transform;
+            for i in 0..L {
+                let (g0, g1) = (g[0][i], g[1][i]);
+                g[0][i] = t[0][i] * g0 + t[2][i] * g1;
+                g[1][i] = t[1][i] * g0 + t[3][i] * g1;
             }
         }
         let mut ok = [true; L];

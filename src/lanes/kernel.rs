@@ -463,7 +463,14 @@ impl<const L: usize> Kernel<L> {
         if self.shape.torque_limit {
             for w in 0..2 {
                 for i in 0..L {
-                    tau[w][i] = tau[w][i].clamp(-self.limit[i], self.limit[i]);
+                    // f64::clamp without its assert (the limit is validated > 0).
+                    let t = tau[w][i];
+                    let t = if t < -self.limit[i] {
+                        -self.limit[i]
+                    } else {
+                        t
+                    };
+                    tau[w][i] = if t > self.limit[i] { self.limit[i] } else { t };
                 }
             }
         }
@@ -491,32 +498,45 @@ impl<const L: usize> Kernel<L> {
         }
         let t0 = M::tanh_lanes(&arg[0]);
         let t1 = M::tanh_lanes(&arg[1]);
-        let consistent = self.shape.plant == PlantModel::Consistent;
+        let mut v_dot = [0.0; L];
+        let mut w_dot = [0.0; L];
         for i in 0..L {
             let (v, w) = (self.nu[0][i], self.nu[1][i]);
-            let d = self.offset[i];
             let (r, half) = (self.wheel_radius[i], self.half_tread[i]);
             let f0 = self.coulomb[0][i] * t0[i] + self.viscous[0][i] * v;
             let f1 = self.coulomb[1][i] * t1[i] + self.viscous[1][i] * w;
-            let force0 = (tau[0][i] + tau[1][i]) / r - f0;
-            let force1 = half * (tau[0][i] - tau[1][i]) / r - f1;
-            let (m, inertia) = (self.mass[i], self.inertia[i]);
-            let (v_dot, w_dot) = if consistent {
-                (
-                    force0 / m + d * w * w,
-                    (force1 - m * d * v * w) / (inertia + m * d * d),
-                )
-            } else {
-                (force0 / m, force1 / (inertia - m * d * d))
-            };
+            // B̄τ − f(ν), then the plant's equations.
+            v_dot[i] = (tau[0][i] + tau[1][i]) / r - f0;
+            w_dot[i] = half * (tau[0][i] - tau[1][i]) / r - f1;
+        }
+        match self.shape.plant {
+            PlantModel::FierroLewis => {
+                for i in 0..L {
+                    let (m, d) = (self.mass[i], self.offset[i]);
+                    v_dot[i] /= m;
+                    w_dot[i] /= self.inertia[i] - m * d * d;
+                }
+            }
+            PlantModel::Consistent => {
+                for i in 0..L {
+                    let (v, w) = (self.nu[0][i], self.nu[1][i]);
+                    let (m, d) = (self.mass[i], self.offset[i]);
+                    v_dot[i] = v_dot[i] / m + d * w * w;
+                    w_dot[i] = (w_dot[i] - m * d * v * w) / (self.inertia[i] + m * d * d);
+                }
+            }
+        }
+        for i in 0..L {
+            let (v, w) = (self.nu[0][i], self.nu[1][i]);
+            let d = self.offset[i];
             let q_dot0 = cos[i] * v - d * sin[i] * w;
             let q_dot1 = sin[i] * v + d * cos[i] * w;
             let dt = self.dt[i];
             self.q[0][i] += dt * q_dot0;
             self.q[1][i] += dt * q_dot1;
             self.q[2][i] += dt * w;
-            self.nu[0][i] = v + dt * v_dot;
-            self.nu[1][i] = w + dt * w_dot;
+            self.nu[0][i] = v + dt * v_dot[i];
+            self.nu[1][i] = w + dt * w_dot[i];
         }
         self.previous_error = e;
         self.refs.advance();

@@ -41,10 +41,12 @@ pub fn exp(x: f64) -> f64 {
     p = p * r + 1.0;
     // n ∈ [−1077, 1025]: both halves are normal exponents. For NaN, n_int
     // is some integer and p is NaN.
+    // (Wrapping operations: no overflow check, so that lanes vectorise in
+    // every build profile; the values are in range anyway.)
     let half = n_int >> 1;
-    let rest = n_int - half;
-    let scale_a = f64::from_bits(((half + 1023) as u64) << 52);
-    let scale_b = f64::from_bits(((rest + 1023) as u64) << 52);
+    let rest = n_int.wrapping_sub(half);
+    let scale_a = f64::from_bits((half.wrapping_add(1023) as u64) << 52);
+    let scale_b = f64::from_bits((rest.wrapping_add(1023) as u64) << 52);
     (p * scale_a) * scale_b
 }
 

@@ -36,6 +36,9 @@ pub(super) struct FuzzyLanes<const L: usize> {
     partial: Vec<[f64; L]>,
     /// w_il, 2r (rule i: [2i], [2i + 1]).
     consequents: Vec<[f64; L]>,
+    /// μ(a* + m) and μ(a* − m) for m = 0 … ℓ − 1 (scratch of the recurrence).
+    up: Vec<[f64; L]>,
+    down: Vec<[f64; L]>,
     /// Copy of the consequents for lanes whose S is not usable (never with fixed antecedents).
     saved: Vec<[f64; L]>,
 }
@@ -90,6 +93,8 @@ impl<const L: usize> FuzzyLanes<L> {
             partial: vec![[0.0; L]; rules / l],
             consequents: vec![[0.0; L]; 2 * rules],
             saved: vec![[0.0; L]; 2 * rules],
+            up: vec![[0.0; L]; l],
+            down: vec![[0.0; L]; l],
         }
     }
 
@@ -240,15 +245,15 @@ impl<const L: usize> FuzzyLanes<L> {
         let l = self.labels;
         let c0 = self.center0[j];
         let w0 = self.width0[j];
-        let mu = &mut self.memberships[j * l..(j + 1) * l];
         if l == 1 {
             let mut arg = [0.0; L];
             for i in 0..L {
                 let d = x[i] - c0[i];
                 arg[i] = LN_HALF * d * d * w0[i] * w0[i];
             }
-            mu[0] = M::exp_lanes(&arg);
-            return mu[0];
+            let mu = M::exp_lanes(&arg);
+            self.memberships[j] = mu;
+            return mu;
         }
         let top = (l - 1) as f64;
         let mut nearest = [0.0; L];
@@ -269,9 +274,9 @@ impl<const L: usize> FuzzyLanes<L> {
         let e4 = M::exp_lanes(&a2); // 0.5^(4δ)
         // up[m] = μ(a* + m), down[m] = μ(a* − m), for every m (used or not).
         const MAX_LABELS: usize = 16;
-        let mut up = [[0.0; L]; MAX_LABELS];
-        let mut down = [[0.0; L]; MAX_LABELS];
+        let mu = &mut self.memberships[j * l..(j + 1) * l];
         if l <= MAX_LABELS {
+            let (up, down) = (&mut self.up, &mut self.down);
             up[0] = centre;
             down[0] = centre;
             let mut ratio_up = [0.0; L];

@@ -1,0 +1,85 @@
+//! A lane batch, start to stored records: up to [`crate::lanes::LANES`]
+//! runs of one shape simulated together ([`crate::lanes::simulate_batch`]),
+//! each then recorded and stored exactly as a single run would be. A run
+//! whose network is missing fails alone; a panic inside the batch reruns
+//! each of its runs on the scalar path, where it is caught and recorded
+//! run by run.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::time::Instant;
+
+use super::networks::Networks;
+use super::store::{RunRecord, Store};
+use crate::experiment::PlannedRun;
+use crate::lanes::{LaneRun, simulate_batch};
+use crate::metrics::Metrics;
+use crate::sim::RunStatus;
+
+/// A record for `run` before it runs (status failed until told otherwise).
+fn blank(run: &PlannedRun) -> RunRecord {
+    RunRecord {
+        run_id: run.id.clone(),
+        model_version: crate::MODEL_VERSION,
+        status: RunStatus::Failed,
+        error: None,
+        diverged_at: None,
+        steps: 0,
+        metrics: Metrics::default(),
+        wall_ms: 0.0,
+        sim_ms: 0.0,
+        trajectory: None,
+        config: run.config.clone(),
+    }
+}
+
+/// Simulate `runs` (one shape, no trajectories) in one lane batch and store
+/// every record. `None` when the batch panicked: the caller then runs each
+/// of them alone. Per-run times are the batch's shared equally.
+pub(super) fn execute_batch(
+    runs: &[&PlannedRun],
+    networks: &Networks,
+    store: &Store,
+) -> Option<Vec<RunRecord>> {
+    let started = Instant::now();
+    let mut records: Vec<RunRecord> = runs.iter().map(|r| blank(r)).collect();
+    let mut lane_runs = Vec::with_capacity(runs.len());
+    let mut in_batch = Vec::with_capacity(runs.len());
+    for (i, run) in runs.iter().enumerate() {
+        match networks.for_run(&run.config) {
+            Err(e) => records[i].error = Some(e),
+            Ok(network) => {
+                lane_runs.push(LaneRun {
+                    config: &run.config,
+                    network,
+                });
+                in_batch.push(i);
+            }
+        }
+    }
+    let sim_started = Instant::now();
+    let outcomes = catch_unwind(AssertUnwindSafe(|| simulate_batch(&lane_runs))).ok()?;
+    let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
+    for (&i, outcome) in in_batch.iter().zip(outcomes) {
+        let record = &mut records[i];
+        match outcome {
+            Ok(outcome) => {
+                record.status = outcome.status;
+                record.diverged_at = outcome.diverged_at;
+                record.steps = outcome.steps;
+                record.metrics = outcome.metrics;
+                record.sim_ms = sim_ms;
+            }
+            Err(e) => record.error = Some(e.to_string()),
+        }
+    }
+    // As for a single run: the time up to storing, not the storing itself.
+    let wall_ms = started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
+    for record in &mut records {
+        record.wall_ms = wall_ms;
+        if let Err(e) = store.save(record) {
+            record.status = RunStatus::Failed;
+            record.error = Some(format!("cannot store the result: {e}"));
+        }
+    }
+    Some(records)
+}

@@ -17,6 +17,11 @@ use crate::cli::RunArgs;
 /// list of run indices that panic instead of running.
 pub const INJECT_PANIC_VAR: &str = "NEUROINTERFACE_INJECT_PANIC";
 
+/// Environment variable for tests and benchmarks: when set (to anything
+/// but `0`), every run goes the scalar path, one by one, instead of lane
+/// batches. The results are the same bits.
+pub const SCALAR_VAR: &str = "NEUROINTERFACE_SCALAR";
+
 fn injected_panics() -> anyhow::Result<Vec<usize>> {
     match std::env::var(INJECT_PANIC_VAR) {
         Err(_) => Ok(Vec::new()),
@@ -48,6 +53,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             ProgressMode::Auto
         },
         inject_panic: injected_panics()?,
+        scalar_only: std::env::var(SCALAR_VAR).is_ok_and(|v| v != "0"),
     };
     let report = run_plan(&plan, &args.out, &options)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;

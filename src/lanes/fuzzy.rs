@@ -167,11 +167,12 @@ impl<const L: usize> FuzzyLanes<L> {
             for parent in (0..len).rev() {
                 let p = self.partial[parent];
                 for a in 0..l {
-                    let mu = &self.memberships[j * l + a];
-                    let child = &mut self.partial[parent * l + a];
+                    let mu = self.memberships[j * l + a];
+                    let mut child = [0.0; L];
                     for i in 0..L {
                         child[i] = p[i] * mu[i];
                     }
+                    self.partial[parent * l + a] = child;
                 }
             }
             len *= l;
@@ -186,16 +187,20 @@ impl<const L: usize> FuzzyLanes<L> {
         let last = &self.memberships[(n - 1) * l..n * l];
         let mut u0 = [0.0; L];
         let mut u1 = [0.0; L];
+        // Values are copied into locals so that each lane loop is a plain
+        // vector operation (no aliasing between the slices for the compiler to fear).
         for (p, w) in self
             .partial
             .iter()
             .zip(self.consequents.chunks_exact_mut(2 * l))
         {
+            let p = *p;
             let mut t0 = [0.0; L];
             let mut t1 = [0.0; L];
             for (mu, w) in last.iter().zip(w.chunks_exact_mut(2)) {
-                let (w0, w1) = w.split_at_mut(1);
-                let (w0, w1) = (&mut w0[0], &mut w1[0]);
+                let mu = *mu;
+                let mut w0 = w[0];
+                let mut w1 = w[1];
                 for i in 0..L {
                     let hi = p[i] * mu[i];
                     t0[i] += mu[i] * w0[i];
@@ -203,6 +208,8 @@ impl<const L: usize> FuzzyLanes<L> {
                     w0[i] += k0[i] * hi;
                     w1[i] += k1[i] * hi;
                 }
+                w[0] = w0;
+                w[1] = w1;
             }
             for i in 0..L {
                 u0[i] += p[i] * t0[i];
@@ -310,21 +317,22 @@ impl<const L: usize> FuzzyLanes<L> {
                     sum[i] += if mf <= nearest[i] { down[m][i] } else { 0.0 };
                 }
             }
+            // μ(a) = up[a − a*] above the nearest label, down[a* − a] below
+            // (a − a* is an exact small integer in f64); lanes innermost.
             for (a, mu_a) in mu.iter_mut().enumerate() {
-                let af = a as f64;
+                let mut offset = [0.0; L];
                 for i in 0..L {
-                    let mut v = centre[i];
-                    for m in 1..l {
-                        let mf = m as f64;
-                        if af == nearest[i] + mf {
-                            v = up[m][i];
-                        }
-                        if af == nearest[i] - mf {
-                            v = down[m][i];
-                        }
-                    }
-                    mu_a[i] = v;
+                    offset[i] = a as f64 - nearest[i];
                 }
+                let mut v = centre;
+                for m in 1..l {
+                    let mf = m as f64;
+                    for i in 0..L {
+                        v[i] = if offset[i] == mf { up[m][i] } else { v[i] };
+                        v[i] = if offset[i] == -mf { down[m][i] } else { v[i] };
+                    }
+                }
+                *mu_a = v;
             }
             return sum;
         }

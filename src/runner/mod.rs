@@ -2,6 +2,7 @@
 //! first, then runs in parallel, resume, progress) and the [`store`]
 //! (results on disk).
 
+mod lane_batches;
 pub mod networks;
 pub mod progress;
 pub mod scheduler;

@@ -11,10 +11,12 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::lane_batches::execute_batch;
 use super::networks::{Networks, panic_message};
 use super::progress::{Progress, ProgressMode};
 use super::store::{RunRecord, Store, StoreError, TrajectoryWriter};
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
+use crate::lanes::{WorkItem, work_items};
 use crate::metrics::Metrics;
 use crate::sim::{RunStatus, simulate};
 
@@ -30,6 +32,9 @@ pub struct RunOptions {
     /// Fault injection for tests: runs with these indices panic before
     /// they simulate (exercises the real panic path end to end).
     pub inject_panic: Vec<usize>,
+    /// Run every run on its own (the scalar path), never in lane batches;
+    /// the results are the same bits either way (tests compare the two).
+    pub scalar_only: bool,
 }
 
 /// Why a batch could not run (a run failing is not one: it is recorded).
@@ -142,21 +147,46 @@ pub fn run_plan(plan: &Plan, out: &Path, options: &RunOptions) -> Result<BatchRe
 
     let started = Instant::now();
     let phase = progress.phase("runs", pending.len() as u64);
-    let done: Vec<RunRecord> = pool.install(|| {
-        pending
+    // Runs of one shape go through lane batches (`crate::lanes`); runs that
+    // record trajectories or have an injected fault stay single.
+    let items = work_items(pending.iter().map(|r| &r.config), |i| {
+        !options.scalar_only
+            && !record_spec.trajectories
+            && !options.inject_panic.contains(&pending[i].index)
+    });
+    let done: Vec<Vec<(usize, RunRecord)>> = pool.install(|| {
+        items
             .par_iter()
             .with_max_len(1)
-            .map(|run| {
-                let record = execute(run, &networks, &store, record_spec, options);
-                let failure = record
-                    .error
-                    .as_ref()
-                    .map(|e| format!("run {} ({}): {e}", run.index, run.id));
-                phase.advance(failure.as_deref());
-                record
+            .map(|item| {
+                let indices = match item {
+                    WorkItem::Scalar(i) => std::slice::from_ref(i),
+                    WorkItem::Lanes(v) => v.as_slice(),
+                };
+                let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
+                let records = match item {
+                    WorkItem::Lanes(_) => execute_batch(&runs, &networks, &store),
+                    WorkItem::Scalar(_) => None,
+                }
+                .unwrap_or_else(|| {
+                    runs.iter()
+                        .map(|run| execute(run, &networks, &store, record_spec, options))
+                        .collect()
+                });
+                for (run, record) in runs.iter().zip(&records) {
+                    let failure = record
+                        .error
+                        .as_ref()
+                        .map(|e| format!("run {} ({}): {e}", run.index, run.id));
+                    phase.advance(failure.as_deref());
+                }
+                indices.iter().copied().zip(records).collect()
             })
             .collect()
     });
+    let mut done: Vec<(usize, RunRecord)> = done.into_iter().flatten().collect();
+    done.sort_by_key(|(i, _)| *i);
+    let done: Vec<RunRecord> = done.into_iter().map(|(_, r)| r).collect();
     phase.finish();
     let run_seconds = started.elapsed().as_secs_f64();
     let executed = done.len();

@@ -1,0 +1,136 @@
+//! Lane batches through the binary: `runs.parquet` is the same, cell by
+//! cell and bit for bit (all but `wall_ms`), whether runs go through lane
+//! batches or one by one (`NEUROINTERFACE_SCALAR=1`), with `--jobs 1` or 2,
+//! alone or in a full batch, in a batch of mixed durations, and with lanes
+//! that diverge.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use neurointerface::output::parquet::read_parquet;
+use polars::prelude::*;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    fs::write(&path, text).unwrap();
+    path
+}
+
+fn run(experiment: &Path, out_dir: &Path, jobs: &str, scalar: bool) {
+    let mut cmd = Command::cargo_bin("neurointerface").unwrap();
+    cmd.arg("run")
+        .arg(experiment)
+        .arg("--out")
+        .arg(out_dir)
+        .args(["--jobs", jobs, "--quiet"]);
+    if scalar {
+        cmd.env("NEUROINTERFACE_SCALAR", "1");
+    }
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// 5 η × 2 mass factors × 2 durations = 20 runs of one shape: lane batches
+/// of 8 (the 10 runs of 6 s first), 8 (2 of 6 s and 6 of 4 s) and 4. The
+/// largest η diverge under the low threshold.
+const GRID: &str = "\
+name: lanes
+base:
+  sim: {duration: 6.0, divergence_threshold: 0.3}
+  reference: {kind: eight}
+  disturbance: {mass_change: {at: 2.0, factor: 2.0}}
+  controller: {feedforward: model, pd: {}, fuzzy: {}}
+grid:
+  controller.fuzzy.eta: [0.1, 5.0, 150.0, 1.0e6, 1.0e8]
+  disturbance.mass_change.factor: [1.0, 2.5]
+  sim.duration: [6.0, 4.0]
+";
+
+/// Every column but `wall_ms`, each value as its bits (floats) or text.
+fn cells(dir: &Path) -> (Vec<String>, Vec<Vec<Option<String>>>) {
+    let table = read_parquet(&dir.join("lanes/runs.parquet"))
+        .unwrap()
+        .drop("wall_ms")
+        .unwrap();
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    for column in table.get_columns() {
+        names.push(column.name().to_string());
+        let values: Vec<Option<String>> = match column.dtype() {
+            DataType::Float64 => column
+                .f64()
+                .unwrap()
+                .into_iter()
+                .map(|v| v.map(|x| format!("{:016x}", x.to_bits())))
+                .collect(),
+            _ => {
+                let text = column.cast(&DataType::String).unwrap();
+                text.str()
+                    .unwrap()
+                    .into_iter()
+                    .map(|v| v.map(String::from))
+                    .collect()
+            }
+        };
+        columns.push(values);
+    }
+    (names, columns)
+}
+
+#[test]
+fn lane_batches_give_the_scalar_bits_whatever_the_batching_and_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "lanes.yaml", GRID);
+    let scalar = dir.path().join("scalar");
+    run(&file, &scalar, "1", true);
+    let (names, reference) = cells(&scalar);
+    assert_eq!(reference[0].len(), 20);
+    let status = names.iter().position(|n| n == "status").unwrap();
+    let diverged = reference[status]
+        .iter()
+        .filter(|s| s.as_deref() == Some("diverged"))
+        .count();
+    assert!(
+        (1..20).contains(&diverged),
+        "{diverged} runs diverged; the test wants some lanes to diverge and others not"
+    );
+    for jobs in ["1", "2"] {
+        let lanes = dir.path().join(format!("lanes{jobs}"));
+        run(&file, &lanes, jobs, false);
+        let (lane_names, got) = cells(&lanes);
+        assert_eq!(lane_names, names);
+        for (name, (a, b)) in names.iter().zip(reference.iter().zip(&got)) {
+            assert_eq!(a, b, "column {name} differs with --jobs {jobs}");
+        }
+    }
+    // One run alone (a plan of one run stays on the scalar path): the same row.
+    let alone = write(
+        dir.path(),
+        "alone.yaml",
+        &GRID
+            .replace("[0.1, 5.0, 150.0, 1.0e6, 1.0e8]", "[150.0]")
+            .replace("[1.0, 2.5]", "[2.5]")
+            .replace("[6.0, 4.0]", "[4.0]"),
+    );
+    let alone_dir = dir.path().join("alone");
+    run(&alone, &alone_dir, "1", false);
+    let (alone_names, one) = cells(&alone_dir);
+    let id = alone_names.iter().position(|n| n == "run_id").unwrap();
+    let row = reference[id]
+        .iter()
+        .position(|v| *v == one[id][0])
+        .expect("the lone run is in the grid");
+    for (name, column) in names.iter().zip(&reference) {
+        if name == "run_index" {
+            continue;
+        }
+        let j = alone_names.iter().position(|n| n == name).unwrap();
+        assert_eq!(column[row], one[j][0], "column {name} of the lone run");
+    }
+}

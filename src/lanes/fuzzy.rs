@@ -303,9 +303,10 @@ impl<const L: usize> FuzzyLanes<L> {
             let mut sum = centre;
             for m in 1..l {
                 let mf = m as f64;
+                let above = up[m];
                 for i in 0..L {
                     sum[i] += if mf <= top - nearest[i] {
-                        up[m][i]
+                        above[i]
                     } else {
                         0.0
                     };
@@ -313,8 +314,9 @@ impl<const L: usize> FuzzyLanes<L> {
             }
             for m in 1..l {
                 let mf = m as f64;
+                let below = down[m];
                 for i in 0..L {
-                    sum[i] += if mf <= nearest[i] { down[m][i] } else { 0.0 };
+                    sum[i] += if mf <= nearest[i] { below[i] } else { 0.0 };
                 }
             }
             // μ(a) = up[a − a*] above the nearest label, down[a* − a] below
@@ -327,9 +329,11 @@ impl<const L: usize> FuzzyLanes<L> {
                 let mut v = centre;
                 for m in 1..l {
                     let mf = m as f64;
+                    // Unconditional loads, then selects (no branch per lane).
+                    let (above, below) = (up[m], down[m]);
                     for i in 0..L {
-                        v[i] = if offset[i] == mf { up[m][i] } else { v[i] };
-                        v[i] = if offset[i] == -mf { down[m][i] } else { v[i] };
+                        v[i] = if offset[i] == mf { above[i] } else { v[i] };
+                        v[i] = if offset[i] == -mf { below[i] } else { v[i] };
                     }
                 }
                 *mu_a = v;

@@ -48,7 +48,7 @@ use crate::sim::{RunOutcome, SimError};
 use kernel::{Kernel, LaneInput};
 
 /// Runs per lane batch: one AVX-512 vector of f64.
-pub const LANES: usize = 16;
+pub const LANES: usize = 32;
 
 /// The elementary functions the kernel calls, per lane.
 pub trait Math {

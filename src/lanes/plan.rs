@@ -73,26 +73,30 @@ mod tests {
         let fuzzy = config("controller: {pd: {}, fuzzy: {}}");
         let pd = config("controller: {pd: {}}");
         let learning = config("controller: {pd: {}, fuzzy: {eta_center: 1.0}}");
+        // LANES + 2 fuzzy runs, alternately 10 s and 20 s.
+        let n = LANES + 2;
         let mut configs = Vec::new();
-        for n in 0..10 {
+        for i in 0..n {
             let mut c = fuzzy.clone();
-            c.sim.duration = if n % 2 == 0 { 10.0 } else { 20.0 };
+            c.sim.duration = if i % 2 == 0 { 10.0 } else { 20.0 };
             configs.push(c);
         }
-        configs.push(pd.clone()); // 10
-        configs.push(learning); // 11
-        configs.push(pd); // 12
-        configs.push(fuzzy.clone()); // 13: recorded, stays scalar
-        let items = work_items(&configs, |i| i != 13);
+        configs.push(pd.clone()); // n
+        configs.push(learning); // n + 1
+        configs.push(pd); // n + 2
+        configs.push(fuzzy.clone()); // n + 3: recorded, stays scalar
+        let items = work_items(&configs, |i| i != n + 3);
+        // The 20 s runs first, then the 10 s ones, plan order within each.
+        let mut by_duration: Vec<usize> = (1..n).step_by(2).collect();
+        by_duration.extend((0..n).step_by(2));
         assert_eq!(
             items,
             vec![
-                // The five 20 s runs first, then the 10 s ones, plan order within each.
-                WorkItem::Lanes(vec![1, 3, 5, 7, 9, 0, 2, 4]),
-                WorkItem::Lanes(vec![6, 8]),
-                WorkItem::Lanes(vec![10, 12]),
-                WorkItem::Scalar(11),
-                WorkItem::Scalar(13),
+                WorkItem::Lanes(by_duration[..LANES].to_vec()),
+                WorkItem::Lanes(by_duration[LANES..].to_vec()),
+                WorkItem::Lanes(vec![n, n + 2]),
+                WorkItem::Scalar(n + 1),
+                WorkItem::Scalar(n + 3),
             ]
         );
         // A lone run of a shape stays scalar.

@@ -23,4 +23,6 @@ pub mod trajectory;
 
 /// Bumped whenever the simulation's numbers change for the same
 /// configuration, so that cached run results are not reused across it.
-pub const MODEL_VERSION: u32 = 1;
+/// 2: the portable elementary functions of [`math`] replace the platform
+/// libm in the per-step path (a few ulp; lane batches give the same bits).
+pub const MODEL_VERSION: u32 = 2;

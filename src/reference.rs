@@ -6,6 +6,7 @@ use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
 
 use crate::config::ReferenceConfig;
+use crate::math;
 use crate::robot::wrap;
 
 /// Position, velocity and acceleration of the axle midpoint at one time.
@@ -81,7 +82,7 @@ impl Reference {
             },
             Self::Circle { speed, radius } => {
                 let w = speed / radius;
-                let (s, c) = (w * t).sin_cos();
+                let (s, c) = math::sin_cos(w * t);
                 PathPoint {
                     p: Vector2::new(radius * s, radius * (1.0 - c)),
                     dp: Vector2::new(speed * c, speed * s),
@@ -91,7 +92,7 @@ impl Reference {
             Self::Eight { size, period } => {
                 let rate = 2.0 * PI / period;
                 let phi = rate * t;
-                let (s1, c1) = phi.sin_cos();
+                let (s1, c1) = math::sin_cos(phi);
                 // sin 2φ, cos 2φ by the double-angle identities (one sin_cos less per step).
                 let (s2, c2) = (2.0 * s1 * c1, (c1 - s1) * (c1 + s1));
                 PathPoint {
@@ -106,7 +107,7 @@ impl Reference {
                 wavelength,
             } => {
                 let k = 2.0 * PI * speed / wavelength; // rad/s
-                let (s, c) = (k * t).sin_cos();
+                let (s, c) = math::sin_cos(k * t);
                 PathPoint {
                     p: Vector2::new(speed * t, amplitude * s),
                     dp: Vector2::new(speed, amplitude * k * c),
@@ -130,7 +131,7 @@ pub struct ReferenceSample {
 
 /// q_r, ν_r at a point, given the heading to unwrap against (SPEC §5).
 pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> ReferenceSample {
-    let raw = point.dp[1].atan2(point.dp[0]);
+    let raw = math::atan2(point.dp[1], point.dp[0]);
     let theta = match previous_heading {
         Some(prev) => prev + wrap(raw - prev),
         None => raw,

@@ -36,9 +36,9 @@ fn run(experiment: &Path, out_dir: &Path, jobs: &str, scalar: bool) {
     );
 }
 
-/// 5 η × 2 mass factors × 2 durations = 20 runs of one shape: lane batches
-/// of 8 (the 10 runs of 6 s first), 8 (2 of 6 s and 6 of 4 s) and 4. The
-/// largest η diverge under the low threshold.
+/// 5 η × 2 mass factors × 2 k_d × 2 durations = 40 runs of one shape: a
+/// full lane batch of 32 (the 20 runs of 6 s and 12 of 4 s, so of mixed
+/// durations) and one of 8. The largest η diverge under the low threshold.
 const GRID: &str = "\
 name: lanes
 base:
@@ -49,6 +49,7 @@ base:
 grid:
   controller.fuzzy.eta: [0.1, 5.0, 150.0, 1.0e6, 1.0e8]
   disturbance.mass_change.factor: [1.0, 2.5]
+  controller.pd.kd: [[2.0, 2.0, 2.0], [1.2, 1.2, 1.2]]
   sim.duration: [6.0, 4.0]
 ";
 
@@ -60,22 +61,19 @@ fn cells(dir: &Path) -> (Vec<String>, Vec<Vec<Option<String>>>) {
         .unwrap();
     let mut names = Vec::new();
     let mut columns = Vec::new();
-    for column in table.get_columns() {
+    for column in table.columns() {
         names.push(column.name().to_string());
         let values: Vec<Option<String>> = match column.dtype() {
-            DataType::Float64 => column
-                .f64()
-                .unwrap()
-                .into_iter()
-                .map(|v| v.map(|x| format!("{:016x}", x.to_bits())))
-                .collect(),
+            DataType::Float64 => {
+                let c = column.f64().unwrap();
+                (0..c.len())
+                    .map(|i| c.get(i).map(|x| format!("{:016x}", x.to_bits())))
+                    .collect()
+            }
             _ => {
                 let text = column.cast(&DataType::String).unwrap();
-                text.str()
-                    .unwrap()
-                    .into_iter()
-                    .map(|v| v.map(String::from))
-                    .collect()
+                let c = text.str().unwrap();
+                (0..c.len()).map(|i| c.get(i).map(String::from)).collect()
             }
         };
         columns.push(values);
@@ -90,14 +88,14 @@ fn lane_batches_give_the_scalar_bits_whatever_the_batching_and_threads() {
     let scalar = dir.path().join("scalar");
     run(&file, &scalar, "1", true);
     let (names, reference) = cells(&scalar);
-    assert_eq!(reference[0].len(), 20);
+    assert_eq!(reference[0].len(), 40);
     let status = names.iter().position(|n| n == "status").unwrap();
     let diverged = reference[status]
         .iter()
         .filter(|s| s.as_deref() == Some("diverged"))
         .count();
     assert!(
-        (1..20).contains(&diverged),
+        (1..40).contains(&diverged),
         "{diverged} runs diverged; the test wants some lanes to diverge and others not"
     );
     for jobs in ["1", "2"] {
@@ -116,6 +114,7 @@ fn lane_batches_give_the_scalar_bits_whatever_the_batching_and_threads() {
         &GRID
             .replace("[0.1, 5.0, 150.0, 1.0e6, 1.0e8]", "[150.0]")
             .replace("[1.0, 2.5]", "[2.5]")
+            .replace("[[2.0, 2.0, 2.0], [1.2, 1.2, 1.2]]", "[[1.2, 1.2, 1.2]]")
             .replace("[6.0, 4.0]", "[4.0]"),
     );
     let alone_dir = dir.path().join("alone");

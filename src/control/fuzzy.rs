@@ -38,6 +38,7 @@ use nalgebra::{Matrix2, Vector2};
 
 use super::{Compensator, MasterModel, StepContext, Torque};
 use crate::config::{Checker, FuzzyConfig, FuzzyInput, FuzzyOutput};
+use crate::math;
 use crate::sim::SimError;
 
 /// ln 0.5, the constant of Eq. 11 (a membership is 0.5 at one "width" away).
@@ -232,7 +233,7 @@ impl FuzzyCompensator {
     pub fn membership(&self, rule: usize, input: usize, x: f64) -> f64 {
         let d = x - self.center(rule, input);
         let w = self.width(rule, input);
-        (LN_HALF * d * d * w * w).exp()
+        math::exp(LN_HALF * d * d * w * w)
     }
 
     /// Firing strengths h_i of the last step (Eq. 10).
@@ -294,7 +295,7 @@ impl FuzzyCompensator {
                         let d = x[j] - c[j];
                         s += d * d * w[j] * w[j];
                     }
-                    *h = (LN_HALF * s).exp();
+                    *h = math::exp(LN_HALF * s);
                 }
             }
         }
@@ -329,7 +330,7 @@ impl FuzzyCompensator {
             if l == 1 {
                 let d = xj - centers[0];
                 let w = widths[0];
-                mu[0] = (LN_HALF * d * d * w * w).exp();
+                mu[0] = math::exp(LN_HALF * d * d * w * w);
                 s *= mu[0];
                 continue;
             }
@@ -338,8 +339,8 @@ impl FuzzyCompensator {
             // (`as` truncates and saturates: floor(z/2 + 1/2) for z ≥ 0, 0 below.)
             let nearest = ((0.5 * z + 0.5) as usize).min(l - 1);
             let delta = z - 2.0 * nearest as f64;
-            mu[nearest] = (LN_HALF * delta * delta).exp();
-            let e4 = (4.0 * LN_HALF * delta).exp(); // 0.5^(4δ)
+            mu[nearest] = math::exp(LN_HALF * delta * delta);
+            let e4 = math::exp(4.0 * LN_HALF * delta); // 0.5^(4δ)
             let mut sum = mu[nearest];
             let mut ratio = 0.0625 / e4;
             for a in nearest + 1..l {
@@ -528,7 +529,7 @@ impl Compensator for FuzzyCompensator {
     /// then one learning step from e(k) (SPEC §10, §11 step 3).
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
-        let (sin, cos) = step.q[2].sin_cos();
+        let (sin, cos) = math::sin_cos(step.q[2]);
         let x = self.inputs(step, sin, cos);
         // g depends on e(k) and θ(k) only, so it can be formed first; every
         // update still uses the parameters from before the step.

@@ -78,29 +78,6 @@ impl Math for Portable {
     }
 }
 
-/// The platform libm, lane by lane (what the scalar path calls today).
-pub struct Libm;
-
-impl Math for Libm {
-    #[inline(always)]
-    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
-        let mut s = [0.0; L];
-        let mut c = [0.0; L];
-        for i in 0..L {
-            (s[i], c[i]) = x[i].sin_cos();
-        }
-        (s, c)
-    }
-    #[inline(always)]
-    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
-        x.map(f64::exp)
-    }
-    #[inline(always)]
-    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
-        x.map(f64::tanh)
-    }
-}
-
 /// Instruction set of a kernel call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {

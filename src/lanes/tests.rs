@@ -1,6 +1,5 @@
-//! The lanes against the scalar loop, bit for bit. While the scalar loop
-//! calls the platform libm, the kernel is checked with [`Libm`]; the
-//! portable math is checked lane against scalar in `math::lanes`.
+//! The lanes against the scalar loop, bit for bit, with every instruction
+//! set (both use the portable functions of `crate::math`).
 
 use std::sync::Arc;
 
@@ -27,7 +26,7 @@ fn bits(o: &RunOutcome) -> (RunStatus, Option<u64>, usize, Vec<Option<u64>>) {
     )
 }
 
-/// Each run through the lanes (every instruction set, libm) against `simulate`.
+/// Each run through the lanes (every instruction set) against `simulate`.
 fn assert_same_as_scalar(configs: &[RunConfig], network: Option<Arc<dyn InverseModel>>) {
     let runs: Vec<LaneRun<'_>> = configs
         .iter()
@@ -41,7 +40,7 @@ fn assert_same_as_scalar(configs: &[RunConfig], network: Option<Arc<dyn InverseM
         .map(|c| simulate(c, network.clone(), &mut ()).expect("scalar run"))
         .collect();
     for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable] {
-        let lanes = simulate_batch_with::<Libm>(&runs, isa);
+        let lanes = simulate_batch_with::<Portable>(&runs, isa);
         for (i, (l, s)) in lanes.iter().zip(&scalar).enumerate() {
             let l = l.as_ref().expect("lane run");
             assert_eq!(
@@ -60,10 +59,10 @@ disturbance: {mass_change: {at: 2.0, factor: 2.0}}
 controller: {feedforward: model, pd: {}, fuzzy: {}}
 ";
 
-/// The benchmark family: η × mass factor × k_d, shortened.
+/// The benchmark family: η × mass factor × k_d, shortened; `count` runs
+/// cycling through 11 settings, each with its own initial offset.
 fn bench_grid(extra: &str, count: usize) -> Vec<RunConfig> {
-    let mut v = Vec::new();
-    for (n, (eta, factor, kd)) in [
+    let settings = [
         (0.1, 1.0, 1.0),
         (6.0, 2.8, 2.8),
         (150.0, 2.0, 1.4),
@@ -75,33 +74,32 @@ fn bench_grid(extra: &str, count: usize) -> Vec<RunConfig> {
         (4.0, 1.6, 1.2),
         (1.0, 2.4, 2.4),
         (0.2, 1.0, 1.8),
-    ]
-    .into_iter()
-    .enumerate()
-    .take(count)
-    {
-        let mut c = config(&format!("{BENCH}{extra}"));
-        c.controller.fuzzy.as_mut().unwrap().eta = eta;
-        c.disturbance.mass_change.as_mut().unwrap().factor = factor;
-        c.disturbance.mass_change.as_mut().unwrap().inertia_factor = Some(factor);
-        c.controller.pd.as_mut().unwrap().kd = [kd; 3];
-        c.initial.offset = [0.01 * n as f64, -0.005 * n as f64, 0.02];
-        v.push(c.resolved());
-    }
-    v
+    ];
+    (0..count)
+        .map(|n| {
+            let (eta, factor, kd) = settings[n % settings.len()];
+            let mut c = config(&format!("{BENCH}{extra}"));
+            c.controller.fuzzy.as_mut().unwrap().eta = eta;
+            c.disturbance.mass_change.as_mut().unwrap().factor = factor;
+            c.disturbance.mass_change.as_mut().unwrap().inertia_factor = Some(factor);
+            c.controller.pd.as_mut().unwrap().kd = [kd; 3];
+            c.initial.offset = [0.01 * (n % 7) as f64, -0.005 * (n % 5) as f64, 0.02];
+            c.resolved()
+        })
+        .collect()
 }
 
 #[test]
 fn benchmark_shape_matches_the_scalar_loop_in_full_and_partial_batches() {
-    // 11 runs: one full batch of 8 and a partial one of 3.
-    assert_same_as_scalar(&bench_grid("", 11), None);
+    // One full batch and a partial one.
+    assert_same_as_scalar(&bench_grid("", LANES + 5), None);
     // Alone.
     assert_same_as_scalar(&bench_grid("", 1), None);
 }
 
 #[test]
 fn mixed_durations_and_a_diverging_lane() {
-    let mut runs = bench_grid("", 8);
+    let mut runs = bench_grid("", LANES);
     runs[1].sim.duration = 2.5;
     runs[3].sim.duration = 0.04;
     runs[5].sim.duration = 7.3;

@@ -6,14 +6,14 @@ use std::f64::consts::PI;
 /// J(θ) of Eq. 5: q̇ = J(θ) ν, with d the offset of the centre of mass.
 #[inline]
 pub fn jacobian(theta: f64, d: f64) -> Matrix3x2<f64> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::math::sin_cos(theta);
     Matrix3x2::new(c, -d * s, s, d * c, 0.0, 1.0)
 }
 
 /// J⁺(θ) = (JᵀJ)⁻¹Jᵀ of Eqs. 6–7, in closed form since JᵀJ = diag(1, 1 + d²).
 #[inline]
 pub fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::math::sin_cos(theta);
     pseudoinverse_sc(s, c, d)
 }
 
@@ -27,7 +27,7 @@ pub fn pseudoinverse_sc(s: f64, c: f64, d: f64) -> Matrix2x3<f64> {
 /// q̇ = J(θ) ν (Eq. 5), without building the matrix.
 #[inline]
 pub fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::math::sin_cos(theta);
     configuration_rate_sc(s, c, d, nu)
 }
 

@@ -55,7 +55,7 @@ impl Plant {
     /// q(k+1) = q(k) + Δt J(θ(k)) ν(k), ν(k+1) = ν(k) + Δt ν̇(k).
     #[inline]
     pub fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
-        let (s, c) = state.q[2].sin_cos();
+        let (s, c) = crate::math::sin_cos(state.q[2]);
         let q_dot = configuration_rate_sc(s, c, self.params.offset, &state.nu);
         let nu_dot = self.acceleration(&state.nu, tau);
         RobotState {

@@ -2,8 +2,8 @@
 //! uses the caller's scratch (SPEC §7; issue 3 "allocation-free forward pass").
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector2;
 use neurointerface::config::RunConfig;
@@ -13,11 +13,15 @@ use neurointerface::sim::simulate;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// This thread's allocations only: the test harness's own threads may
+    /// allocate at any time (seen under load: 4 allocations at random).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -36,7 +40,7 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
     let network: Arc<dyn InverseModel> = Arc::new(train(&config).unwrap());
 
     let mut scratch = vec![0.0; network.scratch_len()];
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.with(Cell::get);
     let mut total = Vector2::zeros();
     for k in 0..1000 {
         let v = 0.3 + 1e-4 * k as f64;
@@ -46,19 +50,15 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
             &mut scratch,
         );
     }
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::Relaxed),
-        before,
-        "torque() allocated"
-    );
+    assert_eq!(ALLOCATIONS.with(Cell::get), before, "torque() allocated");
     assert!(total.iter().all(|t| t.is_finite()));
 
     let allocations_for = |duration: f64| {
         let mut c = config.clone();
         c.sim.duration = duration;
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = ALLOCATIONS.with(Cell::get);
         simulate(&c, Some(network.clone()), &mut ()).unwrap();
-        ALLOCATIONS.load(Ordering::Relaxed) - before
+        ALLOCATIONS.with(Cell::get) - before
     };
     assert_eq!(
         allocations_for(2.0),

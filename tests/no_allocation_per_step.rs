@@ -2,18 +2,22 @@
 //! as many heap allocations as a short one (a counting global allocator).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use neurointerface::config::RunConfig;
 use neurointerface::sim::simulate;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// This thread's allocations only: the test harness's own threads may
+    /// allocate at any time (seen under load: 4 allocations at random).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -27,13 +31,12 @@ static GLOBAL: Counting = Counting;
 fn allocations_for(yaml: &str, duration: f64) -> usize {
     let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap();
     config.sim.duration = duration;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.with(Cell::get);
     simulate(&config, None, &mut ()).unwrap();
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
-// One test function: the counter is process-wide, and tests in one binary
-// run on parallel threads.
+// One test function, on one thread: the counter counts that thread only.
 #[test]
 fn the_loop_allocates_nothing_per_step_for_pd_and_fuzzy_stacks() {
     for yaml in [

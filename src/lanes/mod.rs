@@ -17,8 +17,16 @@
 //!
 //! [`simulate_batch`] runs the same kernel compiled for AVX-512F, AVX2 or
 //! the baseline target, chosen at run time like the NN training
-//! (`control::nn::mlp`); with [`LANES`] = 8, a vector op covers a whole
-//! batch with AVX-512 and half of one with AVX2.
+//! (`control::nn::mlp`). The lane loops are plain Rust over `[f64; LANES]`
+//! arrays that the compiler turns into vector code (the `wide` crate picks
+//! its instruction set at compile time and its `exp`/`sin_cos` use FMA
+//! where the target has it, so neither dispatch nor bit-identity would
+//! hold with it). With [`LANES`] = 32 each lane operation is four
+//! independent AVX-512 operations (eight with AVX2): the step's long
+//! dependency chains (the exp and sin polynomials) overlap. Measured on the
+//! benchmark grid (1,000 × 27 rules, whole process, user CPU time, 3 runs
+//! each): 16 lanes 0.22–0.25 s, 32 lanes 0.18–0.21 s (the scalar path
+//! 0.68–0.72 s); see the README's performance table.
 //!
 //! # What runs in lanes
 //!
@@ -47,7 +55,7 @@ use crate::control::fuzzy::FuzzyCompensator;
 use crate::sim::{RunOutcome, SimError};
 use kernel::{Kernel, LaneInput};
 
-/// Runs per lane batch: one AVX-512 vector of f64.
+/// Runs per lane batch: four AVX-512 vectors of f64.
 pub const LANES: usize = 32;
 
 /// The elementary functions the kernel calls, per lane.

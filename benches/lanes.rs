@@ -8,14 +8,14 @@
 //! `cargo bench --bench lanes`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use neurointerface::config::RunConfig;
+use neurointerface::config::{RunConfig, ValidRunConfig};
 use neurointerface::lanes::{Isa, LaneRun, Portable, simulate_batch, simulate_batch_with};
 use neurointerface::sim::simulate;
 use std::hint::black_box;
 
 const RUNS: usize = 16;
 
-fn family(labels: usize) -> Vec<RunConfig> {
+fn family(labels: usize) -> Vec<ValidRunConfig> {
     let etas = [0.1, 0.2, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0];
     let factors = [1.0, 1.4, 1.8, 2.2, 2.6, 2.8];
     (0..RUNS)

@@ -11,7 +11,7 @@ use crate::robot::wrap;
 
 /// Position, velocity and acceleration of the axle midpoint at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathPoint {
+pub(crate) struct PathPoint {
     /// p_o [m].
     pub p: Vector2<f64>,
     /// ṗ_o [m/s].
@@ -22,7 +22,7 @@ pub struct PathPoint {
 
 /// A reference path in closed form.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Reference {
+pub(crate) enum Reference {
     /// (v t, 0).
     Line {
         /// v [m/s].
@@ -55,7 +55,7 @@ pub enum Reference {
 
 impl Reference {
     /// From the `reference:` section.
-    pub fn from_config(c: &ReferenceConfig) -> Self {
+    pub(crate) fn from_config(c: &ReferenceConfig) -> Self {
         match *c {
             ReferenceConfig::Line { speed } => Self::Line { speed },
             ReferenceConfig::Circle { speed, radius } => Self::Circle { speed, radius },
@@ -73,7 +73,7 @@ impl Reference {
     }
 
     /// p_o(t) and its derivatives.
-    pub fn point(&self, t: f64) -> PathPoint {
+    pub(crate) fn point(&self, t: f64) -> PathPoint {
         match *self {
             Self::Line { speed } => PathPoint {
                 p: Vector2::new(speed * t, 0.0),
@@ -120,7 +120,7 @@ impl Reference {
 
 /// The reference of the centre of mass at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReferenceSample {
+pub(crate) struct ReferenceSample {
     /// q_r = [x_o + d cos θ_r, y_o + d sin θ_r, θ_r], θ_r continuous.
     pub q: Vector3<f64>,
     /// (sin θ_r, cos θ_r) = ṗ_o/|ṗ_o|, exact without trigonometry.
@@ -130,7 +130,11 @@ pub struct ReferenceSample {
 }
 
 /// q_r, ν_r at a point, given the heading to unwrap against (SPEC §5).
-pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> ReferenceSample {
+pub(crate) fn sample_at(
+    point: &PathPoint,
+    d: f64,
+    previous_heading: Option<f64>,
+) -> ReferenceSample {
     let raw = math::atan2(point.dp[1], point.dp[0]);
     let theta = match previous_heading {
         Some(prev) => prev + wrap(raw - prev),
@@ -150,7 +154,7 @@ pub fn sample_at(point: &PathPoint, d: f64, previous_heading: Option<f64>) -> Re
 /// Samples k = 0, 1, 2, … of a reference at t_k = kΔt, with θ_r unwrapped
 /// continuously from sample to sample.
 #[derive(Debug, Clone)]
-pub struct ReferenceStream {
+pub(crate) struct ReferenceStream {
     reference: Reference,
     dt: f64,
     offset: f64,
@@ -160,7 +164,7 @@ pub struct ReferenceStream {
 
 impl ReferenceStream {
     /// A stream starting at k = 0; `offset` is d.
-    pub fn new(reference: Reference, dt: f64, offset: f64) -> Self {
+    pub(crate) fn new(reference: Reference, dt: f64, offset: f64) -> Self {
         Self {
             reference,
             dt,
@@ -172,7 +176,7 @@ impl ReferenceStream {
 
     /// The next sample.
     #[inline]
-    pub fn next_sample(&mut self) -> ReferenceSample {
+    pub(crate) fn next_sample(&mut self) -> ReferenceSample {
         let t = self.next_k as f64 * self.dt;
         let point = self.reference.point(t);
         let sample = sample_at(&point, self.offset, self.last_heading);

@@ -32,7 +32,7 @@ static GLOBAL: Counting = Counting;
 fn allocations_for(yaml: &str, duration: f64) -> usize {
     let mut configs: Vec<RunConfig> = (0..5)
         .map(|n| {
-            let mut c = RunConfig::from_yaml_str(yaml, "test").unwrap();
+            let mut c = RunConfig::from_yaml_str(yaml, "test").unwrap().into_inner();
             c.sim.duration = duration * (1.0 + 0.1 * n as f64);
             c
         })
@@ -40,6 +40,7 @@ fn allocations_for(yaml: &str, duration: f64) -> usize {
     // One lane diverges at once (its error is beyond the threshold from the start).
     configs[2].initial.offset = [5.0, 0.0, 0.0];
     configs[2].sim.divergence_threshold = 1.0;
+    let configs: Vec<_> = configs.into_iter().map(|c| c.validate().unwrap()).collect();
     let runs: Vec<LaneRun<'_>> = configs
         .iter()
         .map(|config| LaneRun {

@@ -1,8 +1,8 @@
 //! The NN feedforward allocates nothing per step: the network's forward pass
 //! uses the caller's scratch (SPEC §7; issue 3 "allocation-free forward pass").
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
+
 use std::sync::Arc;
 
 use nalgebra::Vector2;
@@ -11,26 +11,8 @@ use neurointerface::control::InverseModel;
 use neurointerface::control::nn::train;
 use neurointerface::sim::simulate;
 
-struct Counting;
-
-thread_local! {
-    /// This thread's allocations only: the test harness's own threads may
-    /// allocate at any time (seen under load: 4 allocations at random).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 const YAML: &str = "controller:\n  feedforward: nn\n  pd: {}\n  nn: {hidden: [8, 6], epochs: 50, training: {duration: 10.0}}\n";
 
@@ -40,7 +22,7 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
     let network: Arc<dyn InverseModel> = Arc::new(train(&config).unwrap());
 
     let mut scratch = vec![0.0; network.scratch_len()];
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = common::allocations();
     let mut total = Vector2::zeros();
     for k in 0..1000 {
         let v = 0.3 + 1e-4 * k as f64;
@@ -50,15 +32,16 @@ fn nn_feedforward_loop_and_forward_pass_allocate_nothing_per_step() {
             &mut scratch,
         );
     }
-    assert_eq!(ALLOCATIONS.with(Cell::get), before, "torque() allocated");
+    assert_eq!(common::allocations(), before, "torque() allocated");
     assert!(total.iter().all(|t| t.is_finite()));
 
     let allocations_for = |duration: f64| {
-        let mut c = config.clone();
+        let mut c = config.clone().into_inner();
         c.sim.duration = duration;
-        let before = ALLOCATIONS.with(Cell::get);
+        let c = c.validate().unwrap();
+        let before = common::allocations();
         simulate(&c, Some(network.clone()), &mut ()).unwrap();
-        ALLOCATIONS.with(Cell::get) - before
+        common::allocations() - before
     };
     assert_eq!(
         allocations_for(2.0),

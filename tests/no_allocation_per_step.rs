@@ -1,42 +1,25 @@
 //! The per-step loop allocates nothing: a run of 10× the steps makes exactly
 //! as many heap allocations as a short one (a counting global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
 use neurointerface::config::RunConfig;
 use neurointerface::sim::simulate;
 
-struct Counting;
-
-thread_local! {
-    /// This thread's allocations only: the test harness's own threads may
-    /// allocate at any time (seen under load: 4 allocations at random).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 fn allocations_for(yaml: &str, duration: f64) -> usize {
-    let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap();
+    let mut config = RunConfig::from_yaml_str(yaml, "test").unwrap().into_inner();
     config.sim.duration = duration;
-    let before = ALLOCATIONS.with(Cell::get);
+    let config = config.validate().unwrap();
+    let before = common::allocations();
     simulate(&config, None, &mut ()).unwrap();
-    ALLOCATIONS.with(Cell::get) - before
+    common::allocations() - before
 }
 
-// One test function, on one thread: the counter counts that thread only.
+// One test function: the counter is process-wide, and tests in one binary
+// run on parallel threads.
 #[test]
 fn the_loop_allocates_nothing_per_step_for_pd_and_fuzzy_stacks() {
     for yaml in [

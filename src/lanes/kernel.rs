@@ -12,7 +12,7 @@ use super::Math;
 use super::fuzzy::FuzzyLanes;
 use super::reference::RefGroups;
 use super::shape::LaneShape;
-use crate::config::{FeedforwardKind, InitialVelocity, PlantModel, RunConfig};
+use crate::config::{FeedforwardKind, InitialVelocity, PlantModel, RunConfig, ValidRunConfig};
 use crate::control::{InverseModel, MasterModel};
 use crate::metrics::Metrics;
 use crate::robot::params::FRICTION_SMOOTHING;
@@ -23,7 +23,7 @@ type Lanes<const L: usize> = [f64; L];
 
 /// One lane's run: its validated configuration and its network (for `nn`).
 pub(super) struct LaneInput<'a> {
-    pub config: &'a RunConfig,
+    pub config: &'a ValidRunConfig,
     pub network: Option<Arc<dyn InverseModel>>,
 }
 
@@ -93,16 +93,8 @@ fn per_lane<const L: usize>(inputs: &[LaneInput<'_>], f: impl Fn(&RunConfig) -> 
     std::array::from_fn(|i| f(inputs[if i < inputs.len() { i } else { 0 }].config))
 }
 
-fn master_of(config: &RunConfig) -> MasterModel {
-    let nominal = config.nominal();
-    MasterModel::new(
-        nominal.mass,
-        nominal.inertia,
-        nominal.half_tread,
-        nominal.wheel_radius,
-        config.robot.offset,
-        Vector2::from(config.controller.known_friction),
-    )
+fn master_of(config: &ValidRunConfig) -> MasterModel {
+    MasterModel::nominal(config)
 }
 
 impl<const L: usize> Kernel<L> {
@@ -116,7 +108,7 @@ impl<const L: usize> Kernel<L> {
         let m = |f: &dyn Fn(&MasterModel) -> f64| -> [f64; L] {
             std::array::from_fn(|i| f(&masters[i]))
         };
-        let refs = RefGroups::new((0..L).map(|i| lane(i).config));
+        let refs = RefGroups::new((0..L).map(|i| &**lane(i).config));
         let mut nn: Vec<NnSource> = Vec::new();
         let mut nn_of_lane = [0; L];
         let mut nn_rmse = [None; L];

@@ -49,10 +49,9 @@ use std::sync::Arc;
 pub use plan::{WorkItem, work_items};
 pub use shape::{FuzzyShape, LaneShape};
 
-use crate::config::{FeedforwardKind, RunConfig};
+use crate::config::{FeedforwardKind, ValidRunConfig};
 use crate::control::InverseModel;
-use crate::control::fuzzy::FuzzyCompensator;
-use crate::sim::{RunOutcome, SimError};
+use crate::sim::{RunOutcome, SimError, simulate};
 use kernel::{Kernel, LaneInput};
 
 /// Runs per lane batch: four AVX-512 vectors of f64.
@@ -129,17 +128,18 @@ impl Isa {
 /// One run of a batch.
 #[derive(Clone)]
 pub struct LaneRun<'a> {
-    /// Its configuration.
-    pub config: &'a RunConfig,
+    /// Its validated configuration.
+    pub config: &'a ValidRunConfig,
     /// The trained network, for `feedforward: nn`.
     pub network: Option<Arc<dyn InverseModel>>,
 }
 
-/// Simulate runs of one shape in lane batches of [`LANES`], with the
-/// portable functions and the best instruction set of this CPU. The
-/// outcome of each run is what `simulate` gives for it (the same errors for
-/// invalid runs); a run whose shape differs from the first valid run's is
-/// refused with [`SimError::Unsupported`].
+/// Simulate runs in lane batches of [`LANES`], with the portable functions
+/// and the best instruction set of this CPU. The outcome of each run is
+/// what `simulate` gives for it: runs of the first lane-able run's shape go
+/// through lanes; any other run (another shape, learned antecedents, a
+/// missing network) is simulated alone by `simulate`, which gives it the
+/// same bits or the same error.
 pub fn simulate_batch(runs: &[LaneRun<'_>]) -> Vec<Result<RunOutcome, SimError>> {
     simulate_batch_with::<Portable>(runs, Isa::best())
 }
@@ -151,27 +151,27 @@ pub fn simulate_batch_with<M: Math>(
     isa: Isa,
 ) -> Vec<Result<RunOutcome, SimError>> {
     let mut results: Vec<Option<Result<RunOutcome, SimError>>> = vec![None; runs.len()];
-    let mut valid: Vec<usize> = Vec::with_capacity(runs.len());
+    let mut lanes: Vec<usize> = Vec::with_capacity(runs.len());
     let mut shape: Option<LaneShape> = None;
     for (i, run) in runs.iter().enumerate() {
-        match check(run) {
-            Err(e) => results[i] = Some(Err(e)),
-            Ok(s) => match &shape {
-                None => {
-                    shape = Some(s);
-                    valid.push(i);
-                }
-                Some(first) if *first == s => valid.push(i),
-                Some(_) => {
-                    results[i] = Some(Err(SimError::Unsupported(
-                        "a lane batch holds runs of one shape only".into(),
-                    )))
-                }
-            },
+        let missing_network =
+            run.config.controller.feedforward == FeedforwardKind::Nn && run.network.is_none();
+        let own = if missing_network {
+            None
+        } else {
+            LaneShape::of(run.config)
+        };
+        match (own, &shape) {
+            (Some(s), None) => {
+                shape = Some(s);
+                lanes.push(i);
+            }
+            (Some(s), Some(first)) if s == *first => lanes.push(i),
+            _ => results[i] = Some(simulate(run.config, run.network.clone(), &mut ())),
         }
     }
     if let Some(shape) = shape {
-        for chunk in valid.chunks(LANES) {
+        for chunk in lanes.chunks(LANES) {
             let inputs: Vec<LaneInput<'_>> = chunk
                 .iter()
                 .map(|&i| LaneInput {
@@ -190,33 +190,6 @@ pub fn simulate_batch_with<M: Math>(
         .into_iter()
         .map(|r| r.expect("every run has a result"))
         .collect()
-}
-
-/// The checks `simulate` makes before it runs, and the run's shape.
-fn check(run: &LaneRun<'_>) -> Result<LaneShape, SimError> {
-    let config = run.config;
-    let issues = config.validate();
-    if !issues.is_empty() {
-        return Err(SimError::Invalid(issues));
-    }
-    if config.controller.feedforward == FeedforwardKind::Nn && run.network.is_none() {
-        return Err(SimError::MissingNetwork);
-    }
-    if let Some(fz) = &config.controller.fuzzy {
-        // The same key-path errors as the scalar term (Δt, nominal m/I, R).
-        let nominal = config.nominal();
-        let master = crate::control::MasterModel::new(
-            nominal.mass,
-            nominal.inertia,
-            nominal.half_tread,
-            nominal.wheel_radius,
-            config.robot.offset,
-            nalgebra::Vector2::from(config.controller.known_friction),
-        );
-        FuzzyCompensator::new(fz, &master, config.sim.dt)?;
-    }
-    LaneShape::of(config)
-        .ok_or_else(|| SimError::Unsupported("learned antecedents run on the scalar path".into()))
 }
 
 fn run_dispatched<M: Math>(kernel: Kernel<LANES>, isa: Isa) -> Vec<RunOutcome> {

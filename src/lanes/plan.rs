@@ -65,7 +65,7 @@ mod tests {
     use super::*;
 
     fn config(yaml: &str) -> RunConfig {
-        RunConfig::from_yaml_str(yaml, "test").unwrap()
+        RunConfig::from_yaml_str(yaml, "test").unwrap().into_inner()
     }
 
     #[test]

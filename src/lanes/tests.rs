@@ -4,12 +4,18 @@
 use std::sync::Arc;
 
 use super::*;
-use crate::config::RunConfig;
+use crate::config::{RunConfig, ValidRunConfig};
 use crate::control::InverseModel;
 use crate::sim::{RunStatus, simulate};
 
 fn config(yaml: &str) -> RunConfig {
-    RunConfig::from_yaml_str(yaml, "test").expect("valid test configuration")
+    RunConfig::from_yaml_str(yaml, "test")
+        .expect("valid test configuration")
+        .into_inner()
+}
+
+fn valid(config: RunConfig) -> ValidRunConfig {
+    config.validate().expect("valid test configuration")
 }
 
 /// Every number of an outcome as bits (so that −0 ≠ +0 and NaN = NaN).
@@ -28,6 +34,7 @@ fn bits(o: &RunOutcome) -> (RunStatus, Option<u64>, usize, Vec<Option<u64>>) {
 
 /// Each run through the lanes (every instruction set) against `simulate`.
 fn assert_same_as_scalar(configs: &[RunConfig], network: Option<Arc<dyn InverseModel>>) {
+    let configs: Vec<ValidRunConfig> = configs.iter().cloned().map(valid).collect();
     let runs: Vec<LaneRun<'_>> = configs
         .iter()
         .map(|c| LaneRun {
@@ -84,7 +91,7 @@ fn bench_grid(extra: &str, count: usize) -> Vec<RunConfig> {
             c.disturbance.mass_change.as_mut().unwrap().inertia_factor = Some(factor);
             c.controller.pd.as_mut().unwrap().kd = [kd; 3];
             c.initial.offset = [0.01 * (n % 7) as f64, -0.005 * (n % 5) as f64, 0.02];
-            c.resolved()
+            c
         })
         .collect()
 }
@@ -111,7 +118,7 @@ fn mixed_durations_and_a_diverging_lane() {
     runs[7].sim.divergence_threshold = 1.0;
     let scalar: Vec<_> = runs
         .iter()
-        .map(|c| simulate(c, None, &mut ()).unwrap())
+        .map(|c| simulate(&valid(c.clone()), None, &mut ()).unwrap())
         .collect();
     assert_eq!(scalar[6].status, RunStatus::Diverged, "{:?}", scalar[6]);
     assert_eq!(scalar[7].status, RunStatus::Diverged);
@@ -140,7 +147,7 @@ fn robot_frame_inputs_acceleration_output_other_label_counts() {
             let mut c = config(&base);
             c.controller.fuzzy.as_mut().unwrap().eta = eta;
             c.initial.offset = [0.02 * n as f64, 0.01, -0.03 * n as f64];
-            v.push(c.resolved());
+            v.push(c);
         }
         assert_same_as_scalar(&v, None);
     }
@@ -166,7 +173,7 @@ fn other_shapes_plants_references_limits_and_numbers() {
             c.robot.offset = 0.1 + 0.01 * n as f64;
             c.sim.dt = [0.02, 0.01, 0.02, 0.05, 0.02][n];
             c.initial.offset = [0.01 * n as f64, 0.0, 0.01];
-            v.push(c.resolved());
+            v.push(c);
         }
         assert_same_as_scalar(&v, None);
     }
@@ -183,7 +190,7 @@ fn mixed_references_share_a_batch() {
             "sim: {{duration: 3.0}}\nreference: {{kind: {kind}}}\ncontroller: {{pd: {{}}, fuzzy: {{}}}}\n"
         ));
         c.controller.fuzzy.as_mut().unwrap().eta = 10.0 * n as f64;
-        v.push(c.resolved());
+        v.push(c);
     }
     if let crate::config::ReferenceConfig::Eight { size, .. } = &mut v[4].reference {
         *size = 3.0;
@@ -196,7 +203,7 @@ fn nn_feedforward_with_a_shared_network() {
     let base = "sim: {duration: 4.0}\ncontroller:\n  feedforward: nn\n  nn: {hidden: [6], epochs: 50, training: {duration: 10.0}}\n  pd: {}\n  fuzzy: {}\n";
     let first = config(base);
     let network: Arc<dyn InverseModel> =
-        Arc::new(crate::control::nn::train::train(&first).expect("small network trains"));
+        Arc::new(crate::control::nn::train(&valid(first.clone())).expect("small network trains"));
     let mut v = Vec::new();
     for n in 0..6 {
         let mut c = first.clone();
@@ -207,28 +214,37 @@ fn nn_feedforward_with_a_shared_network() {
                 radius: 2.0,
             };
         }
-        v.push(c.resolved());
+        v.push(c);
     }
     assert_same_as_scalar(&v, Some(network));
 }
 
 #[test]
-fn errors_are_those_of_simulate() {
-    let good = config(BENCH);
-    let mut learning = good.clone();
+fn runs_the_lanes_cannot_take_are_simulated_alone() {
+    let good = valid(config(BENCH));
+    let mut learning = config(BENCH);
     learning.controller.fuzzy.as_mut().unwrap().eta_center = 1.0;
-    let mut nn = good.clone();
+    let learning = valid(learning);
+    let mut nn = config(BENCH);
     nn.controller.feedforward = crate::config::FeedforwardKind::Nn;
-    let mut other_shape = good.clone();
+    let nn = valid(nn);
+    let mut other_shape = config(BENCH);
     other_shape.controller.pd = None;
-    let runs = [&good, &learning, &nn, &other_shape].map(|c| LaneRun {
+    let other_shape = valid(other_shape);
+    let all = [&good, &learning, &nn, &other_shape, &good];
+    let runs = all.map(|c| LaneRun {
         config: c,
         network: None,
     });
     let out = simulate_batch(&runs);
-    assert!(out[0].is_ok());
-    assert!(matches!(out[1], Err(SimError::Unsupported(_))));
-    assert_eq!(out[2], Err(SimError::MissingNetwork));
-    assert!(matches!(out[3], Err(SimError::Unsupported(_))));
+    for (c, o) in all.iter().zip(&out) {
+        let alone = simulate(c, None, &mut ());
+        match (o, &alone) {
+            (Ok(a), Ok(b)) => assert_eq!(bits(a), bits(b)),
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            _ => panic!("{o:?} against {alone:?}"),
+        }
+    }
+    assert!(out[2].is_err(), "nn without a network");
     assert_eq!(LaneShape::of(&learning), None);
 }

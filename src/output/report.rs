@@ -10,13 +10,14 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-use super::atomic::write_bytes_atomically;
 use super::parquet::read_parquet;
 use super::plot::{LinePlot, Series, decimate};
+use super::text::value_text;
+use crate::atomic::write_bytes_atomically;
 use crate::metrics::Metrics;
 
 /// At most this many runs are drawn in one plot (one palette colour each).
-pub const MAX_PLOTTED_RUNS: usize = 8;
+const MAX_PLOTTED_RUNS: usize = 8;
 
 /// Points kept per plotted line.
 const MAX_POINTS: usize = 1500;
@@ -63,7 +64,7 @@ pub struct RunSummary {
     pub status: String,
     /// The failure message.
     pub error: Option<String>,
-    /// Divergence time [s].
+    /// Divergence time, in s.
     pub diverged_at: Option<f64>,
     /// Every SPEC §12 metric, by name.
     pub metrics: Vec<(String, Option<f64>)>,
@@ -98,7 +99,8 @@ impl RunSummary {
     }
 }
 
-/// What a report is made from.
+/// An experiment's results as read back from its directory
+/// ([`ExperimentResults::load`]): what a report is made from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExperimentResults {
     /// Experiment name.
@@ -116,18 +118,25 @@ fn read_error(path: &Path) -> impl FnOnce(PolarsError) -> ReportError + '_ {
     }
 }
 
-fn cell_text(value: AnyValue<'_>) -> String {
-    match value {
-        AnyValue::Null => "-".into(),
-        AnyValue::String(s) => s.to_string(),
-        AnyValue::StringOwned(s) => s.to_string(),
-        AnyValue::Float64(v) => format_number(v),
-        other => other.to_string(),
-    }
+/// A cell of `runs.parquet` as text: a float to four significant digits
+/// ([`format_number`]), anything else as [`value_text`] shows the value
+/// it holds; None for null.
+fn cell_text(value: AnyValue<'_>) -> Option<String> {
+    let value: serde_json::Value = match value {
+        AnyValue::Float64(v) => return Some(format_number(v)),
+        AnyValue::Null => serde_json::Value::Null,
+        AnyValue::Boolean(b) => b.into(),
+        AnyValue::Int64(i) => i.into(),
+        AnyValue::UInt64(u) => u.into(),
+        AnyValue::String(s) => s.into(),
+        AnyValue::StringOwned(s) => s.as_str().into(),
+        other => other.to_string().into(),
+    };
+    value_text(&value)
 }
 
 /// Four significant digits; scientific notation outside [10⁻³, 10⁵).
-pub fn format_number(v: f64) -> String {
+pub(crate) fn format_number(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
@@ -167,7 +176,7 @@ impl ExperimentResults {
 /// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
 /// `run_id` and `status` are required; `error`, `diverged_at` and metric
 /// columns that are absent read as null. Every other column is an axis.
-pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
+pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
     let fixed = [
         "run_id",
         "run_index",
@@ -175,6 +184,7 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
         "error",
         "diverged_at",
         "wall_ms",
+        "model_version",
     ];
     let axis_names: Vec<String> = frame
         .get_column_names()
@@ -183,10 +193,7 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
         .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
         .collect();
     let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
-        Ok(match frame.column(name)?.get(i)? {
-            AnyValue::Null => None,
-            v => Some(cell_text(v)),
-        })
+        Ok(cell_text(frame.column(name)?.get(i)?))
     };
     let optional_text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
         match frame.column(name) {
@@ -227,15 +234,15 @@ pub fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
 
 /// A plot file the report links to.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlotLink {
+pub(crate) struct PlotLink {
     /// Heading above it.
-    pub heading: String,
+    pub(crate) heading: String,
     /// File name relative to the report.
-    pub file: String,
+    pub(crate) file: String,
 }
 
 /// The markdown text of a report.
-pub fn render_markdown(
+pub(crate) fn render_markdown(
     results: &ExperimentResults,
     plots: &[PlotLink],
     note: Option<&str>,
@@ -254,35 +261,8 @@ pub fn render_markdown(
         count("diverged"),
         count("failed")
     );
-    // A metric no run has (no mass change, no network) gets no column.
-    let metrics: Vec<_> = TABLE_METRICS
-        .iter()
-        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
-        .collect();
-    let axis_names: Vec<&str> = results
-        .runs
-        .first()
-        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
-        .unwrap_or_default();
     let _ = writeln!(md, "## Runs\n");
-    let mut header = vec!["run".to_string()];
-    header.extend(axis_names.iter().map(|n| format!("`{n}`")));
-    header.push("status".into());
-    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
-    let _ = writeln!(md, "| {} |", header.join(" | "));
-    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
-    for run in &results.runs {
-        let mut cells = vec![format!("`{}`", run.run_id)];
-        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
-        cells.push(match (run.status.as_str(), run.diverged_at) {
-            ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
-            (s, _) => s.to_string(),
-        });
-        for (name, _) in &metrics {
-            cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
-        }
-        let _ = writeln!(md, "| {} |", cells.join(" | "));
-    }
+    runs_table(&mut md, results);
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
     if !failures.is_empty() {
         let _ = writeln!(md, "\n### Failures\n");
@@ -310,6 +290,39 @@ pub fn render_markdown(
         let _ = writeln!(md, "\n{note}");
     }
     md
+}
+
+/// The table of every run: its id, axis values, status and the main
+/// metrics (a metric no run has, such as one after a mass change that no
+/// run makes, gets no column).
+fn runs_table(md: &mut String, results: &ExperimentResults) {
+    let metrics: Vec<_> = TABLE_METRICS
+        .iter()
+        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
+        .collect();
+    let axis_names: Vec<&str> = results
+        .runs
+        .first()
+        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
+        .unwrap_or_default();
+    let mut header = vec!["run".to_string()];
+    header.extend(axis_names.iter().map(|n| format!("`{n}`")));
+    header.push("status".into());
+    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
+    let _ = writeln!(md, "| {} |", header.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    for run in &results.runs {
+        let mut cells = vec![format!("`{}`", run.run_id)];
+        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
+        cells.push(match (run.status.as_str(), run.diverged_at) {
+            ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
+            (s, _) => s.to_string(),
+        });
+        for (name, _) in &metrics {
+            cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
+        }
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
 }
 
 /// Per-step series of one run read from its trajectory part file.
@@ -353,19 +366,7 @@ fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
     let results = ExperimentResults::load(results_dir)?;
-    let mut trajectories = Vec::new();
-    let mut with_trajectory = 0;
-    for run in &results.runs {
-        let path = results_dir
-            .join("trajectories")
-            .join(format!("{}.parquet", run.run_id));
-        if path.is_file() {
-            with_trajectory += 1;
-            if trajectories.len() < MAX_PLOTTED_RUNS {
-                trajectories.push(read_trajectory(&path, run.label())?);
-            }
-        }
-    }
+    let (trajectories, recorded) = read_trajectories(results_dir, &results)?;
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
         write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
@@ -373,68 +374,105 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
             message: e.to_string(),
         })
     };
-    let mut plots = Vec::new();
-    if let Some(first) = trajectories.first() {
-        let mut series = vec![Series {
-            label: "reference".into(),
-            points: zip_points(&first.x_ref, &first.y_ref),
-            is_reference: true,
-        }];
-        series.extend(trajectories.iter().map(|t| Series {
-            label: t.label.clone(),
-            points: zip_points(&t.x, &t.y),
-            is_reference: false,
-        }));
-        let paths = LinePlot {
-            title: format!("{}: paths of the centre of mass", results.name),
-            x_label: "x [m]".into(),
-            y_label: "y [m]".into(),
-            series,
-            equal_aspect: true,
-        };
-        let errors = LinePlot {
-            title: format!("{}: position error", results.name),
-            x_label: "t [s]".into(),
-            y_label: "position error [m]".into(),
-            series: trajectories
-                .iter()
-                .map(|t| Series {
-                    label: t.label.clone(),
-                    points: zip_points(&t.t, &t.p),
-                    is_reference: false,
-                })
-                .collect(),
-            equal_aspect: false,
-        };
-        for (plot, file, heading) in [
-            (paths, "paths.svg", "Paths"),
-            (errors, "position_error.svg", "Position error over time"),
-        ] {
-            let svg = plot
-                .to_svg(900, 650)
-                .map_err(|message| ReportError::Write {
-                    path: out_dir.join(file),
-                    message,
-                })?;
-            write(file, &svg)?;
-            plots.push(PlotLink {
-                heading: heading.into(),
-                file: file.into(),
-            });
+    let mut links = Vec::new();
+    for (plot, file, heading) in plots(&results.name, &trajectories) {
+        let svg = plot
+            .to_svg(900, 650)
+            .map_err(|message| ReportError::Write {
+                path: out_dir.join(file),
+                message,
+            })?;
+        write(file, &svg)?;
+        links.push(PlotLink {
+            heading: heading.into(),
+            file: file.into(),
+        });
+    }
+    let md = render_markdown(&results, &links, plot_note(recorded).as_deref());
+    write("README.md", &md)?;
+    Ok(out_dir.join("README.md"))
+}
+
+/// The trajectories of the first [`MAX_PLOTTED_RUNS`] runs that have a
+/// part file, and how many runs have one.
+fn read_trajectories(
+    results_dir: &Path,
+    results: &ExperimentResults,
+) -> Result<(Vec<RunTrajectory>, usize), ReportError> {
+    let mut trajectories = Vec::new();
+    let mut recorded = 0;
+    for run in &results.runs {
+        let path = results_dir
+            .join("trajectories")
+            .join(format!("{}.parquet", run.run_id));
+        if path.is_file() {
+            recorded += 1;
+            if trajectories.len() < MAX_PLOTTED_RUNS {
+                trajectories.push(read_trajectory(&path, run.label())?);
+            }
         }
     }
-    let note = if with_trajectory > MAX_PLOTTED_RUNS {
+    Ok((trajectories, recorded))
+}
+
+/// The plots of the report (none without trajectories): the paths against
+/// the reference, and the position error over time; each with its file
+/// name and heading.
+fn plots(
+    name: &str,
+    trajectories: &[RunTrajectory],
+) -> Vec<(LinePlot, &'static str, &'static str)> {
+    let Some(first) = trajectories.first() else {
+        return Vec::new();
+    };
+    let mut series = vec![Series {
+        label: "reference".into(),
+        points: zip_points(&first.x_ref, &first.y_ref),
+        is_reference: true,
+    }];
+    series.extend(trajectories.iter().map(|t| Series {
+        label: t.label.clone(),
+        points: zip_points(&t.x, &t.y),
+        is_reference: false,
+    }));
+    let paths = LinePlot {
+        title: format!("{name}: paths of the centre of mass"),
+        x_label: "x [m]".into(),
+        y_label: "y [m]".into(),
+        series,
+        equal_aspect: true,
+    };
+    let errors = LinePlot {
+        title: format!("{name}: position error"),
+        x_label: "t [s]".into(),
+        y_label: "position error [m]".into(),
+        series: trajectories
+            .iter()
+            .map(|t| Series {
+                label: t.label.clone(),
+                points: zip_points(&t.t, &t.p),
+                is_reference: false,
+            })
+            .collect(),
+        equal_aspect: false,
+    };
+    vec![
+        (paths, "paths.svg", "Paths"),
+        (errors, "position_error.svg", "Position error over time"),
+    ]
+}
+
+/// What the report says about its plots, given how many runs recorded a trajectory.
+fn plot_note(recorded: usize) -> Option<String> {
+    if recorded > MAX_PLOTTED_RUNS {
         Some(format!(
-            "The plots show the first {MAX_PLOTTED_RUNS} of {with_trajectory} runs with a recorded trajectory."
+            "The plots show the first {MAX_PLOTTED_RUNS} of {recorded} runs with a recorded trajectory."
         ))
-    } else if with_trajectory == 0 {
+    } else if recorded == 0 {
         Some("No trajectories were recorded (`record: {trajectories: true}` in the experiment), so there are no plots.".into())
     } else {
         None
-    };
-    let md = render_markdown(&results, &plots, note.as_deref());
-    write("README.md", &md)?;
-    Ok(out_dir.join("README.md"))
+    }
 }
 
 #[cfg(test)]

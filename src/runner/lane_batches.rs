@@ -9,7 +9,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 
 use super::networks::Networks;
-use super::store::{RunRecord, Store};
+use super::observer::RunObserver;
+use super::record::RunRecord;
+use super::store::Store;
 use crate::experiment::PlannedRun;
 use crate::lanes::{LaneRun, simulate_batch};
 use crate::metrics::Metrics;
@@ -28,7 +30,7 @@ fn blank(run: &PlannedRun) -> RunRecord {
         wall_ms: 0.0,
         sim_ms: 0.0,
         trajectory: None,
-        config: run.config.clone(),
+        config: run.config.clone().into_inner(),
     }
 }
 
@@ -39,6 +41,7 @@ pub(super) fn execute_batch(
     runs: &[&PlannedRun],
     networks: &Networks,
     store: &Store,
+    observer: &dyn RunObserver,
 ) -> Option<Vec<RunRecord>> {
     let started = Instant::now();
     let mut records: Vec<RunRecord> = runs.iter().map(|r| blank(r)).collect();
@@ -57,7 +60,15 @@ pub(super) fn execute_batch(
         }
     }
     let sim_started = Instant::now();
-    let outcomes = catch_unwind(AssertUnwindSafe(|| simulate_batch(&lane_runs))).ok()?;
+    // The observer hears of every run (it may panic, e.g. fault injection:
+    // then the runs go one by one, where the panic is caught per run).
+    let outcomes = catch_unwind(AssertUnwindSafe(|| {
+        for &i in &in_batch {
+            observer.run_started(runs[i]);
+        }
+        simulate_batch(&lane_runs)
+    }))
+    .ok()?;
     let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
     for (&i, outcome) in in_batch.iter().zip(outcomes) {
         let record = &mut records[i];

@@ -3,15 +3,30 @@
 //! divergence, determinism.
 
 use super::*;
-use crate::config::{MassChange, PdConfig, PlantModel, ReferenceConfig};
-use crate::reference::sample_at;
+use crate::config::{
+    FeedforwardKind, FeedforwardTiming, InitialVelocity, MassChange, PdConfig, PlantModel,
+    ReferenceConfig, RunConfig,
+};
+use crate::control::BuildError;
+use crate::control::nn::tests::default_network;
+use crate::metrics::Metrics;
+use crate::reference::{Reference, sample_at};
 use crate::robot::pseudoinverse;
+use crate::trajectory::StepRow;
 use approx::assert_relative_eq;
 
 fn run(config: &RunConfig) -> (RunOutcome, Vec<StepRow>) {
     let mut rows = Vec::new();
-    let outcome = simulate(config, None, &mut rows).expect("runs");
+    let outcome = simulate(&valid(config), None, &mut rows).expect("runs");
     (outcome, rows)
+}
+
+/// The configuration, validated (as a test writes it in code).
+fn valid(config: &RunConfig) -> ValidRunConfig {
+    config
+        .clone()
+        .validate()
+        .expect("a valid test configuration")
 }
 
 fn frictionless_circle() -> RunConfig {
@@ -182,7 +197,7 @@ fn same_config_gives_bit_identical_rows() {
     assert_eq!(a, b);
     let bits = |rows: &[StepRow]| -> Vec<u64> {
         rows.iter()
-            .flat_map(|r| r.values())
+            .flat_map(|r| StepRow::COLUMNS.map(|c| (c.get)(r)))
             .map(f64::to_bits)
             .collect()
     };
@@ -274,18 +289,75 @@ fn zero_initial_velocity_starts_at_rest() {
 fn nn_feedforward_without_a_network_is_an_error() {
     let mut config = RunConfig::default();
     config.controller.feedforward = FeedforwardKind::Nn;
+    let config = valid(&config);
     assert_eq!(
         simulate(&config, None, &mut ()).unwrap_err(),
-        SimError::MissingNetwork
+        SimError::Controller(BuildError::MissingNetwork)
     );
+    assert!(Simulation::build(&config, None).is_err());
 }
 
 #[test]
-fn an_invalid_config_built_in_code_is_refused() {
+fn an_invalid_config_built_in_code_is_refused_before_it_can_run() {
+    // `simulate` takes only a validated configuration; validation refuses this one.
     let mut config = RunConfig::default();
     config.sim.dt = -1.0;
-    match simulate(&config, None, &mut ()) {
-        Err(SimError::Invalid(issues)) => assert_eq!(issues[0].path, "sim.dt"),
-        other => panic!("expected Invalid, got {other:?}"),
+    match config.validate() {
+        Err(issues) => assert_eq!(issues[0].path, "sim.dt"),
+        Ok(valid) => panic!("expected issues, got {valid:?}"),
     }
+}
+
+#[test]
+fn build_then_run_is_simulate() {
+    let config = valid(&eight_with_pd_and_change(2.0));
+    let mut rows = Vec::new();
+    let built = Simulation::build(&config, None)
+        .expect("builds")
+        .run(&mut rows);
+    let (direct, direct_rows) = run(&config);
+    assert_eq!(built, direct);
+    assert_eq!(rows, direct_rows);
+}
+
+fn parse(yaml: &str) -> ValidRunConfig {
+    RunConfig::from_yaml_str(yaml, "test.yaml").expect("valid test config")
+}
+
+#[test]
+fn nn_feedforward_with_pd_tracks_the_untrained_eight_far_better_than_alone() {
+    // Fig. 8's claim (paper §V.A): the NN feedforward alone drifts from the
+    // untrained reference (mapping errors integrate, nothing corrects them);
+    // adding the PD compensator (k_p = 1, k_d = 2) holds the robot on it.
+    let net: Arc<dyn InverseModel> = default_network().clone();
+    let alone = parse("reference: {kind: eight}\ncontroller: {feedforward: nn}");
+    let with_pd = parse("reference: {kind: eight}\ncontroller: {feedforward: nn, pd: {}}");
+    let a = simulate(&alone, Some(net.clone()), &mut ()).expect("runs");
+    let b = simulate(&with_pd, Some(net), &mut ()).expect("runs");
+    assert_eq!((a.status, b.status), (RunStatus::Ok, RunStatus::Ok));
+    let (ea, eb) = (
+        a.metrics.rms_position_error.unwrap(),
+        b.metrics.rms_position_error.unwrap(),
+    );
+    let (fa, fb) = (
+        a.metrics.final_position_error.unwrap(),
+        b.metrics.final_position_error.unwrap(),
+    );
+    eprintln!("eight, 60 s: NN alone rms {ea:e} final {fa:e}; NN + PD rms {eb:e} final {fb:e}");
+    assert!(eb < 0.2 * ea, "NN + PD {eb} m vs NN alone {ea} m");
+    assert!(
+        fb < 0.2 * fa,
+        "final error NN + PD {fb} m vs NN alone {fa} m"
+    );
+    // Measured: alone 2.09 m RMS (2.0 m at the end), with PD 6.2 mm (7.8 mm).
+    assert!(eb < 0.02, "NN + PD RMS position error {eb} m");
+    // The metrics report the network's own errors.
+    assert_eq!(
+        b.metrics.nn_validation_rmse,
+        Some(default_network().validation_rmse())
+    );
+    assert_eq!(
+        b.metrics.nn_train_rmse,
+        Some(default_network().train_rmse())
+    );
 }

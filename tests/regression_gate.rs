@@ -175,7 +175,11 @@ fn nightly_baseline_covers_every_compensator_combination() {
         .unwrap()
         .iter()
         .collect();
-    assert!(versions.iter().all(|v| *v == Some(1)));
+    assert!(
+        versions
+            .iter()
+            .all(|v| *v == Some(neurointerface::MODEL_VERSION))
+    );
 }
 
 #[test]
@@ -555,16 +559,20 @@ fn an_experiment_with_a_bad_regression_section_is_refused_before_running() {
 fn a_model_version_change_is_one_line_and_an_old_baseline_still_compares() {
     let dir = tempfile::tempdir().unwrap();
     let real = nightly_baseline();
+    let version = neurointerface::MODEL_VERSION;
     let newer = edited(dir.path(), "v2.parquet", |f| {
         let n = f.height();
-        f.with_column(Column::new("model_version".into(), vec![2u32; n]))
+        f.with_column(Column::new("model_version".into(), vec![version + 1; n]))
             .unwrap();
     });
     let out = compare(&newer, &real, &[]);
     let t = text(&out);
     assert_eq!(out.status.code(), Some(1), "{t}");
     assert!(
-        t.contains("baseline made with MODEL_VERSION 1, results with 2: refresh the baseline"),
+        t.contains(&format!(
+            "baseline made with MODEL_VERSION {version}, results with {}: refresh the baseline",
+            version + 1
+        )),
         "{t}"
     );
     assert!(!t.contains("missing"), "{t}");

@@ -20,6 +20,11 @@ use crate::cli::RunArgs;
 /// list of run indices that panic instead of running.
 pub const INJECT_PANIC_VAR: &str = "NEUROINTERFACE_INJECT_PANIC";
 
+/// Environment variable for tests and benchmarks: when set (to anything
+/// but `0`), every run goes the scalar path, one by one, instead of lane
+/// batches. The results are the same bits.
+pub const SCALAR_VAR: &str = "NEUROINTERFACE_SCALAR";
+
 /// Fault injection for tests ([`INJECT_PANIC_VAR`]): the runs with these
 /// indices panic on their worker just before they simulate, which
 /// exercises the real failure path end to end (the panic is caught and
@@ -85,6 +90,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         force: args.force,
         shard: args.shard,
         networks_only: args.networks_only,
+        scalar_only: std::env::var(SCALAR_VAR).is_ok_and(|v| v != "0"),
     };
     let mode = if args.quiet {
         ProgressMode::Quiet

@@ -8,6 +8,7 @@
 //! `record` (one run's stored result),
 //! `observer` (the events a batch reports).
 
+mod lane_batches;
 pub(crate) mod lock;
 mod merge;
 mod networks;

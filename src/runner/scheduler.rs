@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::lane_batches::execute_batch;
 use super::lock::{LockMode, ResultsLock};
 use super::networks::{Networks, panic_message};
 use super::observer::{Phase, RunObserver};
@@ -19,6 +20,7 @@ use super::sharding::assignment;
 use super::store::{Store, StoreError, TrajectoryWriter};
 use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
+use crate::lanes::{WorkItem, work_items};
 use crate::metrics::Metrics;
 use crate::sim::{RunStatus, simulate};
 
@@ -37,6 +39,10 @@ pub struct RunOptions {
     /// Only train (or load) the networks the plan's pending runs need into
     /// the cache, write `experiment.yaml`, and stop; default false.
     pub networks_only: bool,
+    /// Run every run on its own (the scalar path), never in lane batches
+    /// (`crate::lanes`); the results are the same bits either way (tests
+    /// and benchmarks compare the two). Default false.
+    pub scalar_only: bool,
 }
 
 /// Why a batch could not run (a run failing is not one: it is recorded).
@@ -204,7 +210,16 @@ pub fn run_plan(
     }
 
     let started = Instant::now();
-    let done = pool.install(|| run_pending(&pending, &networks, &store, plan.record(), observer));
+    let done = pool.install(|| {
+        run_pending(
+            &pending,
+            &networks,
+            &store,
+            plan.record(),
+            options.scalar_only,
+            observer,
+        )
+    });
     let run_seconds = started.elapsed().as_secs_f64();
     let executed = done.len();
     let simulation_seconds = done.iter().map(|r| r.sim_ms).sum::<f64>() / 1e3;
@@ -304,30 +319,52 @@ fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError> {
         })
 }
 
-/// Run every pending run on the current pool, one at a time per worker;
-/// their records, in the order of `pending`.
+/// Run every pending run on the current pool; their records, in the order
+/// of `pending`. Runs of one shape go to the workers as lane batches
+/// (`crate::lanes`); runs that record trajectories stay single.
 fn run_pending(
     pending: &[&PlannedRun],
     networks: &Networks,
     store: &Store,
     record_spec: RecordSpec,
+    scalar_only: bool,
     observer: &dyn RunObserver,
 ) -> Vec<RunRecord> {
     observer.phase_started(Phase::Runs, pending.len());
-    let done = pending
+    let items = work_items(pending.iter().map(|r| &*r.config), |_| {
+        !scalar_only && !record_spec.trajectories
+    });
+    let done: Vec<Vec<(usize, RunRecord)>> = items
         .par_iter()
         .with_max_len(1)
-        .map(|run| {
-            let record = execute(run, networks, store, record_spec, observer);
-            if let Some(e) = &record.error {
-                observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
+        .map(|item| {
+            let indices = match item {
+                WorkItem::Scalar(i) => std::slice::from_ref(i),
+                WorkItem::Lanes(v) => v.as_slice(),
+            };
+            let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
+            let records = match item {
+                WorkItem::Lanes(_) => execute_batch(&runs, networks, store, observer),
+                WorkItem::Scalar(_) => None,
             }
-            observer.advanced(Phase::Runs);
-            record
+            .unwrap_or_else(|| {
+                runs.iter()
+                    .map(|run| execute(run, networks, store, record_spec, observer))
+                    .collect()
+            });
+            for (run, record) in runs.iter().zip(&records) {
+                if let Some(e) = &record.error {
+                    observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
+                }
+                observer.advanced(Phase::Runs);
+            }
+            indices.iter().copied().zip(records).collect()
         })
         .collect();
     observer.phase_finished(Phase::Runs);
-    done
+    let mut done: Vec<(usize, RunRecord)> = done.into_iter().flatten().collect();
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// The failed runs, in run order; `records[i]` belongs to `runs[i]`.

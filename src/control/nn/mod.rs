@@ -34,7 +34,7 @@
 
 mod cache;
 mod data;
-mod math;
+pub(crate) mod math;
 mod mlp;
 mod network;
 mod train;

@@ -456,3 +456,146 @@ impl Recorder for TrajectoryWriter {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::config::RunConfig;
+    use crate::metrics::Metrics;
+    use crate::sim::RunStatus;
+
+    fn record(id: &str, values: &[f64; 15]) -> RunRecord {
+        let v = |i: usize| Some(values[i]);
+        RunRecord {
+            run_id: id.into(),
+            model_version: crate::MODEL_VERSION,
+            status: RunStatus::Ok,
+            error: None,
+            diverged_at: v(0),
+            steps: 3,
+            metrics: Metrics {
+                rms_position_error: v(1),
+                max_position_error: v(2),
+                final_position_error: v(3),
+                rms_heading_error: v(4),
+                iae_position: v(5),
+                rms_position_error_before_change: v(6),
+                rms_position_error_after_change: v(7),
+                max_position_error_after_change: v(8),
+                control_effort: v(9),
+                max_abs_torque: v(10),
+                nn_train_rmse: v(11),
+                nn_validation_rmse: v(12),
+            },
+            wall_ms: values[13],
+            sim_ms: values[14],
+            trajectory: None,
+            config: RunConfig::default(),
+            trajectory_sha256: None,
+            checksum: None,
+        }
+    }
+
+    /// 100,005 finite f64 (random bit patterns, so subnormals and every
+    /// exponent, plus ±0, MIN_POSITIVE, the smallest subnormal, ±MAX)
+    /// through `save` and `load` of a real store: bit-identical.
+    #[test]
+    fn every_finite_f64_comes_back_from_a_record_bit_identical() {
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            f64::MAX,
+            f64::MIN,
+            1.3100618183836515e-2,
+        ];
+        while values.len() < 100_005 {
+            let x = f64::from_bits(rng.next_u64());
+            if x.is_finite() {
+                values.push(x);
+            }
+            // Subnormals are rare among random bit patterns: add some.
+            if values.len() % 7 == 0 {
+                values.push(f64::from_bits(rng.next_u64() & 0x800f_ffff_ffff_ffff));
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        for (n, chunk) in values.chunks(15).enumerate() {
+            let mut chunk_values = [1.0; 15];
+            chunk_values[..chunk.len()].copy_from_slice(chunk);
+            let id = format!("r{}", n % 64);
+            let mut written = record(&id, &chunk_values);
+            store.save(&mut written).unwrap();
+            let read = store.load(&id).unwrap().expect("stored");
+            let bits = |r: &RunRecord| {
+                let m = &r.metrics;
+                [
+                    r.diverged_at,
+                    m.rms_position_error,
+                    m.max_position_error,
+                    m.final_position_error,
+                    m.rms_heading_error,
+                    m.iae_position,
+                    m.rms_position_error_before_change,
+                    m.rms_position_error_after_change,
+                    m.max_position_error_after_change,
+                    m.control_effort,
+                    m.max_abs_torque,
+                    m.nn_train_rmse,
+                    m.nn_validation_rmse,
+                    Some(r.wall_ms),
+                    Some(r.sim_ms),
+                ]
+                .map(|x| x.unwrap().to_bits())
+            };
+            assert_eq!(bits(&read), bits(&written), "chunk {n}");
+            assert_eq!(bits(&read), chunk_values.map(f64::to_bits));
+        }
+    }
+
+    fn stored_text(store: &Store) -> String {
+        let mut written = record("a", &[0.0018; 15]);
+        store.save(&mut written).unwrap();
+        assert!(store.load("a").unwrap().is_some());
+        fs::read_to_string(store.record_path("a")).unwrap()
+    }
+
+    /// Each edit of a stored record makes it untrusted (each was reported
+    /// as is before records had checksums).
+    #[test]
+    fn an_edited_record_is_not_trusted() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let text = stored_text(&store);
+        let edits = [
+            text.replacen(
+                "\"rms_position_error\":0.0018",
+                "\"rms_position_error\":123.456",
+                1,
+            ),
+            text.replacen("\"status\":\"ok\"", "\"status\":\"diverged\"", 1),
+            text.replacen("\"max_abs_torque\":0.0018,", "", 1),
+            text.replacen("\"mass\":10.0", "\"mass\":11.0", 1),
+        ];
+        for edited in edits {
+            assert_ne!(edited, text);
+            fs::write(store.record_path("a"), &edited).unwrap();
+            let why = store.load("a").unwrap_err();
+            assert!(why.contains("checksum does not match"), "{why}");
+        }
+        // A record of an older build (no checksum) is not trusted either.
+        let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        value.as_object_mut().unwrap().shift_remove("checksum");
+        fs::write(store.record_path("a"), value.to_string()).unwrap();
+        assert!(store.load("a").unwrap_err().contains("no checksum"));
+        fs::write(store.record_path("a"), &text).unwrap();
+        assert!(store.load("a").unwrap().is_some());
+        assert_eq!(store.load("b"), Ok(None));
+    }
+}

@@ -51,8 +51,7 @@ pub fn exp(x: f64) -> f64 {
 }
 
 /// tanh x = sign(x) (1 − t)/(1 + t), t = e^{−2|x|}; |x| is capped at 20,
-/// where tanh already rounds to ±1. NaN propagates. The same bits as the
-/// NN's portable `tanh` (`control::nn::math`).
+/// where tanh already rounds to ±1. NaN propagates.
 #[inline(always)]
 pub fn tanh(x: f64) -> f64 {
     let y = x.abs();
@@ -100,18 +99,11 @@ mod tests {
     }
 
     #[test]
-    fn tanh_matches_libm_and_the_network_tanh_bit_for_bit() {
+    fn tanh_matches_libm() {
         let worst = grid(-25.0, 25.0, 200_001)
             .map(|x| (tanh(x) - x.tanh()).abs())
             .fold(0.0, f64::max);
         assert!(worst < 4e-16, "max |tanh − libm tanh| = {worst:e}");
-        for x in grid(-30.0, 30.0, 60_001) {
-            assert_eq!(
-                tanh(x).to_bits(),
-                crate::control::nn::math::tanh(x).to_bits(),
-                "x = {x}"
-            );
-        }
         assert_eq!(tanh(1e3), 1.0);
         assert_eq!(tanh(-1e3), -1.0);
         assert!(tanh(f64::NAN).is_nan());

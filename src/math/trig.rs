@@ -70,7 +70,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (sin, cos)
 }
 
-/// sin x (the same bits as `sin_cos(x).0`, and as the NN's portable `sin`).
+/// sin x (the same bits as `sin_cos(x).0`).
 #[inline(always)]
 pub fn sin(x: f64) -> f64 {
     sin_cos(x).0
@@ -115,13 +115,6 @@ mod tests {
         // 2πt/T reach a few hundred radians in long runs.
         check(8.0, 400_001);
         check(2000.0, 400_001);
-    }
-
-    #[test]
-    fn sin_is_the_network_sin_bit_for_bit() {
-        for x in grid(-2000.0, 2000.0, 100_001) {
-            assert_eq!(sin(x).to_bits(), crate::control::nn::math::sin(x).to_bits());
-        }
     }
 
     #[test]

@@ -4,9 +4,9 @@
 
 use nalgebra::{DMatrix, Vector2};
 
-use super::math;
 use crate::config::{NnFeatures, TrainingConfig, WheelSignal};
 use crate::control::MasterModel;
+use crate::math;
 
 /// Number of network inputs: both features are 2 velocity pairs (SPEC §7).
 pub(crate) const INPUTS: usize = 4;

@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::math;
+use crate::math;
 
 /// Samples processed together by the batched kernels: a multiple of
 /// [`LANES`], small enough that a block of every layer's activations and

@@ -28,13 +28,13 @@
 //!   forward/backward passes and an allocation-free single-sample pass;
 //! - `train`: standardisation and full-batch Adam;
 //! - `network`: [`TrainedNetwork`], the inverse model runs use;
-//! - `cache`: the cache key and [`load_or_train`] (`<cache>/nn/<key>.json`);
-//! - `math`: portable `tanh`/`sin` so that weights are bit-identical on
-//!   every machine.
+//! - `cache`: the cache key and [`load_or_train`] (`<cache>/nn/<key>.json`).
+//!
+//! Training uses the crate's portable `tanh`/`sin` ([`crate::math`]) so that
+//! weights are bit-identical on every machine.
 
 mod cache;
 mod data;
-pub(crate) mod math;
 mod mlp;
 mod network;
 mod train;

@@ -14,27 +14,7 @@ use super::record::RunRecord;
 use super::store::Store;
 use crate::experiment::PlannedRun;
 use crate::lanes::{LaneRun, simulate_batch};
-use crate::metrics::Metrics;
 use crate::sim::RunStatus;
-
-/// A record for `run` before it runs (status failed until told otherwise).
-fn blank(run: &PlannedRun) -> RunRecord {
-    RunRecord {
-        run_id: run.id.clone(),
-        model_version: crate::MODEL_VERSION,
-        status: RunStatus::Failed,
-        error: None,
-        diverged_at: None,
-        steps: 0,
-        metrics: Metrics::default(),
-        wall_ms: 0.0,
-        sim_ms: 0.0,
-        trajectory: None,
-        trajectory_sha256: None,
-        config: run.config.clone().into_inner(),
-        checksum: None,
-    }
-}
 
 /// Simulate `runs` (one shape, no trajectories) in one lane batch and store
 /// every record. `None` when the batch panicked: the caller then runs each
@@ -46,7 +26,7 @@ pub(super) fn execute_batch(
     observer: &dyn RunObserver,
 ) -> Option<Vec<RunRecord>> {
     let started = Instant::now();
-    let mut records: Vec<RunRecord> = runs.iter().map(|r| blank(r)).collect();
+    let mut records: Vec<RunRecord> = runs.iter().map(|r| RunRecord::blank(r)).collect();
     let mut lane_runs = Vec::with_capacity(runs.len());
     let mut in_batch = Vec::with_capacity(runs.len());
     for (i, run) in runs.iter().enumerate() {

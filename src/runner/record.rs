@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::RunConfig;
+use crate::experiment::PlannedRun;
 use crate::metrics::Metrics;
 use crate::sim::RunStatus;
 
@@ -50,4 +51,25 @@ pub struct RunRecord {
     /// without one (written by an older build) is not trusted.
     #[serde(default)]
     pub checksum: Option<String>,
+}
+
+impl RunRecord {
+    /// A record for `run` before it runs (status failed until told otherwise).
+    pub(crate) fn blank(run: &PlannedRun) -> Self {
+        Self {
+            run_id: run.id.clone(),
+            model_version: crate::MODEL_VERSION,
+            status: RunStatus::Failed,
+            error: None,
+            diverged_at: None,
+            steps: 0,
+            metrics: Metrics::default(),
+            wall_ms: 0.0,
+            sim_ms: 0.0,
+            trajectory: None,
+            trajectory_sha256: None,
+            config: run.config.clone().into_inner(),
+            checksum: None,
+        }
+    }
 }

@@ -21,7 +21,6 @@ use super::store::{Store, StoreError, TrajectoryWriter};
 use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
-use crate::metrics::Metrics;
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
@@ -400,21 +399,7 @@ fn execute(
     observer: &dyn RunObserver,
 ) -> RunRecord {
     let started = Instant::now();
-    let mut record = RunRecord {
-        run_id: run.id.clone(),
-        model_version: crate::MODEL_VERSION,
-        status: RunStatus::Failed,
-        error: None,
-        diverged_at: None,
-        steps: 0,
-        metrics: Metrics::default(),
-        wall_ms: 0.0,
-        sim_ms: 0.0,
-        trajectory: None,
-        config: run.config.clone().into_inner(),
-        trajectory_sha256: None,
-        checksum: None,
-    };
+    let mut record = RunRecord::blank(run);
     let result = match networks.for_run(&run.config) {
         Err(e) => Err(e),
         Ok(network) => catch_unwind(AssertUnwindSafe(|| {

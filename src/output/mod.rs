@@ -13,4 +13,4 @@ pub mod report;
 pub(crate) mod runs_table;
 mod text;
 
-pub use text::value_text;
+pub use text::{markdown_text, value_text};

@@ -15,6 +15,7 @@ use super::plot::{LinePlot, Series, decimate};
 pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
 pub(crate) use super::text::format_number;
+use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
 
 /// At most this many runs are drawn in one plot (one palette colour each).
@@ -180,7 +181,7 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
     for run in &results.runs {
         let mut cells = vec![format!("`{}`", run.run_id)];
-        cells.extend(run.axes.iter().map(|(_, v)| v.replace('|', "\\|")));
+        cells.extend(run.axes.iter().map(|(_, v)| markdown_text(v)));
         cells.push(match (run.status.as_str(), run.diverged_at) {
             ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
             (s, _) => s.to_string(),

@@ -225,7 +225,7 @@ pub fn text(c: &Comparison, ctx: &Context<'_>) -> String {
 }
 
 fn md_cell(s: &str) -> String {
-    s.replace('|', "\\|")
+    crate::output::markdown_text(s)
 }
 
 /// Markdown for a pull request: the verdict, a table of every finding

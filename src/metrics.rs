@@ -202,6 +202,25 @@ impl MetricsAccumulator {
         self.max_torque = self.max_torque.max(tau_r.abs()).max(tau_l.abs());
     }
 
+    /// Whether every metric of the rows added so far is finite (SPEC §11,
+    /// extended: a run whose torque or a metric sum overflows or turns NaN
+    /// diverges at that step). The window sums are bounded by `sum_p2`
+    /// (sums of non-negative terms, rounded monotonically), the maxima by the
+    /// sums (a non-finite |τ| makes `effort` non-finite, a NaN one too, which
+    /// `f64::max` would skip), so four checks cover every field of
+    /// [`Self::finish`]; the sums scaled by Δt are checked as `finish` forms
+    /// them.
+    #[inline]
+    pub(crate) fn finite(&self) -> bool {
+        all_finite(
+            self.sum_p2,
+            self.sum_theta2,
+            self.sum_p,
+            self.effort,
+            self.dt,
+        )
+    }
+
     /// The metrics over every row added (all `None` when none was).
     pub(crate) fn finish(&self) -> Metrics {
         if self.count == 0 {
@@ -230,6 +249,16 @@ impl MetricsAccumulator {
             nn_validation_rmse: None,
         }
     }
+}
+
+/// The check of [`MetricsAccumulator::finite`] on the raw sums, shared with
+/// the lane kernel so that both paths decide alike.
+#[inline(always)]
+pub(crate) fn all_finite(sum_p2: f64, sum_theta2: f64, sum_p: f64, effort: f64, dt: f64) -> bool {
+    sum_p2.is_finite()
+        && sum_theta2.is_finite()
+        && (sum_p * dt).is_finite()
+        && (effort * dt).is_finite()
 }
 
 #[cfg(test)]
@@ -322,6 +351,27 @@ mod tests {
         assert_relative_eq!(m.control_effort.unwrap(), (1.0 + 4.0 + 9.0) * 0.1);
         assert_eq!(m.max_abs_torque, Some(3.0));
         assert_eq!(m.nn_train_rmse, None);
+    }
+
+    #[test]
+    fn an_overflowing_or_nan_sum_is_not_finite() {
+        let mut acc = MetricsAccumulator::new(0.1, None);
+        acc.add(0, 1.0, 0.0, 0.0, 1e150, 0.0);
+        assert!(acc.finite(), "1e300 * 0.1 is finite");
+        // τ = 4e305: τ² overflows although τ is finite (the case of issue 10).
+        acc.add(1, 1.0, 0.0, 0.0, 4e305, 0.0);
+        assert!(!acc.finite());
+        let mut nan = MetricsAccumulator::new(0.1, None);
+        nan.add(0, 0.0, 0.0, 0.0, f64::NAN, 0.0);
+        assert!(!nan.finite(), "a NaN torque, which max() would skip");
+        // Finite sums whose product with Δt overflows: Σ τ² Δt with Δt = 10.
+        let mut scaled = MetricsAccumulator::new(10.0, None);
+        scaled.add(0, 0.0, 0.0, 0.0, 1.0e154, 0.0);
+        assert!(scaled.effort.is_finite() && !scaled.finite());
+        // A position error whose square overflows.
+        let mut p = MetricsAccumulator::new(0.1, None);
+        p.add(0, 1e200, 0.0, 0.0, 0.0, 0.0);
+        assert!(!p.finite());
     }
 
     #[test]

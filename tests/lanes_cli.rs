@@ -81,6 +81,57 @@ fn cells(dir: &Path) -> (Vec<String>, Vec<Vec<Option<String>>>) {
     (names, columns)
 }
 
+/// Runs whose torque overflows Σ τ² (issue 10) next to ordinary ones in one
+/// shape: 3 masses (inertia alike, offset 0, the nominal model the robot's)
+/// × 4 η = 12 runs in one lane batch. Mass 1e308 overflows at k = 0, 3e155
+/// part-way; both must be `diverged` with null metrics on either path.
+const OVERFLOW: &str = "\
+name: lanes
+base:
+  sim: {duration: 6.0}
+  reference: {kind: eight}
+  robot: {offset: 0.0}
+  controller: {feedforward: model, pd: {}, fuzzy: {}}
+grid:
+  controller.fuzzy.eta: [0.1, 5.0, 150.0, 1.0]
+zip:
+  - robot.mass: [10.0, 3.0e155, 1.0e308]
+    robot.inertia: [5.0, 3.0e155, 1.0e308]
+";
+
+#[test]
+fn runs_whose_metrics_overflow_diverge_alike_on_both_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "overflow.yaml", OVERFLOW);
+    let scalar = dir.path().join("scalar");
+    run(&file, &scalar, "1", true);
+    let (names, reference) = cells(&scalar);
+    let col = |name: &str| &reference[names.iter().position(|n| n == name).unwrap()];
+    let statuses: Vec<_> = col("status").iter().map(|s| s.clone().unwrap()).collect();
+    assert_eq!(
+        statuses.iter().filter(|s| *s == "diverged").count(),
+        8,
+        "{statuses:?}"
+    );
+    for (i, status) in statuses.iter().enumerate() {
+        let effort = &col("control_effort")[i];
+        if status == "diverged" {
+            assert_eq!(*effort, None, "row {i}: a diverged run has null metrics");
+            assert!(col("diverged_at")[i].is_some());
+        } else {
+            let bits = u64::from_str_radix(effort.as_deref().unwrap(), 16).unwrap();
+            assert!(f64::from_bits(bits).is_finite(), "row {i}");
+        }
+    }
+    let lanes = dir.path().join("lanes");
+    run(&file, &lanes, "2", false);
+    let (lane_names, got) = cells(&lanes);
+    assert_eq!(lane_names, names);
+    for (name, (a, b)) in names.iter().zip(reference.iter().zip(&got)) {
+        assert_eq!(a, b, "column {name} differs between lanes and scalar");
+    }
+}
+
 #[test]
 fn lane_batches_give_the_scalar_bits_whatever_the_batching_and_threads() {
     let dir = tempfile::tempdir().unwrap();

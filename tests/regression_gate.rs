@@ -205,8 +205,9 @@ fn a_worse_metric_fails_with_a_markdown_table_and_a_better_one_passes() {
         .find(|l| l.contains(&id))
         .unwrap_or_else(|| panic!("{md}"));
     assert!(line.starts_with("| **regression** |"), "{line}");
+    // markdown_text escapes `_` (the name shows as written).
     assert!(
-        line.contains("| ff+pd | model | fierro_lewis | - |"),
+        line.contains("| ff+pd | model | fierro\\_lewis | - |"),
         "{line}"
     );
     assert!(line.contains("`rms_position_error`"), "{line}");

@@ -196,3 +196,102 @@ fn shipped_run_configs_run() {
     }
     assert!(count >= 8, "found {count} run configs");
 }
+
+/// A robot so heavy that Σ τ² Δt overflows part-way (issue 10): the run is
+/// `diverged` at the step where the metric stopped being finite, with null
+/// metrics, and `simulate`'s text, its JSON, the run record and
+/// `runs.parquet` (first written and rebuilt by a no-op rerun) all say the
+/// same; no `inf` anywhere.
+#[test]
+fn a_run_whose_metrics_overflow_is_diverged_everywhere_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = "robot: {mass: 3.0e155, inertia: 3.0e155, offset: 0.0}\nsim: {duration: 6.0}\ncontroller: {pd: {}}\n";
+    let config = write(dir.path(), "heavy.yaml", robot);
+    let out = bin()
+        .args(["simulate", "--json"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["status"], "diverged", "{json}");
+    let at = json["diverged_at"].as_f64().unwrap();
+    assert!(at > 0.0 && at < 6.0, "{json}");
+    for metric in &Metrics::TABLE {
+        assert!(json[metric.name].is_null(), "{}: {json}", metric.name);
+    }
+    let text = bin().arg("simulate").arg(&config).output().unwrap();
+    assert_success(&text);
+    let text = String::from_utf8_lossy(&text.stdout).into_owned();
+    assert!(text.contains(": diverged"), "{text}");
+    assert!(text.contains(&format!("diverged at t = {at} s")), "{text}");
+    assert!(!text.contains("inf"), "{text}");
+
+    let indented: String = robot.lines().map(|l| format!("  {l}\n")).collect();
+    let experiment = write(
+        dir.path(),
+        "heavy_exp.yaml",
+        &format!("name: heavy\nbase:\n{indented}"),
+    );
+    let results = dir.path().join("results");
+    let table = || {
+        let out = bin()
+            .arg("run")
+            .arg(&experiment)
+            .arg("--out")
+            .arg(&results)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        assert_success(&out);
+        read_parquet(&results.join("heavy/runs.parquet"))
+    };
+    for (pass, t) in [table(), table()].iter().enumerate() {
+        assert_eq!(t.height(), 1);
+        let status = t
+            .column("status")
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(0)
+            .map(String::from);
+        assert_eq!(status.as_deref(), Some("diverged"), "pass {pass}");
+        let got = t
+            .column("diverged_at")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .unwrap();
+        assert_eq!(got.to_bits(), at.to_bits(), "pass {pass}");
+        for metric in &Metrics::TABLE {
+            let column = t.column(metric.name).unwrap();
+            assert_eq!(
+                column.null_count(),
+                1,
+                "pass {pass}: {} = {column:?}",
+                metric.name
+            );
+        }
+    }
+    let runs = fs::read_dir(results.join("heavy/runs")).unwrap();
+    let records: Vec<_> = runs
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    assert_eq!(records.len(), 1);
+    let record: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&records[0]).unwrap()).unwrap();
+    assert_eq!(record["status"], "diverged");
+    assert_eq!(
+        record["diverged_at"].as_f64().unwrap().to_bits(),
+        at.to_bits()
+    );
+    for metric in &Metrics::TABLE {
+        assert!(
+            record["metrics"][metric.name].is_null(),
+            "{}: {record}",
+            metric.name
+        );
+    }
+}

@@ -14,7 +14,7 @@ use super::reference::RefGroups;
 use super::shape::LaneShape;
 use crate::config::{FeedforwardKind, InitialVelocity, PlantModel, RunConfig, ValidRunConfig};
 use crate::control::{InverseModel, MasterModel};
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, all_finite};
 use crate::robot::params::FRICTION_SMOOTHING;
 use crate::robot::wrap;
 use crate::sim::{RunOutcome, RunStatus};
@@ -481,6 +481,27 @@ impl<const L: usize> Kernel<L> {
             }
             self.effort[i] += tau[0][i] * tau[0][i] + tau[1][i] * tau[1][i];
             self.max_torque[i] = self.max_torque[i].max(tau[0][i].abs()).max(tau[1][i].abs());
+        }
+        // A torque or metric sum that is not finite ends the lane here, as
+        // the scalar loop does (`MetricsAccumulator::finite`).
+        for i in 0..self.used {
+            if self.active[i]
+                && !all_finite(
+                    self.sum_p2[i],
+                    self.sum_theta2[i],
+                    self.sum_p[i],
+                    self.effort[i],
+                    self.dt[i],
+                )
+            {
+                self.outcomes[i] = Some(RunOutcome {
+                    status: RunStatus::Diverged,
+                    diverged_at: Some(k as f64 * self.dt[i]),
+                    steps: k,
+                    metrics: Metrics::default(),
+                });
+                self.active[i] = false;
+            }
         }
         // 6. Euler step of the slave (SPEC §3).
         let mut arg = [[0.0; L]; 2];

@@ -126,6 +126,47 @@ fn mixed_durations_and_a_diverging_lane() {
     assert_same_as_scalar(&runs, None);
 }
 
+/// A lane whose torque overflows Σ τ² (issue 10: `robot: {mass: 1e308,
+/// inertia: 1e308, offset: 0}`) diverges at the step where it happens, with
+/// null metrics, on both paths; the other lanes of its batch are untouched.
+#[test]
+fn lanes_whose_torque_overflows_the_metrics_diverge_like_the_scalar_loop() {
+    let mut runs = bench_grid("", 12);
+    let huge = |c: &mut RunConfig, mass: f64| {
+        c.robot.mass = mass;
+        c.robot.inertia = mass;
+        c.robot.offset = 0.0;
+        c.controller.nominal.mass = Some(mass);
+        c.controller.nominal.inertia = Some(mass);
+        c.disturbance.mass_change.as_mut().unwrap().factor = 1.0;
+        c.disturbance.mass_change.as_mut().unwrap().inertia_factor = Some(1.0);
+    };
+    // Overflows at once: |τ| ≈ 4e305, τ² = inf at k = 0.
+    huge(&mut runs[2], 1e308);
+    // Finite torques (|τ| < 1e154) whose sum of squares overflows later on.
+    huge(&mut runs[5], 3e155);
+    let scalar: Vec<_> = runs
+        .iter()
+        .map(|c| simulate(&valid(c.clone()), None, &mut ()).unwrap())
+        .collect();
+    assert_eq!(scalar[2].status, RunStatus::Diverged, "{:?}", scalar[2]);
+    assert_eq!((scalar[2].steps, scalar[2].diverged_at), (0, Some(0.0)));
+    assert_eq!(scalar[2].metrics, crate::metrics::Metrics::default());
+    assert_eq!(scalar[5].status, RunStatus::Diverged, "{:?}", scalar[5]);
+    assert!(
+        scalar[5].steps > 0 && scalar[5].steps < 300,
+        "{:?}",
+        scalar[5]
+    );
+    assert_eq!(scalar[5].metrics, crate::metrics::Metrics::default());
+    for (i, s) in scalar.iter().enumerate() {
+        if i != 2 && i != 5 {
+            assert_eq!(s.status, RunStatus::Ok, "run {i}: {s:?}");
+        }
+    }
+    assert_same_as_scalar(&runs, None);
+}
+
 #[test]
 fn robot_frame_inputs_acceleration_output_other_label_counts() {
     for extra in [

@@ -14,7 +14,8 @@ use crate::trajectory::{Recorder, StepRow};
 impl Simulation {
     /// Run every step, sending row k to `recorder` before step k moves the
     /// robot. Stops early, with status `diverged`, at the first step whose
-    /// state is not finite or whose position error exceeds the threshold.
+    /// state is not finite, whose position error exceeds the threshold, or
+    /// whose torque makes a metric non-finite (an overflowing Σ τ² Δt).
     pub fn run<R: Recorder + ?Sized>(self, recorder: &mut R) -> RunOutcome {
         // Moved out of `self` into separate locals: only `stack` and `master`
         // are lent to the controller's dynamic calls, so the rest of the
@@ -64,8 +65,13 @@ impl Simulation {
             });
             // 4. Per-wheel saturation.
             let tau = saturate(parts.total(), settings.torque_limit);
-            // 5. Record row k.
+            // 5. Record row k, unless its torque or a metric sum is not
+            // finite: then the run diverges here, as for a non-finite state
+            // (SPEC §11, extended to the metrics), and row k is not kept.
             metrics.add(k, error[0], error[1], error[2], tau[0], tau[1]);
+            if !metrics.finite() {
+                return diverged_at(k, dt);
+            }
             recorder.record(&row(k, dt, &state, current, &error, &tau, &parts, &plant));
             // 6. Euler step of the slave; advance the reference window.
             state = plant.step(&state, &tau, dt);

@@ -69,3 +69,122 @@ fn a_closed_stdout_ends_plan_quietly() {
         out.status
     );
 }
+
+/// The exit status and standard error of `neurointerface ARGS…`.
+fn refused(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let out = bin().args(args).output().unwrap();
+    (out.status.code(), common::stderr(&out))
+}
+
+/// A 160 kB list nested 80,000 deep and a 50 MB file (ten million numbers)
+/// are refused before anything parses them, naming the file and the limit,
+/// with exit status 2 (they took 23 s, and 25 s with 2 GB, before).
+#[test]
+fn deep_nesting_and_huge_files_are_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 80_000;
+    let deep = format!("{}1.0{}", "[".repeat(n), "]".repeat(n));
+    let run = write(
+        dir.path(),
+        "deep.yaml",
+        &format!("controller:\n  pd: {{kp: {deep}}}\n"),
+    );
+    let experiment = write(
+        dir.path(),
+        "deep_exp.yaml",
+        &format!("base: {{}}\ngrid:\n  controller.pd.kp: {deep}\n"),
+    );
+    for (command, file) in [
+        ("simulate", &run),
+        ("plan", &experiment),
+        ("run", &experiment),
+    ] {
+        let (code, err) = refused(&[command.as_ref(), file.as_os_str()]);
+        assert_eq!(code, Some(2), "{command}: {err}");
+        assert!(err.contains(&*file.to_string_lossy()), "{command}: {err}");
+        assert!(err.contains("nest more than 32 deep"), "{command}: {err}");
+    }
+    // --set values are held to the same limits (1,000 deep: an argument
+    // is limited to 128 kB).
+    let plain = write(dir.path(), "plain.yaml", "base: {}\n");
+    let set = format!(
+        "controller.pd.kp={}1.0{}",
+        "[".repeat(1000),
+        "]".repeat(1000)
+    );
+    let (code, err) = refused(&[
+        "plan".as_ref(),
+        plain.as_os_str(),
+        "--set".as_ref(),
+        set.as_ref(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--set controller.pd.kp") && err.contains("32 deep"),
+        "{err}"
+    );
+
+    let mut huge = String::with_capacity(50_000_100);
+    huge.push_str("base: {}\ngrid:\n  robot.mass: [");
+    while huge.len() < 50_000_000 {
+        huge.push_str("10.0, ");
+    }
+    huge.push_str("10.0]\n");
+    let big = write(dir.path(), "huge.yaml", &huge);
+    let big_run = write(dir.path(), "huge_run.yaml", &huge);
+    for (command, file) in [("plan", &big), ("simulate", &big_run)] {
+        let (code, err) = refused(&[command.as_ref(), file.as_os_str()]);
+        assert_eq!(code, Some(2), "{command}: {err}");
+        assert!(err.contains(&*file.to_string_lossy()), "{command}: {err}");
+        assert!(
+            err.contains("limited to 1048576 bytes (1 MiB)"),
+            "{command}: {err}"
+        );
+    }
+}
+
+/// YAML tags are refused anywhere, with the key path; so are aliases and
+/// merge keys (an alias hid a list's real length from the checks).
+#[test]
+fn tags_and_aliases_are_refused_with_their_key_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "base:\n  sim: {dt: !custom 0.01}\n",
+            "base.sim.dt",
+            "`!custom`",
+        ),
+        (
+            "base: {}\ngrid:\n  robot.mass: !!seq [10, 12]\n",
+            "grid.robot.mass",
+            "tags",
+        ),
+        (
+            "base:\n  controller: {pd: {kp: &k [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]}}\ngrid:\n  controller.pd.kd: [*k]\n",
+            "grid.controller.pd.kd[0]",
+            "aliases",
+        ),
+        (
+            "defaults: &d {sim: {dt: 0.01}}\nbase:\n  <<: *d\n",
+            "base.<<",
+            "merge keys",
+        ),
+    ];
+    for (text, path, what) in cases {
+        let file = write(dir.path(), "tagged.yaml", text);
+        let (code, err) = refused(&["plan".as_ref(), file.as_os_str()]);
+        assert_eq!(code, Some(2), "{text}: {err}");
+        assert!(err.contains(&format!("tagged.yaml:")), "{err}");
+        assert!(
+            err.contains(&format!(": {path}: ")) && err.contains(what),
+            "{text}: {err}"
+        );
+    }
+    let run = write(dir.path(), "run.yaml", "robot: {mass: !kg 10}\n");
+    let (code, err) = refused(&["simulate".as_ref(), run.as_os_str()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("run.yaml:1:") && err.contains("robot.mass: YAML tags"),
+        "{err}"
+    );
+}

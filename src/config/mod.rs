@@ -29,6 +29,7 @@
 mod check;
 mod controller;
 mod fuzzy;
+mod guard;
 mod nn;
 mod reference;
 mod robot;
@@ -49,6 +50,8 @@ pub use controller::{
     ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, PdConfig,
 };
 pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput};
+pub use guard::{MAX_DEPTH, MAX_INPUT_BYTES};
+pub(crate) use guard::{check_yaml, read_input};
 pub(crate) use nn::MAX_HIDDEN_UNITS;
 pub use nn::{NnConfig, NnFeatures, TrainingConfig, WheelSignal};
 pub use reference::ReferenceConfig;
@@ -94,12 +97,13 @@ impl RunConfig {
     /// Read, parse and validate a YAML file.
     pub fn load(path: &Path) -> Result<ValidRunConfig, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
+        let text = read_input(path)?;
         Self::from_yaml_str(&text, &file)
     }
 
     /// Parse and validate YAML text; `file` names it in errors.
     pub fn from_yaml_str(text: &str, file: &str) -> Result<ValidRunConfig, ConfigError> {
+        check_yaml(text, file)?;
         let value: serde_yaml_ng::Value =
             serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
         Self::from_value(value).map_err(|issues| ConfigError::locate(file, text, "", issues))

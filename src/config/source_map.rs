@@ -82,13 +82,41 @@ enum Frame {
     },
 }
 
+/// Follows the events of a document, keeping the path of each open
+/// collection (and, for [`SourceMap`], the location of every node).
 #[derive(Default)]
-struct Builder {
+pub(super) struct Builder {
     stack: Vec<Frame>,
     locations: HashMap<String, Location>,
 }
 
 impl Builder {
+    /// Collections open now: the nesting depth of the next node's parent.
+    pub(super) fn depth(&self) -> usize {
+        self.stack.len()
+    }
+
+    /// The path of the node that the next event starts (for a mapping key,
+    /// `key` joined to the mapping's path), without advancing anything.
+    pub(super) fn next_path(&self, key_text: Option<&str>) -> String {
+        match self.stack.last() {
+            None => String::new(),
+            Some(Frame::Sequence { path, next_index }) => format!("{path}[{next_index}]"),
+            Some(Frame::Mapping { path, pending }) => match pending {
+                Some(child) => child.clone(),
+                None => join_key(path, key_text.unwrap_or("?")),
+            },
+        }
+    }
+
+    /// Whether the next event is a mapping key (not a value or an element).
+    pub(super) fn expects_key(&self) -> bool {
+        matches!(
+            self.stack.last(),
+            Some(Frame::Mapping { pending: None, .. })
+        )
+    }
+
     /// The path of the node that starts now, registering its location, and
     /// advancing the parent frame past it. None for a mapping key.
     fn begin_node(&mut self, mark: Marker, key_text: Option<&str>) -> Option<String> {

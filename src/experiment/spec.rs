@@ -191,7 +191,7 @@ impl ExperimentSpec {
         sets: &[String],
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
+        let text = crate::config::read_input(path)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -207,6 +207,7 @@ impl ExperimentSpec {
         default_name: &str,
         sets: &[String],
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+        crate::config::check_yaml(text, file)?;
         let document: Value =
             serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
         let top = top_mapping(document, file)?;
@@ -703,6 +704,17 @@ impl Parser {
             };
             let key = key.trim();
             let source = format!("--set {key}");
+            if let Err(refused) = crate::config::check_yaml(text, &source) {
+                for problem in refused.problems {
+                    let at = if problem.path.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (at {})", problem.path)
+                    };
+                    self.fail(&source, format!("{}{at}", problem.message));
+                }
+                continue;
+            }
             let value: Value = match serde_yaml_ng::from_str(text) {
                 Ok(v) => v,
                 Err(e) => {

@@ -432,13 +432,14 @@ pub fn parse_section(value: &Value, prefix: &str) -> (RuleLayer, Vec<ConfigIssue
 /// Read a rules file (YAML, the format of [`parse_section`]).
 pub fn load_rules_file(path: &Path) -> Result<RuleLayer, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
+    let text = crate::config::read_input(path)?;
     parse_rules_text(&text, &file, "")
 }
 
 /// Parse rules from YAML text: the whole document (`key` empty) or the
 /// section under a top-level `key` (absent: no rules).
 pub fn parse_rules_text(text: &str, file: &str, key: &str) -> Result<RuleLayer, ConfigError> {
+    crate::config::check_yaml(text, file)?;
     let document: Value =
         serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
     let section = if key.is_empty() {

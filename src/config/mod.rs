@@ -205,6 +205,32 @@ impl Deref for ValidRunConfig {
     }
 }
 
+/// serde_yaml_ng cannot hold an integer beyond 64 bits and says
+/// "`path`: invalid type: integer `N` as u128, expected any YAML value";
+/// say instead what is allowed. Returns the key path and the message.
+pub(crate) fn integer_out_of_range(message: &str) -> Option<(String, String)> {
+    let (path, rest) = match message.find(": invalid type: integer `") {
+        Some(at) => (&message[..at], &message[at + 2..]),
+        None => ("", message),
+    };
+    let digits = rest.strip_prefix("invalid type: integer `")?;
+    let digits = &digits[..digits.find('`')?];
+    if !(rest.contains("as u128") || rest.contains("as i128")) {
+        return None;
+    }
+    let real: f64 = digits.parse().ok()?;
+    Some((
+        path.to_string(),
+        format!(
+            "the integer {digits} does not fit in 64 bits: integers are allowed from {} to {}; \
+             a real number is written with a decimal point or an exponent ({real:e}), and is \
+             then checked against the key's range",
+            i64::MIN,
+            u64::MAX
+        ),
+    ))
+}
+
 /// Turn a serde error with its path into an issue.
 fn serde_issue<E: fmt::Display>(error: &serde_path_to_error::Error<E>) -> ConfigIssue {
     let path = error.path().to_string();
@@ -275,12 +301,16 @@ impl ConfigError {
         if let Some(cut) = message.find(" at line ") {
             message.truncate(cut);
         }
+        let (path, message) = match integer_out_of_range(&message) {
+            Some((path, explained)) => (path, explained),
+            None => (String::new(), format!("not valid YAML: {message}")),
+        };
         Self {
             file: file.to_string(),
             problems: vec![Problem {
                 location,
-                path: String::new(),
-                message: format!("not valid YAML: {message}"),
+                path,
+                message,
             }],
         }
     }

@@ -241,3 +241,31 @@ fn resolved_is_idempotent_and_fills_every_default() {
     );
     assert_eq!(c.controller.nominal.mass, Some(10.0));
 }
+
+#[test]
+fn an_integer_beyond_64_bits_says_what_is_allowed() {
+    let p = problems("sim:\n  duration: 99999999999999999999999999\n");
+    assert_eq!(p.len(), 1);
+    assert_eq!(p[0].path, "sim.duration");
+    assert_eq!(
+        p[0].location,
+        Some(Location {
+            line: 2,
+            column: 13
+        })
+    );
+    let m = &p[0].message;
+    assert!(
+        !m.contains("u128") && !m.contains("expected any YAML value"),
+        "{m}"
+    );
+    assert!(m.contains("does not fit in 64 bits"), "{m}");
+    assert!(
+        m.contains("-9223372036854775808 to 18446744073709551615"),
+        "{m}"
+    );
+    assert!(m.contains("(1e26)"), "{m}");
+    // Written as a real number, the key's own range applies.
+    let p = problems("sim:\n  duration: 1.0e26\n");
+    assert!(p[0].message.contains("at most 1e8"), "{:?}", p);
+}

@@ -29,20 +29,7 @@ pub(crate) struct Writer {
 
 /// The writers of a cell: base, `--set`, grid axes, zip axes, the variant.
 pub(crate) fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> Vec<Writer> {
-    let mut out = vec![Writer {
-        path: String::new(),
-        value: spec.base.clone(),
-        source: "base".into(),
-        is_base: true,
-    }];
-    for set in &spec.sets {
-        out.push(Writer {
-            path: set.path.clone(),
-            value: set.value.clone(),
-            source: set.source.clone(),
-            is_base: true,
-        });
-    }
+    let mut out = base_writers(spec);
     let axis_writer = |axis: &Axis, at: usize| Writer {
         path: axis.path.clone(),
         value: axis.values[at].clone(),
@@ -66,6 +53,25 @@ pub(crate) fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> V
                 is_base: false,
             });
         }
+    }
+    out
+}
+
+/// The writers of the base as written: the base, then each `--set`.
+pub(crate) fn base_writers(spec: &ExperimentSpec) -> Vec<Writer> {
+    let mut out = vec![Writer {
+        path: String::new(),
+        value: spec.base.clone(),
+        source: "base".into(),
+        is_base: true,
+    }];
+    for set in &spec.sets {
+        out.push(Writer {
+            path: set.path.clone(),
+            value: set.value.clone(),
+            source: set.source.clone(),
+            is_base: true,
+        });
     }
     out
 }

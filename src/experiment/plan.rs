@@ -122,20 +122,35 @@ impl Plan {
         let (excluded, exclusion_issues) = excluded_cells(&spec, &grid, cells);
         issues.extend(exclusion_issues);
         let mut problems = FileProblems::new(issues);
-        // Each cell is resolved and checked on its own, in parallel; the
-        // results are then merged in cell order, so the plan is the same
-        // whatever the number of threads.
-        let outcomes: Vec<Cell> = (0..cells)
-            .into_par_iter()
-            .map(|n| {
-                if excluded[n] {
-                    Cell::Excluded
-                } else {
-                    resolve_cell(&spec, &grid, n, cells > 1)
-                }
-            })
-            .collect();
-        let runs = distinct_runs(outcomes, &mut problems);
+        // The base as written (with `--set`) is a run configuration itself
+        // and is checked whole, also where every cell overrides it: a
+        // `sim.dt: .nan` that an axis always replaces is still refused.
+        let base_writers = cell::base_writers(&spec);
+        if let Err(found) = check_tree(cell::build_tree(&base_writers)) {
+            problems.add_cell(problems::locate_base(found, &base_writers));
+        }
+        // Each cell is resolved and checked on its own, in parallel, a
+        // chunk of cells at a time; each chunk is merged in cell order
+        // before the next is resolved, so the plan is the same whatever the
+        // number of threads, and memory holds the distinct runs (with each
+        // one's cell indices) and one chunk, never a resolved copy of every
+        // cell (a million cells that merge into one run took 1.5 GB).
+        let mut distinct = Distinct::default();
+        for start in (0..cells).step_by(CHUNK_CELLS) {
+            let end = (start + CHUNK_CELLS).min(cells);
+            let outcomes: Vec<Cell> = (start..end)
+                .into_par_iter()
+                .map(|n| {
+                    if excluded[n] {
+                        Cell::Excluded
+                    } else {
+                        resolve_cell(&spec, &grid, n, cells > 1)
+                    }
+                })
+                .collect();
+            distinct.merge(start, outcomes, &mut problems);
+        }
+        let runs = distinct.runs;
         if !problems.is_empty() {
             return Err(problems.into_error(&spec));
         }
@@ -228,29 +243,41 @@ fn run_axes(
         .collect()
 }
 
-/// Merge cells in cell order: the first cell of each distinct run id
-/// becomes a run (numbered in that order), later ones add their cell to
-/// it; the problems of invalid cells go to `problems`.
-fn distinct_runs(outcomes: Vec<Cell>, problems: &mut FileProblems) -> Vec<PlannedRun> {
-    let mut by_id: HashMap<String, usize> = HashMap::new();
-    let mut runs: Vec<PlannedRun> = Vec::new();
-    for (n, outcome) in outcomes.into_iter().enumerate() {
-        match outcome {
-            Cell::Excluded => {}
-            Cell::Invalid(found) => problems.add_cell(found),
-            Cell::Valid(run) => {
-                if let Some(&existing) = by_id.get(&run.id) {
-                    runs[existing].cells.push(n);
-                    continue;
+/// Cells resolved at a time, in parallel, before they are merged: enough to
+/// keep both cores busy, small enough that a chunk of resolved cells is a
+/// few tens of MB at most.
+const CHUNK_CELLS: usize = 8192;
+
+/// The distinct runs found so far, in cell order of their first cell.
+#[derive(Default)]
+struct Distinct {
+    by_id: HashMap<String, usize>,
+    runs: Vec<PlannedRun>,
+}
+
+impl Distinct {
+    /// Merge the outcomes of cells `start`, `start + 1`, … in cell order:
+    /// the first cell of each distinct run id becomes a run (numbered in
+    /// that order), later ones add their cell to it and are dropped; the
+    /// problems of invalid cells go to `problems`.
+    fn merge(&mut self, start: usize, outcomes: Vec<Cell>, problems: &mut FileProblems) {
+        for (n, outcome) in (start..).zip(outcomes) {
+            match outcome {
+                Cell::Excluded => {}
+                Cell::Invalid(found) => problems.add_cell(found),
+                Cell::Valid(run) => {
+                    if let Some(&existing) = self.by_id.get(&run.id) {
+                        self.runs[existing].cells.push(n);
+                        continue;
+                    }
+                    let mut run = *run;
+                    run.index = self.runs.len();
+                    self.by_id.insert(run.id.clone(), self.runs.len());
+                    self.runs.push(run);
                 }
-                let mut run = *run;
-                run.index = runs.len();
-                by_id.insert(run.id.clone(), runs.len());
-                runs.push(run);
             }
         }
     }
-    runs
 }
 
 /// Check a cell's tree as a run configuration. A type error stops serde, so
@@ -473,5 +500,47 @@ mod tests {
             [3.0; 3]
         );
         assert_eq!(p.runs[1].config.sim.duration, 2.0);
+    }
+
+    /// The base is a run configuration as written (issue 10 §5): a value
+    /// that every cell overrides is checked all the same.
+    #[test]
+    fn the_base_as_written_is_checked_even_where_every_cell_overrides_it() {
+        let err = Plan::from_text(
+            "base:\n  sim: {dt: .nan}\ngrid:\n  sim.dt: [0.01]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(err.problems.len(), 1, "{err}");
+        assert_eq!(err.problems[0].path, "base.sim.dt");
+        assert_eq!(err.problems[0].location.unwrap().line, 2);
+        assert!(err.problems[0].message.contains("finite"), "{err}");
+        // A --set is part of the base as written.
+        let err = Plan::from_text(
+            "base: {}\ngrid:\n  robot.mass: [10.0]\n",
+            "t.yaml",
+            "t",
+            &["robot.mass=-1".to_string()],
+        )
+        .unwrap_err();
+        assert_eq!(err.problems[0].path, "--set robot.mass", "{err}");
+        // A type error of the base as written, overridden by every cell.
+        let err = Plan::from_text(
+            "base:\n  robot: {mass: heavy}\ngrid:\n  robot.mass: [10.0, 12.0]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(err.problems[0].path, "base.robot.mass", "{err}");
+        // The same base, valid, plans as before.
+        assert_eq!(
+            plan("base:\n  sim: {dt: 0.02}\ngrid:\n  sim.dt: [0.01]\n")
+                .runs
+                .len(),
+            1
+        );
     }
 }

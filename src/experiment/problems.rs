@@ -50,6 +50,19 @@ pub(crate) fn locate(
         .collect()
 }
 
+/// Locate the problems of the base as written (with `--set`), which must
+/// be a valid run configuration on its own, whatever the cells override.
+pub(crate) fn locate_base(found: Vec<ConfigIssue>, writers: &[Writer]) -> Vec<CellProblem> {
+    found
+        .into_iter()
+        .map(|issue| CellProblem {
+            source: attribute(&issue.path, writers).0,
+            issue,
+            cell: None,
+        })
+        .collect()
+}
+
 /// The problems of an experiment file: the spec's own, then those of the
 /// cells, each once.
 pub(crate) struct FileProblems {

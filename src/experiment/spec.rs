@@ -718,7 +718,11 @@ impl Parser {
             let value: Value = match serde_yaml_ng::from_str(text) {
                 Ok(v) => v,
                 Err(e) => {
-                    self.fail(&source, format!("the value is not valid YAML: {e}"));
+                    let message = e.to_string();
+                    match crate::config::integer_out_of_range(&message) {
+                        Some((_, explained)) => self.fail(&source, explained),
+                        None => self.fail(&source, format!("the value is not valid YAML: {e}")),
+                    }
                     continue;
                 }
             };

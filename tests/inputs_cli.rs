@@ -188,3 +188,32 @@ fn tags_and_aliases_are_refused_with_their_key_path() {
         "{err}"
     );
 }
+
+/// Messages that say what happened (issue 10 §5): an integer beyond 64 bits
+/// says what is allowed; a base value that every cell overrides is checked.
+#[test]
+fn an_oversized_integer_and_an_overridden_bad_base_value_are_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = write(
+        dir.path(),
+        "dur.yaml",
+        "sim:\n  duration: 99999999999999999999999999\n",
+    );
+    let (code, err) = refused(&["simulate".as_ref(), run.as_os_str()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("dur.yaml:2:13: sim.duration: the integer 99999999999999999999999999 does not fit in 64 bits"), "{err}");
+    assert!(!err.contains("u128"), "{err}");
+    let experiment = write(
+        dir.path(),
+        "nan.yaml",
+        "base:\n  sim: {dt: .nan}\ngrid:\n  sim.dt: [0.01]\n",
+    );
+    for command in ["plan", "run"] {
+        let (code, err) = refused(&[command.as_ref(), experiment.as_os_str()]);
+        assert_eq!(code, Some(2), "{command}: {err}");
+        assert!(
+            err.contains("nan.yaml:2:9: base.sim.dt: must be a finite number"),
+            "{command}: {err}"
+        );
+    }
+}

@@ -35,6 +35,10 @@ struct PanicInjection<O> {
 }
 
 impl<O: RunObserver> RunObserver for PanicInjection<O> {
+    fn distrusted(&self, message: &str) {
+        self.inner.distrusted(message);
+    }
+
     fn reused(&self, reused: usize, total: usize, dir: &Path) {
         self.inner.reused(reused, total, dir);
     }

@@ -317,21 +317,20 @@ fn one_writer_per_results_directory_but_disjoint_shards_share_it() {
     assert_eq!(json_files(&shared.join("slow/runs")).len(), 30);
 }
 
-/// Run `args` with stdout into a pipe whose reader reads one line and goes
-/// away (`… | head -1`); the process must end quietly: exit 0, or killed by
-/// SIGPIPE (13), and no panic text on stderr.
+/// Run `args` with stdout into a pipe whose reader goes away before the
+/// program writes (`… | head -1` at its harshest: the outputs here are
+/// smaller than a pipe's buffer, so a reader that took one line first would
+/// let every write succeed and test nothing). The process must end quietly:
+/// killed by SIGPIPE (13, shell status 141), or exit 0, and no panic text
+/// on stderr (a Rust program that ignores SIGPIPE panics in `println!`).
 fn ends_quietly_when_the_reader_goes(args: &[&std::ffi::OsStr]) {
-    use std::io::{BufRead, BufReader};
     let mut child = Command::new(env!("CARGO_BIN_EXE_neurointerface"))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut reader = BufReader::new(child.stdout.take().unwrap());
-    let mut line = String::new();
-    reader.read_line(&mut line).unwrap();
-    drop(reader);
+    drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(

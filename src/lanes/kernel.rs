@@ -300,6 +300,23 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
+    /// End, as diverged at step k, every active lane whose metric sums are
+    /// not finite (`finite[i]` false).
+    #[cold]
+    fn end_non_finite_lanes(&mut self, k: usize, finite: &[bool; L]) {
+        for i in 0..self.used {
+            if self.active[i] && !finite[i] {
+                self.outcomes[i] = Some(RunOutcome {
+                    status: RunStatus::Diverged,
+                    diverged_at: Some(k as f64 * self.dt[i]),
+                    steps: k,
+                    metrics: Metrics::default(),
+                });
+                self.active[i] = false;
+            }
+        }
+    }
+
     /// Step k of every lane. Returns false once no lane is active.
     #[inline(always)]
     fn step<M: Math>(&mut self, k: usize) -> bool {
@@ -483,25 +500,21 @@ impl<const L: usize> Kernel<L> {
             self.max_torque[i] = self.max_torque[i].max(tau[0][i].abs()).max(tau[1][i].abs());
         }
         // A torque or metric sum that is not finite ends the lane here, as
-        // the scalar loop does (`MetricsAccumulator::finite`).
-        for i in 0..self.used {
-            if self.active[i]
-                && !all_finite(
-                    self.sum_p2[i],
-                    self.sum_theta2[i],
-                    self.sum_p[i],
-                    self.effort[i],
-                    self.dt[i],
-                )
-            {
-                self.outcomes[i] = Some(RunOutcome {
-                    status: RunStatus::Diverged,
-                    diverged_at: Some(k as f64 * self.dt[i]),
-                    steps: k,
-                    metrics: Metrics::default(),
-                });
-                self.active[i] = false;
-            }
+        // the scalar loop does (`MetricsAccumulator::finite`). One
+        // branch-free pass over the lanes first; the per-lane pass only when
+        // some lane (perhaps one already ended) is not finite.
+        let mut finite = [true; L];
+        for i in 0..L {
+            finite[i] = all_finite(
+                self.sum_p2[i],
+                self.sum_theta2[i],
+                self.sum_p[i],
+                self.effort[i],
+                self.dt[i],
+            );
+        }
+        if finite.iter().any(|f| !f) {
+            self.end_non_finite_lanes(k, &finite);
         }
         // 6. Euler step of the slave (SPEC §3).
         let mut arg = [[0.0; L]; 2];

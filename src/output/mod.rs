@@ -3,7 +3,7 @@
 //! ([`report`]), the regression check against a baseline ([`compare`]),
 //! and how a value is shown as table text ([`value_text`]).
 //!
-//! Inside: `plot` (SVG line plots), `runs_table` (the one owner of the
+//! Inside: `plot` (SVG plots), `runs_table` (the one owner of the
 //! `runs.parquet` columns: names, writer, reader).
 
 pub mod compare;

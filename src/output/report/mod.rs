@@ -10,19 +10,16 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
+mod trajectories;
+
+use trajectories::{plot_note, plots, read_trajectories};
+
 use super::parquet::read_parquet;
-use super::plot::{LinePlot, Series, decimate};
 pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
 pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
-
-/// At most this many runs are drawn in one plot (one palette colour each).
-const MAX_PLOTTED_RUNS: usize = 8;
-
-/// Points kept per plotted line.
-const MAX_POINTS: usize = 1500;
 
 /// Metrics shown in the report's table (the rest are in `runs.parquet`).
 const TABLE_METRICS: [(&str, &str); 6] = [
@@ -193,43 +190,6 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     }
 }
 
-/// Per-step series of one run read from its trajectory part file.
-struct RunTrajectory {
-    label: String,
-    t: Vec<f64>,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    x_ref: Vec<f64>,
-    y_ref: Vec<f64>,
-    p: Vec<f64>,
-}
-
-fn read_trajectory(path: &Path, label: String) -> Result<RunTrajectory, ReportError> {
-    let frame = read_parquet(path).map_err(read_error(path))?;
-    let get = |name: &str| -> Result<Vec<f64>, ReportError> {
-        let c = frame.column(name).map_err(read_error(path))?;
-        let c = c.f64().map_err(read_error(path))?;
-        Ok(c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-    };
-    let (e_x, e_y) = (get("e_x")?, get("e_y")?);
-    Ok(RunTrajectory {
-        label,
-        t: get("t")?,
-        x: get("x")?,
-        y: get("y")?,
-        x_ref: get("x_ref")?,
-        y_ref: get("y_ref")?,
-        p: e_x.iter().zip(&e_y).map(|(a, b)| a.hypot(*b)).collect(),
-    })
-}
-
-fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
-    decimate(
-        &a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>(),
-        MAX_POINTS,
-    )
-}
-
 /// Write `OUT/README.md` and its SVG plots for the results in `results_dir`.
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
@@ -259,88 +219,6 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
     let md = render_markdown(&results, &links, plot_note(recorded).as_deref());
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))
-}
-
-/// The trajectories of the first [`MAX_PLOTTED_RUNS`] runs that have a
-/// part file, and how many runs have one.
-fn read_trajectories(
-    results_dir: &Path,
-    results: &ExperimentResults,
-) -> Result<(Vec<RunTrajectory>, usize), ReportError> {
-    let mut trajectories = Vec::new();
-    let mut recorded = 0;
-    for run in &results.runs {
-        let path = results_dir
-            .join("trajectories")
-            .join(format!("{}.parquet", run.run_id));
-        if path.is_file() {
-            recorded += 1;
-            if trajectories.len() < MAX_PLOTTED_RUNS {
-                trajectories.push(read_trajectory(&path, run.label())?);
-            }
-        }
-    }
-    Ok((trajectories, recorded))
-}
-
-/// The plots of the report (none without trajectories): the paths against
-/// the reference, and the position error over time; each with its file
-/// name and heading.
-fn plots(
-    name: &str,
-    trajectories: &[RunTrajectory],
-) -> Vec<(LinePlot, &'static str, &'static str)> {
-    let Some(first) = trajectories.first() else {
-        return Vec::new();
-    };
-    let mut series = vec![Series {
-        label: "reference".into(),
-        points: zip_points(&first.x_ref, &first.y_ref),
-        is_reference: true,
-    }];
-    series.extend(trajectories.iter().map(|t| Series {
-        label: t.label.clone(),
-        points: zip_points(&t.x, &t.y),
-        is_reference: false,
-    }));
-    let paths = LinePlot {
-        title: format!("{name}: paths of the centre of mass"),
-        x_label: "x [m]".into(),
-        y_label: "y [m]".into(),
-        series,
-        equal_aspect: true,
-    };
-    let errors = LinePlot {
-        title: format!("{name}: position error"),
-        x_label: "t [s]".into(),
-        y_label: "position error [m]".into(),
-        series: trajectories
-            .iter()
-            .map(|t| Series {
-                label: t.label.clone(),
-                points: zip_points(&t.t, &t.p),
-                is_reference: false,
-            })
-            .collect(),
-        equal_aspect: false,
-    };
-    vec![
-        (paths, "paths.svg", "Paths"),
-        (errors, "position_error.svg", "Position error over time"),
-    ]
-}
-
-/// What the report says about its plots, given how many runs recorded a trajectory.
-fn plot_note(recorded: usize) -> Option<String> {
-    if recorded > MAX_PLOTTED_RUNS {
-        Some(format!(
-            "The plots show the first {MAX_PLOTTED_RUNS} of {recorded} runs with a recorded trajectory."
-        ))
-    } else if recorded == 0 {
-        Some("No trajectories were recorded (`record: {trajectories: true}` in the experiment), so there are no plots.".into())
-    } else {
-        None
-    }
 }
 
 #[cfg(test)]

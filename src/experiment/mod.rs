@@ -8,9 +8,13 @@
 //! paths, `key_path`) → `plan` (each cell checked as a run configuration,
 //! duplicates merged, run ids; the problems of all cells located in the
 //! file by `problems`) → `resolved` (the experiment written back as YAML).
-//! `hint` holds the wording shared by their messages.
+//! `hint` holds the wording shared by their messages. `regression` reads
+//! the per-metric rules of the regression gate (the file's `regression:`
+//! section, rules files and `--rule` arguments), which `output::compare`
+//! applies.
 //!
-//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`].
+//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`],
+//! and the [`regression`] rules.
 
 mod cell;
 mod exclusion;
@@ -19,6 +23,7 @@ mod hint;
 mod key_path;
 mod plan;
 mod problems;
+pub mod regression;
 mod resolved;
 mod schema;
 mod spec;

@@ -235,7 +235,7 @@ impl ExperimentSpec {
         p.overlapping_axes(&grid, &zip);
         let regression = top.get("regression").filter(|v| !v.is_null()).cloned();
         if let Some(section) = &regression {
-            let (_, issues) = crate::output::compare::rules::parse_section(section, "regression");
+            let (_, issues) = super::regression::parse_section(section, "regression");
             p.issues.extend(issues);
         }
         let spec = ExperimentSpec {

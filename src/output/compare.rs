@@ -11,7 +11,9 @@
 
 pub mod classify;
 pub mod render;
-pub mod rules;
+/// The rules (which way is better, tolerances) live with the experiment
+/// file that states them; re-exported here, where they are applied.
+pub use crate::experiment::regression as rules;
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

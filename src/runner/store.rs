@@ -242,9 +242,18 @@ impl Store {
             message: e.to_string(),
         };
         record.checksum = None;
-        let value = serde_json::to_value(&*record).map_err(encode)?;
-        record.checksum = Some(canonical_checksum(value).map_err(encode)?);
         let bytes = serde_json::to_vec(&*record).map_err(encode)?;
+        let (bytes, checksum) = match with_checksum(&bytes) {
+            Some(done) => done,
+            None => {
+                // Not the expected `…,"checksum":null}` ending: the slow way.
+                let value = serde_json::to_value(&*record).map_err(encode)?;
+                let checksum = canonical_checksum(value).map_err(encode)?;
+                record.checksum = Some(checksum.clone());
+                (serde_json::to_vec(&*record).map_err(encode)?, checksum)
+            }
+        };
+        record.checksum = Some(checksum);
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
 
@@ -294,6 +303,27 @@ fn canonical_checksum(mut value: serde_json::Value) -> Result<String, serde_json
         map.shift_remove("checksum");
     }
     Ok(sha256_hex(&serde_json::to_vec(&value)?))
+}
+
+/// The compact JSON of a record whose checksum is null (it ends in
+/// `,"checksum":null}`, `checksum` being the last field): its canonical
+/// form is that text without the checksum, the form [`canonical_checksum`]
+/// hashes, so the record's file is the canonical text with
+/// `,"checksum":"<hex>"}` in place of the null: one serialisation instead of
+/// three. `None` if the text does not end that way.
+fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
+    const TAIL: &[u8] = b",\"checksum\":null}";
+    let body = null_checksum.strip_suffix(TAIL)?;
+    let mut canonical = Vec::with_capacity(body.len() + 1);
+    canonical.extend_from_slice(body);
+    canonical.push(b'}');
+    let checksum = sha256_hex(&canonical);
+    let mut bytes = canonical;
+    bytes.pop();
+    bytes.extend_from_slice(b",\"checksum\":\"");
+    bytes.extend_from_slice(checksum.as_bytes());
+    bytes.extend_from_slice(b"\"}");
+    Some((bytes, checksum))
 }
 
 /// Parse and verify the bytes of `runs/<id>.json`; `Err`: why it cannot be trusted.
@@ -557,6 +587,32 @@ mod tests {
             assert_eq!(bits(&read), bits(&written), "chunk {n}");
             assert_eq!(bits(&read), chunk_values.map(f64::to_bits));
         }
+    }
+
+    /// `save` serialises once and splices the checksum in; the file must be
+    /// byte for byte what the three-pass way (tree, canonical text, record
+    /// with its checksum) writes.
+    #[test]
+    fn the_spliced_record_is_the_three_pass_record() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let mut values = [0.0; 15];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = (i as f64 + 0.1) * 1.3100618183836515e-2 - 0.05;
+        }
+        let mut written = record("s", &values);
+        written.error = Some("a \"quoted\" message, with \\ and \u{e9}".into());
+        store.save(&mut written).unwrap();
+        let on_disk = fs::read(store.record_path("s")).unwrap();
+        let mut slow = written.clone();
+        slow.checksum = None;
+        let checksum = canonical_checksum(serde_json::to_value(&slow).unwrap()).unwrap();
+        assert_eq!(written.checksum.as_deref(), Some(checksum.as_str()));
+        slow.checksum = Some(checksum);
+        assert_eq!(
+            String::from_utf8(on_disk).unwrap(),
+            String::from_utf8(serde_json::to_vec(&slow).unwrap()).unwrap()
+        );
     }
 
     fn stored_text(store: &Store) -> String {

@@ -6,8 +6,10 @@
 #     trajectories, at --jobs 1 and --jobs 2 (runs/s), and the overhead
 #     beyond the simulation itself: 1 - Σ(time inside simulate) / (jobs × wall);
 #  2. lane batches against the scalar path (NEUROINTERFACE_SCALAR=1), the
-#     two alternating run by run: 1,000 runs at --jobs 1 and 2, 10,000 runs
-#     (10 x finer kd axis) at --jobs 2; medians of BENCH_REPS (default 5);
+#     two alternating run by run, on the shipped benchmark grids of issue 12
+#     (experiments/benchmark/): 1,000 x 27 rules at --jobs 1 and 2, 1,000 x
+#     125 rules at --jobs 1, 10,000 x 27 rules at --jobs 2; wall and CPU
+#     medians of BENCH_REPS (default 5) pairs;
 #  3. memory: peak RSS of a 2,000-run grid with every step recorded
 #     (2,000 × 3,000 = 6 M trajectory rows), from /usr/bin/time -v.
 #
@@ -70,36 +72,44 @@ done
 python3 -c "print(f'  speed-up --jobs 2 / --jobs 1: {${rate[2]} / ${rate[1]}:.2f}x')"
 
 # Lane batches against the scalar path (NEUROINTERFACE_SCALAR=1), paired:
-# the two alternate, so that both see the same machine load. Whole-process
-# wall time, median of $reps pairs. 10,000 runs: 10 x finer kd axis.
+# the two alternate, so that both see the same machine load, on the shipped
+# benchmark grids of issue 12 (experiments/benchmark/: the batch peers'
+# grids, eta x mass factor x k_d, mass change at 20 s). Whole process, median
+# of $reps pairs: wall time and CPU time (user + system of the child).
 reps=${BENCH_REPS:-5}
-sed -e 's/name: throughput/name: fine/' \
-    -e 's/^  controller.pd.kd: .*$/  controller.pd.kd: [[1.5,1.5,1.5],[1.51,1.51,1.51],[1.52,1.52,1.52],[1.53,1.53,1.53],[1.54,1.54,1.54],[1.55,1.55,1.55],[1.56,1.56,1.56],[1.57,1.57,1.57],[1.58,1.58,1.58],[1.59,1.59,1.59],[1.6,1.6,1.6],[1.61,1.61,1.61],[1.62,1.62,1.62],[1.63,1.63,1.63],[1.64,1.64,1.64],[1.65,1.65,1.65],[1.66,1.66,1.66],[1.67,1.67,1.67],[1.68,1.68,1.68],[1.69,1.69,1.69],[1.7,1.7,1.7],[1.71,1.71,1.71],[1.72,1.72,1.72],[1.73,1.73,1.73],[1.74,1.74,1.74],[1.75,1.75,1.75],[1.76,1.76,1.76],[1.77,1.77,1.77],[1.78,1.78,1.78],[1.79,1.79,1.79],[1.8,1.8,1.8],[1.81,1.81,1.81],[1.82,1.82,1.82],[1.83,1.83,1.83],[1.84,1.84,1.84],[1.85,1.85,1.85],[1.86,1.86,1.86],[1.87,1.87,1.87],[1.88,1.88,1.88],[1.89,1.89,1.89],[1.9,1.9,1.9],[1.91,1.91,1.91],[1.92,1.92,1.92],[1.93,1.93,1.93],[1.94,1.94,1.94],[1.95,1.95,1.95],[1.96,1.96,1.96],[1.97,1.97,1.97],[1.98,1.98,1.98],[1.99,1.99,1.99],[2.0,2.0,2.0],[2.01,2.01,2.01],[2.02,2.02,2.02],[2.03,2.03,2.03],[2.04,2.04,2.04],[2.05,2.05,2.05],[2.06,2.06,2.06],[2.07,2.07,2.07],[2.08,2.08,2.08],[2.09,2.09,2.09],[2.1,2.1,2.1],[2.11,2.11,2.11],[2.12,2.12,2.12],[2.13,2.13,2.13],[2.14,2.14,2.14],[2.15,2.15,2.15],[2.16,2.16,2.16],[2.17,2.17,2.17],[2.18,2.18,2.18],[2.19,2.19,2.19],[2.2,2.2,2.2],[2.21,2.21,2.21],[2.22,2.22,2.22],[2.23,2.23,2.23],[2.24,2.24,2.24],[2.25,2.25,2.25],[2.26,2.26,2.26],[2.27,2.27,2.27],[2.28,2.28,2.28],[2.29,2.29,2.29],[2.3,2.3,2.3],[2.31,2.31,2.31],[2.32,2.32,2.32],[2.33,2.33,2.33],[2.34,2.34,2.34],[2.35,2.35,2.35],[2.36,2.36,2.36],[2.37,2.37,2.37],[2.38,2.38,2.38],[2.39,2.39,2.39],[2.4,2.4,2.4],[2.41,2.41,2.41],[2.42,2.42,2.42],[2.43,2.43,2.43],[2.44,2.44,2.44],[2.45,2.45,2.45],[2.46,2.46,2.46],[2.47,2.47,2.47],[2.48,2.48,2.48],[2.49,2.49,2.49]]/' \
-    "$work/throughput.yaml" > "$work/fine.yaml"
 paired() { # file jobs runs label
   python3 - "$bin" "$1" "$2" "$3" "$4" "$reps" "$work" <<'PY'
-import os, statistics, subprocess, sys, time
+import os, resource, statistics, subprocess, sys, time
 binp, exp, jobs, runs, label, reps, work = sys.argv[1:8]
-times = {"scalar": [], "lanes": []}
+wall = {"scalar": [], "lanes": []}
+cpu = {"scalar": [], "lanes": []}
 for i in range(int(reps)):
     for mode in ("scalar", "lanes"):
         env = dict(os.environ)
         env["NEUROINTERFACE_SCALAR"] = "1" if mode == "scalar" else "0"
         out = os.path.join(work, f"paired-{mode}")
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([binp, "run", exp, "--out", out, "--jobs", jobs, "--force", "--quiet"],
                        check=True, stdout=subprocess.DEVNULL, env=env)
-        times[mode].append(time.perf_counter() - t0)
-s, l = statistics.median(times["scalar"]), statistics.median(times["lanes"])
+        wall[mode].append(time.perf_counter() - t0)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu[mode].append((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
+med = lambda d: {k: statistics.median(v) for k, v in d.items()}
+w, c = med(wall), med(cpu)
+ratios = sorted(s / l for s, l in zip(wall["scalar"], wall["lanes"]))
 steps = int(runs) * 3000
-print(f"  {label}, --jobs {jobs}: scalar {s:.3f} s, lanes {l:.3f} s (medians of {reps}), "
-      f"{steps / l / 1e6:.1f} M run-steps/s whole process, lanes {s / l:.2f}x the scalar path")
+print(f"  {label}, --jobs {jobs}: wall scalar {w['scalar']:.3f} s, lanes {w['lanes']:.3f} s "
+      f"(min {min(wall['lanes']):.3f} s); CPU scalar {c['scalar']:.3f} s, lanes {c['lanes']:.3f} s; "
+      f"{steps / w['lanes'] / 1e6:.1f} M run-steps/s wall; lanes {statistics.median(ratios):.2f}x "
+      f"the scalar path (pairwise wall ratios {ratios[0]:.2f}-{ratios[-1]:.2f}, {reps} pairs)")
 PY
 }
 echo "== lane batches against the scalar path (paired, whole process)"
-paired "$work/throughput.yaml" 1 1000 "1,000 x 27 rules"
-paired "$work/throughput.yaml" 2 1000 "1,000 x 27 rules"
-paired "$work/fine.yaml" 2 10000 "10,000 x 27 rules"
+paired experiments/benchmark/rules27.yaml 1 1000 "1,000 x 27 rules"
+paired experiments/benchmark/rules27.yaml 2 1000 "1,000 x 27 rules"
+paired experiments/benchmark/rules125.yaml 1 1000 "1,000 x 125 rules"
+paired experiments/benchmark/runs10k.yaml 2 10000 "10,000 x 27 rules"
 
 echo "== memory: 2,000 runs x 3,000 steps, every step recorded (6 M rows)"
 sed -e 's/name: throughput/name: memory/' \

@@ -133,3 +133,33 @@ fn lane_batches_give_the_scalar_bits_whatever_the_batching_and_threads() {
         assert_eq!(column[row], one[j][0], "column {name} of the lone run");
     }
 }
+
+/// The shipped benchmark grid of issue 12 (`experiments/benchmark/rules27.yaml`,
+/// 1,000 runs of one shape, 27 rules), shortened to 2 s with the mass change
+/// at 1 s so that the test is quick: every run gives the scalar bits.
+#[test]
+fn the_shipped_benchmark_grid_gives_the_scalar_bits() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = fs::read_to_string(root.join("experiments/benchmark/rules27.yaml")).unwrap();
+    let short = text
+        .replace("name: benchmark_rules27", "name: lanes")
+        .replace("sim: {duration: 60.0}", "sim: {duration: 2.0}")
+        .replace("mass_change: {at: 20.0,", "mass_change: {at: 1.0,");
+    assert_ne!(short, text);
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "benchmark.yaml", &short);
+    let scalar = dir.path().join("scalar");
+    run(&file, &scalar, "2", true);
+    let lanes = dir.path().join("lanes");
+    run(&file, &lanes, "2", false);
+    let (names, reference) = cells(&scalar);
+    let (lane_names, got) = cells(&lanes);
+    assert_eq!(reference[0].len(), 1000);
+    assert_eq!(lane_names, names);
+    for (name, (a, b)) in names.iter().zip(reference.iter().zip(&got)) {
+        assert_eq!(
+            a, b,
+            "column {name} differs between lanes and the scalar path"
+        );
+    }
+}

@@ -13,7 +13,8 @@ use neurointerface::lanes::{Isa, LaneRun, Portable, simulate_batch, simulate_bat
 use neurointerface::sim::simulate;
 use std::hint::black_box;
 
-const RUNS: usize = 16;
+/// Two full lane batches (`LANES` = 32).
+const RUNS: usize = 64;
 
 fn family(labels: usize) -> Vec<ValidRunConfig> {
     let etas = [0.1, 0.2, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0];

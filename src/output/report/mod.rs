@@ -10,6 +10,9 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
+// Used once the report's `analysis:` section draws the grid plots.
+#[allow(dead_code)]
+pub(crate) mod grid_plots;
 mod trajectories;
 
 use trajectories::{plot_note, plots, read_trajectories};

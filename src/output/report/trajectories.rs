@@ -84,21 +84,21 @@ pub(super) fn plots(
         return Vec::new();
     };
     let mut series = vec![Series {
-        label: "reference".into(),
-        points: zip_points(&first.x_ref, &first.y_ref),
         is_reference: true,
+        ..Series::line("reference", zip_points(&first.x_ref, &first.y_ref))
     }];
-    series.extend(trajectories.iter().map(|t| Series {
-        label: t.label.clone(),
-        points: zip_points(&t.x, &t.y),
-        is_reference: false,
-    }));
+    series.extend(
+        trajectories
+            .iter()
+            .map(|t| Series::line(t.label.clone(), zip_points(&t.x, &t.y))),
+    );
     let paths = LinePlot {
         title: format!("{name}: paths of the centre of mass"),
         x_label: "x [m]".into(),
         y_label: "y [m]".into(),
         series,
         equal_aspect: true,
+        ..LinePlot::default()
     };
     let errors = LinePlot {
         title: format!("{name}: position error"),
@@ -106,13 +106,9 @@ pub(super) fn plots(
         y_label: "position error [m]".into(),
         series: trajectories
             .iter()
-            .map(|t| Series {
-                label: t.label.clone(),
-                points: zip_points(&t.t, &t.p),
-                is_reference: false,
-            })
+            .map(|t| Series::line(t.label.clone(), zip_points(&t.t, &t.p)))
             .collect(),
-        equal_aspect: false,
+        ..LinePlot::default()
     };
     vec![
         (paths, "paths.svg", "Paths"),

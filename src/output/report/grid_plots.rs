@@ -1,0 +1,882 @@
+//! Plots of the grid drawn from the summary table (`summary.parquet`, one
+//! row per group of runs): they need no trajectories.
+//!
+//! - For each numeric axis: a line plot of a metric's mean against it, one
+//!   line per value of the series axis (usually `variant`), with error bars
+//!   of the 95 % confidence interval of the mean where a group has more than
+//!   one ok run. When other axes vary too, there is one plot per value of
+//!   them (at most [`MAX_PANELS`]; the heading says when some are left out),
+//!   because an average over, say, η would mix a stable and an unstable
+//!   setting into a number no run has. A group where such an axis does not
+//!   apply (null, e.g. η of a variant without the fuzzy term) belongs to
+//!   every one of these plots; a series that does not depend on the plotted
+//!   axis itself is drawn as a dashed horizontal line at its mean.
+//! - For two axes: a heatmap of the mean per value of the series axis (and
+//!   per value of any other varying axis, at most [`MAX_PANELS`] in all);
+//!   a series on which one of the two axes does not apply gets none.
+//!
+//! The summary's columns (written by the summary): the group's axis
+//! columns (as in `runs.parquet`: numbers, or text of numbers, or text),
+//! `n_runs`, `n_ok`, `n_diverged`, `n_failed`, and per metric `M`: `M_n`,
+//! `M_mean`, `M_std`, `M_se`, `M_ci95_low`, `M_ci95_high`, `M_median`,
+//! `M_min`, `M_max`.
+
+use std::cmp::Ordering;
+
+use polars::prelude::*;
+
+use crate::output::plot::{ErrorBar, Heatmap, LinePlot, Plot, Series};
+
+/// The most plots per numeric axis (one per value of the other axes), and
+/// the most heatmaps in all.
+pub(crate) const MAX_PANELS: usize = 6;
+
+/// A cell of an axis column: its text (None for null) and its value when
+/// it is a number or the text of one.
+#[derive(Debug, Clone, PartialEq)]
+struct Cell {
+    text: Option<String>,
+    number: Option<f64>,
+}
+
+fn number_text(v: f64) -> String {
+    // Rust's shortest round-trip text: 1, 0.5, 150, 1e-7.
+    format!("{v}")
+}
+
+fn cell(value: AnyValue<'_>) -> Cell {
+    let number = |v: f64| Cell {
+        text: Some(number_text(v)),
+        number: Some(v),
+    };
+    match value {
+        AnyValue::Null => Cell {
+            text: None,
+            number: None,
+        },
+        AnyValue::Float64(v) => number(v),
+        AnyValue::Float32(v) => number(f64::from(v)),
+        AnyValue::Int64(v) => number(v as f64),
+        AnyValue::Int32(v) => number(f64::from(v)),
+        AnyValue::UInt64(v) => number(v as f64),
+        AnyValue::UInt32(v) => number(f64::from(v)),
+        AnyValue::Boolean(b) => Cell {
+            text: Some(b.to_string()),
+            number: None,
+        },
+        other => {
+            let text = other
+                .get_str()
+                .map(str::to_owned)
+                .unwrap_or_else(|| other.str_value().into_owned());
+            let number = text.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            Cell {
+                text: Some(text),
+                number,
+            }
+        }
+    }
+}
+
+fn axis_cells(summary: &DataFrame, name: &str) -> Result<Vec<Cell>, String> {
+    let column = summary
+        .column(name)
+        .map_err(|_| format!("the summary has no column `{name}`"))?;
+    (0..summary.height())
+        .map(|i| column.get(i).map(cell).map_err(|e| e.to_string()))
+        .collect()
+}
+
+fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, String> {
+    Ok(axis_cells(summary, name)?
+        .into_iter()
+        .map(|c| c.number)
+        .collect())
+}
+
+/// A label for an axis: its key with a unit where the key is known
+/// (`disturbance.mass_change.factor [-]`, `… .at [s]`, `robot.mass [kg]`),
+/// otherwise the key as written in the experiment file.
+pub(crate) fn axis_label(name: &str) -> String {
+    const UNITS: [(&str, &str); 9] = [
+        ("disturbance.mass_change.factor", "[-]"),
+        ("disturbance.mass_change.at", "[s]"),
+        ("sim.dt", "[s]"),
+        ("sim.duration", "[s]"),
+        ("robot.mass", "[kg]"),
+        ("robot.inertia", "[kg m²]"),
+        ("robot.offset", "[m]"),
+        ("controller.fuzzy.eta", "(learning rate η) [-]"),
+        ("replicate", "[index]"),
+    ];
+    match UNITS.iter().find(|(key, _)| *key == name) {
+        Some((_, unit)) => format!("{name} {unit}"),
+        None => name.to_string(),
+    }
+}
+
+fn short(name: &str) -> &str {
+    name.rsplit('.').next().unwrap_or(name)
+}
+
+fn slug(text: &str) -> String {
+    text.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// Order of axis values: numbers by value, before texts by text.
+fn cell_order(a: &Cell, b: &Cell) -> Ordering {
+    match (a.number, b.number) {
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (Some(_), None) => Ordering::Less,
+        (None, Some(_)) => Ordering::Greater,
+        (None, None) => a.text.cmp(&b.text),
+    }
+}
+
+/// The distinct non-null values of a column, in [`cell_order`].
+fn distinct(cells: &[Cell]) -> Vec<Cell> {
+    let mut out: Vec<Cell> = Vec::new();
+    for c in cells.iter().filter(|c| c.text.is_some()) {
+        if !out.iter().any(|o| o.text == c.text) {
+            out.push(c.clone());
+        }
+    }
+    out.sort_by(cell_order);
+    out
+}
+
+/// The summary's columns that the plots use, row by row.
+struct Rows {
+    series: Vec<String>,
+    /// The series values in order of first appearance (their colour index).
+    series_order: Vec<String>,
+    axes: Vec<(String, Vec<Cell>)>,
+    mean: Vec<Option<f64>>,
+    low: Vec<Option<f64>>,
+    high: Vec<Option<f64>>,
+    n: Vec<Option<f64>>,
+}
+
+impl Rows {
+    fn axis(&self, name: &str) -> &[Cell] {
+        &self
+            .axes
+            .iter()
+            .find(|(n, _)| n == name)
+            .expect("every axis is read")
+            .1
+    }
+
+    /// The axes among `names` with at least two distinct values.
+    fn varying<'a>(&self, names: impl Iterator<Item = &'a String>) -> Vec<String> {
+        names
+            .filter(|n| distinct(self.axis(n)).len() >= 2)
+            .cloned()
+            .collect()
+    }
+
+    /// The combinations of values of `axes` (sorted), and for each the rows
+    /// that belong to it: a row belongs where each axis has the value or
+    /// is null there (the axis does not apply to it).
+    fn panels(&self, axes: &[String]) -> Vec<Panel> {
+        let height = self.series.len();
+        let mut combos: Vec<Vec<Cell>> = Vec::new();
+        for i in 0..height {
+            let combo: Vec<Cell> = axes.iter().map(|a| self.axis(a)[i].clone()).collect();
+            if combo.iter().all(|c| c.text.is_some())
+                && !combos
+                    .iter()
+                    .any(|k| k.iter().zip(&combo).all(|(a, b)| a.text == b.text))
+            {
+                combos.push(combo);
+            }
+        }
+        combos.sort_by(|a, b| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| cell_order(x, y))
+                .find(|o| o.is_ne())
+                .unwrap_or(Ordering::Equal)
+        });
+        if combos.is_empty() {
+            combos.push(Vec::new());
+        }
+        combos
+            .into_iter()
+            .map(|combo| {
+                let rows = (0..height)
+                    .filter(|&i| {
+                        axes.iter().zip(&combo).all(|(a, c)| {
+                            let v = &self.axis(a)[i].text;
+                            v.is_none() || *v == c.text
+                        })
+                    })
+                    .collect();
+                let named = axes
+                    .iter()
+                    .zip(combo)
+                    .map(|(a, c)| (a.clone(), c.text.unwrap_or_default()))
+                    .collect();
+                (named, rows)
+            })
+            .collect()
+    }
+}
+
+/// A panel: the values of the other axes that it shows (axis, value), and
+/// the rows in it.
+type Panel = (Vec<(String, String)>, Vec<usize>);
+
+fn read_rows(
+    summary: &DataFrame,
+    metric: &str,
+    series_axis: &str,
+    axes: &[&str],
+) -> Result<Rows, String> {
+    let height = summary.height();
+    let series: Vec<String> = if summary.column(series_axis).is_ok() {
+        axis_cells(summary, series_axis)?
+            .into_iter()
+            .map(|c| c.text.unwrap_or_else(|| "-".into()))
+            .collect()
+    } else {
+        vec!["mean".to_string(); height]
+    };
+    let mut series_order: Vec<String> = Vec::new();
+    for s in &series {
+        if !series_order.contains(s) {
+            series_order.push(s.clone());
+        }
+    }
+    let mut axis_columns = Vec::new();
+    for a in axes {
+        if !axis_columns
+            .iter()
+            .any(|(n, _): &(String, Vec<Cell>)| n == a)
+        {
+            axis_columns.push((a.to_string(), axis_cells(summary, a)?));
+        }
+    }
+    Ok(Rows {
+        series,
+        series_order,
+        axes: axis_columns,
+        mean: number_column(summary, &format!("{metric}_mean"))?,
+        low: number_column(summary, &format!("{metric}_ci95_low"))?,
+        high: number_column(summary, &format!("{metric}_ci95_high"))?,
+        n: number_column(summary, &format!("{metric}_n"))?,
+    })
+}
+
+fn panel_suffix(combo: &[(String, String)]) -> String {
+    combo
+        .iter()
+        .map(|(a, v)| format!("{}={v}", short(a)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn duplicate_error(series: &str, at: &str) -> String {
+    format!(
+        "the summary has several groups for `{series}` at {at}: group by the axes that vary (or name them in the plot's axes)"
+    )
+}
+
+/// The line plot of one panel (`rows`) against `axis`.
+fn line_panel(
+    data: &Rows,
+    rows: &[usize],
+    axis: &str,
+    metric_label: &str,
+) -> Result<(LinePlot, bool), String> {
+    let xs = data.axis(axis);
+    let x_values: Vec<f64> = rows.iter().filter_map(|&i| xs[i].number).collect();
+    let (x_lo, x_hi) = x_values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    let mut series = Vec::new();
+    let (mut n_lo, mut n_hi) = (f64::INFINITY, 0.0_f64);
+    let mut no_value = 0;
+    let mut any_bar = false;
+    for (k, name) in data.series_order.iter().enumerate() {
+        let mine: Vec<usize> = rows
+            .iter()
+            .copied()
+            .filter(|&i| data.series[i] == *name)
+            .collect();
+        let mut points: Vec<(f64, f64, usize)> = Vec::new();
+        let mut flat: Option<usize> = None;
+        for &i in &mine {
+            let Some(mean) = data.mean[i].filter(|m| m.is_finite()) else {
+                no_value += 1;
+                continue;
+            };
+            match xs[i].number {
+                Some(x) => {
+                    if points.iter().any(|p| p.0 == x) {
+                        return Err(duplicate_error(name, &format!("{axis} = {x}")));
+                    }
+                    points.push((x, mean, i));
+                }
+                None if flat.is_none() => flat = Some(i),
+                None => return Err(duplicate_error(name, &format!("{axis} = null"))),
+            }
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let bar = |x: f64, i: usize| {
+            let n = data.n[i].unwrap_or(0.0);
+            match (data.low[i], data.high[i]) {
+                (Some(low), Some(high)) if n > 1.0 && low.is_finite() && high.is_finite() => {
+                    Some(ErrorBar { x, low, high })
+                }
+                _ => None,
+            }
+        };
+        for &(_, _, i) in &points {
+            if let Some(n) = data.n[i] {
+                (n_lo, n_hi) = (n_lo.min(n), n_hi.max(n));
+            }
+        }
+        if !points.is_empty() {
+            let error_bars: Vec<ErrorBar> =
+                points.iter().filter_map(|&(x, _, i)| bar(x, i)).collect();
+            any_bar |= !error_bars.is_empty();
+            series.push(Series {
+                colour: Some(k),
+                error_bars,
+                ..Series::line(name.clone(), points.iter().map(|p| (p.0, p.1)).collect())
+            });
+        }
+        if let Some(i) = flat
+            && x_lo <= x_hi
+        {
+            let mean = data.mean[i].unwrap_or(f64::NAN);
+            if let Some(n) = data.n[i] {
+                (n_lo, n_hi) = (n_lo.min(n), n_hi.max(n));
+            }
+            let error_bars: Vec<ErrorBar> =
+                [bar(x_lo, i), bar(x_hi, i)].into_iter().flatten().collect();
+            any_bar |= !error_bars.is_empty();
+            series.push(Series {
+                colour: Some(k),
+                dashed: true,
+                error_bars,
+                ..Series::line(
+                    format!("{name} (does not depend on {})", short(axis)),
+                    vec![(x_lo, mean), (x_hi, mean)],
+                )
+            });
+        }
+    }
+    let mut notes = Vec::new();
+    let n_text = if n_lo == n_hi {
+        format!("n = {n_lo}")
+    } else {
+        format!("n = {n_lo}–{n_hi}")
+    };
+    if any_bar {
+        notes.push(format!(
+            "error bars: 95 % CI of the mean ({n_text} ok runs)"
+        ));
+    } else if n_hi >= 1.0 {
+        notes.push(format!("{n_text} ok run per point: no error bars"));
+    }
+    if no_value > 0 {
+        notes.push(format!(
+            "{no_value} group{} without an ok run not drawn",
+            if no_value == 1 { "" } else { "s" }
+        ));
+    }
+    let plot = LinePlot {
+        x_label: axis_label(axis),
+        y_label: metric_label.to_string(),
+        series,
+        legend_notes: notes,
+        ..LinePlot::default()
+    };
+    let drawable = !plot.series.is_empty();
+    Ok((plot, drawable))
+}
+
+/// The heatmap of one series and panel over (`x_axis`, `y_axis`); None
+/// when one of the axes does not apply to the series.
+fn heatmap_panel(
+    data: &Rows,
+    rows: &[usize],
+    series: &str,
+    x_axis: &str,
+    y_axis: &str,
+    metric_label: &str,
+) -> Result<Option<Heatmap>, String> {
+    let (xs, ys) = (data.axis(x_axis), data.axis(y_axis));
+    let mine: Vec<usize> = rows
+        .iter()
+        .copied()
+        .filter(|&i| data.series[i] == series && xs[i].text.is_some() && ys[i].text.is_some())
+        .collect();
+    if mine.is_empty() {
+        return Ok(None);
+    }
+    let pick =
+        |cells: &[Cell]| distinct(&mine.iter().map(|&i| cells[i].clone()).collect::<Vec<_>>());
+    let (x_values, y_values) = (pick(xs), pick(ys));
+    let mut values = vec![vec![None; x_values.len()]; y_values.len()];
+    let mut seen = vec![vec![false; x_values.len()]; y_values.len()];
+    for &i in &mine {
+        let ix = x_values
+            .iter()
+            .position(|c| c.text == xs[i].text)
+            .expect("listed");
+        let iy = y_values
+            .iter()
+            .position(|c| c.text == ys[i].text)
+            .expect("listed");
+        if seen[iy][ix] {
+            let at = format!(
+                "{x_axis} = {}, {y_axis} = {}",
+                xs[i].text.as_deref().unwrap_or_default(),
+                ys[i].text.as_deref().unwrap_or_default()
+            );
+            return Err(duplicate_error(series, &at));
+        }
+        seen[iy][ix] = true;
+        values[iy][ix] = data.mean[i].filter(|m| m.is_finite());
+    }
+    let not_in_grid = seen.iter().flatten().any(|s| !s);
+    let texts = |cells: &[Cell]| {
+        cells
+            .iter()
+            .map(|c| c.text.clone().unwrap_or_default())
+            .collect()
+    };
+    Ok(Some(Heatmap {
+        x_label: axis_label(x_axis),
+        y_label: axis_label(y_axis),
+        x_ticks: texts(&x_values),
+        y_ticks: texts(&y_values),
+        values,
+        value_label: format!("mean {metric_label}"),
+        missing_label: if not_in_grid {
+            "no ok run, or not in the grid".into()
+        } else {
+            "no ok run (all diverged or failed)".into()
+        },
+        ..Heatmap::default()
+    }))
+}
+
+/// The plots of the grid for `metric` (its label `metric_label`, with
+/// unit, e.g. `RMS position error [m]`) from the summary table: a line plot
+/// per numeric axis of `x_axes` (non-numeric axes and axes with one value
+/// get none; see the module's text for the panels), and with `heatmap`
+/// `(x axis, y axis)` a heatmap per series. Each with its file name and
+/// heading. `Err` names a column the summary lacks or a summary the plots
+/// cannot read (several groups at one point).
+pub(crate) fn grid_plots(
+    name: &str,
+    summary: &DataFrame,
+    metric: &str,
+    metric_label: &str,
+    series_axis: &str,
+    x_axes: &[String],
+    heatmap: Option<(&str, &str)>,
+) -> Result<Vec<(Plot, String, String)>, String> {
+    let x_axes: Vec<String> = x_axes
+        .iter()
+        .filter(|a| a.as_str() != series_axis)
+        .cloned()
+        .collect();
+    let mut all_axes: Vec<&str> = x_axes.iter().map(String::as_str).collect();
+    if let Some((a, b)) = heatmap {
+        all_axes.extend([a, b]);
+    }
+    let data = read_rows(summary, metric, series_axis, &all_axes)?;
+    let mut out = Vec::new();
+    for axis in &x_axes {
+        let cells = data.axis(axis);
+        let values = distinct(cells);
+        if values.len() < 2 || values.iter().any(|c| c.number.is_none()) {
+            continue;
+        }
+        let others = data.varying(x_axes.iter().filter(|a| *a != axis));
+        let panels = data.panels(&others);
+        let total = panels.len();
+        for (k, (combo, rows)) in panels.into_iter().take(MAX_PANELS).enumerate() {
+            let (mut plot, drawable) = line_panel(&data, &rows, axis, metric_label)?;
+            if !drawable {
+                continue;
+            }
+            let suffix = panel_suffix(&combo);
+            plot.title = if suffix.is_empty() {
+                format!("{name}: {metric_label} vs {}", short(axis))
+            } else {
+                format!("{name}: {metric_label} vs {} ({suffix})", short(axis))
+            };
+            let mut heading = format!("{metric_label} vs `{axis}`");
+            if !suffix.is_empty() {
+                heading.push_str(&format!(", {suffix}"));
+            }
+            if total > MAX_PANELS && k == 0 {
+                heading.push_str(&format!(
+                    " (plots for the first {MAX_PANELS} of {total} values of the other axes)"
+                ));
+            }
+            let file = if total > 1 {
+                format!("{}_vs_{}_{}.svg", slug(metric), slug(axis), k + 1)
+            } else {
+                format!("{}_vs_{}.svg", slug(metric), slug(axis))
+            };
+            out.push((Plot::Line(plot), file, heading));
+        }
+    }
+    if let Some((xa, ya)) = heatmap {
+        let others = data.varying(x_axes.iter().filter(|a| *a != xa && *a != ya));
+        let panels = data.panels(&others);
+        let mut count = 0;
+        let mut total = 0;
+        for series in &data.series_order {
+            for (combo, rows) in &panels {
+                let Some(mut map) = heatmap_panel(&data, rows, series, xa, ya, metric_label)?
+                else {
+                    continue;
+                };
+                total += 1;
+                if count == MAX_PANELS {
+                    continue;
+                }
+                count += 1;
+                let mut what = series.clone();
+                let suffix = panel_suffix(combo);
+                if !suffix.is_empty() {
+                    what.push_str(&format!(", {suffix}"));
+                }
+                map.title = format!("{name}: {metric_label}, {what}");
+                let file = format!(
+                    "{}_heatmap_{}{}.svg",
+                    slug(metric),
+                    slug(series),
+                    if panels.len() > 1 {
+                        format!(
+                            "_{}",
+                            panels.iter().position(|p| p.0 == *combo).unwrap_or(0) + 1
+                        )
+                    } else {
+                        String::new()
+                    }
+                );
+                out.push((
+                    Plot::Heatmap(map),
+                    file,
+                    format!("{metric_label} over `{xa}` × `{ya}`: {what}"),
+                ));
+            }
+        }
+        if total > count
+            && let Some(last) = out.last_mut()
+        {
+            last.2.push_str(&format!(
+                " (the first {count} of {total} heatmaps are drawn)"
+            ));
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::plot::has_text;
+
+    const FACTOR: &str = "disturbance.mass_change.factor";
+    const ETA: &str = "controller.fuzzy.eta";
+
+    /// The ablation's shape: ff and ff+pd have no η (null), ff+pd+fuzzy
+    /// has η = 30 and 150; mass factor 1 and 2. The metric `m`: mean,
+    /// CI, n per group; ff+pd+fuzzy at (2, 150) has no ok run.
+    fn summary() -> DataFrame {
+        let variant = [
+            "ff",
+            "ff",
+            "ff+pd",
+            "ff+pd",
+            "ff+pd+fuzzy",
+            "ff+pd+fuzzy",
+            "ff+pd+fuzzy",
+            "ff+pd+fuzzy",
+        ];
+        let factor = [1.0, 2.0, 1.0, 2.0, 1.0, 1.0, 2.0, 2.0];
+        let eta = [
+            None,
+            None,
+            None,
+            None,
+            Some(30.0),
+            Some(150.0),
+            Some(30.0),
+            Some(150.0),
+        ];
+        let mean = [
+            Some(2.0),
+            Some(3.0),
+            Some(0.5),
+            Some(0.9),
+            Some(0.1),
+            Some(0.2),
+            Some(0.3),
+            None,
+        ];
+        let low = [
+            Some(1.5),
+            Some(2.5),
+            Some(0.4),
+            Some(0.8),
+            None,
+            Some(0.1),
+            Some(0.25),
+            None,
+        ];
+        let high = [
+            Some(2.5),
+            Some(3.5),
+            Some(0.6),
+            Some(1.0),
+            None,
+            Some(0.3),
+            Some(0.35),
+            None,
+        ];
+        let n: [u32; 8] = [5, 5, 5, 5, 1, 5, 4, 0];
+        DataFrame::new(
+            8,
+            vec![
+                Column::new("variant".into(), variant),
+                Column::new(FACTOR.into(), factor),
+                Column::new(ETA.into(), eta),
+                Column::new("m_mean".into(), mean),
+                Column::new("m_ci95_low".into(), low),
+                Column::new("m_ci95_high".into(), high),
+                Column::new("m_n".into(), n),
+            ],
+        )
+        .unwrap()
+    }
+
+    fn axes() -> Vec<String> {
+        vec![FACTOR.to_string(), ETA.to_string()]
+    }
+
+    fn lines(plots: &[(Plot, String, String)]) -> Vec<(&LinePlot, &str)> {
+        plots
+            .iter()
+            .filter_map(|(p, f, _)| match p {
+                Plot::Line(l) => Some((l, f.as_str())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn series<'a>(plot: &'a LinePlot, label: &str) -> &'a Series {
+        plot.series
+            .iter()
+            .find(|s| s.label == label)
+            .unwrap_or_else(|| panic!("no series {label} in {:?}", plot.series))
+    }
+
+    #[test]
+    fn one_plot_per_value_of_the_other_axis_with_ci_error_bars() {
+        let plots = grid_plots(
+            "ablation",
+            &summary(),
+            "m",
+            "RMS [m]",
+            "variant",
+            &axes(),
+            None,
+        )
+        .unwrap();
+        let lines = lines(&plots);
+        // vs factor: one plot per η (30, 150); vs η: one plot per factor (1, 2).
+        let files: Vec<&str> = lines.iter().map(|l| l.1).collect();
+        assert_eq!(
+            files,
+            [
+                "m_vs_disturbance_mass_change_factor_1.svg",
+                "m_vs_disturbance_mass_change_factor_2.svg",
+                "m_vs_controller_fuzzy_eta_1.svg",
+                "m_vs_controller_fuzzy_eta_2.svg",
+            ]
+        );
+        let (at30, _) = lines[0];
+        assert_eq!(at30.title, "ablation: RMS [m] vs factor (eta=30)");
+        assert_eq!(at30.x_label, "disturbance.mass_change.factor [-]");
+        assert_eq!(at30.y_label, "RMS [m]");
+        // ff and ff+pd have no η: they belong to every η plot.
+        let ff = series(at30, "ff");
+        assert_eq!(ff.points, vec![(1.0, 2.0), (2.0, 3.0)]);
+        assert_eq!(
+            ff.error_bars,
+            vec![
+                ErrorBar {
+                    x: 1.0,
+                    low: 1.5,
+                    high: 2.5
+                },
+                ErrorBar {
+                    x: 2.0,
+                    low: 2.5,
+                    high: 3.5
+                },
+            ]
+        );
+        assert_eq!(ff.colour, Some(0));
+        assert_eq!(series(at30, "ff+pd").colour, Some(1));
+        // η = 30: factor 1 has n = 1 (no bar), factor 2 has its CI.
+        let fuzzy = series(at30, "ff+pd+fuzzy");
+        assert_eq!(fuzzy.points, vec![(1.0, 0.1), (2.0, 0.3)]);
+        assert_eq!(
+            fuzzy.error_bars,
+            vec![ErrorBar {
+                x: 2.0,
+                low: 0.25,
+                high: 0.35
+            }]
+        );
+        assert_eq!(fuzzy.colour, Some(2));
+        assert_eq!(
+            at30.legend_notes,
+            vec!["error bars: 95 % CI of the mean (n = 1–5 ok runs)"]
+        );
+        // η = 150: the group without an ok run is left out and said so.
+        let (at150, _) = lines[1];
+        assert_eq!(series(at150, "ff+pd+fuzzy").points, vec![(1.0, 0.2)]);
+        assert!(
+            at150
+                .legend_notes
+                .contains(&"1 group without an ok run not drawn".to_string())
+        );
+        // vs η at factor 1: ff and ff+pd do not depend on η: dashed flat lines.
+        let (eta1, _) = lines[2];
+        let flat = series(eta1, "ff+pd (does not depend on eta)");
+        assert!(flat.dashed);
+        assert_eq!(flat.points, vec![(30.0, 0.5), (150.0, 0.5)]);
+        assert_eq!(
+            series(eta1, "ff+pd+fuzzy").points,
+            vec![(30.0, 0.1), (150.0, 0.2)]
+        );
+        // The SVG carries it all.
+        let svg = Plot::Line(at30.clone()).to_svg(900, 650).unwrap();
+        for t in [
+            "ablation: RMS [m] vs factor (eta=30)",
+            "disturbance.mass_change.factor [-]",
+            "RMS [m]",
+            "ff",
+            "ff+pd",
+            "ff+pd+fuzzy",
+            "error bars: 95 % CI of the mean (n = 1–5 ok runs)",
+        ] {
+            assert!(has_text(&svg, t), "{t}");
+        }
+    }
+
+    #[test]
+    fn heatmap_per_series_that_has_both_axes() {
+        let plots = grid_plots(
+            "ablation",
+            &summary(),
+            "m",
+            "RMS [m]",
+            "variant",
+            &axes(),
+            Some((ETA, FACTOR)),
+        )
+        .unwrap();
+        let maps: Vec<_> = plots
+            .iter()
+            .filter_map(|(p, f, h)| match p {
+                Plot::Heatmap(m) => Some((m, f, h)),
+                _ => None,
+            })
+            .collect();
+        // Only ff+pd+fuzzy has η.
+        assert_eq!(maps.len(), 1);
+        let (map, file, heading) = maps[0];
+        assert_eq!(file, "m_heatmap_ff_pd_fuzzy.svg");
+        assert_eq!(
+            heading,
+            "RMS [m] over `controller.fuzzy.eta` × `disturbance.mass_change.factor`: ff+pd+fuzzy"
+        );
+        assert_eq!(map.x_ticks, ["30", "150"]);
+        assert_eq!(map.y_ticks, ["1", "2"]);
+        assert_eq!(
+            map.values,
+            vec![vec![Some(0.1), Some(0.2)], vec![Some(0.3), None]]
+        );
+        assert_eq!(map.value_label, "mean RMS [m]");
+        assert_eq!(map.missing_label, "no ok run (all diverged or failed)");
+        let svg = Plot::Heatmap(map.clone()).to_svg(900, 650).unwrap();
+        assert!(
+            has_text(&svg, "no ok run (all diverged or failed)") && has_text(&svg, "mean RMS [m]")
+        );
+    }
+
+    #[test]
+    fn axis_values_as_text_of_numbers_are_numeric_and_text_axes_get_no_line_plot() {
+        let mut s = summary();
+        let text: Vec<String> = ["1", "2", "1", "2", "1", "1", "2", "2"]
+            .iter()
+            .map(|v| v.to_string())
+            .collect();
+        s.replace(FACTOR, Column::new(FACTOR.into(), text)).unwrap();
+        // η is not among the axes: the fuzzy rows at one factor are two groups.
+        let err = grid_plots(
+            "a",
+            &s,
+            "m",
+            "RMS [m]",
+            "variant",
+            &[FACTOR.to_string()],
+            None,
+        );
+        // Several fuzzy groups at factor 1 (η 30 and 150) cannot be one point.
+        assert!(
+            err.unwrap_err().contains("several groups"),
+            "ambiguous summary"
+        );
+        let plots = grid_plots("a", &s, "m", "RMS [m]", "variant", &axes(), None).unwrap();
+        assert_eq!(
+            series(lines(&plots)[0].0, "ff").points,
+            vec![(1.0, 2.0), (2.0, 3.0)]
+        );
+        // A text axis: no line plot against it.
+        let mut s = summary();
+        s.replace(
+            ETA,
+            Column::new(ETA.into(), ["a", "a", "a", "a", "x", "y", "x", "y"]),
+        )
+        .unwrap();
+        let plots = grid_plots("a", &s, "m", "RMS [m]", "variant", &axes(), None).unwrap();
+        assert!(lines(&plots).iter().all(|l| !l.1.contains("eta")));
+    }
+
+    #[test]
+    fn a_missing_column_is_named() {
+        let err =
+            grid_plots("a", &summary(), "rms", "RMS [m]", "variant", &axes(), None).unwrap_err();
+        assert!(err.contains("`rms_mean`"), "{err}");
+        let err = grid_plots(
+            "a",
+            &summary(),
+            "m",
+            "RMS [m]",
+            "variant",
+            &["robot.mass".into()],
+            None,
+        )
+        .unwrap_err();
+        assert!(err.contains("`robot.mass`"), "{err}");
+    }
+}

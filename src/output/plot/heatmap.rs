@@ -83,6 +83,22 @@ impl Heatmap {
         }
     }
 
+    /// The colour bar's ticks: five values evenly from the lowest to the
+    /// highest, each with its height on the bar (0 bottom, 1 top); one tick
+    /// in the middle when every value is the same.
+    pub(crate) fn colour_ticks(&self) -> Vec<(f64, f64)> {
+        match self.value_range() {
+            Some((lo, hi)) if hi > lo => (0..5)
+                .map(|k| {
+                    let f = f64::from(k) / 4.0;
+                    (lo + f * (hi - lo), f)
+                })
+                .collect(),
+            Some((lo, _)) => vec![(lo, 0.5)],
+            None => Vec::new(),
+        }
+    }
+
     /// Render to an SVG document of `width`×`height` pixels.
     pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
         let (nx, ny) = (self.x_ticks.len(), self.y_ticks.len());
@@ -98,17 +114,12 @@ impl Heatmap {
         let (lo, hi) = self
             .value_range()
             .ok_or_else(|| "no cell has a value to plot".to_string())?;
-        let (bar_lo, bar_hi) = if hi > lo {
-            (lo, hi)
-        } else {
-            (lo - 0.5, hi + 0.5)
-        };
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
             let err = |e: DrawingAreaErrorKind<_>| e.to_string();
             root.fill(&WHITE).map_err(err)?;
-            let (main, side) = root.split_horizontally(width.saturating_sub(170));
+            let (main, side) = root.split_horizontally(width.saturating_sub(200));
             let x_ticks = self.x_ticks.clone();
             let y_ticks = self.y_ticks.clone();
             let mut chart = ChartBuilder::on(&main)
@@ -117,8 +128,8 @@ impl Heatmap {
                 .x_label_area_size(40)
                 .y_label_area_size(70)
                 .build_cartesian_2d(
-                    (0..nx as i32).into_segmented(),
-                    (0..ny as i32).into_segmented(),
+                    (0..nx as i32 - 1).into_segmented(),
+                    (0..ny as i32 - 1).into_segmented(),
                 )
                 .map_err(err)?;
             let tick = |ticks: &[String], v: &SegmentValue<i32>| match v {
@@ -180,45 +191,72 @@ impl Heatmap {
                     }
                 }
             }
-            // The colour bar: a column of thin cells from the lowest to the
-            // highest value, with the axis's ticks and the metric's name.
-            let (bar_area, legend_area) = side.split_vertically(height.saturating_sub(70));
-            let mut bar = ChartBuilder::on(&bar_area)
-                .margin_top(40)
-                .margin_bottom(52)
-                .margin_right(60)
-                .y_label_area_size(90)
-                .build_cartesian_2d(0.0..1.0, bar_lo..bar_hi)
-                .map_err(err)?;
-            bar.configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .y_desc(&self.value_label)
-                .y_labels(6)
-                .draw()
-                .map_err(err)?;
-            const STEPS: usize = 64;
-            let step = (bar_hi - bar_lo) / STEPS as f64;
-            bar.draw_series((0..STEPS).map(|k| {
-                let a = bar_lo + k as f64 * step;
-                let t = (k as f64 + 0.5) / STEPS as f64;
-                Rectangle::new([(0.0, a), (1.0, a + step)], colour_at(t).filled())
-            }))
+            // The colour bar: a column of thin cells from the lowest value
+            // (bottom) to the highest (top), tick values on its right, the
+            // metric's name and unit above it.
+            let (bar_x, bar_top, bar_w) = (20, 60, 24);
+            let bar_h = (height as i32 - 190).max(40);
+            side.draw(&Text::new(
+                self.value_label.clone(),
+                (bar_x - 10, bar_top - 26),
+                ("sans-serif", 13),
+            ))
             .map_err(err)?;
+            const STEPS: i32 = 64;
+            for k in 0..STEPS {
+                let y_lo = bar_top + bar_h - k * bar_h / STEPS;
+                let y_hi = bar_top + bar_h - (k + 1) * bar_h / STEPS;
+                let t = (f64::from(k) + 0.5) / f64::from(STEPS);
+                side.draw(&Rectangle::new(
+                    [(bar_x, y_hi), (bar_x + bar_w, y_lo)],
+                    colour_at(t).filled(),
+                ))
+                .map_err(err)?;
+            }
+            side.draw(&Rectangle::new(
+                [(bar_x, bar_top), (bar_x + bar_w, bar_top + bar_h)],
+                BLACK,
+            ))
+            .map_err(err)?;
+            for (value, frac) in self.colour_ticks() {
+                let y = bar_top + bar_h - (frac * f64::from(bar_h)).round() as i32;
+                side.draw(&PathElement::new(
+                    vec![(bar_x + bar_w, y), (bar_x + bar_w + 5, y)],
+                    BLACK,
+                ))
+                .map_err(err)?;
+                side.draw(&Text::new(
+                    crate::output::text::format_number(value),
+                    (bar_x + bar_w + 8, y),
+                    ("sans-serif", 12)
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(Pos::new(HPos::Left, VPos::Center)),
+                ))
+                .map_err(err)?;
+            }
             if self.has_missing() {
-                legend_area
-                    .draw(&Rectangle::new([(10, 10), (28, 28)], MISSING.filled()))
+                let y = bar_top + bar_h + 40;
+                side.draw(&Rectangle::new(
+                    [(bar_x, y), (bar_x + 18, y + 18)],
+                    MISSING.filled(),
+                ))
+                .map_err(err)?;
+                side.draw(&Cross::new((bar_x + 9, y + 9), 6, BLACK.mix(0.5)))
                     .map_err(err)?;
-                legend_area
-                    .draw(&Cross::new((19, 19), 6, BLACK.mix(0.5)))
-                    .map_err(err)?;
-                legend_area
-                    .draw(&Text::new(
-                        self.missing_label.clone(),
-                        (34, 13),
-                        ("sans-serif", 13),
+                // Two lines at most: the text before " (" and the rest.
+                let (first, rest) = match self.missing_label.split_once(" (") {
+                    Some((a, b)) => (a.to_string(), Some(format!("({b}"))),
+                    None => (self.missing_label.clone(), None),
+                };
+                for (k, line) in std::iter::once(first).chain(rest).enumerate() {
+                    side.draw(&Text::new(
+                        line,
+                        (bar_x + 24, y + 2 + 16 * k as i32),
+                        ("sans-serif", 12),
                     ))
                     .map_err(err)?;
+                }
             }
             root.present().map_err(err)?;
         }
@@ -229,7 +267,7 @@ impl Heatmap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::plot::has_text;
+    use crate::output::plot::{has_text, svg_texts};
 
     fn hex(c: RGBColor) -> String {
         format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
@@ -288,8 +326,21 @@ mod tests {
         assert!(svg.contains(&hex(colour_at(0.0))) && svg.contains(&hex(colour_at(1.0))));
         // The missing cell is grey: once as the cell, once in the legend.
         assert_eq!(svg.matches(&hex(MISSING)).count(), 2, "{svg}");
-        // Colour bar ticks: some value between the min and the max (e.g. 0.03).
-        assert!(has_text(&svg, "0.03") || has_text(&svg, "0.030"), "{svg}");
+        // Colour bar ticks: 0.01, 0.02, 0.03, 0.04, 0.05 (0.02 … 0.04 only
+        // there: no cell has them).
+        assert_eq!(
+            h.colour_ticks(),
+            vec![
+                (0.01, 0.0),
+                (0.02, 0.25),
+                (0.03, 0.5),
+                (0.04, 0.75),
+                (0.05, 1.0)
+            ]
+        );
+        assert!(has_text(&svg, "0.03000"), "{svg}");
+        // One column per x value: the tick texts appear once each.
+        assert_eq!(svg_texts(&svg).iter().filter(|t| *t == "150").count(), 1);
     }
 
     #[test]
@@ -309,5 +360,15 @@ mod tests {
         let mut h = sample();
         h.values = vec![vec![None; 3]; 2];
         assert!(h.to_svg(900, 650).is_err());
+        // One cell is a plot (one colour-bar tick, in the middle).
+        let one = Heatmap {
+            x_ticks: vec!["30".into()],
+            y_ticks: vec!["1".into()],
+            values: vec![vec![Some(0.5)]],
+            ..sample()
+        };
+        assert_eq!(one.colour_ticks(), vec![(0.5, 0.5)]);
+        let svg = one.to_svg(900, 650).unwrap();
+        assert_eq!(svg_texts(&svg).iter().filter(|t| *t == "0.5000").count(), 2);
     }
 }

@@ -214,7 +214,87 @@ pub(crate) fn clip_polyline(points: &[(f64, f64)], frame: Frame) -> (Vec<Polylin
     (pieces, exits)
 }
 
+/// The corners a legend can go to, in the order they are preferred.
+const CORNERS: [SeriesLabelPosition; 4] = [
+    SeriesLabelPosition::UpperRight,
+    SeriesLabelPosition::UpperLeft,
+    SeriesLabelPosition::LowerRight,
+    SeriesLabelPosition::LowerLeft,
+];
+
 impl LinePlot {
+    /// Number of legend lines.
+    fn legend_entries(&self) -> usize {
+        let exits = usize::from(self.exit_label.is_some());
+        self.series.len() + self.vertical_markers.len() + exits + self.legend_notes.len()
+    }
+
+    /// The corner of the plot (an index into [`CORNERS`]) where the legend
+    /// covers the fewest drawn points: its box is estimated from the
+    /// longest legend line (7 px per character + 40 px) and the number of
+    /// lines (18 px each + 10 px), as a fraction of the plot area
+    /// (`width` − 80 by `height` − 90 px); points along each line are
+    /// sampled every 1/200 of the ranges. Ties go to the earlier corner.
+    pub(crate) fn legend_corner(&self, frame: Frame, width: u32, height: u32) -> usize {
+        let ((x0, x1), (y0, y1)) = frame;
+        let labels = self
+            .series
+            .iter()
+            .map(|s| s.label.chars().count())
+            .chain(
+                self.vertical_markers
+                    .iter()
+                    .map(|m| m.label.chars().count()),
+            )
+            .chain(self.exit_label.iter().map(|l| l.chars().count()))
+            .chain(self.legend_notes.iter().map(|l| l.chars().count()))
+            .max()
+            .unwrap_or(0);
+        let w = ((7 * labels + 40) as f64 / f64::from(width.saturating_sub(80).max(1))).min(1.0);
+        let h = ((18 * self.legend_entries() + 10) as f64
+            / f64::from(height.saturating_sub(90).max(1)))
+        .min(1.0);
+        let mut counts = [0usize; 4];
+        let mut count = |x: f64, y: f64| {
+            let (fx, fy) = ((x - x0) / (x1 - x0), (y - y0) / (y1 - y0));
+            if !(0.0..=1.0).contains(&fx) || !(0.0..=1.0).contains(&fy) {
+                return;
+            }
+            let (right, left, top, bottom) = (fx >= 1.0 - w, fx <= w, fy >= 1.0 - h, fy <= h);
+            for (k, inside) in [right && top, left && top, right && bottom, left && bottom]
+                .into_iter()
+                .enumerate()
+            {
+                counts[k] += usize::from(inside);
+            }
+        };
+        let (sx, sy) = ((x1 - x0) / 200.0, (y1 - y0) / 200.0);
+        for s in &self.series {
+            for seg in s.points.windows(2) {
+                let (a, b) = (seg[0], seg[1]);
+                let steps = ((b.0 - a.0).abs() / sx).max((b.1 - a.1).abs() / sy);
+                let steps = if steps.is_finite() {
+                    steps.ceil().clamp(1.0, 400.0) as usize
+                } else {
+                    1
+                };
+                for k in 0..steps {
+                    let t = k as f64 / steps as f64;
+                    count(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                }
+            }
+            for &(x, y) in s.points.last().into_iter() {
+                count(x, y);
+            }
+            for e in s.error_bars.iter().chain(&s.band) {
+                for k in 0..=10 {
+                    count(e.x, e.low + f64::from(k) / 10.0 * (e.high - e.low));
+                }
+            }
+        }
+        (0..4).min_by_key(|&k| counts[k]).unwrap_or(0)
+    }
+
     /// The axis ranges the plot is drawn with at `width`×`height` pixels:
     /// the frame or the bounds of everything drawn, padded by 5 % of the
     /// span on each side, and with `equal_aspect` the narrower range
@@ -404,9 +484,10 @@ impl LinePlot {
                     .map_err(err)?
                     .label(note.clone());
             }
+            let corner = CORNERS[self.legend_corner(frame, width, height)].clone();
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(corner)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()
@@ -504,6 +585,28 @@ mod tests {
         assert!(((x1 - x0) - want).abs() < 1e-12, "{x0} {x1}");
         assert!(((x0 + x1) / 2.0 - 0.5).abs() < 1e-12);
         assert!((y0 + 0.05).abs() < 1e-12 && (y1 - 1.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_legend_goes_to_the_emptiest_corner() {
+        let frame = ((0.0, 1.0), (0.0, 1.0));
+        let rising = LinePlot {
+            series: vec![Series::line("a", vec![(0.0, 0.0), (1.0, 1.0)])],
+            ..LinePlot::default()
+        };
+        // The diagonal passes through the upper right and lower left: upper left.
+        assert_eq!(rising.legend_corner(frame, 900, 650), 1);
+        let falling = LinePlot {
+            series: vec![Series::line("a", vec![(0.0, 1.0), (1.0, 0.0)])],
+            ..LinePlot::default()
+        };
+        assert_eq!(falling.legend_corner(frame, 900, 650), 0);
+        let high = LinePlot {
+            series: vec![Series::line("a", vec![(0.0, 0.97), (1.0, 0.97)])],
+            ..LinePlot::default()
+        };
+        // The box is 28/560 = 0.05 high: a line at 0.97 is under both top corners.
+        assert_eq!(high.legend_corner(frame, 900, 650), 2);
     }
 
     #[test]

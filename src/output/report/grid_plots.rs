@@ -819,7 +819,9 @@ mod tests {
         assert_eq!(map.missing_label, "no ok run (all diverged or failed)");
         let svg = Plot::Heatmap(map.clone()).to_svg(900, 650).unwrap();
         assert!(
-            has_text(&svg, "no ok run (all diverged or failed)") && has_text(&svg, "mean RMS [m]")
+            has_text(&svg, "no ok run")
+                && has_text(&svg, "(all diverged or failed)")
+                && has_text(&svg, "mean RMS [m]")
         );
     }
 

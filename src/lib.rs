@@ -64,6 +64,7 @@
 pub(crate) mod atomic;
 #[doc(hidden)]
 pub mod bench_support;
+pub(crate) mod checksum;
 #[allow(dead_code, unused_imports)]
 // wired into `run --shard`, `merge` and `slurm` by the shards work
 pub mod cluster;

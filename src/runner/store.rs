@@ -16,6 +16,7 @@ use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
+use crate::checksum::{record_checksum, sha256_hex, verify_file};
 use crate::experiment::Plan;
 use crate::output::parquet::{StreamWriter, trajectory_frame, write_frame};
 use crate::output::runs_table::runs_frame;
@@ -229,7 +230,7 @@ impl Store {
     /// written with (`Err`: why not).
     pub(crate) fn verify_trajectory(&self, record: &RunRecord) -> Result<(), String> {
         let path = self.trajectory_path(&record.run_id);
-        verify_trajectory_file(&path, record.trajectory_sha256.as_deref())
+        verify_file(&path, record.trajectory_sha256.as_deref())
             .map_err(|why| format!("{}: {why}", path.display()))
     }
 
@@ -243,7 +244,7 @@ impl Store {
         };
         record.checksum = None;
         let value = serde_json::to_value(&*record).map_err(encode)?;
-        record.checksum = Some(canonical_checksum(value).map_err(encode)?);
+        record.checksum = Some(record_checksum(value).map_err(encode)?);
         let bytes = serde_json::to_vec(&*record).map_err(encode)?;
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
@@ -278,54 +279,15 @@ impl Store {
     }
 }
 
-/// Hex SHA-256 of `bytes`.
-pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
-/// The checksum of a record's JSON value without its `checksum` key: the
-/// SHA-256 of its compact JSON, keys in the order written.
-fn canonical_checksum(mut value: serde_json::Value) -> Result<String, serde_json::Error> {
-    if let Some(map) = value.as_object_mut() {
-        map.shift_remove("checksum");
-    }
-    Ok(sha256_hex(&serde_json::to_vec(&value)?))
-}
-
 /// Parse and verify the bytes of `runs/<id>.json`; `Err`: why it cannot be trusted.
 pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, String> {
-    let value: serde_json::Value =
-        serde_json::from_slice(bytes).map_err(|e| format!("not a run record ({e})"))?;
-    let stored = value.get("checksum").cloned();
-    let Some(stored) = stored.as_ref().and_then(serde_json::Value::as_str) else {
-        return Err("no checksum (written by an older version)".into());
-    };
-    let actual = canonical_checksum(value.clone()).map_err(|e| e.to_string())?;
-    if actual != stored {
-        return Err("checksum does not match the content (edited or damaged)".into());
-    }
+    let value = crate::checksum::verified_record_json(bytes)?;
     let record: RunRecord =
         serde_json::from_value(value).map_err(|e| format!("not a run record ({e})"))?;
     if record.run_id != id {
         return Err(format!("holds run {}, not {id}", record.run_id));
     }
     Ok(record)
-}
-
-/// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).
-pub(crate) fn verify_trajectory_file(path: &Path, expected: Option<&str>) -> Result<(), String> {
-    let Some(expected) = expected else {
-        return Err("its record holds no checksum of it".into());
-    };
-    let bytes = fs::read(path).map_err(|e| format!("cannot read it ({e})"))?;
-    if sha256_hex(&bytes) != expected {
-        return Err("checksum does not match the record (truncated, edited or damaged)".into());
-    }
-    Ok(())
 }
 
 /// Streams a run's rows (every n-th step) into its part file: a temporary

@@ -14,7 +14,7 @@ pub(crate) mod heatmap;
 pub(crate) mod line;
 
 pub(crate) use heatmap::Heatmap;
-pub(crate) use line::{ErrorBar, LinePlot, Series, decimate};
+pub(crate) use line::{ErrorBar, LinePlot, Series, VerticalMarker, decimate};
 
 use plotters::style::RGBColor;
 

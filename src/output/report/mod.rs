@@ -196,8 +196,16 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
 /// Write `OUT/README.md` and its SVG plots for the results in `results_dir`.
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(ReportError::Write {
+            path: out_dir.to_path_buf(),
+            message:
+                "it is a file, not a directory (the report is a directory: README.md and its plots)"
+                    .into(),
+        });
+    }
     let results = ExperimentResults::load(results_dir)?;
-    let (trajectories, recorded) = read_trajectories(results_dir, &results)?;
+    let trajectories = read_trajectories(results_dir, &results);
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
         write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
@@ -219,7 +227,7 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
             file: file.into(),
         });
     }
-    let md = render_markdown(&results, &links, plot_note(recorded).as_deref());
+    let md = render_markdown(&results, &links, plot_note(&trajectories).as_deref());
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))
 }

@@ -1,0 +1,121 @@
+//! Checksums of stored artefacts (issue 10 §2), a leaf module so that both
+//! the runner, which writes them, and the report, which reads what the
+//! runner stored, verify the same way without one importing the other.
+//!
+//! - A run record `runs/<run_id>.json` carries `checksum`: the SHA-256 of
+//!   its compact JSON without the `checksum` key, keys in the order written.
+//! - A trajectory part file's SHA-256 is in its record (`trajectory_sha256`).
+
+use std::path::Path;
+
+/// Hex SHA-256 of `bytes` (64 lower-case hex digits).
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The checksum of a record's JSON value without its `checksum` key: the
+/// SHA-256 of its compact JSON, keys in the order written.
+pub(crate) fn record_checksum(mut value: serde_json::Value) -> Result<String, serde_json::Error> {
+    if let Some(map) = value.as_object_mut() {
+        map.shift_remove("checksum");
+    }
+    Ok(sha256_hex(&serde_json::to_vec(&value)?))
+}
+
+/// Parse the bytes of a record and check its `checksum`: the JSON value,
+/// or why it cannot be trusted.
+pub(crate) fn verified_record_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|e| format!("not a run record ({e})"))?;
+    let Some(stored) = value.get("checksum").and_then(serde_json::Value::as_str) else {
+        return Err("no checksum (written by an older version)".into());
+    };
+    let stored = stored.to_string();
+    let actual = record_checksum(value.clone()).map_err(|e| e.to_string())?;
+    if actual != stored {
+        return Err("checksum does not match the content (edited or damaged)".into());
+    }
+    Ok(value)
+}
+
+/// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).
+pub(crate) fn verify_file(path: &Path, expected: Option<&str>) -> Result<(), String> {
+    let Some(expected) = expected else {
+        return Err("its record holds no checksum of it".into());
+    };
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read it ({e})"))?;
+    if sha256_hex(&bytes) != expected {
+        return Err("checksum does not match the record (truncated, edited or damaged)".into());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sha256_of_abc_is_the_fips_value() {
+        // FIPS 180-2, appendix B.1.
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn a_record_checksum_leaves_out_its_own_key_and_catches_an_edit() {
+        let body = serde_json::json!({"run_id": "a", "x": 1.5});
+        let sum = record_checksum(body.clone()).unwrap();
+        assert_eq!(sum, sha256_hex(br#"{"run_id":"a","x":1.5}"#));
+        let mut stored = body;
+        stored["checksum"] = sum.into();
+        let bytes = serde_json::to_vec(&stored).unwrap();
+        assert_eq!(verified_record_json(&bytes).unwrap()["x"], 1.5);
+        let edited = String::from_utf8(bytes).unwrap().replace("1.5", "2.5");
+        assert!(
+            verified_record_json(edited.as_bytes())
+                .unwrap_err()
+                .contains("does not match")
+        );
+        assert!(
+            verified_record_json(br#"{"run_id":"a"}"#)
+                .unwrap_err()
+                .contains("no checksum")
+        );
+        assert!(
+            verified_record_json(b"{")
+                .unwrap_err()
+                .contains("not a run record")
+        );
+    }
+
+    #[test]
+    fn a_file_is_checked_against_its_recorded_hash() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("part.parquet");
+        std::fs::write(&path, b"abc").unwrap();
+        let good = sha256_hex(b"abc");
+        assert!(verify_file(&path, Some(&good)).is_ok());
+        std::fs::write(&path, b"abd").unwrap();
+        assert!(
+            verify_file(&path, Some(&good))
+                .unwrap_err()
+                .contains("does not match")
+        );
+        assert!(
+            verify_file(&path, None)
+                .unwrap_err()
+                .contains("no checksum")
+        );
+        assert!(
+            verify_file(&dir.path().join("gone"), Some(&good))
+                .unwrap_err()
+                .contains("cannot read")
+        );
+    }
+}

@@ -292,6 +292,12 @@ impl LinePlot {
                 }
             }
         }
+        // A marker line and its label at the top.
+        for m in &self.vertical_markers {
+            for k in 0..=200 {
+                count(m.x, y0 + f64::from(k) / 200.0 * (y1 - y0));
+            }
+        }
         (0..4).min_by_key(|&k| counts[k]).unwrap_or(0)
     }
 

@@ -292,10 +292,18 @@ impl LinePlot {
                 }
             }
         }
-        // A marker line and its label at the top.
+        // A marker line, and its label at the top (never covered: that
+        // would hide what the line means).
         for m in &self.vertical_markers {
             for k in 0..=200 {
                 count(m.x, y0 + f64::from(k) / 200.0 * (y1 - y0));
+            }
+        }
+        for m in &self.vertical_markers {
+            let fx = (m.x - x0) / (x1 - x0);
+            if (0.0..=1.0).contains(&fx) {
+                counts[0] += usize::from(fx >= 1.0 - w) << 30;
+                counts[1] += usize::from(fx <= w) << 30;
             }
         }
         (0..4).min_by_key(|&k| counts[k]).unwrap_or(0)

@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use neurointerface::output::report::write_report;
+use neurointerface::experiment::analysis::load_for_results;
+use neurointerface::output::report::write_report_with;
+use neurointerface::output::summary::Analysis;
 
 use crate::cli::ReportArgs;
 
@@ -18,7 +20,13 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(name));
-    let path = write_report(&args.results, &out)?;
+    // Results written before `experiment.yaml` existed get the default analysis.
+    let analysis = if args.results.join("experiment.yaml").exists() {
+        load_for_results(&args.results)?
+    } else {
+        Analysis::default()
+    };
+    let path = write_report_with(&args.results, &out, &analysis)?;
     println!("report: {}", path.display());
     Ok(ExitCode::SUCCESS)
 }

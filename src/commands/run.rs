@@ -10,6 +10,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use neurointerface::experiment::{Plan, PlannedRun};
+use neurointerface::output::summary::{Summaries, summarize_results, summary_text};
 use neurointerface::runner::{BatchReport, Phase, RunObserver, RunOptions, run_plan};
 
 use super::EXIT_FAILURE;
@@ -104,11 +105,36 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let report = run_plan(&plan, &args.out, &options, &observer)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;
     print_summary(&plan, &report, jobs);
+    if report.table.is_some() {
+        let summaries = summarize_results(&report.dir, plan.analysis())
+            .with_context(|| format!("cannot summarise {}", report.dir.display()))?;
+        print_groups(&summaries, &report.dir);
+    }
     if report.failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
         Ok(ExitCode::from(EXIT_FAILURE))
     }
+}
+
+/// Most groups whose summary table `run` prints.
+const MAX_PRINTED_GROUPS: usize = 30;
+
+/// The summary table (mean and 95 % CI of the analysis metrics per group)
+/// when there are at most [`MAX_PRINTED_GROUPS`] groups, then the command
+/// that writes the report.
+fn print_groups(summaries: &Summaries, dir: &Path) {
+    let groups = summaries.summary.height();
+    println!(
+        "  summary: {} ({groups} group{})",
+        dir.join(neurointerface::output::summary::SUMMARY_FILE)
+            .display(),
+        if groups == 1 { "" } else { "s" }
+    );
+    if groups <= MAX_PRINTED_GROUPS {
+        print!("{}", summary_text(&summaries.summary, &summaries.analysis));
+    }
+    println!("report: neurointerface report {}", dir.display());
 }
 
 /// The summary on stdout: counts, throughput, each failed run, the table's path.

@@ -10,8 +10,11 @@
 //! file by `problems`) → `resolved` (the experiment written back as YAML).
 //! `hint` holds the wording shared by their messages.
 //!
-//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`].
+//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`];
+//! [`analysis::load_for_results`] (the `analysis:` section of a results
+//! directory's `experiment.yaml`).
 
+pub mod analysis;
 mod cell;
 mod exclusion;
 mod grid;

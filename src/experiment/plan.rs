@@ -163,6 +163,11 @@ impl Plan {
         self.spec.record
     }
 
+    /// The `analysis:` section, checked (defaults where absent).
+    pub fn analysis(&self) -> &crate::output::summary::Analysis {
+        &self.spec.analysis
+    }
+
     /// The experiment name (its output directory).
     pub fn name(&self) -> &str {
         &self.spec.name

@@ -83,6 +83,9 @@ impl Plan {
         record.insert("trajectories".into(), spec.record.trajectories.into());
         record.insert("every".into(), (spec.record.every as u64).into());
         top.insert("record".into(), Value::Mapping(record));
+        if let Some(analysis) = &spec.analysis_yaml {
+            top.insert("analysis".into(), analysis.clone());
+        }
         if let Some(regression) = &spec.regression {
             top.insert("regression".into(), regression.clone());
         }

@@ -12,6 +12,7 @@
 //! record:  { trajectories: false, every: 1 }
 //! regression: { metric: {direction: lower, rtol: 0.01, atol: 0}, ... }   # rules for `compare`
 //! replicates: { count: 8, seed: 0, draw: { controller.nn.seed: seed, ... } }
+//! analysis: { group_by: [...], reference: ..., metrics: [...], pivot: {...}, best: {...}, plots: {...} }
 //! ```
 //!
 //! `replicates` becomes one more zip group (the last dimension, axis
@@ -29,7 +30,7 @@ use super::schema::Schema;
 use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
 
 /// Keys allowed at the top of an experiment file.
-const TOP_LEVEL_KEYS: [&str; 10] = [
+const TOP_LEVEL_KEYS: [&str; 11] = [
     "name",
     "description",
     "base",
@@ -40,6 +41,7 @@ const TOP_LEVEL_KEYS: [&str; 10] = [
     "record",
     "regression",
     "replicates",
+    "analysis",
 ];
 
 /// Most replicates an experiment may ask for.
@@ -180,6 +182,10 @@ pub(crate) struct ExperimentSpec {
     pub(crate) replicates: Option<Replicates>,
     /// Index in `zip` of the group the replicates' draws form.
     pub(crate) replicate_group: Option<usize>,
+    /// The `analysis:` section, checked (every default when absent).
+    pub(crate) analysis: crate::output::summary::Analysis,
+    /// The `analysis:` section as written, for `experiment.yaml`.
+    pub(crate) analysis_yaml: Option<Value>,
 }
 
 impl ExperimentSpec {
@@ -238,6 +244,34 @@ impl ExperimentSpec {
             let (_, issues) = crate::output::compare::rules::parse_section(section, "regression");
             p.issues.extend(issues);
         }
+        let analysis_yaml = top.get("analysis").filter(|v| !v.is_null()).cloned();
+        let analysis = {
+            let mut axes: Vec<String> = Vec::new();
+            if !variants.is_empty() {
+                axes.push(VARIANT_AXIS.to_string());
+            }
+            axes.extend(
+                grid.iter()
+                    .chain(zip.iter().flat_map(|g| g.axes.iter()))
+                    .map(|a| a.path.clone()),
+            );
+            let drawn: Vec<String> = replicates
+                .iter()
+                .flat_map(|r| r.draws.iter().map(|(k, _)| k.clone()))
+                .collect();
+            if replicates.is_some() {
+                axes.push("replicate".to_string());
+            }
+            let variant_names: Vec<String> = variants.iter().map(|v| v.name.clone()).collect();
+            let names = super::analysis::Names {
+                axes: &axes,
+                variants: &variant_names,
+                drawn: &drawn,
+            };
+            let (analysis, issues) = super::analysis::parse(analysis_yaml.as_ref(), &names);
+            p.issues.extend(issues);
+            analysis
+        };
         let spec = ExperimentSpec {
             file: file.to_string(),
             map: SourceMap::from_yaml(text),
@@ -254,6 +288,8 @@ impl ExperimentSpec {
             regression,
             replicates,
             replicate_group,
+            analysis,
+            analysis_yaml,
         };
         Ok((spec, p.issues))
     }

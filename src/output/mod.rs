@@ -11,6 +11,7 @@ pub mod parquet;
 pub(crate) mod plot;
 pub mod report;
 pub(crate) mod runs_table;
+pub mod summary;
 mod text;
 
 pub use text::{markdown_text, value_text};

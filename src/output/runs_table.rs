@@ -193,7 +193,7 @@ impl RunSummary {
 /// A cell of `runs.parquet` as text: a float to four significant digits
 /// ([`format_number`]), anything else as [`value_text`] shows the value
 /// it holds; None for null.
-fn cell_text(value: AnyValue<'_>) -> Option<String> {
+pub(crate) fn cell_text(value: AnyValue<'_>) -> Option<String> {
     let value: serde_json::Value = match value {
         AnyValue::Float64(v) => return Some(format_number(v)),
         AnyValue::Null => serde_json::Value::Null,

@@ -1,9 +1,13 @@
-//! Markdown reports of an experiment's results: a table of every run's main
-//! metrics and SVG plots of the recorded paths and position errors.
+//! Markdown reports of an experiment's results: the analysis of the grid
+//! (summary per group, pivot, best configuration, paired comparisons:
+//! [`super::summary`]), a table of every run's main metrics and SVG plots
+//! of the recorded paths and position errors.
 //!
 //! Reads what `neurointerface run` wrote under `DIR/<name>/`: `runs.parquet`,
-//! `experiment.yaml` (for the description) and, where present,
-//! `trajectories/<run_id>.parquet`.
+//! `experiment.yaml` (for the description, the drawn keys and, through the
+//! caller, the `analysis:` section) and, where present,
+//! `trajectories/<run_id>.parquet`; rewrites `summary.parquet` and
+//! `comparisons.parquet` there.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,6 +21,7 @@ use trajectories::{plot_note, plots, read_trajectories};
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
+use super::summary::{Analysis, SummaryError, analysis_markdown, drawn_keys, summarize_results};
 pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
@@ -50,6 +55,9 @@ pub enum ReportError {
         /// The cause.
         message: String,
     },
+    /// The summary could not be made (see [`SummaryError`]).
+    #[error(transparent)]
+    Summary(#[from] SummaryError),
 }
 
 /// An experiment's results as read back from its directory
@@ -109,6 +117,7 @@ pub(crate) struct PlotLink {
 /// The markdown text of a report.
 pub(crate) fn render_markdown(
     results: &ExperimentResults,
+    analysis: Option<&str>,
     plots: &[PlotLink],
     note: Option<&str>,
 ) -> String {
@@ -126,6 +135,9 @@ pub(crate) fn render_markdown(
         count("diverged"),
         count("failed")
     );
+    if let Some(analysis) = analysis {
+        let _ = writeln!(md, "{analysis}");
+    }
     let _ = writeln!(md, "## Runs\n");
     runs_table(&mut md, results);
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
@@ -190,10 +202,28 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     }
 }
 
-/// Write `OUT/README.md` and its SVG plots for the results in `results_dir`.
+/// Write `OUT/README.md` and its SVG plots for the results in `results_dir`,
+/// with the default analysis (the drawn keys read from its
+/// `experiment.yaml`; the experiment's `analysis:` section is read by
+/// `experiment::analysis::load_for_results`, see [`write_report_with`]).
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
+    let analysis = Analysis {
+        drawn: drawn_keys(results_dir),
+        ..Analysis::default()
+    };
+    write_report_with(results_dir, out_dir, &analysis)
+}
+
+/// As [`write_report`], with this analysis; also rewrites
+/// `summary.parquet` and `comparisons.parquet` in `results_dir`.
+pub fn write_report_with(
+    results_dir: &Path,
+    out_dir: &Path,
+    analysis: &Analysis,
+) -> Result<PathBuf, ReportError> {
     let results = ExperimentResults::load(results_dir)?;
+    let summaries = summarize_results(results_dir, analysis)?;
     let (trajectories, recorded) = read_trajectories(results_dir, &results)?;
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
@@ -216,7 +246,13 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
             file: file.into(),
         });
     }
-    let md = render_markdown(&results, &links, plot_note(recorded).as_deref());
+    let analysis_md = analysis_markdown(&summaries);
+    let md = render_markdown(
+        &results,
+        Some(&analysis_md),
+        &links,
+        plot_note(recorded).as_deref(),
+    );
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))
 }
@@ -293,7 +329,7 @@ mod tests {
             heading: "Paths".into(),
             file: "paths.svg".into(),
         }];
-        let md = render_markdown(&sample(), &plots, None);
+        let md = render_markdown(&sample(), None, &plots, None);
         assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));
         assert!(
             md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 |\n"),

@@ -1,0 +1,360 @@
+//! The `analysis:` section of an experiment file (issue 9 §4): what the
+//! summary groups by, the reference variant of the paired comparisons, the
+//! metrics of the report's tables, the pivot, the best configuration and
+//! the grid plots. Every key is optional (defaults: [`Analysis`]).
+//!
+//! ```yaml
+//! analysis:
+//!   group_by: [variant, disturbance.mass_change.factor]   # default: every axis but replicate and drawn keys
+//!   reference: ff+pd                                       # default: the first variant
+//!   metrics: [rms_position_error_after_change]             # default: rms_position_error, _after_change, control_effort
+//!   pivot: {rows: disturbance.mass_change.factor, columns: variant, metric: rms_position_error}
+//!   best: {metric: rms_position_error_after_change, over: controller.fuzzy.eta, per: [disturbance.mass_change.factor]}
+//!   plots: {lines: true, heatmap: auto}                   # heatmap: auto | none | [x_axis, y_axis]
+//! ```
+//!
+//! Checked like every other section: unknown keys, wrong types, and names
+//! that are not an axis, a variant or a metric are refused with the key
+//! path, what is allowed and a did-you-mean.
+
+use std::path::Path;
+
+use serde_yaml_ng::Value;
+
+use super::hint::{did_you_mean, show};
+use crate::config::{ConfigError, ConfigIssue};
+use crate::metrics::Metrics;
+use crate::output::summary::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec};
+
+/// Keys of `analysis:`.
+const KEYS: [&str; 6] = ["group_by", "reference", "metrics", "pivot", "best", "plots"];
+const PIVOT_KEYS: [&str; 3] = ["rows", "columns", "metric"];
+const BEST_KEYS: [&str; 3] = ["metric", "over", "per"];
+const PLOTS_KEYS: [&str; 2] = ["lines", "heatmap"];
+
+/// The names an `analysis:` section may use.
+pub(crate) struct Names<'a> {
+    /// Every axis of the results: `variant` (with variants), the grid and
+    /// zip paths, `replicate` and the drawn keys (with replicates).
+    pub(crate) axes: &'a [String],
+    /// The variant names.
+    pub(crate) variants: &'a [String],
+    /// The drawn keys of `replicates.draw`.
+    pub(crate) drawn: &'a [String],
+}
+
+struct Checker {
+    issues: Vec<ConfigIssue>,
+}
+
+impl Checker {
+    fn fail(&mut self, path: &str, message: String) {
+        self.issues.push(ConfigIssue {
+            path: path.to_string(),
+            message,
+        });
+    }
+
+    /// A mapping whose keys are among `allowed`.
+    fn mapping<'v>(
+        &mut self,
+        path: &str,
+        value: &'v Value,
+        allowed: &[&str],
+    ) -> Option<&'v serde_yaml_ng::Mapping> {
+        let Value::Mapping(m) = value else {
+            self.fail(
+                path,
+                format!("must be a mapping with the keys {}", allowed.join(", ")),
+            );
+            return None;
+        };
+        for key in m.keys() {
+            match key.as_str() {
+                Some(k) if allowed.contains(&k) => {}
+                Some(k) => self.fail(
+                    &format!("{path}.{k}"),
+                    format!(
+                        "unknown key `{k}`{}; allowed: {}",
+                        did_you_mean(k, allowed.iter().copied()),
+                        allowed.join(", ")
+                    ),
+                ),
+                None => self.fail(path, "keys must be strings".into()),
+            }
+        }
+        Some(m)
+    }
+
+    /// A name from `allowed` (what: "an axis", …).
+    fn name(&mut self, path: &str, value: &Value, allowed: &[&str], what: &str) -> Option<String> {
+        let Some(name) = value.as_str() else {
+            self.fail(
+                path,
+                format!("must be {what}, a string (got {})", show(value)),
+            );
+            return None;
+        };
+        if allowed.contains(&name) {
+            return Some(name.to_string());
+        }
+        self.fail(
+            path,
+            format!(
+                "`{name}` is not {what} of this experiment{}; allowed: {}",
+                did_you_mean(name, allowed.iter().copied()),
+                if allowed.is_empty() {
+                    "none".to_string()
+                } else {
+                    allowed.join(", ")
+                }
+            ),
+        );
+        None
+    }
+
+    /// A list of names from `allowed`.
+    fn names(
+        &mut self,
+        path: &str,
+        value: &Value,
+        allowed: &[&str],
+        what: &str,
+    ) -> Option<Vec<String>> {
+        let Value::Sequence(items) = value else {
+            self.fail(
+                path,
+                format!("must be a list of {what}s (got {})", show(value)),
+            );
+            return None;
+        };
+        let mut out = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            if let Some(n) = self.name(&format!("{path}[{i}]"), item, allowed, what) {
+                if out.contains(&n) {
+                    self.fail(&format!("{path}[{i}]"), format!("`{n}` is listed twice"));
+                } else {
+                    out.push(n);
+                }
+            }
+        }
+        Some(out)
+    }
+}
+
+/// Check an `analysis:` section (None or null: every default) against the
+/// experiment's names. Returns what it says (refused parts left at their
+/// defaults) and its problems, with key paths such as `analysis.pivot.rows`.
+pub(crate) fn parse(value: Option<&Value>, names: &Names<'_>) -> (Analysis, Vec<ConfigIssue>) {
+    let mut analysis = Analysis {
+        drawn: names.drawn.to_vec(),
+        ..Analysis::default()
+    };
+    let mut c = Checker { issues: Vec::new() };
+    let Some(value) = value.filter(|v| !v.is_null()) else {
+        return (analysis, c.issues);
+    };
+    let Some(top) = c.mapping("analysis", value, &KEYS) else {
+        return (analysis, c.issues);
+    };
+    let axes: Vec<&str> = names.axes.iter().map(String::as_str).collect();
+    let metrics: Vec<&str> = Metrics::NAMES.to_vec();
+    let variants: Vec<&str> = names.variants.iter().map(String::as_str).collect();
+    if let Some(v) = top.get("group_by") {
+        analysis.group_by = c.names("analysis.group_by", v, &axes, "an axis");
+    }
+    if let Some(v) = top.get("reference") {
+        analysis.reference = c.name("analysis.reference", v, &variants, "a variant");
+    }
+    if let Some(v) = top.get("metrics") {
+        analysis.metrics = c.names("analysis.metrics", v, &metrics, "a metric");
+        if analysis.metrics.as_ref().is_some_and(Vec::is_empty) {
+            c.fail("analysis.metrics", "needs at least one metric".into());
+        }
+    }
+    if let Some(v) = top.get("pivot")
+        && let Some(m) = c.mapping("analysis.pivot", v, &PIVOT_KEYS)
+    {
+        let mut pivot = PivotSpec::default();
+        if let Some(v) = m.get("rows") {
+            pivot.rows = c.name("analysis.pivot.rows", v, &axes, "an axis");
+        }
+        if let Some(v) = m.get("columns") {
+            pivot.columns = c.name("analysis.pivot.columns", v, &axes, "an axis");
+        }
+        if let Some(v) = m.get("metric") {
+            pivot.metric = c.name("analysis.pivot.metric", v, &metrics, "a metric");
+        }
+        analysis.pivot = Some(pivot);
+    }
+    if let Some(v) = top.get("best")
+        && let Some(m) = c.mapping("analysis.best", v, &BEST_KEYS)
+    {
+        let mut best = BestSpec::default();
+        if let Some(v) = m.get("metric") {
+            best.metric = c.name("analysis.best.metric", v, &metrics, "a metric");
+        }
+        if let Some(v) = m.get("over") {
+            best.over = c.name("analysis.best.over", v, &axes, "an axis");
+        }
+        if let Some(v) = m.get("per") {
+            best.per = c.names("analysis.best.per", v, &axes, "an axis");
+        }
+        analysis.best = Some(best);
+    }
+    if let Some(v) = top.get("plots")
+        && let Some(m) = c.mapping("analysis.plots", v, &PLOTS_KEYS)
+    {
+        let mut plots = PlotsSpec::default();
+        match m.get("lines") {
+            None => {}
+            Some(Value::Bool(b)) => plots.lines = *b,
+            Some(other) => c.fail(
+                "analysis.plots.lines",
+                format!("must be true or false (got {})", show(other)),
+            ),
+        }
+        match m.get("heatmap") {
+            None => {}
+            Some(Value::String(s)) if s == "auto" => plots.heatmap = HeatmapSpec::Auto,
+            Some(Value::String(s)) if s == "none" => plots.heatmap = HeatmapSpec::None,
+            Some(Value::Null) | Some(Value::Bool(false)) => plots.heatmap = HeatmapSpec::None,
+            Some(Value::Sequence(pair)) if pair.len() == 2 => {
+                let x = c.name("analysis.plots.heatmap[0]", &pair[0], &axes, "an axis");
+                let y = c.name("analysis.plots.heatmap[1]", &pair[1], &axes, "an axis");
+                if let (Some(x), Some(y)) = (x, y) {
+                    if x == y {
+                        c.fail("analysis.plots.heatmap", "needs two different axes".into());
+                    } else {
+                        plots.heatmap = HeatmapSpec::Axes(x, y);
+                    }
+                }
+            }
+            Some(other) => c.fail(
+                "analysis.plots.heatmap",
+                format!(
+                    "must be `auto`, `none` or two axes [x_axis, y_axis] (got {})",
+                    show(other)
+                ),
+            ),
+        }
+        analysis.plots = plots;
+    }
+    (analysis, c.issues)
+}
+
+/// The `analysis:` section of a results directory's `experiment.yaml`
+/// (written by `run`), checked; every default when the file has none.
+pub fn load_for_results(results_dir: &Path) -> Result<Analysis, ConfigError> {
+    let path = results_dir.join("experiment.yaml");
+    let (spec, issues) = super::spec::ExperimentSpec::load(&path, &[])?;
+    if issues.is_empty() {
+        Ok(spec.analysis)
+    } else {
+        Err(spec.error(issues))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(text: &str) -> (Analysis, Vec<String>) {
+        let value: Value = serde_yaml_ng::from_str(text).unwrap();
+        let axes = [
+            "variant".to_string(),
+            "disturbance.mass_change.factor".to_string(),
+            "controller.fuzzy.eta".to_string(),
+            "replicate".to_string(),
+            "initial.offset".to_string(),
+        ];
+        let variants = ["ff".to_string(), "ff+pd".to_string()];
+        let drawn = ["initial.offset".to_string()];
+        let names = Names {
+            axes: &axes,
+            variants: &variants,
+            drawn: &drawn,
+        };
+        let (a, issues) = parse(Some(&value), &names);
+        (
+            a,
+            issues
+                .into_iter()
+                .map(|i| format!("{}: {}", i.path, i.message))
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn every_key_is_read() {
+        let (a, issues) = check(
+            "group_by: [variant, disturbance.mass_change.factor]
+reference: ff+pd
+metrics: [rms_position_error_after_change, control_effort]
+pivot: {rows: disturbance.mass_change.factor, metric: control_effort}
+best: {over: controller.fuzzy.eta, per: [disturbance.mass_change.factor]}
+plots: {lines: false, heatmap: [controller.fuzzy.eta, disturbance.mass_change.factor]}",
+        );
+        assert!(issues.is_empty(), "{issues:?}");
+        assert_eq!(
+            a.group_by.unwrap(),
+            ["variant", "disturbance.mass_change.factor"]
+        );
+        assert_eq!(a.reference.as_deref(), Some("ff+pd"));
+        assert_eq!(a.metrics.unwrap().len(), 2);
+        let pivot = a.pivot.unwrap();
+        assert_eq!(pivot.columns, None);
+        assert_eq!(pivot.metric.as_deref(), Some("control_effort"));
+        let best = a.best.unwrap();
+        assert_eq!(best.over.as_deref(), Some("controller.fuzzy.eta"));
+        assert!(!a.plots.lines);
+        assert_eq!(
+            a.plots.heatmap,
+            HeatmapSpec::Axes(
+                "controller.fuzzy.eta".into(),
+                "disturbance.mass_change.factor".into()
+            )
+        );
+        assert_eq!(a.drawn, ["initial.offset"]);
+    }
+
+    #[test]
+    fn an_absent_section_is_every_default() {
+        let axes = ["variant".to_string()];
+        let names = Names {
+            axes: &axes,
+            variants: &[],
+            drawn: &[],
+        };
+        let (a, issues) = parse(None, &names);
+        assert!(issues.is_empty());
+        assert_eq!(a, Analysis::default());
+    }
+
+    #[test]
+    fn bad_names_are_refused_with_path_allowed_values_and_a_hint() {
+        let (_, issues) = check(
+            "group_by: [varient]
+reference: ff+pdd
+metrics: [rms_positon_error]
+pivot: {rows: eta, colums: variant}
+best: {over: 3}
+plots: {lines: yes please, heatmap: [variant, variant]}
+plot: {}",
+        );
+        let all = issues.join("\n");
+        for expected in [
+            "analysis.group_by[0]: `varient` is not an axis of this experiment (did you mean `variant`?); allowed: variant, disturbance.mass_change.factor",
+            "analysis.reference: `ff+pdd` is not a variant of this experiment (did you mean `ff+pd`?); allowed: ff, ff+pd",
+            "analysis.metrics[0]: `rms_positon_error` is not a metric of this experiment (did you mean `rms_position_error`?)",
+            "analysis.pivot.colums: unknown key `colums` (did you mean `columns`?); allowed: rows, columns, metric",
+            "analysis.pivot.rows: `eta` is not an axis",
+            "analysis.best.over: must be an axis, a string (got 3)",
+            "analysis.plots.lines: must be true or false",
+            "analysis.plots.heatmap: needs two different axes",
+            "analysis.plot: unknown key `plot` (did you mean `plots`?)",
+        ] {
+            assert!(all.contains(expected), "missing {expected:?} in\n{all}");
+        }
+    }
+}

@@ -1,0 +1,379 @@
+//! The summary of an experiment's runs (issue 9 §2–4): the runs of
+//! `runs.parquet` grouped by the grouping axes, with per-group counts and,
+//! per metric, n, mean, std, standard error, the 95 % Student t interval of
+//! the mean, median, min and max (`summary.parquet`); paired comparisons of
+//! each variant with a reference variant (`comparisons.parquet`); and the
+//! markdown tables of the report (summary, pivot, best configuration,
+//! comparisons).
+//!
+//! | concept | items | file |
+//! |---|---|---|
+//! | what to summarise and how (the `analysis:` section, resolved) | [`Analysis`], [`Resolved`] | `analysis.rs` |
+//! | the grouped table | [`summarize`], column names | `mod.rs` |
+//! | variant vs reference | [`compare_variants`] → [`Comparison`] | `paired.rs` |
+//! | markdown | summary table, pivot, best, comparisons | `markdown.rs` |
+//!
+//! Diverged and failed runs have no metrics: they are counted (`n_diverged`,
+//! `n_failed`), never averaged in. The statistics and their assumptions are
+//! those of [`crate::stats`] (the interval is computed with
+//! [`crate::stats::mean_interval`], i.e. [`crate::stats::t_critical`], so
+//! it equals [`crate::stats::describe`]'s).
+
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+mod analysis;
+mod markdown;
+mod paired;
+
+pub use analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved};
+pub use markdown::summary_text;
+pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_table};
+pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
+
+use super::parquet::write_frame;
+use super::runs_table::{DIVERGED_AT, ERROR, RUN_ID, RUN_INDEX, STATUS, WALL_MS};
+use crate::atomic::write_bytes_atomically;
+use crate::metrics::Metrics;
+use crate::stats::describe;
+
+/// Column: runs in the group (every status).
+pub const N_RUNS: &str = "n_runs";
+/// Column: runs with status `ok`.
+pub const N_OK: &str = "n_ok";
+/// Column: runs with status `diverged`.
+pub const N_DIVERGED: &str = "n_diverged";
+/// Column: runs with status `failed`.
+pub const N_FAILED: &str = "n_failed";
+
+/// The statistics of each metric M, as the suffix of the column `M_<stat>`:
+/// `n` (UInt32, runs with a value), `mean`, `std` (n − 1 in the
+/// denominator), `se` (std/√n), `ci95_low`, `ci95_high` (x̄ ∓ t_{0.975, n−1}
+/// se), `median`, `min`, `max` (Float64; null without values, and std, se
+/// and the interval null for n < 2).
+pub const STATISTICS: [&str; 9] = [
+    "n",
+    "mean",
+    "std",
+    "se",
+    "ci95_low",
+    "ci95_high",
+    "median",
+    "min",
+    "max",
+];
+
+/// The column of statistic `stat` (one of [`STATISTICS`]) of `metric`.
+pub fn metric_column(metric: &str, stat: &str) -> String {
+    format!("{metric}_{stat}")
+}
+
+/// Columns of `runs.parquet` that are neither an axis nor a metric.
+const NOT_AXES: [&str; 7] = [
+    RUN_ID,
+    RUN_INDEX,
+    STATUS,
+    ERROR,
+    DIVERGED_AT,
+    WALL_MS,
+    "model_version",
+];
+
+/// The axis columns of a `runs.parquet` frame (`variant`, `replicate` and
+/// every grid, zip and drawn axis), in table order.
+pub fn axis_columns(runs: &DataFrame) -> Vec<String> {
+    runs.get_column_names()
+        .into_iter()
+        .map(|n| n.to_string())
+        .filter(|n| !NOT_AXES.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
+        .collect()
+}
+
+/// The metric columns of a `runs.parquet` frame, in SPEC §12 order.
+pub fn metric_columns(runs: &DataFrame) -> Vec<&'static str> {
+    Metrics::NAMES
+        .into_iter()
+        .filter(|m| runs.column(m).is_ok())
+        .collect()
+}
+
+/// Name of the constant key used when there is no grouping axis (one group).
+const ALL: &str = "__all__";
+
+/// The summary table: one row per group of `runs` (a `runs.parquet` frame)
+/// by the columns `group_by`, in the order the groups first appear (run
+/// order). Columns: the grouping axes (names and types as in `runs`), then
+/// [`N_RUNS`], [`N_OK`], [`N_DIVERGED`], [`N_FAILED`] (UInt32), then for
+/// every metric column of `runs` (SPEC §12 order) the [`STATISTICS`]
+/// columns. With no grouping axis every run is one group.
+///
+/// The grouping and the counts are polars' eager group-by (stable: groups
+/// in first-appearance order). The statistics of each group's values are
+/// [`describe`]'s, on the rows polars grouped, so they are the same bits
+/// as a direct call and on every machine: polars' own mean and std are
+/// uncompensated sums, up to 1.5·10⁻¹⁴ relative off `describe` on groups
+/// with a large common offset (measured with the test
+/// `statistics_equal_stats_describe_bit_for_bit_on_random_groups`, which
+/// now asserts equal bits).
+pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFrame> {
+    let status = runs.column(STATUS)?.str()?.clone();
+    let indicator = |name: &str, value: &str| -> PolarsResult<Column> {
+        let flags = status.equal(value).into_column();
+        Ok(flags.cast(&DataType::UInt32)?.with_name(name.into()))
+    };
+    let metrics = metric_columns(runs);
+    let mut columns: Vec<Column> = Vec::new();
+    for key in group_by {
+        columns.push(runs.column(key)?.clone());
+    }
+    let keys: Vec<String> = if group_by.is_empty() {
+        columns.push(Column::new(ALL.into(), vec![0u32; runs.height()]));
+        vec![ALL.to_string()]
+    } else {
+        group_by.to_vec()
+    };
+    columns.push(indicator(N_OK, "ok")?);
+    columns.push(indicator(N_DIVERGED, "diverged")?);
+    columns.push(indicator(N_FAILED, "failed")?);
+    let frame = DataFrame::new(runs.height(), columns)?;
+    let grouped = frame.group_by_stable(keys.iter().map(String::as_str))?;
+    let n_keys = keys.len();
+    // Polars' eager aggregations are marked deprecated in favour of the lazy
+    // API, whose feature doubles the clean release build (NOTES.md).
+    #[allow(deprecated)]
+    let counts = grouped.clone().select([N_OK, N_DIVERGED, N_FAILED]).sum()?;
+    let groups = grouped.get_groups();
+    let height = counts.height();
+    let mut out: Vec<Column> = if group_by.is_empty() {
+        Vec::new()
+    } else {
+        counts.columns()[..n_keys].to_vec()
+    };
+    out.push(Column::new(
+        N_RUNS.into(),
+        groups
+            .group_count()
+            .iter()
+            .map(|v| v.unwrap_or(0))
+            .collect::<Vec<u32>>(),
+    ));
+    for (i, name) in [N_OK, N_DIVERGED, N_FAILED].iter().enumerate() {
+        let c = counts.columns()[n_keys + i].cast(&DataType::UInt32)?;
+        out.push(c.with_name((*name).into()));
+    }
+    // The rows of each group, from polars' group positions.
+    let rows: Vec<Vec<usize>> = groups
+        .iter()
+        .map(|g| match g {
+            GroupsIndicator::Idx((_, idx)) => idx.iter().map(|&i| i as usize).collect(),
+            GroupsIndicator::Slice([first, len]) => {
+                (first as usize..(first + len) as usize).collect()
+            }
+        })
+        .collect();
+    for m in &metrics {
+        let values: Vec<Option<f64>> = runs
+            .column(m)?
+            .cast(&DataType::Float64)?
+            .f64()?
+            .iter()
+            .collect();
+        let mut stats: [Vec<Option<f64>>; 8] = Default::default();
+        let mut n = Vec::with_capacity(height);
+        let mut sample = Vec::new();
+        for (g, group) in rows.iter().enumerate() {
+            sample.clear();
+            sample.extend(group.iter().filter_map(|&r| values[r]));
+            let summary = describe(&sample)
+                .map_err(|e| polars_err!(ComputeError: "{m}, group {}: {e}", g + 1))?;
+            n.push(sample.len() as u32);
+            let row: [Option<f64>; 8] = match summary {
+                None => [None; 8],
+                Some(s) => [
+                    Some(s.mean),
+                    s.std,
+                    s.std_error,
+                    s.ci95.map(|c| c.lo),
+                    s.ci95.map(|c| c.hi),
+                    Some(s.median),
+                    Some(s.min),
+                    Some(s.max),
+                ],
+            };
+            for (column, value) in stats.iter_mut().zip(row) {
+                column.push(value);
+            }
+        }
+        out.push(Column::new(metric_column(m, STATISTICS[0]).into(), n));
+        for (stat, column) in STATISTICS[1..].iter().zip(stats) {
+            out.push(Column::new(metric_column(m, stat).into(), column));
+        }
+    }
+    DataFrame::new(height, out)
+}
+
+/// Why a summary file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {message}", path.display())]
+pub struct WriteError {
+    /// The file.
+    pub path: PathBuf,
+    /// The cause.
+    pub message: String,
+}
+
+/// Write a frame as Parquet at `path`, atomically, through the one writer
+/// of every table ([`write_frame`]: strings as `large_string`).
+pub(crate) fn write_table(frame: &DataFrame, path: &Path) -> Result<(), WriteError> {
+    let fail = |message: String| WriteError {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut bytes = Vec::new();
+    write_frame(frame, &mut bytes).map_err(|e| fail(e.to_string()))?;
+    write_bytes_atomically(path, &bytes).map_err(|e| fail(e.to_string()))
+}
+
+/// File name of the summary table, next to `runs.parquet`.
+pub const SUMMARY_FILE: &str = "summary.parquet";
+/// File name of the paired comparisons, next to `runs.parquet`.
+pub const COMPARISONS_FILE: &str = "comparisons.parquet";
+
+/// Why an experiment's results could not be summarised.
+#[derive(Debug, thiserror::Error)]
+pub enum SummaryError {
+    /// `runs.parquet` is missing or unreadable, or polars failed.
+    #[error("cannot read {}: {message} (run `neurointerface run` on the experiment first)", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+    /// The analysis names something the results lack.
+    #[error("{file}: {message}")]
+    Analysis {
+        /// The experiment file of the results.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A table could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+/// The summary of an experiment's results: what the report and `run` show.
+#[derive(Debug, Clone)]
+pub struct Summaries {
+    /// The analysis with its defaults filled in.
+    pub analysis: Resolved,
+    /// The summary table ([`summarize`]), as written to `summary.parquet`.
+    pub summary: DataFrame,
+    /// The paired comparisons of the analysis metrics (empty without a reference).
+    pub comparisons: Vec<Comparison>,
+}
+
+/// The keys of `replicates.draw` in a results directory's
+/// `experiment.yaml` (none when it has no replicates or cannot be read).
+pub fn drawn_keys(results_dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(results_dir.join("experiment.yaml"))
+        .ok()
+        .and_then(|text| serde_yaml_ng::from_str::<serde_yaml_ng::Value>(&text).ok())
+        .and_then(|v| {
+            v.get("replicates")
+                .and_then(|r| r.get("draw"))
+                .and_then(|d| d.as_mapping())
+                .map(|m| {
+                    m.keys()
+                        .filter_map(|k| k.as_str().map(String::from))
+                        .collect()
+                })
+        })
+        .unwrap_or_default()
+}
+
+/// Summarise the results in `results_dir` as `analysis` says: writes
+/// `summary.parquet` and `comparisons.parquet` next to `runs.parquet`
+/// (replacing them) and returns the tables.
+pub fn summarize_results(
+    results_dir: &Path,
+    analysis: &Analysis,
+) -> Result<Summaries, SummaryError> {
+    let table = results_dir.join("runs.parquet");
+    let read = |e: PolarsError| SummaryError::Read {
+        path: table.clone(),
+        message: e.to_string(),
+    };
+    let runs = super::parquet::read_parquet(&table).map_err(read)?;
+    let resolved = analysis
+        .resolve(&runs)
+        .map_err(|message| SummaryError::Analysis {
+            file: results_dir.join("experiment.yaml").display().to_string(),
+            message,
+        })?;
+    let summary = summarize(&runs, &resolved.group_by).map_err(read)?;
+    write_table(&summary, &results_dir.join(SUMMARY_FILE))?;
+    let comparisons = match &resolved.reference {
+        Some(reference) => {
+            compare_variants(&runs, &resolved.group_by, reference, &resolved.metrics)
+                .map_err(read)?
+        }
+        None => Vec::new(),
+    };
+    let path = results_dir.join(COMPARISONS_FILE);
+    if comparisons.is_empty() {
+        // No stale table from an earlier analysis.
+        let _ = std::fs::remove_file(&path);
+    } else {
+        write_table(&comparisons_frame(&comparisons).map_err(read)?, &path)?;
+    }
+    Ok(Summaries {
+        analysis: resolved,
+        summary,
+        comparisons,
+    })
+}
+
+/// The analysis sections of the report, in markdown: summary, pivot, best
+/// configuration, paired comparisons.
+pub(crate) fn analysis_markdown(s: &Summaries) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Summary\n\nRuns grouped by {}; per group the runs that are ok of all \
+         (diverged and failed runs are counted, never averaged), and the mean of each metric \
+         over the ok runs with its 95 % Student t confidence interval. Every statistic \
+         (n, mean, std, SE, CI, median, min, max) of every metric is in `summary.parquet`.\n",
+        if s.analysis.group_by.is_empty() {
+            "nothing (one group)".to_string()
+        } else {
+            s.analysis
+                .group_by
+                .iter()
+                .map(|a| format!("`{a}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
+    summary_table(&mut md, &s.summary, &s.analysis);
+    if s.analysis.pivot.is_some() {
+        let _ = writeln!(md, "\n## Pivot\n");
+        pivot_table(&mut md, &s.summary, &s.analysis);
+    }
+    if s.summary.height() > 1 {
+        let _ = writeln!(md, "\n## Best configuration\n");
+        best_table(&mut md, &s.summary, &s.analysis);
+    }
+    if !s.comparisons.is_empty() {
+        let _ = writeln!(md, "\n## Paired comparisons\n");
+        comparisons_table(&mut md, &s.comparisons);
+        let _ = writeln!(md, "\nAlso in `comparisons.parquet`.");
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,593 @@
+use super::*;
+use crate::stats::{Verdict, describe};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// One run of a synthetic `runs.parquet`.
+struct Row {
+    variant: &'static str,
+    factor: f64,
+    eta: Option<f64>,
+    replicate: i64,
+    status: &'static str,
+    rms: Option<f64>,
+    effort: Option<f64>,
+}
+
+fn row(
+    variant: &'static str,
+    factor: f64,
+    replicate: i64,
+    status: &'static str,
+    rms: Option<f64>,
+) -> Row {
+    Row {
+        variant,
+        factor,
+        eta: None,
+        replicate,
+        status,
+        rms,
+        effort: rms.map(|r| 10.0 * r),
+    }
+}
+
+/// A `runs.parquet`-shaped frame of the rows (columns as the runner writes them).
+fn frame(rows: &[Row]) -> DataFrame {
+    let n = rows.len();
+    DataFrame::new(
+        n,
+        vec![
+            Column::new(
+                "run_id".into(),
+                (0..n).map(|i| format!("{i:016x}")).collect::<Vec<_>>(),
+            ),
+            Column::new("run_index".into(), (0..n as u64).collect::<Vec<_>>()),
+            Column::new(
+                "variant".into(),
+                rows.iter().map(|r| r.variant).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "replicate".into(),
+                rows.iter().map(|r| Some(r.replicate)).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "disturbance.mass_change.factor".into(),
+                rows.iter().map(|r| Some(r.factor)).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "controller.fuzzy.eta".into(),
+                rows.iter().map(|r| r.eta).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "status".into(),
+                rows.iter().map(|r| r.status).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "error".into(),
+                rows.iter().map(|_| None::<&str>).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "diverged_at".into(),
+                rows.iter().map(|_| None::<f64>).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "rms_position_error".into(),
+                rows.iter().map(|r| r.rms).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "control_effort".into(),
+                rows.iter().map(|r| r.effort).collect::<Vec<_>>(),
+            ),
+            Column::new("wall_ms".into(), vec![1.0f64; n]),
+        ],
+    )
+    .unwrap()
+}
+
+fn hand_table() -> DataFrame {
+    frame(&[
+        // (a, 1): 1, 2, 4 and one diverged.
+        row("a", 1.0, 0, "ok", Some(1.0)),
+        row("a", 1.0, 1, "ok", Some(2.0)),
+        row("a", 1.0, 2, "ok", Some(4.0)),
+        row("a", 1.0, 3, "diverged", None),
+        // (a, 2): one value.
+        row("a", 2.0, 0, "ok", Some(5.0)),
+        // (b, 1): 2, 2, 2 and one failed.
+        row("b", 1.0, 0, "ok", Some(2.0)),
+        row("b", 1.0, 1, "failed", None),
+        row("b", 1.0, 2, "ok", Some(2.0)),
+        row("b", 1.0, 3, "ok", Some(2.0)),
+        // (b, 2): diverged only.
+        row("b", 2.0, 0, "diverged", None),
+    ])
+}
+
+fn by_default(runs: &DataFrame) -> DataFrame {
+    let resolved = Analysis::default().resolve(runs).unwrap();
+    summarize(runs, &resolved.group_by).unwrap()
+}
+
+fn f(summary: &DataFrame, column: &str, row: usize) -> Option<f64> {
+    summary
+        .column(column)
+        .unwrap()
+        .get(row)
+        .unwrap()
+        .extract::<f64>()
+}
+
+fn u(summary: &DataFrame, column: &str, row: usize) -> u32 {
+    summary
+        .column(column)
+        .unwrap()
+        .u32()
+        .unwrap()
+        .get(row)
+        .unwrap()
+}
+
+#[test]
+fn default_grouping_is_every_axis_but_the_replicate() {
+    let resolved = Analysis::default().resolve(&hand_table()).unwrap();
+    assert_eq!(
+        resolved.group_by,
+        [
+            "variant",
+            "disturbance.mass_change.factor",
+            "controller.fuzzy.eta"
+        ]
+    );
+    let drawn = Analysis {
+        drawn: vec!["controller.fuzzy.eta".into()],
+        ..Analysis::default()
+    };
+    let resolved = drawn.resolve(&hand_table()).unwrap();
+    assert_eq!(
+        resolved.group_by,
+        ["variant", "disturbance.mass_change.factor"]
+    );
+    assert_eq!(resolved.reference.as_deref(), Some("a"));
+    // No mass-change metric in this table: the default metrics skip it.
+    assert_eq!(resolved.metrics, ["rms_position_error", "control_effort"]);
+}
+
+#[test]
+fn hand_computed_summary_of_a_small_table() {
+    let s = by_default(&hand_table());
+    assert_eq!(s.height(), 4);
+    // Group order: first appearance; axis columns keep their names and types.
+    let variants: Vec<_> = s.column("variant").unwrap().str().unwrap().iter().collect();
+    assert_eq!(variants, [Some("a"), Some("a"), Some("b"), Some("b")]);
+    assert_eq!(
+        s.column("disturbance.mass_change.factor").unwrap().dtype(),
+        &DataType::Float64
+    );
+    assert_eq!(s.column("controller.fuzzy.eta").unwrap().null_count(), 4);
+    let counts = |r| {
+        (
+            u(&s, N_RUNS, r),
+            u(&s, N_OK, r),
+            u(&s, N_DIVERGED, r),
+            u(&s, N_FAILED, r),
+        )
+    };
+    assert_eq!(counts(0), (4, 3, 1, 0));
+    assert_eq!(counts(1), (1, 1, 0, 0));
+    assert_eq!(counts(2), (4, 3, 0, 1));
+    assert_eq!(counts(3), (1, 0, 1, 0));
+    let m = |stat: &str, r: usize| f(&s, &metric_column("rms_position_error", stat), r);
+    // (a, 1): x = 1, 2, 4 (the diverged run is counted, not averaged):
+    // x̄ = 7/3; deviations −4/3, −1/3, 5/3; Σd² = 42/9; s² = 7/3;
+    // SE = √(7/9); t_{0.975, 2} = 4.302652729749462 (SciPy).
+    assert_eq!(u(&s, "rms_position_error_n", 0), 3);
+    assert!((m("mean", 0).unwrap() - 7.0 / 3.0).abs() < 1e-15);
+    assert!((m("std", 0).unwrap() - (7.0f64 / 3.0).sqrt()).abs() < 1e-15);
+    assert!((m("se", 0).unwrap() - (7.0f64 / 9.0).sqrt()).abs() < 1e-15);
+    let half = 4.302_652_729_749_462 * (7.0f64 / 9.0).sqrt();
+    assert!((m("ci95_low", 0).unwrap() - (7.0 / 3.0 - half)).abs() < 1e-14);
+    assert!((m("ci95_high", 0).unwrap() - (7.0 / 3.0 + half)).abs() < 1e-14);
+    assert_eq!(
+        (m("median", 0), m("min", 0), m("max", 0)),
+        (Some(2.0), Some(1.0), Some(4.0))
+    );
+    // (a, 2): one value: mean, median, min, max; no std, SE or interval.
+    assert_eq!(u(&s, "rms_position_error_n", 1), 1);
+    assert_eq!(
+        (m("mean", 1), m("median", 1), m("max", 1)),
+        (Some(5.0), Some(5.0), Some(5.0))
+    );
+    assert_eq!(
+        (m("std", 1), m("se", 1), m("ci95_low", 1)),
+        (None, None, None)
+    );
+    // (b, 1): 2, 2, 2: std 0 and a zero-width interval.
+    assert_eq!(
+        (
+            m("mean", 2),
+            m("std", 2),
+            m("ci95_low", 2),
+            m("ci95_high", 2)
+        ),
+        (Some(2.0), Some(0.0), Some(2.0), Some(2.0))
+    );
+    // (b, 2): no ok run: n = 0, every statistic null.
+    assert_eq!(u(&s, "rms_position_error_n", 3), 0);
+    for stat in &STATISTICS[1..] {
+        assert_eq!(m(stat, 3), None, "{stat}");
+    }
+    // control_effort = 10 × rms: mean 70/3.
+    assert!((f(&s, "control_effort_mean", 0).unwrap() - 70.0 / 3.0).abs() < 1e-13);
+}
+
+#[test]
+fn column_names_are_the_documented_ones() {
+    let s = by_default(&hand_table());
+    let names: Vec<String> = s.get_column_names().iter().map(|n| n.to_string()).collect();
+    let mut expected: Vec<String> = [
+        "variant",
+        "disturbance.mass_change.factor",
+        "controller.fuzzy.eta",
+        "n_runs",
+        "n_ok",
+        "n_diverged",
+        "n_failed",
+    ]
+    .map(String::from)
+    .to_vec();
+    for m in ["rms_position_error", "control_effort"] {
+        for stat in STATISTICS {
+            expected.push(format!("{m}_{stat}"));
+        }
+    }
+    assert_eq!(names, expected);
+}
+
+#[test]
+fn no_grouping_axis_makes_one_group() {
+    let s = summarize(&hand_table(), &[]).unwrap();
+    assert_eq!(s.height(), 1);
+    assert_eq!(u(&s, N_RUNS, 0), 10);
+    assert_eq!(u(&s, "rms_position_error_n", 0), 7);
+    // 1 + 2 + 4 + 5 + 2 + 2 + 2 = 18.
+    assert!((f(&s, "rms_position_error_mean", 0).unwrap() - 18.0 / 7.0).abs() < 1e-15);
+}
+
+/// Relative distance, 0 for two zeros.
+fn rel(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / a.abs().max(b.abs())
+    }
+}
+
+#[test]
+fn statistics_equal_stats_describe_bit_for_bit_on_random_groups() {
+    // 40 groups of 1..=12 values of very different scales and offsets.
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut rows = Vec::new();
+    let mut samples: Vec<Vec<f64>> = Vec::new();
+    for g in 0..40 {
+        let n = 1 + g % 12;
+        let scale = 10f64.powi(g as i32 % 7 - 3);
+        let offset = if g % 3 == 0 { 100.0 * scale } else { 0.0 };
+        let mut sample = Vec::new();
+        for r in 0..n {
+            let v = offset + scale * rng.random::<f64>();
+            sample.push(v);
+            rows.push(row(
+                if g % 2 == 0 { "a" } else { "b" },
+                g as f64,
+                r as i64,
+                "ok",
+                Some(v),
+            ));
+        }
+        samples.push(sample);
+    }
+    let s = summarize(
+        &frame(&rows),
+        &["disturbance.mass_change.factor".to_string()],
+    )
+    .unwrap();
+    assert_eq!(s.height(), 40);
+    let mut worst = 0.0f64;
+    for (g, sample) in samples.iter().enumerate() {
+        let d = describe(sample).unwrap().unwrap();
+        let m = |stat: &str| f(&s, &metric_column("rms_position_error", stat), g);
+        assert_eq!(u(&s, "rms_position_error_n", g) as usize, d.n);
+        for (ours, theirs) in [
+            (m("mean"), Some(d.mean)),
+            (m("std"), d.std),
+            (m("se"), d.std_error),
+            (m("ci95_low"), d.ci95.map(|c| c.lo)),
+            (m("ci95_high"), d.ci95.map(|c| c.hi)),
+            (m("median"), Some(d.median)),
+            (m("min"), Some(d.min)),
+            (m("max"), Some(d.max)),
+        ] {
+            match (ours, theirs) {
+                (Some(a), Some(b)) => worst = worst.max(rel(a, b)),
+                (a, b) => assert_eq!(a, b, "group {g}"),
+            }
+        }
+    }
+    // The same bits: the statistics are `describe`'s on the rows polars grouped.
+    assert_eq!(worst, 0.0, "worst relative difference {worst:e}");
+}
+
+// ---- paired comparisons ----
+
+fn paired_rows() -> Vec<Row> {
+    // ref: 1.0 + r/10; other: ref − 0.1 − r/100 (always lower), 8 replicates.
+    let mut rows = Vec::new();
+    for r in 0..8 {
+        let base = 1.0 + r as f64 / 10.0;
+        rows.push(row("ref", 1.0, r, "ok", Some(base)));
+        rows.push(row(
+            "other",
+            1.0,
+            r,
+            "ok",
+            Some(base - 0.1 - r as f64 / 100.0),
+        ));
+    }
+    rows
+}
+
+fn comparisons(rows: &[Row], reference: &str) -> Vec<Comparison> {
+    let runs = frame(rows);
+    let resolved = Analysis::default().resolve(&runs).unwrap();
+    compare_variants(
+        &runs,
+        &resolved.group_by,
+        reference,
+        &["rms_position_error".to_string()],
+    )
+    .unwrap()
+}
+
+#[test]
+fn hand_computed_paired_comparison() {
+    let c = comparisons(&paired_rows(), "ref");
+    assert_eq!(c.len(), 1);
+    let p = c[0].result.as_ref().unwrap();
+    assert_eq!(p.n_pairs(), 8);
+    // d_r = −0.1 − r/100: mean −0.1 − 0.035 = −0.135.
+    assert!((p.mean_difference().unwrap() + 0.135).abs() < 1e-15);
+    // All 8 differences negative: W+ = 0, exact two-sided p = 2/2⁸.
+    assert!((p.p_value().unwrap() - 2.0 / 256.0).abs() < 1e-15);
+    assert_eq!(p.verdict, Verdict::Better);
+    assert_eq!(c[0].verdict_text(), "better");
+    // Reference mean 1.35: relative change −0.135/1.35 = −0.1.
+    assert!((p.relative_change.unwrap() + 0.1).abs() < 1e-14);
+}
+
+#[test]
+fn pairing_uses_the_replicate_index_not_the_row_order() {
+    let ordered = comparisons(&paired_rows(), "ref");
+    // Reverse the reference's rows and rotate the other's: any pairing by
+    // position would mix replicates and change every statistic.
+    let rows = paired_rows();
+    let (mut refs, mut others): (Vec<Row>, Vec<Row>) =
+        rows.into_iter().partition(|r| r.variant == "ref");
+    refs.reverse();
+    others.rotate_left(3);
+    let mut shuffled = others;
+    shuffled.extend(refs);
+    let c = comparisons(&shuffled, "ref");
+    assert_eq!(c.len(), 1);
+    assert_eq!(c[0].result, ordered[0].result);
+}
+
+#[test]
+fn effort_metrics_say_higher_or_lower() {
+    let runs = frame(&paired_rows());
+    let c = compare_variants(
+        &runs,
+        &["variant".into()],
+        "ref",
+        &["control_effort".into()],
+    )
+    .unwrap();
+    assert_eq!(c[0].verdict_text(), "lower");
+    let c = compare_variants(
+        &runs,
+        &["variant".into()],
+        "other",
+        &["control_effort".into()],
+    )
+    .unwrap();
+    assert_eq!(c[0].verdict_text(), "higher");
+    assert_eq!(
+        metric_direction("rms_position_error_after_change"),
+        (crate::stats::Direction::LowerIsBetter, false)
+    );
+}
+
+#[test]
+fn a_diverged_replicate_drops_out_of_the_pairs() {
+    let mut rows = paired_rows();
+    rows[5].status = "diverged"; // "other" of replicate 2
+    rows[5].rms = None;
+    let c = comparisons(&rows, "ref");
+    let p = c[0].result.as_ref().unwrap();
+    assert_eq!(p.replicates, [0, 1, 3, 4, 5, 6, 7]);
+}
+
+#[test]
+fn an_axis_that_does_not_apply_matches_every_value() {
+    // `plain` has no η (null, as after dedupe); `fuzzy` has η 1 and 2.
+    let mut rows = Vec::new();
+    for r in 0..3 {
+        for factor in [1.0, 2.0] {
+            rows.push(row("plain", factor, r, "ok", Some(factor + r as f64)));
+            for eta in [1.0, 2.0] {
+                let mut x = row("fuzzy", factor, r, "ok", Some(factor + r as f64 - eta));
+                x.eta = Some(eta);
+                rows.push(x);
+            }
+        }
+    }
+    let c = comparisons(&rows, "plain");
+    // fuzzy (factor, η) vs plain (factor): 4 comparisons, each d = −η.
+    assert_eq!(c.len(), 4);
+    for comparison in &c {
+        let eta: f64 = comparison.axes[1].1.as_ref().unwrap().parse().unwrap();
+        let p = comparison.result.as_ref().unwrap();
+        assert_eq!(p.n_pairs(), 3);
+        assert_eq!(p.mean_difference(), Some(-eta));
+    }
+    // The other way round: plain (factor, η −) against each fuzzy η.
+    let c = comparisons(&rows, "fuzzy");
+    assert_eq!(c.len(), 4);
+    assert!(c.iter().all(|x| x.result.as_ref().unwrap().n_pairs() == 3));
+}
+
+#[test]
+fn two_runs_of_one_replicate_in_a_group_is_explained() {
+    let mut rows = Vec::new();
+    for r in 0..3 {
+        for factor in [1.0, 2.0] {
+            rows.push(row("a", factor, r, "ok", Some(1.0)));
+            rows.push(row("b", factor, r, "ok", Some(2.0)));
+        }
+    }
+    let runs = frame(&rows);
+    let c = compare_variants(
+        &runs,
+        &["variant".into()],
+        "a",
+        &["rms_position_error".into()],
+    )
+    .unwrap();
+    let message = c[0].result.as_ref().unwrap_err();
+    assert!(message.contains("group_by"), "{message}");
+    assert_eq!(c[0].verdict_text(), "too few pairs");
+    let frame = comparisons_frame(&c).unwrap();
+    assert_eq!(
+        frame.column("n_pairs").unwrap().u32().unwrap().get(0),
+        Some(0)
+    );
+}
+
+#[test]
+fn comparisons_table_has_the_documented_columns() {
+    let c = comparisons(&paired_rows(), "ref");
+    let frame = comparisons_frame(&c).unwrap();
+    let names: Vec<String> = frame
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "disturbance.mass_change.factor",
+            "controller.fuzzy.eta",
+            "variant",
+            "reference",
+            "metric",
+            "n_pairs",
+            "mean_difference",
+            "ci95_low",
+            "ci95_high",
+            "relative_change",
+            "p_value",
+            "verdict",
+            "note"
+        ]
+    );
+}
+
+// ---- markdown ----
+
+#[test]
+fn markdown_summary_says_which_groups_lost_replicates() {
+    let runs = hand_table();
+    let resolved = Analysis::default().resolve(&runs).unwrap();
+    let s = summarize(&runs, &resolved.group_by).unwrap();
+    let mut md = String::new();
+    summary_table(&mut md, &s, &resolved);
+    assert!(
+        md.contains("| a | 1.000 | - | 3 of 4 (1 diverged) | 2.333 [-1.461, 6.128] |"),
+        "{md}"
+    );
+    assert!(md.contains("| a | 2.000 | - | 1 | 5.000 |"), "{md}");
+    assert!(
+        md.contains("| b | 2.000 | - | 0 of 1 (1 diverged) | - |"),
+        "{md}"
+    );
+    assert!(md.contains("- b, factor=1.000: 3 of 4 (1 failed)"), "{md}");
+}
+
+#[test]
+fn pivot_fills_rows_for_a_variant_without_the_axis() {
+    let mut rows = Vec::new();
+    for r in 0..2 {
+        rows.push(row("plain", 1.0, r, "ok", Some(1.0 + r as f64)));
+        for eta in [1.0, 2.0] {
+            let mut x = row("fuzzy", 1.0, r, "ok", Some(eta));
+            x.eta = Some(eta);
+            rows.push(x);
+        }
+    }
+    let runs = frame(&rows);
+    let analysis = Analysis {
+        pivot: Some(PivotSpec {
+            rows: Some("controller.fuzzy.eta".into()),
+            ..PivotSpec::default()
+        }),
+        ..Analysis::default()
+    };
+    let resolved = analysis.resolve(&runs).unwrap();
+    let s = summarize(&runs, &resolved.group_by).unwrap();
+    let mut md = String::new();
+    pivot_table(&mut md, &s, &resolved);
+    // plain: 1, 2 → 1.5 ± 0.7071 in both η rows; fuzzy: η ± 0.
+    assert!(
+        md.contains("| 1.000 | 1.000 | 1.500 ± 0.7071 | 1.000 ± 0 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| 2.000 | 1.000 | 1.500 ± 0.7071 | 2.000 ± 0 |"),
+        "{md}"
+    );
+    assert!(!md.contains("| - |"), "{md}");
+    let mut md = String::new();
+    let best = Analysis {
+        best: Some(BestSpec {
+            over: Some("controller.fuzzy.eta".into()),
+            per: Some(vec!["disturbance.mass_change.factor".into()]),
+            ..BestSpec::default()
+        }),
+        ..Analysis::default()
+    };
+    best_table(&mut md, &s, &best.resolve(&runs).unwrap());
+    // Among the groups with an η, the lowest mean is η = 1 (1.0, n = 2, std 0).
+    assert!(
+        md.contains("| 1.000 | fuzzy | 1.000 | 1.000 [1.000, 1.000] | 2 |"),
+        "{md}"
+    );
+}
+
+#[test]
+fn resolve_names_what_the_results_lack() {
+    let runs = hand_table();
+    let bad = Analysis {
+        reference: Some("c".into()),
+        ..Analysis::default()
+    };
+    let message = bad.resolve(&runs).unwrap_err();
+    assert!(
+        message.contains("analysis.reference") && message.contains("a, b"),
+        "{message}"
+    );
+    let bad = Analysis {
+        metrics: Some(vec!["rms".into()]),
+        ..Analysis::default()
+    };
+    assert!(bad.resolve(&runs).unwrap_err().contains("analysis.metrics"));
+}

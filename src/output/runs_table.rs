@@ -1,14 +1,14 @@
 //! The `runs.parquet` table of an experiment, one row per run of the plan in
 //! run order: its column names (the one place they are spelled), the writer
-//! ([`runs_frame`], used by the runner) and the reader ([`run_summaries`],
-//! used by `report`, `compare` and the summary).
+//! ([`runs_frame`] of plain [`RunRow`]s, which the runner builds from its
+//! plan and records) and the reader ([`run_summaries`], used by `report`,
+//! `compare` and the summary). It imports neither the experiment nor the
+//! runner: the runner imports it.
 
 use polars::prelude::*;
 
 use super::text::{format_number, value_text};
-use crate::experiment::Plan;
 use crate::metrics::Metrics;
-use crate::runner::RunRecord;
 
 /// Column: the run id (16 hex digits).
 pub(crate) const RUN_ID: &str = "run_id";
@@ -29,77 +29,107 @@ pub(crate) const WALL_MS: &str = "wall_ms";
 /// Column: the model version the run was made with.
 pub(crate) const MODEL_VERSION: &str = "model_version";
 
-/// The `runs.parquet` table. Axis columns take their type from the
-/// resolved values: Boolean, Int64, Float64 or String; a list or mapping
-/// value is stored as its JSON text (e.g. `[1.0,1.0,1.0]`); null where the
-/// axis does not apply to the run.
-pub(crate) fn runs_frame(plan: &Plan, records: &[RunRecord]) -> PolarsResult<DataFrame> {
-    let height = records.len();
+/// One run as a row of `runs.parquet`: plain values, built by the runner
+/// from its plan and records (so this module imports neither).
+#[derive(Debug, Clone)]
+pub(crate) struct RunRow<'a> {
+    /// Run id (16 hex digits).
+    pub(crate) run_id: &'a str,
+    /// Position in the plan (0-based).
+    pub(crate) index: usize,
+    /// Variant name, with variants.
+    pub(crate) variant: Option<&'a str>,
+    /// Replicate index, with replicates.
+    pub(crate) replicate: Option<u32>,
+    /// One value per axis of [`TableShape::axis_names`]; None where the
+    /// axis does not apply to the run.
+    pub(crate) axes: &'a [Option<serde_json::Value>],
+    /// `ok`, `diverged` or `failed`.
+    pub(crate) status: &'a str,
+    /// The failure message of a failed run.
+    pub(crate) error: Option<&'a str>,
+    /// Divergence time [s] of a diverged run.
+    pub(crate) diverged_at: Option<f64>,
+    /// The SPEC §12 metrics, in [`Metrics::NAMES`] order.
+    pub(crate) metrics: [Option<f64>; Metrics::NAMES.len()],
+    /// Wall-clock time of the run [ms].
+    pub(crate) wall_ms: f64,
+    /// The model version the run was made with.
+    pub(crate) model_version: u32,
+}
+
+/// The columns a table has besides the fixed ones.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TableShape<'a> {
+    /// The axis names (grid, zip and drawn keys), without `variant`.
+    pub(crate) axis_names: &'a [String],
+    /// A `variant` column.
+    pub(crate) variants: bool,
+    /// A `replicate` column.
+    pub(crate) replicates: bool,
+}
+
+/// The `runs.parquet` table, one row per run in the order given. Axis
+/// columns take their type from the resolved values: Boolean, Int64,
+/// Float64 or String; a list or mapping value is stored as its JSON text
+/// (e.g. `[1.0,1.0,1.0]`); null where the axis does not apply to the run.
+pub(crate) fn runs_frame(shape: TableShape<'_>, rows: &[RunRow<'_>]) -> PolarsResult<DataFrame> {
+    let height = rows.len();
     let mut columns = vec![
         Column::new(
             RUN_ID.into(),
-            records.iter().map(|r| r.run_id.clone()).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.run_id).collect::<Vec<_>>(),
         ),
         Column::new(
             RUN_INDEX.into(),
-            plan.runs.iter().map(|r| r.index as u64).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.index as u64).collect::<Vec<_>>(),
         ),
     ];
-    if plan.has_variants() {
+    if shape.variants {
         columns.push(Column::new(
             VARIANT.into(),
-            plan.runs
-                .iter()
-                .map(|r| r.variant.clone())
-                .collect::<Vec<_>>(),
+            rows.iter().map(|r| r.variant).collect::<Vec<_>>(),
         ));
     }
-    if plan.replicates().is_some() {
+    if shape.replicates {
         columns.push(Column::new(
             REPLICATE.into(),
-            plan.runs
-                .iter()
+            rows.iter()
                 .map(|r| r.replicate.map(i64::from))
                 .collect::<Vec<_>>(),
         ));
     }
-    for (a, name) in plan.axis_names.iter().enumerate() {
+    for (a, name) in shape.axis_names.iter().enumerate() {
         let values: Vec<Option<&serde_json::Value>> =
-            plan.runs.iter().map(|r| r.axes[a].as_ref()).collect();
+            rows.iter().map(|r| r.axes.get(a).and_then(Option::as_ref)).collect();
         columns.push(axis_column(name, &values));
     }
     columns.push(Column::new(
         STATUS.into(),
-        records
-            .iter()
-            .map(|r| r.status.as_str())
-            .collect::<Vec<_>>(),
+        rows.iter().map(|r| r.status).collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         ERROR.into(),
-        records.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+        rows.iter().map(|r| r.error).collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         DIVERGED_AT.into(),
-        records.iter().map(|r| r.diverged_at).collect::<Vec<_>>(),
+        rows.iter().map(|r| r.diverged_at).collect::<Vec<_>>(),
     ));
     for (m, name) in Metrics::NAMES.iter().enumerate() {
         columns.push(Column::new(
             (*name).into(),
-            records
-                .iter()
-                .map(|r| r.metrics.values()[m])
-                .collect::<Vec<_>>(),
+            rows.iter().map(|r| r.metrics[m]).collect::<Vec<_>>(),
         ));
     }
     columns.push(Column::new(
         WALL_MS.into(),
-        records.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
+        rows.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
     ));
     // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
     columns.push(Column::new(
         MODEL_VERSION.into(),
-        records.iter().map(|r| r.model_version).collect::<Vec<_>>(),
+        rows.iter().map(|r| r.model_version).collect::<Vec<_>>(),
     ));
     DataFrame::new(height, columns)
 }

@@ -18,7 +18,7 @@ use super::record::{RunRecord, TrajectoryInfo};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
 use crate::experiment::Plan;
 use crate::output::parquet::{StreamWriter, trajectory_frame, write_frame};
-use crate::output::runs_table::runs_frame;
+use crate::output::runs_table::{RunRow, TableShape, runs_frame};
 use crate::trajectory::{Recorder, StepRow};
 
 /// Rows buffered before a row group is written to a trajectory part file.
@@ -264,7 +264,30 @@ impl Store {
         records: &[RunRecord],
     ) -> Result<PathBuf, StoreError> {
         let path = self.table_path();
-        let frame = runs_frame(plan, records).map_err(|e| StoreError::Table {
+        let rows: Vec<RunRow<'_>> = plan
+            .runs
+            .iter()
+            .zip(records)
+            .map(|(run, record)| RunRow {
+                run_id: &record.run_id,
+                index: run.index,
+                variant: run.variant.as_deref(),
+                replicate: run.replicate,
+                axes: &run.axes,
+                status: record.status.as_str(),
+                error: record.error.as_deref(),
+                diverged_at: record.diverged_at,
+                metrics: record.metrics.values(),
+                wall_ms: record.wall_ms,
+                model_version: record.model_version,
+            })
+            .collect();
+        let shape = TableShape {
+            axis_names: &plan.axis_names,
+            variants: plan.has_variants(),
+            replicates: plan.replicates().is_some(),
+        };
+        let frame = runs_frame(shape, &rows).map_err(|e| StoreError::Table {
             path: path.clone(),
             message: e.to_string(),
         })?;

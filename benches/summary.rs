@@ -55,7 +55,10 @@ fn runs() -> DataFrame {
 
 fn summary_of_100k_runs(c: &mut Criterion) {
     let frame = runs();
-    let by = ["variant".to_string(), "disturbance.mass_change.factor".to_string()];
+    let by = [
+        "variant".to_string(),
+        "disturbance.mass_change.factor".to_string(),
+    ];
     let summary = summarize(&frame, &by).expect("summarised");
     assert_eq!(summary.height(), VARIANTS * FACTORS);
     let mut group = c.benchmark_group("summary");

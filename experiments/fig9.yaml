@@ -10,8 +10,13 @@
 # nn+pd+fuzzy_tuned uses robot-frame inputs, a 5 cm range and eta = 150, which
 # cut the error after the change by a factor of about 5 (README, "Adaptive
 # fuzzy compensator").
+#
+# 8 replicates over the network's seed: replicate r trains the same network
+# for every variant (common random numbers), so each fuzzy variant is
+# compared with NN + PD pair by pair, with a confidence interval over the
+# networks (8 pairs can reach Wilcoxon p = 2/2^8 < 0.05; 5 could not).
 name: fig9
-description: NN+PD vs NN+PD+fuzzy under a sudden doubling of the mass at t = 20 s (paper Fig. 9)
+description: NN+PD vs NN+PD+fuzzy under a sudden doubling of the mass at t = 20 s (paper Fig. 9), 8 replicates over the NN seed
 base:
   sim: {dt: 0.02, duration: 60.0}
   reference: {kind: eight, size: 2.0, period: 40.0}
@@ -26,4 +31,12 @@ variants:
     controller.fuzzy: {inputs: [e_x, e_y, e_theta], labels: 3, range: [0.5, 0.5, 0.5], eta: 0.1}
   nn+pd+fuzzy_tuned:
     controller.fuzzy: {inputs: [e_long, e_lat, e_theta], labels: 3, range: [0.05, 0.05, 0.05], eta: 150.0}
+replicates:
+  count: 8
+  seed: 9
+  draw:
+    controller.nn.seed: seed
 record: {trajectories: true, every: 5}
+analysis:
+  reference: nn+pd
+  metrics: [rms_position_error_after_change, rms_position_error, control_effort]

@@ -30,7 +30,10 @@ fn fig9_metrics_match_the_committed_baseline() {
         .unwrap();
     assert_success(&out);
     let stdout = stdout(&out);
-    assert!(stdout.contains("3 baseline runs: 3 unchanged"), "{stdout}");
+    assert!(
+        stdout.contains("24 baseline runs: 24 unchanged"),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -61,7 +64,7 @@ fn a_changed_experiment_is_reported_and_exits_1() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let stdout = stdout(&out);
-    assert!(stdout.contains("FAIL: 3 runs missing"), "{stdout}");
+    assert!(stdout.contains("FAIL: 24 runs missing"), "{stdout}");
     assert!(stdout.contains("run: present -> absent"), "{stdout}");
 }
 

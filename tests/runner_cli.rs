@@ -783,7 +783,7 @@ fn shipped_experiments_plan_and_run() {
         .unwrap();
     assert_success(&out);
     assert!(
-        stdout(&out).contains("27 cells, 0 excluded, 12 merged as duplicates, 15 distinct runs"),
+        stdout(&out).contains("216 cells, 0 excluded, 96 merged as duplicates, 120 distinct runs"),
         "{}",
         stdout(&out)
     );
@@ -794,7 +794,7 @@ fn shipped_experiments_plan_and_run() {
         ),
         (
             "fig9.yaml",
-            "3 cells, 0 excluded, 0 merged as duplicates, 3 distinct runs",
+            "24 cells, 0 excluded, 0 merged as duplicates, 24 distinct runs",
         ),
     ] {
         let out = bin()
@@ -820,19 +820,21 @@ fn shipped_experiments_plan_and_run() {
     );
     assert_success(&out);
     assert!(
-        stdout(&out).contains("ok 3, diverged 0, failed 0"),
+        stdout(&out).contains("ok 24, diverged 0, failed 0"),
         "{}",
         stdout(&out)
     );
     let table = read_parquet(&dir.path().join("fig9/runs.parquet"));
     let variants: Vec<String> = strings(&table, "variant").into_iter().flatten().collect();
-    assert_eq!(
-        variants,
-        ["nn+pd", "nn+pd+fuzzy_paper", "nn+pd+fuzzy_tuned"]
-    );
+    // 8 replicates (over the NN seed) of each variant, the replicate fastest.
+    let expected: Vec<&str> = ["nn+pd", "nn+pd+fuzzy_paper", "nn+pd+fuzzy_tuned"]
+        .iter()
+        .flat_map(|v| [*v; 8])
+        .collect();
+    assert_eq!(variants, expected);
     let fuzzy_rows = read_parquet(&dir.path().join(format!(
         "fig9/trajectories/{}.parquet",
-        strings(&table, "run_id")[2].as_deref().unwrap()
+        strings(&table, "run_id")[16].as_deref().unwrap()
     )));
     // 4 s / 0.02 s = 200 steps, every 5th kept; the fuzzy term acts.
     assert_eq!(fuzzy_rows.height(), 40);

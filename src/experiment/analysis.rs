@@ -319,6 +319,39 @@ plots: {lines: false, heatmap: [controller.fuzzy.eta, disturbance.mass_change.fa
     }
 
     #[test]
+    fn problems_are_located_in_the_experiment_file() {
+        let text = "name: tiny
+base:
+  sim: {duration: 0.5}
+grid:
+  robot.mass: [10, 12]
+analysis:
+  group_by: [robot.mas]
+";
+        let error = crate::experiment::Plan::from_text(text, "tiny.yaml", "tiny", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("tiny.yaml:7:")
+                && error.contains("analysis.group_by[0]")
+                && error.contains("(did you mean `robot.mass`?)"),
+            "{error}"
+        );
+        // The resolved experiment keeps the section, so `report` reads it back.
+        let text = text.replace("robot.mas]", "robot.mass]");
+        let plan = crate::experiment::Plan::from_text(&text, "tiny.yaml", "tiny", &[]).unwrap();
+        assert_eq!(
+            plan.analysis().group_by.as_deref(),
+            Some(&["robot.mass".to_string()][..])
+        );
+        assert!(
+            plan.resolved_yaml().contains("analysis:"),
+            "{}",
+            plan.resolved_yaml()
+        );
+    }
+
+    #[test]
     fn an_absent_section_is_every_default() {
         let axes = ["variant".to_string()];
         let names = Names {

@@ -100,8 +100,10 @@ pub(crate) fn runs_frame(shape: TableShape<'_>, rows: &[RunRow<'_>]) -> PolarsRe
         ));
     }
     for (a, name) in shape.axis_names.iter().enumerate() {
-        let values: Vec<Option<&serde_json::Value>> =
-            rows.iter().map(|r| r.axes.get(a).and_then(Option::as_ref)).collect();
+        let values: Vec<Option<&serde_json::Value>> = rows
+            .iter()
+            .map(|r| r.axes.get(a).and_then(Option::as_ref))
+            .collect();
         columns.push(axis_column(name, &values));
     }
     columns.push(Column::new(

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
+pub(crate) mod grid_plots;
 mod trajectories;
 
 use trajectories::{plot_note, plots, read_trajectories};
@@ -21,7 +22,9 @@ use trajectories::{plot_note, plots, read_trajectories};
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
-use super::summary::{Analysis, SummaryError, analysis_markdown, drawn_keys, summarize_results};
+use super::summary::{
+    Analysis, Summaries, SummaryError, analysis_markdown, drawn_keys, summarize_results,
+};
 pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
@@ -202,6 +205,61 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     }
 }
 
+/// The grid plots of the analysis (line plots against each numeric
+/// grouping axis, one line per variant, and the heatmap), for the pivot
+/// metric (else the first analysis metric); a section heading goes into
+/// `md` first, and a note instead of plots when they cannot be drawn.
+fn grid_plot_files(
+    name: &str,
+    summaries: &Summaries,
+    md: &mut String,
+) -> Vec<(crate::output::plot::Plot, String, String)> {
+    let a = &summaries.analysis;
+    if !a.group_by.iter().any(|g| g == "variant") {
+        return Vec::new();
+    }
+    let Some(metric) = a
+        .pivot
+        .as_ref()
+        .map(|(_, _, m)| m.clone())
+        .or_else(|| a.metrics.first().cloned())
+    else {
+        return Vec::new();
+    };
+    let x_axes: Vec<String> = if a.lines {
+        a.numeric_axes.clone()
+    } else {
+        Vec::new()
+    };
+    let heatmap = a.heatmap.as_ref().map(|(x, y)| (x.as_str(), y.as_str()));
+    if x_axes.is_empty() && heatmap.is_none() {
+        return Vec::new();
+    }
+    let label = match crate::metrics::Metrics::TABLE
+        .iter()
+        .find(|m| m.name == metric)
+    {
+        Some(m) => format!("{metric} [{}]", m.unit.replace("^2", "²")),
+        None => metric.clone(),
+    };
+    let _ = writeln!(md, "\n## Plots of the grid\n");
+    match grid_plots::grid_plots(
+        name,
+        &summaries.summary,
+        &metric,
+        &label,
+        "variant",
+        &x_axes,
+        heatmap,
+    ) {
+        Ok(plots) => plots,
+        Err(message) => {
+            let _ = writeln!(md, "No grid plots: {}.", markdown_text(&message));
+            Vec::new()
+        }
+    }
+}
+
 /// Write `OUT/README.md` and its SVG plots for the results in `results_dir`,
 /// with the default analysis (the drawn keys read from its
 /// `experiment.yaml`; the experiment's `analysis:` section is read by
@@ -222,9 +280,17 @@ pub fn write_report_with(
     out_dir: &Path,
     analysis: &Analysis,
 ) -> Result<PathBuf, ReportError> {
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(ReportError::Write {
+            path: out_dir.to_path_buf(),
+            message:
+                "it is a file, not a directory (the report is a directory: README.md and its plots)"
+                    .into(),
+        });
+    }
     let results = ExperimentResults::load(results_dir)?;
     let summaries = summarize_results(results_dir, analysis)?;
-    let (trajectories, recorded) = read_trajectories(results_dir, &results)?;
+    let trajectories = read_trajectories(results_dir, &results);
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
         write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
@@ -246,12 +312,23 @@ pub fn write_report_with(
             file: file.into(),
         });
     }
-    let analysis_md = analysis_markdown(&summaries);
+    let mut analysis_md = analysis_markdown(&summaries);
+    for (plot, file, heading) in grid_plot_files(&results.name, &summaries, &mut analysis_md) {
+        let svg = plot
+            .to_svg(900, 650)
+            .map_err(|message| ReportError::Write {
+                path: out_dir.join(&file),
+                message,
+            })?;
+        write(&file, &svg)?;
+        let heading = markdown_text(&heading);
+        let _ = writeln!(analysis_md, "\n### {heading}\n\n![{heading}]({file})");
+    }
     let md = render_markdown(
         &results,
         Some(&analysis_md),
         &links,
-        plot_note(recorded).as_deref(),
+        plot_note(&trajectories).as_deref(),
     );
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))

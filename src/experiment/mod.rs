@@ -8,11 +8,14 @@
 //! paths, `key_path`) → `plan` (each cell checked as a run configuration,
 //! duplicates merged, run ids; the problems of all cells located in the
 //! file by `problems`) → `resolved` (the experiment written back as YAML).
-//! `hint` holds the wording shared by their messages.
+//! `hint` holds the wording shared by their messages. `regression` reads
+//! the per-metric rules of the regression gate (the file's `regression:`
+//! section, rules files and `--rule` arguments), which `output::compare`
+//! applies.
 //!
-//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`];
-//! [`analysis::load_for_results`] (the `analysis:` section of a results
-//! directory's `experiment.yaml`).
+//! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`],
+//! the [`regression`] rules, and [`analysis::load_for_results`] (the
+//! `analysis:` section of a results directory's `experiment.yaml`).
 
 pub mod analysis;
 mod cell;
@@ -22,6 +25,7 @@ mod hint;
 mod key_path;
 mod plan;
 mod problems;
+pub mod regression;
 mod resolved;
 mod schema;
 mod spec;

@@ -197,7 +197,7 @@ impl ExperimentSpec {
         sets: &[String],
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::unreadable(&file, &e))?;
+        let text = crate::config::read_input(path)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -213,6 +213,7 @@ impl ExperimentSpec {
         default_name: &str,
         sets: &[String],
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+        crate::config::check_yaml(text, file)?;
         let document: Value =
             serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
         let top = top_mapping(document, file)?;
@@ -241,7 +242,7 @@ impl ExperimentSpec {
         p.overlapping_axes(&grid, &zip);
         let regression = top.get("regression").filter(|v| !v.is_null()).cloned();
         if let Some(section) = &regression {
-            let (_, issues) = crate::output::compare::rules::parse_section(section, "regression");
+            let (_, issues) = super::regression::parse_section(section, "regression");
             p.issues.extend(issues);
         }
         let analysis_yaml = top.get("analysis").filter(|v| !v.is_null()).cloned();
@@ -739,10 +740,25 @@ impl Parser {
             };
             let key = key.trim();
             let source = format!("--set {key}");
+            if let Err(refused) = crate::config::check_yaml(text, &source) {
+                for problem in refused.problems {
+                    let at = if problem.path.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (at {})", problem.path)
+                    };
+                    self.fail(&source, format!("{}{at}", problem.message));
+                }
+                continue;
+            }
             let value: Value = match serde_yaml_ng::from_str(text) {
                 Ok(v) => v,
                 Err(e) => {
-                    self.fail(&source, format!("the value is not valid YAML: {e}"));
+                    let message = e.to_string();
+                    match crate::config::integer_out_of_range(&message) {
+                        Some((_, explained)) => self.fail(&source, explained),
+                        None => self.fail(&source, format!("the value is not valid YAML: {e}")),
+                    }
                     continue;
                 }
             };

@@ -321,7 +321,8 @@ pub fn write_report_with(
                 message,
             })?;
         write(&file, &svg)?;
-        let heading = markdown_text(&heading);
+        // Plain text: the axis names lose their code quotes.
+        let heading = markdown_text(&heading.replace('`', ""));
         let _ = writeln!(analysis_md, "\n### {heading}\n\n![{heading}]({file})");
     }
     let md = render_markdown(

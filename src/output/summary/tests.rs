@@ -271,7 +271,7 @@ fn statistics_equal_stats_describe_bit_for_bit_on_random_groups() {
     let mut samples: Vec<Vec<f64>> = Vec::new();
     for g in 0..40 {
         let n = 1 + g % 12;
-        let scale = 10f64.powi(g as i32 % 7 - 3);
+        let scale = 10f64.powi(g % 7 - 3);
         let offset = if g % 3 == 0 { 100.0 * scale } else { 0.0 };
         let mut sample = Vec::new();
         for r in 0..n {

@@ -14,8 +14,10 @@
 //! applies.
 //!
 //! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`],
-//! and the [`regression`] rules.
+//! the [`regression`] rules, and [`analysis::load_for_results`] (the
+//! `analysis:` section of a results directory's `experiment.yaml`).
 
+pub mod analysis;
 mod cell;
 mod exclusion;
 mod grid;

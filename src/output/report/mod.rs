@@ -1,17 +1,19 @@
-//! Markdown reports of an experiment's results: a table of every run's main
-//! metrics and SVG plots of the recorded paths and position errors.
+//! Markdown reports of an experiment's results: the analysis of the grid
+//! (summary per group, pivot, best configuration, paired comparisons:
+//! [`super::summary`]), a table of every run's main metrics and SVG plots
+//! of the recorded paths and position errors.
 //!
 //! Reads what `neurointerface run` wrote under `DIR/<name>/`: `runs.parquet`,
-//! `experiment.yaml` (for the description) and, where present,
-//! `trajectories/<run_id>.parquet`.
+//! `experiment.yaml` (for the description, the drawn keys and, through the
+//! caller, the `analysis:` section) and, where present,
+//! `trajectories/<run_id>.parquet`; rewrites `summary.parquet` and
+//! `comparisons.parquet` there.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-// Used once the report's `analysis:` section draws the grid plots.
-#[allow(dead_code)]
 pub(crate) mod grid_plots;
 mod trajectories;
 
@@ -20,6 +22,9 @@ use trajectories::{plot_note, plots, read_trajectories};
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
 use super::runs_table::run_summaries;
+use super::summary::{
+    Analysis, Summaries, SummaryError, analysis_markdown, drawn_keys, summarize_results,
+};
 pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
@@ -53,6 +58,9 @@ pub enum ReportError {
         /// The cause.
         message: String,
     },
+    /// The summary could not be made (see [`SummaryError`]).
+    #[error(transparent)]
+    Summary(#[from] SummaryError),
 }
 
 /// An experiment's results as read back from its directory
@@ -112,6 +120,7 @@ pub(crate) struct PlotLink {
 /// The markdown text of a report.
 pub(crate) fn render_markdown(
     results: &ExperimentResults,
+    analysis: Option<&str>,
     plots: &[PlotLink],
     note: Option<&str>,
 ) -> String {
@@ -129,6 +138,9 @@ pub(crate) fn render_markdown(
         count("diverged"),
         count("failed")
     );
+    if let Some(analysis) = analysis {
+        let _ = writeln!(md, "{analysis}");
+    }
     let _ = writeln!(md, "## Runs\n");
     runs_table(&mut md, results);
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
@@ -193,9 +205,81 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     }
 }
 
-/// Write `OUT/README.md` and its SVG plots for the results in `results_dir`.
+/// The grid plots of the analysis (line plots against each numeric
+/// grouping axis, one line per variant, and the heatmap), for the pivot
+/// metric (else the first analysis metric); a section heading goes into
+/// `md` first, and a note instead of plots when they cannot be drawn.
+fn grid_plot_files(
+    name: &str,
+    summaries: &Summaries,
+    md: &mut String,
+) -> Vec<(crate::output::plot::Plot, String, String)> {
+    let a = &summaries.analysis;
+    if !a.group_by.iter().any(|g| g == "variant") {
+        return Vec::new();
+    }
+    let Some(metric) = a
+        .pivot
+        .as_ref()
+        .map(|(_, _, m)| m.clone())
+        .or_else(|| a.metrics.first().cloned())
+    else {
+        return Vec::new();
+    };
+    let x_axes: Vec<String> = if a.lines {
+        a.numeric_axes.clone()
+    } else {
+        Vec::new()
+    };
+    let heatmap = a.heatmap.as_ref().map(|(x, y)| (x.as_str(), y.as_str()));
+    if x_axes.is_empty() && heatmap.is_none() {
+        return Vec::new();
+    }
+    let label = match crate::metrics::Metrics::TABLE
+        .iter()
+        .find(|m| m.name == metric)
+    {
+        Some(m) => format!("{metric} [{}]", m.unit.replace("^2", "²")),
+        None => metric.clone(),
+    };
+    let _ = writeln!(md, "\n## Plots of the grid\n");
+    match grid_plots::grid_plots(
+        name,
+        &summaries.summary,
+        &metric,
+        &label,
+        "variant",
+        &x_axes,
+        heatmap,
+    ) {
+        Ok(plots) => plots,
+        Err(message) => {
+            let _ = writeln!(md, "No grid plots: {}.", markdown_text(&message));
+            Vec::new()
+        }
+    }
+}
+
+/// Write `OUT/README.md` and its SVG plots for the results in `results_dir`,
+/// with the default analysis (the drawn keys read from its
+/// `experiment.yaml`; the experiment's `analysis:` section is read by
+/// `experiment::analysis::load_for_results`, see [`write_report_with`]).
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
+    let analysis = Analysis {
+        drawn: drawn_keys(results_dir),
+        ..Analysis::default()
+    };
+    write_report_with(results_dir, out_dir, &analysis)
+}
+
+/// As [`write_report`], with this analysis; also rewrites
+/// `summary.parquet` and `comparisons.parquet` in `results_dir`.
+pub fn write_report_with(
+    results_dir: &Path,
+    out_dir: &Path,
+    analysis: &Analysis,
+) -> Result<PathBuf, ReportError> {
     if out_dir.exists() && !out_dir.is_dir() {
         return Err(ReportError::Write {
             path: out_dir.to_path_buf(),
@@ -205,6 +289,7 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
         });
     }
     let results = ExperimentResults::load(results_dir)?;
+    let summaries = summarize_results(results_dir, analysis)?;
     let trajectories = read_trajectories(results_dir, &results);
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
@@ -227,7 +312,25 @@ pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, Repor
             file: file.into(),
         });
     }
-    let md = render_markdown(&results, &links, plot_note(&trajectories).as_deref());
+    let mut analysis_md = analysis_markdown(&summaries);
+    for (plot, file, heading) in grid_plot_files(&results.name, &summaries, &mut analysis_md) {
+        let svg = plot
+            .to_svg(900, 650)
+            .map_err(|message| ReportError::Write {
+                path: out_dir.join(&file),
+                message,
+            })?;
+        write(&file, &svg)?;
+        // Plain text: the axis names lose their code quotes.
+        let heading = markdown_text(&heading.replace('`', ""));
+        let _ = writeln!(analysis_md, "\n### {heading}\n\n![{heading}]({file})");
+    }
+    let md = render_markdown(
+        &results,
+        Some(&analysis_md),
+        &links,
+        plot_note(&trajectories).as_deref(),
+    );
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))
 }
@@ -304,7 +407,7 @@ mod tests {
             heading: "Paths".into(),
             file: "paths.svg".into(),
         }];
-        let md = render_markdown(&sample(), &plots, None);
+        let md = render_markdown(&sample(), None, &plots, None);
         assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));
         assert!(
             md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 |\n"),

@@ -291,15 +291,16 @@ pub(crate) fn pivot_table(md: &mut String, summary: &DataFrame, analysis: &Resol
     };
     let row_keys: Vec<Vec<Option<String>>> =
         row_keys.iter().filter(|k| specific(k)).cloned().collect();
+    let rows_by = if row_axes.is_empty() {
+        String::new()
+    } else {
+        let names: Vec<String> = row_axes.iter().map(|a| format!("`{a}`")).collect();
+        format!("rows by {}, ", names.join(", "))
+    };
     let _ = writeln!(
         md,
-        "{} mean ± std (n − 1), rows by {}, columns by `{columns_axis}`:\n",
+        "{} mean ± std (n − 1), {rows_by}columns by `{columns_axis}`:\n",
         metric_title(metric),
-        row_axes
-            .iter()
-            .map(|a| format!("`{a}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
     );
     let mut head: Vec<String> = row_axes.iter().map(|a| format!("`{a}`")).collect();
     head.extend(column_values.iter().map(shown));

@@ -573,6 +573,34 @@ fn pivot_fills_rows_for_a_variant_without_the_axis() {
     );
 }
 
+/// A grid whose only axis is the variant (fig8): the pivot is one row,
+/// and its heading names no row axis (it said "rows by , columns by").
+#[test]
+fn pivot_of_a_variant_only_grid_names_no_row_axis() {
+    let rows = vec![
+        row("nn", 1.0, 0, "ok", Some(2.0)),
+        row("nn+pd", 1.0, 0, "ok", Some(0.5)),
+    ];
+    let runs = frame(&rows)
+        .drop("disturbance.mass_change.factor")
+        .unwrap()
+        .drop("controller.fuzzy.eta")
+        .unwrap()
+        .drop("replicate")
+        .unwrap();
+    let resolved = Analysis::default().resolve(&runs).unwrap();
+    let s = summarize(&runs, &resolved.group_by).unwrap();
+    let mut md = String::new();
+    pivot_table(&mut md, &s, &resolved);
+    assert!(
+        md.contains("mean ± std (n − 1), columns by `variant`:"),
+        "{md}"
+    );
+    assert!(!md.contains("rows by"), "{md}");
+    assert!(md.contains("| nn | nn+pd |"), "{md}");
+    assert!(md.contains("| 2.000 | 0.5000 |"), "{md}");
+}
+
 #[test]
 fn resolve_names_what_the_results_lack() {
     let runs = hand_table();

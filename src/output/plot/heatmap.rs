@@ -194,14 +194,20 @@ impl Heatmap {
             // The colour bar: a column of thin cells from the lowest value
             // (bottom) to the highest (top), tick values on its right, the
             // metric's name and unit above it.
-            let (bar_x, bar_top, bar_w) = (20, 60, 24);
-            let bar_h = (height as i32 - 190).max(40);
-            side.draw(&Text::new(
-                self.value_label.clone(),
-                (bar_x - 10, bar_top - 26),
-                ("sans-serif", 13),
-            ))
-            .map_err(err)?;
+            // The label is wrapped to the side panel's width (a long metric
+            // name ran off the picture).
+            let label_lines = wrap_label(&self.value_label, LABEL_CHARS);
+            let lines = label_lines.len() as i32;
+            let (bar_x, bar_top, bar_w) = (20, 44 + 16 * lines, 24);
+            let bar_h = (height as i32 - 174 - 16 * lines).max(40);
+            for (k, line) in label_lines.iter().enumerate() {
+                side.draw(&Text::new(
+                    line.clone(),
+                    (bar_x - 10, bar_top - 10 - 16 * (lines - k as i32)),
+                    ("sans-serif", 13),
+                ))
+                .map_err(err)?;
+            }
             const STEPS: i32 = 64;
             for k in 0..STEPS {
                 let y_lo = bar_top + bar_h - k * bar_h / STEPS;
@@ -264,6 +270,48 @@ impl Heatmap {
     }
 }
 
+/// Characters of 13 px text that fit the 200 px side panel beside the margin.
+const LABEL_CHARS: usize = 24;
+
+/// `label` in lines of at most `width` characters: broken at spaces, and a
+/// word longer than a line after its `_` or `.` (or, failing those, cut).
+fn wrap_label(label: &str, width: usize) -> Vec<String> {
+    let mut pieces = Vec::new();
+    for word in label.split_whitespace() {
+        let mut rest = word;
+        while rest.chars().count() > width {
+            let head: String = rest.chars().take(width).collect();
+            let cut = head
+                .rfind(['_', '.'])
+                .map(|i| i + 1)
+                .filter(|&i| i > 1)
+                .unwrap_or(head.len());
+            pieces.push(rest[..cut].to_string());
+            rest = &rest[cut..];
+        }
+        if !rest.is_empty() {
+            pieces.push(rest.to_string());
+        }
+    }
+    let mut lines: Vec<String> = Vec::new();
+    for piece in pieces {
+        match lines.last_mut() {
+            Some(last)
+                if !last.ends_with(['_', '.'])
+                    && last.chars().count() + 1 + piece.chars().count() <= width =>
+            {
+                last.push(' ');
+                last.push_str(&piece);
+            }
+            _ => lines.push(piece),
+        }
+    }
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    lines
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,6 +351,19 @@ mod tests {
         assert_eq!(h.colour_of(0.05), colour_at(1.0));
         // 0.02 is a quarter of the way from 0.01 to 0.05.
         assert_eq!(h.colour_of(0.02), RGBColor(59, 82, 139));
+    }
+
+    #[test]
+    fn long_colour_bar_labels_are_wrapped_to_the_side_panel() {
+        assert_eq!(wrap_label("mean RMS [m]", 24), vec!["mean RMS [m]"]);
+        assert_eq!(
+            wrap_label("mean rms_position_error_after_change [m]", 24),
+            vec!["mean rms_position_error_", "after_change [m]"]
+        );
+        assert_eq!(wrap_label("a".repeat(30).as_str(), 24).len(), 2);
+        for line in wrap_label("mean controller.fuzzy.eta_center_and_width [-]", 24) {
+            assert!(line.chars().count() <= 24, "{line}");
+        }
     }
 
     #[test]

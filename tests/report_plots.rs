@@ -6,7 +6,7 @@ mod common;
 
 use std::fs;
 
-use common::{assert_success, bin, write};
+use common::{assert_success, bin, svg_texts, write};
 
 /// Two variants × 3 replicates that draw the initial offset.
 const REPLICATED: &str = "name: reps
@@ -24,13 +24,6 @@ replicates:
     initial.offset: {uniform: {lo: [-0.05, -0.05, 0.0], hi: [0.05, 0.05, 0.0]}}
 record: {trajectories: true, every: 5}
 ";
-
-fn texts(svg: &str) -> Vec<String> {
-    svg.split("<text")
-        .skip(1)
-        .filter_map(|s| Some(s[s.find('>')? + 1..s.find("</text>")?].trim().to_string()))
-        .collect()
-}
 
 #[test]
 fn the_error_plot_marks_the_mass_change_and_replicates_get_a_band() {
@@ -53,7 +46,7 @@ fn the_error_plot_marks_the_mass_change_and_replicates_get_a_band() {
         .unwrap();
     assert_success(&out);
     let errors = fs::read_to_string(report.join("position_error.svg")).unwrap();
-    let t = texts(&errors);
+    let t = svg_texts(&errors);
     // Next to the dashed line and in the legend.
     assert_eq!(
         t.iter().filter(|s| *s == "mass × 2 at 1.5 s").count(),
@@ -67,7 +60,7 @@ fn the_error_plot_marks_the_mass_change_and_replicates_get_a_band() {
         "{md}"
     );
     let band = fs::read_to_string(report.join("position_error_replicates.svg")).unwrap();
-    let t = texts(&band);
+    let t = svg_texts(&band);
     for want in [
         "reps: position error over the replicates",
         "ff (n = 3)",

@@ -6,7 +6,7 @@ mod common;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use common::{assert_success, bin, stderr, write};
+use common::{assert_success, bin, stderr, svg_texts, write};
 
 /// One ok run and one that diverges at once (η = 10⁸) and flies off.
 const WILD: &str = "name: wild
@@ -60,21 +60,13 @@ fn report(dir: &Path, results: &Path) -> String {
     fs::read_to_string(dir.join("report/README.md")).unwrap()
 }
 
-/// The texts of an SVG document (plotters writes each on its own line).
-fn texts(svg: &str) -> Vec<String> {
-    svg.split("<text")
-        .skip(1)
-        .filter_map(|s| Some(s[s.find('>')? + 1..s.find("</text>")?].trim().to_string()))
-        .collect()
-}
-
 #[test]
 fn diverged_paths_do_not_set_the_scale_and_their_exit_is_marked() {
     let dir = tempfile::tempdir().unwrap();
     let results = run(dir.path(), "wild", WILD);
     report(dir.path(), &results);
     let svg = fs::read_to_string(dir.path().join("report/paths.svg")).unwrap();
-    let texts = texts(&svg);
+    let texts = svg_texts(&svg);
     // The eight spans about [-1, 1] × [0, 2] m in 8 s; the ticks stay near it
     // (the diverged path reaches far beyond before it stops).
     let ticks: Vec<f64> = texts.iter().filter_map(|t| t.parse().ok()).collect();
@@ -85,7 +77,7 @@ fn diverged_paths_do_not_set_the_scale_and_their_exit_is_marked() {
         "{texts:?}"
     );
     let errors = fs::read_to_string(dir.path().join("report/position_error.svg")).unwrap();
-    let texts_e = self::texts(&errors);
+    let texts_e = svg_texts(&errors);
     assert!(texts_e.iter().any(|t| t == "diverged, leaves the frame"));
     // The error axis is the ok run's: its max is about 0.1 m, not 100 m.
     let ticks: Vec<f64> = texts_e.iter().filter_map(|t| t.parse().ok()).collect();

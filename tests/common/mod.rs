@@ -87,3 +87,12 @@ unsafe impl GlobalAlloc for Counting {
 pub fn allocations() -> usize {
     ALLOCATIONS.load(Ordering::Relaxed)
 }
+
+/// The texts of an SVG document (plotters writes each `<text>` element's
+/// content on its own line), trimmed, in document order.
+pub fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|s| Some(s[s.find('>')? + 1..s.find("</text>")?].trim().to_string()))
+        .collect()
+}

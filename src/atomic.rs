@@ -11,12 +11,15 @@ use std::path::{Path, PathBuf};
 pub(crate) fn temporary_sibling(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
+    // The process id, asked of the kernel once (a system call per file before).
+    static PID: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let name = path
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp.{}.{n}", std::process::id()))
+    let pid = *PID.get_or_init(std::process::id);
+    path.with_file_name(format!(".{name}.tmp.{pid}.{n}"))
 }
 
 /// Write the file through `fill`, then move it into place atomically.
@@ -59,12 +62,20 @@ pub(crate) fn write_atomically_with<F>(path: &Path, sync: bool, fill: F) -> io::
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent)?;
-    }
     let tmp = temporary_sibling(path);
     let result = (|| {
-        let mut file = fs::File::create(&tmp)?;
+        // The parent directories are made only when the file cannot be
+        // created without them (one system call per file saved when they exist).
+        let mut file = match fs::File::create(&tmp) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                    Some(parent) => fs::create_dir_all(parent)?,
+                    None => return Err(e),
+                }
+                fs::File::create(&tmp)?
+            }
+            other => other?,
+        };
         fill(&mut file)?;
         file.flush()?;
         if sync {

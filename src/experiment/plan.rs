@@ -80,7 +80,15 @@ enum Cell {
 /// digits of SHA-256 over the model version and the configuration's JSON
 /// (fields in schema order, shortest round-trip floats).
 pub(crate) fn run_id(config: &RunConfig) -> String {
-    let json = serde_json::to_string(config).unwrap_or_default();
+    run_id_of_json(&serde_json::to_value(config).unwrap_or_default())
+}
+
+/// [`run_id`] of a configuration already turned into JSON (its compact
+/// text is the configuration's own: fields in schema order, the same
+/// shortest round-trip floats), so that planning serialises each
+/// configuration once.
+fn run_id_of_json(config: &serde_json::Value) -> String {
+    let json = config.to_string();
     let mut hasher = Sha256::new();
     hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
     hasher.update(json.as_bytes());
@@ -204,8 +212,8 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
             several_cells,
         )),
         Ok(config) => {
-            let id = run_id(&config);
             let json = serde_json::to_value(&config).unwrap_or_default();
+            let id = run_id_of_json(&json);
             let axes = run_axes(spec, grid, &choice, &tree, &json);
             let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
                 .and_then(|v| v.as_str().map(String::from));
@@ -416,6 +424,11 @@ mod tests {
 
     #[test]
     fn run_ids_are_stable_hex_and_follow_the_resolved_configuration() {
+        // The id from the JSON tree is the id of the configuration's own
+        // compact text (what it was before planning serialised once).
+        let config = RunConfig::default().resolved();
+        let text = serde_json::to_string(&config).unwrap();
+        assert_eq!(serde_json::to_value(&config).unwrap().to_string(), text);
         let a = run_id(&RunConfig::default().resolved());
         assert_eq!(a.len(), 16);
         assert!(a.chars().all(|c| c.is_ascii_hexdigit()));

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use neurointerface::experiment::analysis::load_for_results;
+use neurointerface::experiment::load_analysis_of_results;
 use neurointerface::output::report::write_report_with;
 use neurointerface::output::summary::Analysis;
 
@@ -22,7 +22,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         .unwrap_or_else(|| PathBuf::from("reports").join(name));
     // Results written before `experiment.yaml` existed get the default analysis.
     let analysis = if args.results.join("experiment.yaml").exists() {
-        load_for_results(&args.results)?
+        load_analysis_of_results(&args.results)?
     } else {
         Analysis::default()
     };

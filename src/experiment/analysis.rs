@@ -17,14 +17,90 @@
 //! that are not an axis, a variant or a metric are refused with the key
 //! path, what is allowed and a did-you-mean.
 
-use std::path::Path;
-
 use serde_yaml_ng::Value;
 
 use super::hint::{did_you_mean, show};
-use crate::config::{ConfigError, ConfigIssue};
+use crate::config::ConfigIssue;
 use crate::metrics::Metrics;
-use crate::output::summary::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec};
+
+/// The `analysis:` section of an experiment file. Every field is optional;
+/// `None` takes the default documented on it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Analysis {
+    /// Grouping axes; default: every axis but `replicate` and the drawn keys.
+    pub group_by: Option<Vec<String>>,
+    /// Reference variant of the paired comparisons; default: the first variant.
+    pub reference: Option<String>,
+    /// Metrics of the report's tables; default: `rms_position_error`,
+    /// `rms_position_error_after_change` (when a run has it, i.e. there is
+    /// a mass change), `control_effort`.
+    pub metrics: Option<Vec<String>>,
+    /// The pivot table; absent: the defaults of [`PivotSpec`].
+    pub pivot: Option<PivotSpec>,
+    /// The best configuration per group; absent: the defaults of [`BestSpec`].
+    pub best: Option<BestSpec>,
+    /// The grid plots.
+    pub plots: PlotsSpec,
+    /// The keys of `replicates.draw` (they vary by replicate, so they are
+    /// never grouping axes by default). Filled from the experiment file.
+    pub drawn: Vec<String>,
+}
+
+/// `pivot: {rows, columns, metric}`: mean ± std of `metric`, one row per
+/// value of `rows` (and of any other grouping axis, so that no groups are
+/// pooled), one column per value of `columns`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PivotSpec {
+    /// Default: the first grouping axis that is not `columns`.
+    pub rows: Option<String>,
+    /// Default: `variant`.
+    pub columns: Option<String>,
+    /// Default: the first analysis metric.
+    pub metric: Option<String>,
+}
+
+/// `best: {metric, over, per}`: for each combination of the `per` axes,
+/// the group with the best mean of `metric` among the groups where `over`
+/// applies, with its interval.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BestSpec {
+    /// Default: the first analysis metric.
+    pub metric: Option<String>,
+    /// The axis chosen; default: none (every group is a candidate).
+    pub over: Option<String>,
+    /// Default: none (one best over the whole experiment).
+    pub per: Option<Vec<String>>,
+}
+
+/// `plots: {lines, heatmap}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotsSpec {
+    /// A line plot of the metric against each numeric grouping axis, one
+    /// line per variant, with 95 % error bars; default true.
+    pub lines: bool,
+    /// Default [`HeatmapSpec::Auto`].
+    pub heatmap: HeatmapSpec,
+}
+
+impl Default for PlotsSpec {
+    fn default() -> Self {
+        Self {
+            lines: true,
+            heatmap: HeatmapSpec::Auto,
+        }
+    }
+}
+
+/// `heatmap: auto | none | [x_axis, y_axis]`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum HeatmapSpec {
+    /// The first two numeric grouping axes, when there are two.
+    Auto,
+    /// No heatmap.
+    None,
+    /// These two axes (x, y).
+    Axes(String, String),
+}
 
 /// Keys of `analysis:`.
 const KEYS: [&str; 6] = ["group_by", "reference", "metrics", "pivot", "best", "plots"];
@@ -241,18 +317,6 @@ pub(crate) fn parse(value: Option<&Value>, names: &Names<'_>) -> (Analysis, Vec<
         analysis.plots = plots;
     }
     (analysis, c.issues)
-}
-
-/// The `analysis:` section of a results directory's `experiment.yaml`
-/// (written by `run`), checked; every default when the file has none.
-pub fn load_for_results(results_dir: &Path) -> Result<Analysis, ConfigError> {
-    let path = results_dir.join("experiment.yaml");
-    let (spec, issues) = super::spec::ExperimentSpec::load(&path, &[])?;
-    if issues.is_empty() {
-        Ok(spec.analysis)
-    } else {
-        Err(spec.error(issues))
-    }
 }
 
 #[cfg(test)]

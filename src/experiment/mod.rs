@@ -14,7 +14,7 @@
 //! applies.
 //!
 //! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`],
-//! the [`regression`] rules, and [`analysis::load_for_results`] (the
+//! the [`regression`] rules, and [`load_analysis_of_results`] (the
 //! `analysis:` section of a results directory's `experiment.yaml`).
 
 pub mod analysis;
@@ -31,4 +31,4 @@ mod schema;
 mod spec;
 
 pub use plan::{Plan, PlannedRun};
-pub use spec::RecordSpec;
+pub use spec::{RecordSpec, load_analysis_of_results};

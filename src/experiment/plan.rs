@@ -79,6 +79,8 @@ enum Cell {
 /// Stable identity of a resolved run configuration: the first 16 hex
 /// digits of SHA-256 over the model version and the configuration's JSON
 /// (fields in schema order, shortest round-trip floats).
+/// (Planning uses [`run_id_of_json`], which takes the JSON it already has.)
+#[cfg(test)]
 pub(crate) fn run_id(config: &RunConfig) -> String {
     run_id_of_json(&serde_json::to_value(config).unwrap_or_default())
 }

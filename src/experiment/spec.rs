@@ -183,7 +183,7 @@ pub(crate) struct ExperimentSpec {
     /// Index in `zip` of the group the replicates' draws form.
     pub(crate) replicate_group: Option<usize>,
     /// The `analysis:` section, checked (every default when absent).
-    pub(crate) analysis: crate::output::summary::Analysis,
+    pub(crate) analysis: super::analysis::Analysis,
     /// The `analysis:` section as written, for `experiment.yaml`.
     pub(crate) analysis_yaml: Option<Value>,
 }
@@ -912,5 +912,19 @@ impl Parser {
                 }
             }
         }
+    }
+}
+
+/// The `analysis:` section of a results directory's `experiment.yaml`
+/// (written by `run`), checked; every default when the file has none.
+pub fn load_analysis_of_results(
+    results_dir: &Path,
+) -> Result<super::analysis::Analysis, ConfigError> {
+    let path = results_dir.join("experiment.yaml");
+    let (spec, issues) = ExperimentSpec::load(&path, &[])?;
+    if issues.is_empty() {
+        Ok(spec.analysis)
+    } else {
+        Err(spec.error(issues))
     }
 }

@@ -263,7 +263,7 @@ fn grid_plot_files(
 /// Write `OUT/README.md` and its SVG plots for the results in `results_dir`,
 /// with the default analysis (the drawn keys read from its
 /// `experiment.yaml`; the experiment's `analysis:` section is read by
-/// `experiment::analysis::load_for_results`, see [`write_report_with`]).
+/// `experiment::load_analysis_of_results`, see [`write_report_with`]).
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
     let analysis = Analysis {

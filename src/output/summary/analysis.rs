@@ -1,6 +1,6 @@
 //! What the summary and the report's analysis show: the experiment file's
-//! `analysis:` section as data ([`Analysis`], checked by
-//! `experiment::analysis` when the file is planned), and its defaults
+//! `analysis:` section ([`Analysis`], its data types and checks live in
+//! `experiment::analysis`, with the file they come from), and its defaults
 //! filled in from the results ([`Analysis::resolve`] → [`Resolved`]).
 
 use polars::prelude::*;
@@ -8,84 +8,7 @@ use polars::prelude::*;
 use super::{axis_columns, metric_columns};
 use crate::output::runs_table::{REPLICATE, VARIANT};
 
-/// The `analysis:` section of an experiment file. Every field is optional;
-/// `None` takes the default documented on it.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Analysis {
-    /// Grouping axes; default: every axis but `replicate` and the drawn keys.
-    pub group_by: Option<Vec<String>>,
-    /// Reference variant of the paired comparisons; default: the first variant.
-    pub reference: Option<String>,
-    /// Metrics of the report's tables; default: `rms_position_error`,
-    /// `rms_position_error_after_change` (when a run has it, i.e. there is
-    /// a mass change), `control_effort`.
-    pub metrics: Option<Vec<String>>,
-    /// The pivot table; absent: the defaults of [`PivotSpec`].
-    pub pivot: Option<PivotSpec>,
-    /// The best configuration per group; absent: the defaults of [`BestSpec`].
-    pub best: Option<BestSpec>,
-    /// The grid plots.
-    pub plots: PlotsSpec,
-    /// The keys of `replicates.draw` (they vary by replicate, so they are
-    /// never grouping axes by default). Filled from the experiment file.
-    pub drawn: Vec<String>,
-}
-
-/// `pivot: {rows, columns, metric}`: mean ± std of `metric`, one row per
-/// value of `rows` (and of any other grouping axis, so that no groups are
-/// pooled), one column per value of `columns`.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct PivotSpec {
-    /// Default: the first grouping axis that is not `columns`.
-    pub rows: Option<String>,
-    /// Default: `variant`.
-    pub columns: Option<String>,
-    /// Default: the first analysis metric.
-    pub metric: Option<String>,
-}
-
-/// `best: {metric, over, per}`: for each combination of the `per` axes,
-/// the group with the best mean of `metric` among the groups where `over`
-/// applies, with its interval.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct BestSpec {
-    /// Default: the first analysis metric.
-    pub metric: Option<String>,
-    /// The axis chosen; default: none (every group is a candidate).
-    pub over: Option<String>,
-    /// Default: none (one best over the whole experiment).
-    pub per: Option<Vec<String>>,
-}
-
-/// `plots: {lines, heatmap}`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlotsSpec {
-    /// A line plot of the metric against each numeric grouping axis, one
-    /// line per variant, with 95 % error bars; default true.
-    pub lines: bool,
-    /// Default [`HeatmapSpec::Auto`].
-    pub heatmap: HeatmapSpec,
-}
-
-impl Default for PlotsSpec {
-    fn default() -> Self {
-        Self {
-            lines: true,
-            heatmap: HeatmapSpec::Auto,
-        }
-    }
-}
-
-/// `heatmap: auto | none | [x_axis, y_axis]`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum HeatmapSpec {
-    /// The first two numeric grouping axes, when there are two.
-    Auto,
-    /// No heatmap.
-    None,
-    /// These two axes (x, y).
-    Axes(String, String),
-}
+pub use crate::experiment::analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec};
 
 /// An [`Analysis`] with every default filled in from a `runs.parquet` frame.
 #[derive(Debug, Clone, PartialEq)]

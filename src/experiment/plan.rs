@@ -189,7 +189,7 @@ impl Plan {
     }
 
     /// The `analysis:` section, checked (defaults where absent).
-    pub fn analysis(&self) -> &crate::output::summary::Analysis {
+    pub fn analysis(&self) -> &super::analysis::Analysis {
         &self.spec.analysis
     }
 

@@ -37,6 +37,7 @@ mod build;
 mod outcome;
 mod run;
 mod window;
+pub(crate) use window::ReferenceWindow;
 
 use std::sync::Arc;
 

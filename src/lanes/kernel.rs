@@ -151,7 +151,7 @@ impl<const L: usize> Kernel<L> {
         let mut nu = [[0.0; L]; 2];
         for i in 0..L {
             let config = lane(i).config;
-            let start = refs.groups[refs.of_lane[i]].current;
+            let start = *refs.groups[refs.of_lane[i]].current();
             for j in 0..3 {
                 q[j][i] = start.q[j] + config.initial.offset[j];
             }
@@ -335,7 +335,7 @@ impl<const L: usize> Kernel<L> {
             let g = &self.refs.groups[0];
             let (n, p) = g.velocities();
             for j in 0..3 {
-                q_ref[j] = [g.current.q[j]; L];
+                q_ref[j] = [g.current().q[j]; L];
             }
             now = [[n[0]; L], [n[1]; L]];
             prev = [[p[0]; L], [p[1]; L]];
@@ -344,7 +344,7 @@ impl<const L: usize> Kernel<L> {
                 let g = &self.refs.groups[self.refs.of_lane[i]];
                 let (n, p) = g.velocities();
                 for j in 0..3 {
-                    q_ref[j][i] = g.current.q[j];
+                    q_ref[j][i] = g.current().q[j];
                 }
                 now[0][i] = n[0];
                 now[1][i] = n[1];

@@ -1,65 +1,38 @@
 //! Reference streams of a lane batch: each distinct (reference, Δt, d,
-//! timing) is sampled once per step with the scalar code of
-//! [`crate::reference`], exactly as the scalar loop samples it, and its
-//! values are handed to every lane that follows it.
+//! timing) is sampled once per step with the scalar loop's own window
+//! ([`crate::sim::ReferenceWindow`]), and its values are handed to every
+//! lane that follows it.
 
 use nalgebra::Vector2;
 
-use crate::config::{FeedforwardTiming, RunConfig};
+use crate::config::{FeedforwardTiming, ReferenceConfig, RunConfig};
 use crate::reference::{Reference, ReferenceSample, ReferenceStream};
-use crate::robot::pseudoinverse_sc;
+use crate::sim::ReferenceWindow;
 
-/// v̂_r(k) = J⁺(θ_r(k)) (q_r(k) − q_r(k−1))/Δt (Eqs. 6–7), as in `sim`.
-#[inline]
-fn estimated_velocity(
-    previous: &ReferenceSample,
-    current: &ReferenceSample,
-    d: f64,
-    dt: f64,
-) -> Vector2<f64> {
-    let (s, c) = current.sin_cos;
-    pseudoinverse_sc(s, c, d) * ((current.q - previous.q) / dt)
-}
+/// What makes two runs follow the same stream: the reference, Δt, d and
+/// the feedforward timing.
+type StreamKey = (ReferenceConfig, u64, u64, FeedforwardTiming);
 
 /// One reference stream and its window of velocity estimates (SPEC §6, §11).
 #[derive(Debug, Clone)]
 pub(super) struct RefGroup {
-    key: (crate::config::ReferenceConfig, u64, u64, FeedforwardTiming),
-    stream: ReferenceStream,
-    d: f64,
-    dt: f64,
+    key: StreamKey,
+    window: ReferenceWindow,
     lookahead: bool,
-    /// Sample k.
-    pub current: ReferenceSample,
-    next: ReferenceSample,
-    v_hat_previous: Vector2<f64>,
-    v_hat_current: Vector2<f64>,
-    v_hat_next: Vector2<f64>,
 }
 
 impl RefGroup {
     fn new(config: &RunConfig) -> Self {
         let (dt, d) = (config.sim.dt, config.robot.offset);
-        let mut stream = ReferenceStream::new(Reference::from_config(&config.reference), dt, d);
-        let current = stream.next_sample();
-        let next = stream.next_sample();
-        let timing = config.controller.feedforward_timing;
+        let stream = ReferenceStream::new(Reference::from_config(&config.reference), dt, d);
         Self {
             key: Self::key_of(config),
-            stream,
-            d,
-            dt,
-            lookahead: timing == FeedforwardTiming::Lookahead,
-            current,
-            next,
-            // v̂_r(k) = ν_r(0) for k ≤ 0 (SPEC §6).
-            v_hat_previous: current.nu,
-            v_hat_current: current.nu,
-            v_hat_next: estimated_velocity(&current, &next, d, dt),
+            window: ReferenceWindow::start(stream, d, dt),
+            lookahead: config.controller.feedforward_timing == FeedforwardTiming::Lookahead,
         }
     }
 
-    fn key_of(config: &RunConfig) -> (crate::config::ReferenceConfig, u64, u64, FeedforwardTiming) {
+    fn key_of(config: &RunConfig) -> StreamKey {
         (
             config.reference.clone(),
             config.sim.dt.to_bits(),
@@ -68,25 +41,22 @@ impl RefGroup {
         )
     }
 
+    /// Sample k.
+    #[inline(always)]
+    pub fn current(&self) -> &ReferenceSample {
+        self.window.current()
+    }
+
     /// The feedforward's (now, previous) velocities at step k.
-    #[inline]
+    #[inline(always)]
     pub fn velocities(&self) -> (Vector2<f64>, Vector2<f64>) {
-        if self.lookahead {
-            (self.v_hat_next, self.v_hat_current)
-        } else {
-            (self.v_hat_current, self.v_hat_previous)
-        }
+        self.window.feedforward_velocities(self.lookahead)
     }
 
     /// Advance the window to step k + 1.
-    #[inline]
+    #[inline(always)]
     pub fn advance(&mut self) {
-        let after_next = self.stream.next_sample();
-        self.v_hat_previous = self.v_hat_current;
-        self.v_hat_current = self.v_hat_next;
-        self.v_hat_next = estimated_velocity(&self.next, &after_next, self.d, self.dt);
-        self.current = self.next;
-        self.next = after_next;
+        self.window.advance();
     }
 }
 
@@ -117,7 +87,7 @@ impl RefGroups {
     }
 
     /// Advance every stream.
-    #[inline]
+    #[inline(always)]
     pub fn advance(&mut self) {
         for g in &mut self.groups {
             g.advance();

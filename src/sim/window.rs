@@ -57,14 +57,14 @@ impl ReferenceWindow {
     }
 
     /// Sample k.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn current(&self) -> &ReferenceSample {
         &self.current
     }
 
     /// The feedforward's (now, previous) pair: (v̂_r(k+1), v̂_r(k)) with
     /// `lookahead`, else (v̂_r(k), v̂_r(k−1)) (SPEC §6, Eq. 4).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn feedforward_velocities(&self, lookahead: bool) -> (Vector2<f64>, Vector2<f64>) {
         if lookahead {
             (self.v_hat_next, self.v_hat_current)
@@ -74,7 +74,7 @@ impl ReferenceWindow {
     }
 
     /// Move to step k + 1.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn advance(&mut self) {
         let after_next = self.stream.next_sample();
         self.v_hat_previous = self.v_hat_current;

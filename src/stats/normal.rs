@@ -141,18 +141,7 @@ pub fn normal_quantile(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
-        let err = if want == 0.0 {
-            got.abs()
-        } else {
-            ((got - want) / want).abs()
-        };
-        assert!(
-            err <= tol,
-            "{what}: got {got:e}, want {want:e}, rel. error {err:e}"
-        );
-    }
+    use crate::stats::test_support::assert_rel;
 
     #[test]
     fn normal_quantile_against_mpmath() {

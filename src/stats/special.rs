@@ -308,14 +308,7 @@ fn gamma_q_fraction(a: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
-        let err = ((got - want) / want).abs();
-        assert!(
-            err <= tol,
-            "{what}: got {got:e}, want {want:e}, rel. error {err:e}"
-        );
-    }
+    use crate::stats::test_support::assert_rel;
 
     #[test]
     fn ln_gamma_against_known_values() {

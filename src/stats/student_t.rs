@@ -234,14 +234,7 @@ pub fn t_critical(confidence: f64, df: f64) -> Result<f64, StatsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
-        let err = ((got - want) / want).abs();
-        assert!(
-            err <= tol,
-            "{what}: got {got:.17e}, want {want:.17e}, rel. error {err:e}"
-        );
-    }
+    use crate::stats::test_support::assert_rel;
 
     #[test]
     fn critical_values_match_printed_tables() {

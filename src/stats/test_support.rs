@@ -13,3 +13,17 @@ pub fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
     let angle = std::f64::consts::TAU * u2;
     (r * angle.cos(), r * angle.sin())
 }
+
+/// Assert that `got` is within `tol` of `want`, relative to `want`
+/// (absolute where `want` is 0, where a relative error has no meaning).
+pub fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
+    let err = if want == 0.0 {
+        got.abs()
+    } else {
+        ((got - want) / want).abs()
+    };
+    assert!(
+        err <= tol,
+        "{what}: got {got:.17e}, want {want:.17e}, rel. error {err:e}"
+    );
+}

@@ -5,6 +5,8 @@
 # own median: Python start-up and compilation excluded, as in the issue's
 # table) and this runner's whole process (3 runs, median). Prints per grid
 # the medians over the rounds and the ratio JAX / ours round by round.
+# Then the simulation alone, per core: criterion's lane batches
+# (benches/lanes) against JAX's scan in run-steps per second, also paired.
 #
 # Usage: scripts/bench_vs_jax.sh PEERS_DIR [ROUNDS]
 #   PEERS_DIR  the peers' folder (batch_jax.py, common.py, timecmd.py);
@@ -45,3 +47,38 @@ echo "== lane batches beside the JAX peer (medians; JAX without start-up and com
 pair base experiments/benchmark/rules27.yaml 1 "--pin" "1,000 x 27 rules, JAX 1 core vs --jobs 1"
 pair rules125 experiments/benchmark/rules125.yaml 1 "--pin" "1,000 x 125 rules, JAX 1 core vs --jobs 1"
 pair fine10k experiments/benchmark/runs10k.yaml 2 "--pin --procs 2" "10,000 x 27 rules, JAX 2 processes vs --jobs 2"
+
+# Simulation against simulation, per core: criterion's lane batches
+# (benches/lanes: two full batches of the 27- or 125-rule family, the best
+# ISA the CPU has) beside JAX's compiled scan on one pinned core, rounds
+# alternating. Both leave out start-up; ours also leaves out planning and
+# storing, which the whole-process pairs above include.
+isa=Avx2
+grep -qw avx512f /proc/cpuinfo && isa=Avx512
+kernel() { # peer-grid rules label
+  python3 - "$python" "$peers" "$1" "$2" "$isa" "$rounds" "$3" <<'PY'
+import json, os, statistics, subprocess, sys
+python, peers, grid, rules, isa, rounds, label = sys.argv[1:8]
+env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
+runs, steps = (10_000 if grid == "fine10k" else 1_000), 3000
+bench_steps = 64 * 3000  # benches/lanes: 64 runs of 3,000 steps an iteration
+target = os.environ.get("CARGO_TARGET_DIR", "target")
+jax, ours = [], []
+for r in range(int(rounds)):
+    out = subprocess.run([python, "batch_jax.py", "--grid", grid, "--repeat", "3", "--pin"],
+                         cwd=peers, env=env, check=True, capture_output=True, text=True).stdout
+    jax.append(runs * steps / json.loads(out.strip().splitlines()[-1])["median_s"])
+    subprocess.run(["cargo", "bench", "--quiet", "--bench", "lanes", "--",
+                    f"^r{rules}/lanes_{isa}$", "--warm-up-time", "1", "--measurement-time", "4",
+                    "--noplot"], check=True, capture_output=True, text=True)
+    est = json.load(open(f"{target}/criterion/r{rules}/lanes_{isa}/new/estimates.json"))
+    ours.append(bench_steps / (est["median"]["point_estimate"] * 1e-9))
+ratios = sorted(o / j for j, o in zip(jax, ours))
+print(f"  {label}: JAX {statistics.median(jax) / 1e6:.2f} M run-steps/s, ours (lanes, {isa}) "
+      f"{statistics.median(ours) / 1e6:.2f} M run-steps/s; ours / JAX {statistics.median(ratios):.2f} "
+      f"(rounds {ratios[0]:.2f}-{ratios[-1]:.2f}, {rounds} rounds)")
+PY
+}
+echo "== simulation per core: criterion's lane batches beside JAX's compiled scan (medians)"
+kernel base 27 "27 rules, 1 core"
+kernel rules125 125 "125 rules, 1 core"

@@ -48,6 +48,13 @@ pub(crate) fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()>
     })
 }
 
+/// As [`write_bytes_replacing`], for a file known not to be there: no
+/// removal first. Were it there after all, the rename replaces it,
+/// atomically as ever, only with ext4's forced write of the new data.
+pub(crate) fn write_bytes_new(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomically_with(path, false, |f| f.write_all(bytes))
+}
+
 /// Remove a file; a file that is not there is not an error.
 pub(crate) fn remove_if_present(path: &Path) -> io::Result<()> {
     match fs::remove_file(path) {

@@ -1,8 +1,10 @@
 //! atan and atan2, ports of fdlibm's `s_atan.c` and `e_atan2.c` (error
 //! below one ulp there). Scalar only, with branches: the simulation calls
 //! atan2 once per reference sample, outside the lanes.
-// The tables are fdlibm's, kept to the digits they were published with.
-#![allow(clippy::excessive_precision)]
+// The tables are fdlibm's, kept to the digits they were published with
+// (some equal a std constant, e.g. π/4 as atan 1: fdlibm's digits are kept
+// so the port reads against its source).
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
 
 const ATAN_HI: [f64; 4] = [
     4.636_476_090_008_060_935_15e-01, // atan(0.5) hi

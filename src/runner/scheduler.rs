@@ -5,6 +5,7 @@
 //! Results do not depend on the number of threads: each run is
 //! deterministic and tables are ordered by run index, never by completion.
 
+use std::collections::HashSet;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -159,7 +160,8 @@ pub fn run_plan(
             store.write_experiment_if_absent(&plan.resolved_yaml())?;
         }
     }
-    let mut records = stored_records(plan, &store, options.force, observer);
+    let (mut records, absent) = stored_records(plan, &store, options.force, observer);
+    let store = store.with_absent(absent);
     for (i, keep) in in_part.iter().enumerate() {
         if !keep {
             records[i] = None;
@@ -269,20 +271,31 @@ pub fn run_plan(
 }
 
 /// For each run of the plan, its stored record when it may stand for the
-/// run (never with `force`). A record or part file that fails verification
-/// is treated as absent, and `observer` hears why
+/// run (never with `force`), and the ids of the runs with no record file.
+/// `runs/` is listed once, so a run without a record costs no failed open.
+/// A record or part file that fails verification is treated as absent
+/// (though its file is there), and `observer` hears why
 /// ([`RunObserver::distrusted`]).
 fn stored_records(
     plan: &Plan,
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
-) -> Vec<Option<RunRecord>> {
+) -> (Vec<Option<RunRecord>>, HashSet<String>) {
     let want = plan.record();
-    plan.runs
+    let listed = store.record_ids();
+    let on_disk = |id: &str| listed.as_ref().is_none_or(|ids| ids.contains(id));
+    let absent = plan
+        .runs
+        .iter()
+        .filter(|run| !on_disk(&run.id))
+        .map(|run| run.id.clone())
+        .collect();
+    let records = plan
+        .runs
         .iter()
         .map(|run| {
-            if force {
+            if force || !on_disk(&run.id) {
                 return None;
             }
             let record = match store.load(&run.id) {
@@ -303,7 +316,8 @@ fn stored_records(
             }
             Some(record)
         })
-        .collect()
+        .collect();
+    (records, absent)
 }
 
 /// A pool of `jobs` worker threads (0: one per core) for this batch alone.

@@ -8,14 +8,16 @@
 //! - `runs.parquet`: the table of the plan's runs, written at the end;
 //! - `experiment.yaml`: the experiment as resolved.
 
+use std::collections::HashSet;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
-use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_replacing};
+use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::checksum::{record_checksum, sha256_hex, verify_file};
 use crate::experiment::Plan;
 use crate::output::parquet::{StreamWriter, trajectory_frame, write_frame};
@@ -75,6 +77,10 @@ pub(crate) struct ShardManifest {
 #[derive(Debug, Clone)]
 pub(crate) struct Store {
     dir: PathBuf,
+    /// Run ids that had no record in `runs/` when the batch listed it
+    /// ([`Store::with_absent`]): [`Store::save`] writes theirs without first
+    /// removing an old file (one system call less per run).
+    absent: Option<Arc<HashSet<String>>>,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
@@ -93,6 +99,7 @@ impl Store {
         }
         let store = Self {
             dir: dir.to_path_buf(),
+            absent: None,
         };
         store.remove_stale_temporaries();
         Ok(store)
@@ -102,6 +109,7 @@ impl Store {
     pub(crate) fn at(dir: &Path) -> Self {
         Self {
             dir: dir.to_path_buf(),
+            absent: None,
         }
     }
 
@@ -115,6 +123,7 @@ impl Store {
         }
         Ok(Self {
             dir: dir.to_path_buf(),
+            absent: None,
         })
     }
 
@@ -210,6 +219,35 @@ impl Store {
         self.dir.join("runs.parquet")
     }
 
+    /// The run ids with a record file in `runs/` (`<id>.json`; temporaries
+    /// and other files are left out), from one listing of the folder:
+    /// `None` when it cannot be listed.
+    pub(crate) fn record_ids(&self) -> Option<HashSet<String>> {
+        let entries = fs::read_dir(self.dir.join("runs")).ok()?;
+        let mut ids = HashSet::new();
+        for entry in entries {
+            let name = entry.ok()?.file_name();
+            if let Some(id) = name.to_str().and_then(|n| n.strip_suffix(".json"))
+                && !id.starts_with('.')
+            {
+                ids.insert(id.to_string());
+            }
+        }
+        Some(ids)
+    }
+
+    /// This store, told that the records of `ids` are not on disk (a
+    /// listing of this batch's, under its lock), so that [`Store::save`]
+    /// renames theirs into place without first removing an old file. Were
+    /// one written meanwhile, the rename still replaces it atomically, only
+    /// more slowly (see [`write_bytes_replacing`]).
+    pub(crate) fn with_absent(self, ids: HashSet<String>) -> Self {
+        Self {
+            absent: Some(Arc::new(ids)),
+            ..self
+        }
+    }
+
     /// The stored record of a run: `Ok(None)` when there is none, `Err`
     /// with the reason when there is one that cannot be trusted (unreadable,
     /// not JSON, another run's, no checksum or a checksum that does not match
@@ -255,7 +293,16 @@ impl Store {
             }
         };
         record.checksum = Some(checksum);
-        write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
+        let absent = self
+            .absent
+            .as_ref()
+            .is_some_and(|ids| ids.contains(&record.run_id));
+        if absent {
+            write_bytes_new(&path, &bytes)
+        } else {
+            write_bytes_replacing(&path, &bytes)
+        }
+        .map_err(io_error(&path))
     }
 
     /// Write `experiment.yaml` atomically (see [`write_bytes_replacing`]).
@@ -638,5 +685,47 @@ mod tests {
         fs::write(store.record_path("a"), &text).unwrap();
         assert!(store.load("a").unwrap().is_some());
         assert_eq!(store.load("b"), Ok(None));
+    }
+
+    /// One listing names the stored records, never temporaries or other
+    /// files; a record saved for an id the listing called absent is written
+    /// whole, also when a file appeared under its name meanwhile.
+    #[test]
+    fn record_ids_list_the_records_and_saving_an_absent_one_replaces_a_newcomer() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        assert_eq!(store.record_ids(), Some(HashSet::new()));
+        store.save(&mut record("a", &[0.5; 15])).unwrap();
+        let runs = dir.path().join("runs");
+        fs::write(runs.join(".b.json.tmp.1.0"), "partial").unwrap();
+        fs::write(runs.join("notes.txt"), "x").unwrap();
+        let ids = store.record_ids().unwrap();
+        assert_eq!(ids, HashSet::from(["a".to_string()]));
+
+        let store = store.with_absent(HashSet::from(["b".to_string(), "c".to_string()]));
+        store.save(&mut record("b", &[0.25; 15])).unwrap();
+        assert_eq!(
+            store.load("b").unwrap().unwrap().metrics.rms_position_error,
+            Some(0.25)
+        );
+        // "c" turned up after the listing: the rename still replaces it.
+        fs::write(store.record_path("c"), "a stale file").unwrap();
+        store.save(&mut record("c", &[0.75; 15])).unwrap();
+        assert_eq!(
+            store.load("c").unwrap().unwrap().metrics.rms_position_error,
+            Some(0.75)
+        );
+        // An id the listing did not call absent is replaced as before.
+        store.save(&mut record("a", &[0.125; 15])).unwrap();
+        assert_eq!(
+            store.load("a").unwrap().unwrap().metrics.rms_position_error,
+            Some(0.125)
+        );
+        let left: Vec<String> = fs::read_dir(&runs)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp.") && !n.starts_with(".b.json.tmp.1."))
+            .collect();
+        assert!(left.is_empty(), "{left:?}");
     }
 }

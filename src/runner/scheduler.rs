@@ -283,7 +283,8 @@ fn stored_records(
     observer: &dyn RunObserver,
 ) -> (Vec<Option<RunRecord>>, HashSet<String>) {
     let want = plan.record();
-    let listed = store.record_ids();
+    let planned: HashSet<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+    let listed = store.record_ids(&planned);
     let on_disk = |id: &str| listed.as_ref().is_none_or(|ids| ids.contains(id));
     let absent = plan
         .runs

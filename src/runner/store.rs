@@ -219,16 +219,17 @@ impl Store {
         self.dir.join("runs.parquet")
     }
 
-    /// The run ids with a record file in `runs/` (`<id>.json`; temporaries
-    /// and other files are left out), from one listing of the folder:
-    /// `None` when it cannot be listed.
-    pub(crate) fn record_ids(&self) -> Option<HashSet<String>> {
+    /// The run ids among `wanted` with a record file in `runs/`
+    /// (`<id>.json`; temporaries and other files are left out), from one
+    /// listing of the folder, so that records of runs no longer planned
+    /// cost no memory: `None` when it cannot be listed.
+    pub(crate) fn record_ids(&self, wanted: &HashSet<&str>) -> Option<HashSet<String>> {
         let entries = fs::read_dir(self.dir.join("runs")).ok()?;
         let mut ids = HashSet::new();
         for entry in entries {
             let name = entry.ok()?.file_name();
             if let Some(id) = name.to_str().and_then(|n| n.strip_suffix(".json"))
-                && !id.starts_with('.')
+                && wanted.contains(id)
             {
                 ids.insert(id.to_string());
             }
@@ -687,19 +688,22 @@ mod tests {
         assert_eq!(store.load("b"), Ok(None));
     }
 
-    /// One listing names the stored records, never temporaries or other
-    /// files; a record saved for an id the listing called absent is written
+    /// One listing names the stored records of the wanted runs, never
+    /// temporaries, other files or runs not wanted; a record saved for an id the listing called absent is written
     /// whole, also when a file appeared under its name meanwhile.
     #[test]
     fn record_ids_list_the_records_and_saving_an_absent_one_replaces_a_newcomer() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path()).unwrap();
-        assert_eq!(store.record_ids(), Some(HashSet::new()));
+        let wanted = HashSet::from(["a", "b", ".b.json.tmp.1.0", "notes.txt", "notes"]);
+        assert_eq!(store.record_ids(&wanted), Some(HashSet::new()));
         store.save(&mut record("a", &[0.5; 15])).unwrap();
+        store.save(&mut record("gone", &[0.5; 15])).unwrap();
         let runs = dir.path().join("runs");
         fs::write(runs.join(".b.json.tmp.1.0"), "partial").unwrap();
         fs::write(runs.join("notes.txt"), "x").unwrap();
-        let ids = store.record_ids().unwrap();
+        // "gone" is a record of a run no longer planned: not listed.
+        let ids = store.record_ids(&wanted).unwrap();
         assert_eq!(ids, HashSet::from(["a".to_string()]));
 
         let store = store.with_absent(HashSet::from(["b".to_string(), "c".to_string()]));

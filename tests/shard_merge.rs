@@ -230,3 +230,38 @@ fn an_edited_shard_record_is_not_trusted_and_a_failed_run_is_named_with_its_shar
         "failed runs are rows of the table, as for run"
     );
 }
+
+/// A shard reads the records of its own runs only: with every record of a
+/// finished unsharded run damaged, shard 1/3 distrusts (and reruns) just the
+/// runs of its part, never those its neighbours will run.
+#[test]
+fn a_shard_reads_only_the_records_of_its_own_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let exp = write(tmp.path(), "mix.yaml", EXPERIMENT);
+    let out = tmp.path().join("o");
+    assert_success_of("unsharded", &run(&exp, &out, &[]));
+    let records: Vec<_> = fs::read_dir(out.join("mix/runs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    assert_eq!(records.len(), 12);
+    for record in &records {
+        let text = fs::read_to_string(record).unwrap();
+        let edited = text.replacen("\"steps\":", "\"steps\":1", 1);
+        assert_ne!(text, edited);
+        fs::write(record, edited).unwrap();
+    }
+    let result = run(&exp, &out, &["--shard", "1/3"]);
+    assert_success_of("shard 1/3", &result);
+    let err = stderr(&result);
+    let distrusted = err.lines().filter(|l| l.contains("runs again")).count();
+    let manifest: serde_json::Value = serde_json::from_str(
+        &fs::read_to_string(out.join("mix/shards/shard-1-of-3.json")).unwrap(),
+    )
+    .unwrap();
+    let part = manifest["runs"].as_u64().unwrap() as usize;
+    assert!(part > 0 && part < 12, "{manifest}");
+    assert_eq!(distrusted, part, "{err}");
+}

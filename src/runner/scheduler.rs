@@ -160,13 +160,8 @@ pub fn run_plan(
             store.write_experiment_if_absent(&plan.resolved_yaml())?;
         }
     }
-    let (mut records, absent) = stored_records(plan, &store, options.force, observer);
+    let (mut records, absent) = stored_records(plan, &in_part, &store, options.force, observer);
     let store = store.with_absent(absent);
-    for (i, keep) in in_part.iter().enumerate() {
-        if !keep {
-            records[i] = None;
-        }
-    }
     let reused = records.iter().flatten().count();
     let pending: Vec<&PlannedRun> = plan
         .runs
@@ -271,32 +266,41 @@ pub fn run_plan(
 }
 
 /// For each run of the plan, its stored record when it may stand for the
-/// run (never with `force`), and the ids of the runs with no record file.
-/// `runs/` is listed once, so a run without a record costs no failed open.
+/// run (never with `force`; never for a run outside this part of the plan,
+/// `in_part[i]` false, which another shard runs), and the ids of this
+/// part's runs with no record file. `runs/` is listed once, so a run
+/// without a record costs no failed open.
 /// A record or part file that fails verification is treated as absent
 /// (though its file is there), and `observer` hears why
 /// ([`RunObserver::distrusted`]).
 fn stored_records(
     plan: &Plan,
+    in_part: &[bool],
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
 ) -> (Vec<Option<RunRecord>>, HashSet<String>) {
     let want = plan.record();
-    let planned: HashSet<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+    let part = || {
+        plan.runs
+            .iter()
+            .zip(in_part)
+            .filter(|(_, p)| **p)
+            .map(|(r, _)| r)
+    };
+    let planned: HashSet<&str> = part().map(|r| r.id.as_str()).collect();
     let listed = store.record_ids(&planned);
     let on_disk = |id: &str| listed.as_ref().is_none_or(|ids| ids.contains(id));
-    let absent = plan
-        .runs
-        .iter()
+    let absent = part()
         .filter(|run| !on_disk(&run.id))
         .map(|run| run.id.clone())
         .collect();
     let records = plan
         .runs
         .iter()
-        .map(|run| {
-            if force || !on_disk(&run.id) {
+        .zip(in_part)
+        .map(|(run, in_part)| {
+            if force || !in_part || !on_disk(&run.id) {
                 return None;
             }
             let record = match store.load(&run.id) {

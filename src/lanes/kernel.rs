@@ -300,19 +300,25 @@ impl<const L: usize> Kernel<L> {
         }
     }
 
+    /// End lane i as diverged at step k: no metrics, as the scalar loop.
+    #[inline(always)]
+    fn end_diverged(&mut self, i: usize, k: usize) {
+        self.outcomes[i] = Some(RunOutcome {
+            status: RunStatus::Diverged,
+            diverged_at: Some(k as f64 * self.dt[i]),
+            steps: k,
+            metrics: Metrics::default(),
+        });
+        self.active[i] = false;
+    }
+
     /// End, as diverged at step k, every active lane whose metric sums are
     /// not finite (`finite[i]` false).
     #[cold]
     fn end_non_finite_lanes(&mut self, k: usize, finite: &[bool; L]) {
         for i in 0..self.used {
             if self.active[i] && !finite[i] {
-                self.outcomes[i] = Some(RunOutcome {
-                    status: RunStatus::Diverged,
-                    diverged_at: Some(k as f64 * self.dt[i]),
-                    steps: k,
-                    metrics: Metrics::default(),
-                });
-                self.active[i] = false;
+                self.end_diverged(i, k);
             }
         }
     }
@@ -391,13 +397,7 @@ impl<const L: usize> Kernel<L> {
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let within = p[i] <= self.threshold[i];
             if !finite || !within {
-                self.outcomes[i] = Some(RunOutcome {
-                    status: RunStatus::Diverged,
-                    diverged_at: Some(k as f64 * self.dt[i]),
-                    steps: k,
-                    metrics: Metrics::default(),
-                });
-                self.active[i] = false;
+                self.end_diverged(i, k);
                 continue;
             }
             any_active = true;

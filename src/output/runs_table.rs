@@ -239,25 +239,34 @@ pub(crate) fn cell_text(value: AnyValue<'_>) -> Option<String> {
     value_text(&value)
 }
 
+/// Columns of `runs.parquet` that are neither an axis nor a metric.
+const NOT_AXES: [&str; 7] = [
+    RUN_ID,
+    RUN_INDEX,
+    STATUS,
+    ERROR,
+    DIVERGED_AT,
+    WALL_MS,
+    MODEL_VERSION,
+];
+
+/// The axis columns of a `runs.parquet` frame (`variant`, `replicate` and
+/// every grid, zip and drawn axis: every column that is neither fixed nor
+/// a metric), in table order.
+pub(crate) fn axis_columns(frame: &DataFrame) -> Vec<String> {
+    frame
+        .get_column_names()
+        .into_iter()
+        .map(|n| n.to_string())
+        .filter(|n| !NOT_AXES.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
+        .collect()
+}
+
 /// Every row of a `runs.parquet` table as a [`RunSummary`], in table order.
 /// `run_id` and `status` are required; `error`, `diverged_at` and metric
 /// columns that are absent read as null. Every other column is an axis.
 pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
-    let fixed = [
-        RUN_ID,
-        RUN_INDEX,
-        STATUS,
-        ERROR,
-        DIVERGED_AT,
-        WALL_MS,
-        MODEL_VERSION,
-    ];
-    let axis_names: Vec<String> = frame
-        .get_column_names()
-        .into_iter()
-        .map(|n| n.to_string())
-        .filter(|n| !fixed.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
-        .collect();
+    let axis_names = axis_columns(frame);
     let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
         Ok(cell_text(frame.column(name)?.get(i)?))
     };

@@ -33,7 +33,7 @@ pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_ta
 pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
 
 use super::parquet::write_frame;
-use super::runs_table::{DIVERGED_AT, ERROR, RUN_ID, RUN_INDEX, STATUS, WALL_MS};
+use super::runs_table::STATUS;
 use crate::atomic::write_bytes_atomically;
 use crate::metrics::Metrics;
 use crate::stats::describe;
@@ -69,25 +69,10 @@ pub fn metric_column(metric: &str, stat: &str) -> String {
     format!("{metric}_{stat}")
 }
 
-/// Columns of `runs.parquet` that are neither an axis nor a metric.
-const NOT_AXES: [&str; 7] = [
-    RUN_ID,
-    RUN_INDEX,
-    STATUS,
-    ERROR,
-    DIVERGED_AT,
-    WALL_MS,
-    "model_version",
-];
-
 /// The axis columns of a `runs.parquet` frame (`variant`, `replicate` and
 /// every grid, zip and drawn axis), in table order.
 pub fn axis_columns(runs: &DataFrame) -> Vec<String> {
-    runs.get_column_names()
-        .into_iter()
-        .map(|n| n.to_string())
-        .filter(|n| !NOT_AXES.contains(&n.as_str()) && !Metrics::NAMES.contains(&n.as_str()))
-        .collect()
+    super::runs_table::axis_columns(runs)
 }
 
 /// The metric columns of a `runs.parquet` frame, in SPEC §12 order.

@@ -5,18 +5,7 @@ mod common;
 
 use std::fs;
 
-use common::{assert_success, bin, stderr, write};
-
-const EXPERIMENT: &str = "name: tiny
-description: two variants on a short eight
-base:
-  sim: {duration: 3.0}
-  controller: {pd: {}}
-variants:
-  ff: {controller.pd: null}
-  ff+pd: {}
-record: {trajectories: true, every: 2}
-";
+use common::{TINY_EXPERIMENT as EXPERIMENT, assert_success, bin, stderr, write};
 
 #[test]
 fn report_has_a_row_per_run_and_plots() {

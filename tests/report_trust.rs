@@ -6,7 +6,7 @@ mod common;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use common::{assert_success, bin, stderr, svg_texts, write};
+use common::{TINY_EXPERIMENT as TINY, assert_success, bin, stderr, svg_texts, write};
 
 /// One ok run and one that diverges at once (η = 10⁸) and flies off.
 const WILD: &str = "name: wild
@@ -19,17 +19,6 @@ variants:
   ff+pd: {}
   wild: {controller.fuzzy: {eta: 1.0e8}}
 record: {trajectories: true}
-";
-
-/// Two ok runs with trajectories.
-const TINY: &str = "name: tiny
-base:
-  sim: {duration: 3.0}
-  controller: {pd: {}}
-variants:
-  ff: {controller.pd: null}
-  ff+pd: {}
-record: {trajectories: true, every: 2}
 ";
 
 /// Run `experiment` into `dir/results`; the experiment's results directory.

@@ -120,6 +120,17 @@ fn wait_for_records(child: &mut Child, dir: &Path, n: usize) {
     }
 }
 
+/// Run again: it succeeds and distrusts nothing (what was repaired stays trusted).
+fn assert_rerun_trusts_everything(experiment: &Path, out: &Path, extra: &[&str]) {
+    let again = run(experiment, out, extra);
+    assert_success(&again);
+    assert!(
+        !stderr(&again).contains("not trusted"),
+        "{}",
+        stderr(&again)
+    );
+}
+
 /// 30 runs of 100 s, every step recorded (scalar runs writing part files):
 /// slow enough to be killed part-way. Mixed statuses: under the low
 /// threshold the largest η diverge.
@@ -213,13 +224,7 @@ fn damaged_trajectory_parts_are_resimulated_with_one_line_each() {
         &cells(&out.join("t/runs.parquet"), false),
         "after repair",
     );
-    let again = run(&file, &out, &[]);
-    assert_success(&again);
-    assert!(
-        !stderr(&again).contains("not trusted"),
-        "{}",
-        stderr(&again)
-    );
+    assert_rerun_trusts_everything(&file, &out, &[]);
 }
 
 /// A cached network whose weights were edited is retrained, with one line
@@ -266,13 +271,7 @@ fn an_edited_cached_network_is_retrained_and_the_results_equal_the_fresh_ones() 
         "retrained",
     );
     // The cache file was rewritten and is trusted again.
-    let again = run(&file, &out, &["--force"]);
-    assert_success(&again);
-    assert!(
-        !stderr(&again).contains("not trusted"),
-        "{}",
-        stderr(&again)
-    );
+    assert_rerun_trusts_everything(&file, &out, &["--force"]);
 }
 
 /// A second `run` into a directory in use stops with the holder's pid;

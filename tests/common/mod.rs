@@ -11,6 +11,19 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use assert_cmd::Command;
 use polars::prelude::{DataFrame, ParquetReader, SerReader};
 
+/// Two ok runs (`ff`, `ff+pd`) of 3 s with trajectories, every second step:
+/// the smallest experiment `report` has something to draw for.
+pub const TINY_EXPERIMENT: &str = "name: tiny
+description: two variants on a short eight
+base:
+  sim: {duration: 3.0}
+  controller: {pd: {}}
+variants:
+  ff: {controller.pd: null}
+  ff+pd: {}
+record: {trajectories: true, every: 2}
+";
+
 /// The `neurointerface` binary of this build.
 pub fn bin() -> Command {
     Command::cargo_bin("neurointerface").unwrap()

@@ -50,12 +50,15 @@ pub fn exp(x: f64) -> f64 {
     (p * scale_a) * scale_b
 }
 
+/// |x| beyond which [`tanh`] takes |x| = 20: there tanh x is ±1 exactly.
+pub(crate) const TANH_CAP: f64 = 20.0;
+
 /// tanh x = sign(x) (1 − t)/(1 + t), t = e^{−2|x|}; |x| is capped at 20,
 /// where tanh already rounds to ±1. NaN propagates.
 #[inline(always)]
 pub fn tanh(x: f64) -> f64 {
     let y = x.abs();
-    let y = if y > 20.0 { 20.0 } else { y };
+    let y = if y > TANH_CAP { TANH_CAP } else { y };
     let t = exp(-2.0 * y);
     ((1.0 - t) / (1.0 + t)).copysign(x)
 }
@@ -95,6 +98,18 @@ mod tests {
                 (a - b).abs() <= f64::from_bits(1),
                 "exp({x}) = {a:e}, libm {b:e}"
             );
+        }
+    }
+
+    #[test]
+    fn saturated_tanh_is_exactly_one() {
+        // What the capped formula computes for every |x| > TANH_CAP.
+        let t = exp(-2.0 * TANH_CAP);
+        assert!(t > 0.0 && t < f64::EPSILON / 4.0, "t = {t:e}");
+        assert_eq!((1.0 - t) / (1.0 + t), 1.0);
+        for x in [20.000_000_000_000_004, 20.5, 37.0, 1e300, f64::INFINITY] {
+            assert_eq!(tanh(x), 1.0, "tanh({x})");
+            assert_eq!(tanh(-x), -1.0, "tanh(-{x})");
         }
     }
 

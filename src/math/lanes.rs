@@ -14,8 +14,22 @@ pub fn exp<const L: usize>(x: &[f64; L]) -> [f64; L] {
 }
 
 /// tanh of every lane.
+///
+/// When every lane is past the cap (|x| > 20, NaN is not), each lane's
+/// scalar `tanh` is ±1 exactly: t = e⁻⁴⁰ ≈ 4·10⁻¹⁸ is below half an ulp of
+/// 1, so 1 − t and 1 + t both round to 1 (the test
+/// `saturated_tanh_is_exactly_one` checks it). The batch then takes ±1
+/// without its exp and division: the friction term's tanh(ν/ε), ε = 10⁻³,
+/// is saturated whenever |ν| > 0.02 in every lane of the batch.
 #[inline(always)]
 pub fn tanh<const L: usize>(x: &[f64; L]) -> [f64; L] {
+    let mut saturated = true;
+    for &v in x {
+        saturated &= v.abs() > super::exp::TANH_CAP;
+    }
+    if saturated {
+        return std::array::from_fn(|i| 1.0f64.copysign(x[i]));
+    }
     let mut out = [0.0; L];
     for (o, &v) in out.iter_mut().zip(x) {
         *o = super::tanh(v);
@@ -159,6 +173,19 @@ mod tests {
         for (ga, gx) in a.iter().zip(x) {
             for (va, vx) in ga.iter().zip(gx) {
                 assert_eq!(va.to_bits(), scalar(*vx).to_bits(), "x = {vx}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_saturated_batch_takes_the_scalar_bits() {
+        let all_out = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, f64::NEG_INFINITY, 21.0, -37.0];
+        // One lane inside the cap, one NaN: the batch computes every lane.
+        let one_in = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, 19.0, 21.0, -37.0];
+        let one_nan = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, f64::NAN, 21.0, -37.0];
+        for x in [all_out, one_in, one_nan] {
+            for (v, out) in x.iter().zip(super::tanh(&x)) {
+                assert_eq!(out.to_bits(), super::super::tanh(*v).to_bits(), "x = {v}");
             }
         }
     }

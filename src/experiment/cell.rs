@@ -83,27 +83,75 @@ pub(crate) fn base_writers(spec: &ExperimentSpec) -> Vec<Writer> {
 /// (switching an eight with `size: 3` to a line drops `size`), while keys
 /// written with or after the new kind are kept and checked.
 pub(crate) fn build_tree(writers: &[Writer]) -> Value {
+    build_tree_of(writers.iter().map(|w| (w.path.as_str(), &w.value)))
+}
+
+/// The (key path, value) pairs of a cell's [`writers`], in their order,
+/// borrowed from the experiment: all that [`build_tree_of`] needs, without
+/// the clones and source strings of [`Writer`] (which only a cell with a
+/// problem needs, and then lists in full).
+pub(crate) fn writes<'a>(
+    spec: &'a ExperimentSpec,
+    grid: &'a Grid,
+    choice: &'a [usize],
+) -> impl Iterator<Item = (&'a str, &'a Value)> {
+    let base = std::iter::once(("", &spec.base))
+        .chain(spec.sets.iter().map(|s| (s.path.as_str(), &s.value)));
+    let axes = grid
+        .dimensions
+        .iter()
+        .zip(choice)
+        .flat_map(move |(dimension, &at)| {
+            let axes = match *dimension {
+                Dimension::Grid(i) => std::slice::from_ref(&spec.grid[i]),
+                Dimension::Zip(g) => spec.zip[g].axes.as_slice(),
+                Dimension::Variant => &[],
+            };
+            axes.iter().map(move |a| (a.path.as_str(), &a.values[at]))
+        });
+    // The variant's overrides come last, whatever its dimension's place.
+    let variant = grid
+        .dimensions
+        .iter()
+        .zip(choice)
+        .filter(|(d, _)| **d == Dimension::Variant)
+        .flat_map(move |(_, &at)| {
+            spec.variants[at]
+                .overrides
+                .iter()
+                .map(|o| (o.path.as_str(), &o.value))
+        });
+    base.chain(axes).chain(variant)
+}
+
+/// [`build_tree`] over (key path, value) pairs.
+pub(crate) fn build_tree_of<'a>(writes: impl Iterator<Item = (&'a str, &'a Value)>) -> Value {
     let mut tree = Value::Mapping(Mapping::new());
-    for w in writers {
+    for (path, value) in writes {
         let before = get_path(&tree, "reference.kind").cloned();
         let previous_keys: Vec<Value> = get_path(&tree, "reference")
             .and_then(Value::as_mapping)
             .map(|m| m.keys().cloned().collect())
             .unwrap_or_default();
-        set_path(&mut tree, &w.path, &w.value);
+        set_path(&mut tree, path, value);
         if get_path(&tree, "reference.kind") != before.as_ref() {
-            drop_keys_of_the_old_kind(&mut tree, w, &previous_keys);
+            drop_keys_of_the_old_kind(&mut tree, path, value, &previous_keys);
         }
     }
     tree
 }
 
-/// After `writer` changed `reference.kind`: remove the keys of
-/// `previous_keys` that the new kind does not accept, unless the writer
-/// wrote them itself.
-fn drop_keys_of_the_old_kind(tree: &mut Value, writer: &Writer, previous_keys: &[Value]) {
-    let written = get_path(&writer.value, "reference").or(match writer.path.as_str() {
-        "reference" => Some(&writer.value),
+/// After the write of `value` at `path` changed `reference.kind`: remove the
+/// keys of `previous_keys` that the new kind does not accept, unless that
+/// write wrote them itself.
+fn drop_keys_of_the_old_kind(
+    tree: &mut Value,
+    path: &str,
+    value: &Value,
+    previous_keys: &[Value],
+) {
+    let written = get_path(value, "reference").or(match path {
+        "reference" => Some(value),
         _ => None,
     });
     let accepted = get_path(tree, "reference.kind")
@@ -152,6 +200,31 @@ mod tests {
             value: yaml(value),
             source: format!("test.{path}"),
             is_base: path.is_empty(),
+        }
+    }
+
+    #[test]
+    fn borrowed_writes_build_the_tree_of_the_writers_in_every_cell() {
+        let text = "base: {sim: {duration: 1}, reference: {kind: eight, size: 3}}\n\
+            grid: {robot.mass: [10.0, 12.0], reference: [{kind: line}, {kind: eight}]}\n\
+            zip: [{controller.pd.kp: [[1, 1, 1], [2, 2, 2]], controller.pd.kd: [[3, 3, 3], [4, 4, 4]]}]\n\
+            variants: {a: {controller.fuzzy: null}, b: {controller.pd.kp: [9, 9, 9]}}\n\
+            replicates: {count: 2, seed: 1, draw: {controller.nn.seed: seed}}\n";
+        let sets = ["sim.dt=0.01".to_string()];
+        let (spec, issues) =
+            crate::experiment::spec::ExperimentSpec::parse(text, "t.yaml", "t", &sets).unwrap();
+        assert!(issues.is_empty(), "{issues:?}");
+        let grid = Grid::of(&spec);
+        let cells = grid.cell_count().unwrap();
+        assert_eq!(cells, 2 * 2 * 2 * 2 * 2);
+        for n in 0..cells {
+            let choice = grid.cell(n);
+            let listed = writers(&spec, &grid, &choice);
+            let borrowed: Vec<(&str, &Value)> = writes(&spec, &grid, &choice).collect();
+            let expected: Vec<(&str, &Value)> =
+                listed.iter().map(|w| (w.path.as_str(), &w.value)).collect();
+            assert_eq!(borrowed, expected, "cell {n}");
+            assert_eq!(build_tree_of(borrowed.into_iter()), build_tree(&listed), "cell {n}");
         }
     }
 

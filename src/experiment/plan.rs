@@ -202,58 +202,66 @@ impl Plan {
 /// Build and check the run of cell `n`: a run, or its problems.
 fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: bool) -> Cell {
     let choice = grid.cell(n);
-    let writers = cell::writers(spec, grid, &choice);
-    let tree = cell::build_tree(&writers);
-    match check_tree(&tree) {
-        Err(found) => Cell::Invalid(problems::locate(
-            found,
-            &writers,
-            spec,
-            grid,
-            &choice,
-            several_cells,
-        )),
-        Ok(config) => {
-            let json = serde_json::to_value(&config).unwrap_or_default();
-            let id = run_id_of_json(&json);
-            let axes = run_axes(spec, grid, &choice, &tree, &json);
-            let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
-                .and_then(|v| v.as_str().map(String::from));
-            let replicate = spec.replicate_group.and_then(|g| {
-                grid.dimensions
-                    .iter()
-                    .position(|d| *d == Dimension::Zip(g))
-                    .map(|d| choice[d] as u32)
-            });
-            Cell::Valid(Box::new(PlannedRun {
-                index: 0,
-                id,
-                variant,
-                replicate,
-                axes,
-                config,
-                cells: vec![n],
-            }))
+    let tree = cell::build_tree_of(cell::writes(spec, grid, &choice));
+    // Which axes the tree holds as written, before serde takes the tree: a
+    // valid cell's tree is never cloned.
+    let kept = kept_axes(spec, grid, &choice, &tree);
+    let config = match RunConfig::from_value(tree) {
+        Ok(config) => config,
+        // A problem: the writers in full, with their sources, and every
+        // issue of the cell.
+        Err(_) => {
+            let writers = cell::writers(spec, grid, &choice);
+            match check_tree(&cell::build_tree(&writers)) {
+                Ok(config) => config,
+                Err(found) => {
+                    return Cell::Invalid(problems::locate(
+                        found,
+                        &writers,
+                        spec,
+                        grid,
+                        &choice,
+                        several_cells,
+                    ));
+                }
+            }
         }
-    }
+    };
+    let json = serde_json::to_value(&config).unwrap_or_default();
+    let id = run_id_of_json(&json);
+    // The value of each kept axis in the resolved configuration.
+    let axes = spec
+        .axes()
+        .zip(kept)
+        .map(|(axis, kept)| kept.then(|| json_at(&json, &axis.path)).flatten())
+        .collect();
+    let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
+        .and_then(|v| v.as_str().map(String::from));
+    let replicate = spec.replicate_group.and_then(|g| {
+        grid.dimensions
+            .iter()
+            .position(|d| *d == Dimension::Zip(g))
+            .map(|d| choice[d] as u32)
+    });
+    Cell::Valid(Box::new(PlannedRun {
+        index: 0,
+        id,
+        variant,
+        replicate,
+        axes,
+        config,
+        cells: vec![n],
+    }))
 }
 
-/// The value of each axis in the resolved configuration `json`, or None
-/// where the cell's tree no longer holds what the axis wrote (a later
-/// writer replaced or switched it off).
-fn run_axes(
-    spec: &ExperimentSpec,
-    grid: &Grid,
-    choice: &[usize],
-    tree: &Value,
-    json: &serde_json::Value,
-) -> Vec<Option<serde_json::Value>> {
+/// Per axis, whether the cell's tree still holds what the axis wrote: false
+/// where a later writer replaced or switched it off (the run's value of that
+/// axis is then None).
+fn kept_axes(spec: &ExperimentSpec, grid: &Grid, choice: &[usize], tree: &Value) -> Vec<bool> {
     spec.axes()
         .map(|axis| {
-            let written = axis_value(spec, grid, choice, &axis.path)?;
-            contains(get_path(tree, &axis.path), &written)
-                .then(|| json_at(json, &axis.path))
-                .flatten()
+            axis_value(spec, grid, choice, &axis.path)
+                .is_some_and(|written| contains(get_path(tree, &axis.path), &written))
         })
         .collect()
 }

@@ -63,6 +63,18 @@ pub fn tanh(x: f64) -> f64 {
     ((1.0 - t) / (1.0 + t)).copysign(x)
 }
 
+/// [`tanh`] for one value on the scalar path, which may branch: ±1 at once
+/// past the cap, where `tanh` gives exactly ±1 (the same bits, without the
+/// exp and the division; see `saturated_tanh_is_exactly_one`).
+#[inline]
+pub fn tanh_scalar(x: f64) -> f64 {
+    if x.abs() > TANH_CAP {
+        1.0f64.copysign(x)
+    } else {
+        tanh(x)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::test_support::{grid, ulps};
@@ -111,6 +123,11 @@ mod tests {
             assert_eq!(tanh(x), 1.0, "tanh({x})");
             assert_eq!(tanh(-x), -1.0, "tanh(-{x})");
         }
+        // The branching scalar twin gives the same bits everywhere.
+        for x in grid(-30.0, 30.0, 60_001).chain([f64::INFINITY, f64::NEG_INFINITY, -0.0]) {
+            assert_eq!(tanh_scalar(x).to_bits(), tanh(x).to_bits(), "x = {x}");
+        }
+        assert!(tanh_scalar(f64::NAN).is_nan());
     }
 
     #[test]

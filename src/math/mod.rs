@@ -22,7 +22,7 @@ pub mod lanes;
 mod trig;
 
 pub use atan::{atan, atan2};
-pub use exp::{exp, tanh};
+pub use exp::{exp, tanh, tanh_scalar};
 pub use trig::{cos, sin, sin_cos};
 
 /// 1.5 · 2⁵²: adding it to |x| < 2⁵¹ rounds x to the nearest integer (ties

@@ -44,9 +44,9 @@ impl RobotParams {
     #[inline]
     pub(crate) fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(
-            self.coulomb_friction[0] * crate::math::tanh(nu[0] / FRICTION_SMOOTHING)
+            self.coulomb_friction[0] * crate::math::tanh_scalar(nu[0] / FRICTION_SMOOTHING)
                 + self.viscous_friction[0] * nu[0],
-            self.coulomb_friction[1] * crate::math::tanh(nu[1] / FRICTION_SMOOTHING)
+            self.coulomb_friction[1] * crate::math::tanh_scalar(nu[1] / FRICTION_SMOOTHING)
                 + self.viscous_friction[1] * nu[1],
         )
     }

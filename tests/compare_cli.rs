@@ -6,16 +6,12 @@
 
 mod common;
 
-use common::{assert_success, bin, root, stderr, stdout};
+use common::{assert_success, bin, root, run_command, stderr, stdout};
 
 #[test]
 fn fig9_metrics_match_the_committed_baseline() {
     let dir = tempfile::tempdir().unwrap();
-    let run = bin()
-        .arg("run")
-        .arg(root().join("experiments/fig9.yaml"))
-        .arg("--out")
-        .arg(dir.path())
+    let run = run_command(&root().join("experiments/fig9.yaml"), dir.path())
         .arg("--quiet")
         .output()
         .unwrap();
@@ -41,11 +37,7 @@ fn a_changed_experiment_is_reported_and_exits_1() {
     // A shorter duration and fewer training epochs give different runs (other
     // resolved configurations, so other run ids): the baseline's are missing.
     let dir = tempfile::tempdir().unwrap();
-    let run = bin()
-        .arg("run")
-        .arg(root().join("experiments/fig9.yaml"))
-        .args(["--out"])
-        .arg(dir.path())
+    let run = run_command(&root().join("experiments/fig9.yaml"), dir.path())
         .args([
             "--quiet",
             "--set",

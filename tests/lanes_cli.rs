@@ -4,36 +4,22 @@
 //! alone or in a full batch, in a batch of mixed durations, and with lanes
 //! that diverge.
 
-use std::fs;
-use std::path::{Path, PathBuf};
+mod common;
 
-use assert_cmd::Command;
+use std::fs;
+use std::path::Path;
+
+use common::write;
 use neurointerface::output::parquet::read_parquet;
 use polars::prelude::*;
 
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    fs::write(&path, text).unwrap();
-    path
-}
-
 fn run(experiment: &Path, out_dir: &Path, jobs: &str, scalar: bool) {
-    let mut cmd = Command::cargo_bin("neurointerface").unwrap();
-    cmd.arg("run")
-        .arg(experiment)
-        .arg("--out")
-        .arg(out_dir)
-        .args(["--jobs", jobs, "--quiet"]);
+    let mut cmd = common::run_command(experiment, out_dir);
+    cmd.args(["--jobs", jobs, "--quiet"]);
     if scalar {
         cmd.env("NEUROINTERFACE_SCALAR", "1");
     }
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::assert_success(&cmd.output().unwrap());
 }
 
 /// 5 η × 2 mass factors × 2 k_d × 2 durations = 40 runs of one shape: a

@@ -4,19 +4,13 @@
 //! missing. Tables are edited with polars so that each case is one change
 //! from a real baseline; no expected output comes from the code under test.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use assert_cmd::Command;
+use common::{bin, root, run_command};
 use polars::prelude::*;
-
-fn bin() -> Command {
-    Command::cargo_bin("neurointerface").unwrap()
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn nightly_baseline() -> PathBuf {
     root().join("results/baselines/nightly/runs.parquet")
@@ -100,11 +94,7 @@ fn text(out: &Output) -> String {
 #[test]
 fn nightly_experiment_matches_its_committed_baseline() {
     let dir = tempfile::tempdir().unwrap();
-    let run = bin()
-        .arg("run")
-        .arg(root().join("experiments/nightly.yaml"))
-        .arg("--out")
-        .arg(dir.path())
+    let run = run_command(&root().join("experiments/nightly.yaml"), dir.path())
         .args(["--quiet", "--jobs", "2"])
         .output()
         .unwrap();

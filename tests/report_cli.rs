@@ -5,20 +5,14 @@ mod common;
 
 use std::fs;
 
-use common::{TINY_EXPERIMENT as EXPERIMENT, assert_success, bin, stderr, write};
+use common::{TINY_EXPERIMENT as EXPERIMENT, assert_success, bin, run_command, stderr, write};
 
 #[test]
 fn report_has_a_row_per_run_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "tiny.yaml", EXPERIMENT);
     let out_dir = dir.path().join("results");
-    let status = bin()
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out_dir)
-        .arg("--quiet")
-        .output()
+    let status = run_command(&file, &out_dir).arg("--quiet").output()
         .unwrap();
     assert_success(&status);
     let report_dir = dir.path().join("report");

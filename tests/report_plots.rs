@@ -6,7 +6,7 @@ mod common;
 
 use std::fs;
 
-use common::{assert_success, bin, svg_texts, write};
+use common::{assert_success, bin, run_command, svg_texts, write};
 
 /// Two variants × 3 replicates that draw the initial offset.
 const REPLICATED: &str = "name: reps
@@ -30,10 +30,7 @@ fn the_error_plot_marks_the_mass_change_and_replicates_get_a_band() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "reps.yaml", REPLICATED);
     let results = dir.path().join("results");
-    let out = bin()
-        .args(["run", file.to_str().unwrap(), "--quiet", "--out"])
-        .arg(&results)
-        .output()
+    let out = run_command(&file, &results).arg("--quiet").output()
         .unwrap();
     assert_success(&out);
     let report = dir.path().join("report");

@@ -6,7 +6,9 @@ mod common;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use common::{TINY_EXPERIMENT as TINY, assert_success, bin, stderr, svg_texts, write};
+use common::{
+    TINY_EXPERIMENT as TINY, assert_success, bin, run_command, stderr, svg_texts, write,
+};
 
 /// One ok run and one that diverges at once (η = 10⁸) and flies off.
 const WILD: &str = "name: wild
@@ -24,11 +26,7 @@ record: {trajectories: true}
 /// Run `experiment` into `dir/results`; the experiment's results directory.
 fn run(dir: &Path, name: &str, experiment: &str) -> PathBuf {
     let file = write(dir, &format!("{name}.yaml"), experiment);
-    let out = bin()
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(dir.join("results"))
+    let out = run_command(&file, &dir.join("results"))
         .arg("--quiet")
         .output()
         .unwrap();

@@ -10,21 +10,16 @@ use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use common::{assert_success, assert_success_of, bin, read_parquet, stderr, stdout, write};
+use common::{
+    assert_success, assert_success_of, bin, read_parquet, run_command, stderr, stdout, write,
+};
 use neurointerface::experiment::Plan;
 use neurointerface::metrics::Metrics;
 use neurointerface::trajectory::StepRow;
 use polars::prelude::*;
 
 fn run(experiment: &Path, out_dir: &Path, extra: &[&str]) -> Output {
-    bin()
-        .arg("run")
-        .arg(experiment)
-        .arg("--out")
-        .arg(out_dir)
-        .args(extra)
-        .output()
-        .unwrap()
+    run_command(experiment, out_dir).args(extra).output().unwrap()
 }
 
 /// Three variants × a 3-value grid axis × a 2-value η axis × a zip group
@@ -561,11 +556,7 @@ fn a_failing_run_does_not_stop_the_others_and_is_retried_next_time() {
     );
     let results = dir.path().join("r");
     // Run 1 panics (fault injection); run 2 starts 500 m off: diverged.
-    let out = bin()
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&results)
+    let out = run_command(&file, &results)
         .env("NEUROINTERFACE_INJECT_PANIC", "1")
         .output()
         .unwrap();

@@ -7,7 +7,7 @@ mod common;
 use std::fs;
 use std::path::Path;
 
-use common::{assert_success_of, bin, read_parquet, stderr, write};
+use common::{assert_success_of, bin, read_parquet, run_command, stderr, write};
 use polars::prelude::DataFrame;
 
 /// 12 runs of mixed durations and rule counts, trajectories kept.
@@ -22,16 +22,8 @@ record: {trajectories: true, every: 7}
 ";
 
 fn run(exp: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    bin()
-        .args([
-            "run",
-            exp.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--jobs",
-            "2",
-        ])
+    run_command(exp, out)
+        .args(["--quiet", "--jobs", "2"])
         .args(extra)
         .output()
         .unwrap()
@@ -205,16 +197,8 @@ fn an_edited_shard_record_is_not_trusted_and_a_failed_run_is_named_with_its_shar
     // A shard with an injected panic: its run fails, merge names it and its shard.
     let out = tmp.path().join("f");
     for k in 1..=3 {
-        let mut cmd = bin();
-        cmd.args([
-            "run",
-            exp.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--shard",
-            &format!("{k}/3"),
-        ]);
+        let mut cmd = run_command(&exp, &out);
+        cmd.args(["-q", "--shard", &format!("{k}/3")]);
         cmd.env("NEUROINTERFACE_INJECT_PANIC", "4");
         cmd.output().unwrap();
     }

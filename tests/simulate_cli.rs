@@ -5,7 +5,7 @@ mod common;
 
 use std::fs;
 
-use common::{assert_success, assert_success_of, bin, read_parquet, root, write};
+use common::{assert_success, assert_success_of, bin, read_parquet, root, run_command, write};
 use neurointerface::metrics::Metrics;
 
 const SHORT_EIGHT: &str = "sim: {duration: 4.0}\ncontroller: {pd: {}}\n";
@@ -235,11 +235,7 @@ fn a_run_whose_metrics_overflow_is_diverged_everywhere_alike() {
     );
     let results = dir.path().join("results");
     let table = || {
-        let out = bin()
-            .arg("run")
-            .arg(&experiment)
-            .arg("--out")
-            .arg(&results)
+        let out = run_command(&experiment, &results)
             .arg("--quiet")
             .output()
             .unwrap();

@@ -12,15 +12,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{assert_success, assert_success_of, bin, read_parquet, root, stderr, write};
+use common::{
+    assert_success, assert_success_of, bin, read_parquet, root, run_command, stderr, write,
+};
 use polars::prelude::*;
 
 fn run(experiment: &Path, out: &Path, extra: &[&str]) -> Output {
-    bin()
-        .arg("run")
-        .arg(experiment)
-        .arg("--out")
-        .arg(out)
+    run_command(experiment, out)
         .arg("--quiet")
         .args(extra)
         .output()

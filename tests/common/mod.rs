@@ -29,6 +29,14 @@ pub fn bin() -> Command {
     Command::cargo_bin("neurointerface").unwrap()
 }
 
+/// `neurointerface run EXPERIMENT --out OUT`, to which a test adds its
+/// options (`--jobs`, `--quiet`, `--shard`, …) and environment.
+pub fn run_command(experiment: &Path, out: &Path) -> Command {
+    let mut cmd = bin();
+    cmd.arg("run").arg(experiment).arg("--out").arg(out);
+    cmd
+}
+
 /// The crate's root directory (where `experiments/` and `results/` are).
 pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -12,7 +12,9 @@ fn report_has_a_row_per_run_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "tiny.yaml", EXPERIMENT);
     let out_dir = dir.path().join("results");
-    let status = run_command(&file, &out_dir).arg("--quiet").output()
+    let status = run_command(&file, &out_dir)
+        .arg("--quiet")
+        .output()
         .unwrap();
     assert_success(&status);
     let report_dir = dir.path().join("report");

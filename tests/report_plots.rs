@@ -30,7 +30,9 @@ fn the_error_plot_marks_the_mass_change_and_replicates_get_a_band() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "reps.yaml", REPLICATED);
     let results = dir.path().join("results");
-    let out = run_command(&file, &results).arg("--quiet").output()
+    let out = run_command(&file, &results)
+        .arg("--quiet")
+        .output()
         .unwrap();
     assert_success(&out);
     let report = dir.path().join("report");

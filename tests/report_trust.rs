@@ -6,9 +6,7 @@ mod common;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use common::{
-    TINY_EXPERIMENT as TINY, assert_success, bin, run_command, stderr, svg_texts, write,
-};
+use common::{TINY_EXPERIMENT as TINY, assert_success, bin, run_command, stderr, svg_texts, write};
 
 /// One ok run and one that diverges at once (η = 10⁸) and flies off.
 const WILD: &str = "name: wild

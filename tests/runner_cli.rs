@@ -19,7 +19,10 @@ use neurointerface::trajectory::StepRow;
 use polars::prelude::*;
 
 fn run(experiment: &Path, out_dir: &Path, extra: &[&str]) -> Output {
-    run_command(experiment, out_dir).args(extra).output().unwrap()
+    run_command(experiment, out_dir)
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 /// Three variants × a 3-value grid axis × a 2-value η axis × a zip group

@@ -144,12 +144,7 @@ pub(crate) fn build_tree_of<'a>(writes: impl Iterator<Item = (&'a str, &'a Value
 /// After the write of `value` at `path` changed `reference.kind`: remove the
 /// keys of `previous_keys` that the new kind does not accept, unless that
 /// write wrote them itself.
-fn drop_keys_of_the_old_kind(
-    tree: &mut Value,
-    path: &str,
-    value: &Value,
-    previous_keys: &[Value],
-) {
+fn drop_keys_of_the_old_kind(tree: &mut Value, path: &str, value: &Value, previous_keys: &[Value]) {
     let written = get_path(value, "reference").or(match path {
         "reference" => Some(value),
         _ => None,
@@ -224,7 +219,11 @@ mod tests {
             let expected: Vec<(&str, &Value)> =
                 listed.iter().map(|w| (w.path.as_str(), &w.value)).collect();
             assert_eq!(borrowed, expected, "cell {n}");
-            assert_eq!(build_tree_of(borrowed.into_iter()), build_tree(&listed), "cell {n}");
+            assert_eq!(
+                build_tree_of(borrowed.into_iter()),
+                build_tree(&listed),
+                "cell {n}"
+            );
         }
     }
 

@@ -235,8 +235,8 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
         .zip(kept)
         .map(|(axis, kept)| kept.then(|| json_at(&json, &axis.path)).flatten())
         .collect();
-    let variant = axis_value(spec, grid, &choice, VARIANT_AXIS)
-        .and_then(|v| v.as_str().map(String::from));
+    let variant =
+        axis_value(spec, grid, &choice, VARIANT_AXIS).and_then(|v| v.as_str().map(String::from));
     let replicate = spec.replicate_group.and_then(|g| {
         grid.dimensions
             .iter()

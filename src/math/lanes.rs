@@ -179,10 +179,28 @@ mod tests {
 
     #[test]
     fn a_saturated_batch_takes_the_scalar_bits() {
-        let all_out = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, f64::NEG_INFINITY, 21.0, -37.0];
+        let all_out = [
+            20.5,
+            -20.5,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            21.0,
+            -37.0,
+        ];
         // One lane inside the cap, one NaN: the batch computes every lane.
         let one_in = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, 19.0, 21.0, -37.0];
-        let one_nan = [20.5, -20.5, 1e300, -1e300, f64::INFINITY, f64::NAN, 21.0, -37.0];
+        let one_nan = [
+            20.5,
+            -20.5,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NAN,
+            21.0,
+            -37.0,
+        ];
         for x in [all_out, one_in, one_nan] {
             for (v, out) in x.iter().zip(super::tanh(&x)) {
                 assert_eq!(out.to_bits(), super::super::tanh(*v).to_bits(), "x = {v}");

@@ -224,11 +224,11 @@ fn a_shard_reads_only_the_records_of_its_own_runs() {
     let exp = write(tmp.path(), "mix.yaml", EXPERIMENT);
     let out = tmp.path().join("o");
     assert_success_of("unsharded", &run(&exp, &out, &[]));
-    let records: Vec<_> = fs::read_dir(out.join("mix/runs"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+    let runs = out.join("mix/runs");
+    let records: Vec<_> = list(&runs)
+        .into_iter()
+        .filter(|name| name.ends_with(".json"))
+        .map(|name| runs.join(name))
         .collect();
     assert_eq!(records.len(), 12);
     for record in &records {

@@ -27,76 +27,63 @@ pub(crate) struct Writer {
     pub(crate) is_base: bool,
 }
 
-/// The writers of a cell: base, `--set`, grid axes, zip axes, the variant.
-pub(crate) fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> Vec<Writer> {
-    let mut out = base_writers(spec);
-    let axis_writer = |axis: &Axis, at: usize| Writer {
-        path: axis.path.clone(),
-        value: axis.values[at].clone(),
-        source: format!("{}[{at}]", axis.source),
-        is_base: false,
-    };
-    let mut variant = None;
-    for (dimension, &at) in grid.dimensions.iter().zip(choice) {
-        match *dimension {
-            Dimension::Variant => variant = Some(at),
-            Dimension::Grid(i) => out.push(axis_writer(&spec.grid[i], at)),
-            Dimension::Zip(g) => out.extend(spec.zip[g].axes.iter().map(|a| axis_writer(a, at))),
-        }
-    }
-    if let Some(v) = variant {
-        for o in &spec.variants[v].overrides {
-            out.push(Writer {
-                path: o.path.clone(),
-                value: o.value.clone(),
-                source: o.source.clone(),
-                is_base: false,
-            });
-        }
-    }
-    out
+/// One write of a cell, borrowed from the experiment: what [`writes`] lists
+/// for [`build_tree_of`], and what [`Write::to_writer`] clones into a
+/// [`Writer`] for a cell with a problem.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Write<'a> {
+    /// Key path written ("" for the base).
+    pub(crate) path: &'a str,
+    /// The value written.
+    pub(crate) value: &'a Value,
+    /// Where it stands in the experiment file, without an axis value's index.
+    source: &'a str,
+    /// Which of an axis's values (`source[index]`); None for the rest.
+    index: Option<usize>,
+    /// True for the base and `--set`.
+    is_base: bool,
 }
 
-/// The writers of the base as written: the base, then each `--set`.
-pub(crate) fn base_writers(spec: &ExperimentSpec) -> Vec<Writer> {
-    let mut out = vec![Writer {
-        path: String::new(),
-        value: spec.base.clone(),
-        source: "base".into(),
+impl Write<'_> {
+    /// The write as an owned [`Writer`], its source in full.
+    fn to_writer(self) -> Writer {
+        Writer {
+            path: self.path.to_string(),
+            value: self.value.clone(),
+            source: match self.index {
+                Some(at) => format!("{}[{at}]", self.source),
+                None => self.source.to_string(),
+            },
+            is_base: self.is_base,
+        }
+    }
+}
+
+/// The writes of the base as written: the base, then each `--set`.
+fn base_writes(spec: &ExperimentSpec) -> impl Iterator<Item = Write<'_>> {
+    let base = Write {
+        path: "",
+        value: &spec.base,
+        source: "base",
+        index: None,
         is_base: true,
-    }];
-    for set in &spec.sets {
-        out.push(Writer {
-            path: set.path.clone(),
-            value: set.value.clone(),
-            source: set.source.clone(),
-            is_base: true,
-        });
-    }
-    out
+    };
+    std::iter::once(base).chain(spec.sets.iter().map(|s| Write {
+        path: &s.path,
+        value: &s.value,
+        source: &s.source,
+        index: None,
+        is_base: true,
+    }))
 }
 
-/// Apply writers in order to an empty tree.
-///
-/// `reference` is a tagged section: a writer that changes `reference.kind`
-/// drops the keys written before it that the new kind does not accept
-/// (switching an eight with `size: 3` to a line drops `size`), while keys
-/// written with or after the new kind are kept and checked.
-pub(crate) fn build_tree(writers: &[Writer]) -> Value {
-    build_tree_of(writers.iter().map(|w| (w.path.as_str(), &w.value)))
-}
-
-/// The (key path, value) pairs of a cell's [`writers`], in their order,
-/// borrowed from the experiment: all that [`build_tree_of`] needs, without
-/// the clones and source strings of [`Writer`] (which only a cell with a
-/// problem needs, and then lists in full).
+/// The writes of a cell, in their order: base, `--set`, grid axes, zip
+/// axes, the variant.
 pub(crate) fn writes<'a>(
     spec: &'a ExperimentSpec,
     grid: &'a Grid,
     choice: &'a [usize],
-) -> impl Iterator<Item = (&'a str, &'a Value)> {
-    let base = std::iter::once(("", &spec.base))
-        .chain(spec.sets.iter().map(|s| (s.path.as_str(), &s.value)));
+) -> impl Iterator<Item = Write<'a>> {
     let axes = grid
         .dimensions
         .iter()
@@ -107,7 +94,13 @@ pub(crate) fn writes<'a>(
                 Dimension::Zip(g) => spec.zip[g].axes.as_slice(),
                 Dimension::Variant => &[],
             };
-            axes.iter().map(move |a| (a.path.as_str(), &a.values[at]))
+            axes.iter().map(move |a: &'a Axis| Write {
+                path: &a.path,
+                value: &a.values[at],
+                source: &a.source,
+                index: Some(at),
+                is_base: false,
+            })
         });
     // The variant's overrides come last, whatever its dimension's place.
     let variant = grid
@@ -116,12 +109,35 @@ pub(crate) fn writes<'a>(
         .zip(choice)
         .filter(|(d, _)| **d == Dimension::Variant)
         .flat_map(move |(_, &at)| {
-            spec.variants[at]
-                .overrides
-                .iter()
-                .map(|o| (o.path.as_str(), &o.value))
+            spec.variants[at].overrides.iter().map(|o| Write {
+                path: &o.path,
+                value: &o.value,
+                source: &o.source,
+                index: None,
+                is_base: false,
+            })
         });
-    base.chain(axes).chain(variant)
+    base_writes(spec).chain(axes).chain(variant)
+}
+
+/// The writers of a cell ([`writes`], owned, with their sources).
+pub(crate) fn writers(spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> Vec<Writer> {
+    writes(spec, grid, choice).map(Write::to_writer).collect()
+}
+
+/// The writers of the base as written: the base, then each `--set`.
+pub(crate) fn base_writers(spec: &ExperimentSpec) -> Vec<Writer> {
+    base_writes(spec).map(Write::to_writer).collect()
+}
+
+/// Apply writers in order to an empty tree.
+///
+/// `reference` is a tagged section: a writer that changes `reference.kind`
+/// drops the keys written before it that the new kind does not accept
+/// (switching an eight with `size: 3` to a line drops `size`), while keys
+/// written with or after the new kind are kept and checked.
+pub(crate) fn build_tree(writers: &[Writer]) -> Value {
+    build_tree_of(writers.iter().map(|w| (w.path.as_str(), &w.value)))
 }
 
 /// [`build_tree`] over (key path, value) pairs.
@@ -215,7 +231,9 @@ mod tests {
         for n in 0..cells {
             let choice = grid.cell(n);
             let listed = writers(&spec, &grid, &choice);
-            let borrowed: Vec<(&str, &Value)> = writes(&spec, &grid, &choice).collect();
+            let borrowed: Vec<(&str, &Value)> = writes(&spec, &grid, &choice)
+                .map(|w| (w.path, w.value))
+                .collect();
             let expected: Vec<(&str, &Value)> =
                 listed.iter().map(|w| (w.path.as_str(), &w.value)).collect();
             assert_eq!(borrowed, expected, "cell {n}");

@@ -136,7 +136,7 @@ impl Plan {
         // and is checked whole, also where every cell overrides it: a
         // `sim.dt: .nan` that an axis always replaces is still refused.
         let base_writers = cell::base_writers(&spec);
-        if let Err(found) = check_tree(&cell::build_tree(&base_writers)) {
+        if let Err(found) = check_tree(cell::build_tree(&base_writers)) {
             problems.add_cell(problems::locate_base(found, &base_writers));
         }
         // Each cell is resolved and checked on its own, in parallel, a
@@ -202,7 +202,7 @@ impl Plan {
 /// Build and check the run of cell `n`: a run, or its problems.
 fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: bool) -> Cell {
     let choice = grid.cell(n);
-    let tree = cell::build_tree_of(cell::writes(spec, grid, &choice));
+    let tree = cell::build_tree_of(cell::writes(spec, grid, &choice).map(|w| (w.path, w.value)));
     // Which axes the tree holds as written, before serde takes the tree: a
     // valid cell's tree is never cloned.
     let kept = kept_axes(spec, grid, &choice, &tree);
@@ -212,7 +212,7 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
         // issue of the cell.
         Err(_) => {
             let writers = cell::writers(spec, grid, &choice);
-            match check_tree(&cell::build_tree(&writers)) {
+            match check_tree(cell::build_tree(&writers)) {
                 Ok(config) => config,
                 Err(found) => {
                     return Cell::Invalid(problems::locate(
@@ -306,13 +306,7 @@ impl Distinct {
 /// Check a cell's tree as a run configuration. A type error stops serde, so
 /// the offending value is removed and the check repeated, collecting every
 /// type error, then the range problems of what remains.
-fn check_tree(tree: &Value) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
-    // A valid tree (nearly every cell) is cloned once, for serde; the
-    // working copy that loses offending values is made only on a type error.
-    if let Ok(config) = RunConfig::from_value(tree.clone()) {
-        return Ok(config);
-    }
-    let mut tree = tree.clone();
+fn check_tree(mut tree: Value) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
     let mut found = Vec::new();
     for _ in 0..MAX_TYPE_ERRORS_PER_CELL {
         match RunConfig::from_value(tree.clone()) {
@@ -462,7 +456,7 @@ mod tests {
             "{sim: {dt: fast, duration: long}, robot: {mass: -1}, controller: {pd: {kp: 1}}}",
         )
         .unwrap();
-        let issues = check_tree(&tree).unwrap_err();
+        let issues = check_tree(tree).unwrap_err();
         let paths: Vec<&str> = issues.iter().map(|i| i.path.as_str()).collect();
         assert_eq!(
             paths,

@@ -253,7 +253,7 @@ const NOT_AXES: [&str; 7] = [
 /// The axis columns of a `runs.parquet` frame (`variant`, `replicate` and
 /// every grid, zip and drawn axis: every column that is neither fixed nor
 /// a metric), in table order.
-pub(crate) fn axis_columns(frame: &DataFrame) -> Vec<String> {
+pub fn axis_columns(frame: &DataFrame) -> Vec<String> {
     frame
         .get_column_names()
         .into_iter()

@@ -69,11 +69,7 @@ pub fn metric_column(metric: &str, stat: &str) -> String {
     format!("{metric}_{stat}")
 }
 
-/// The axis columns of a `runs.parquet` frame (`variant`, `replicate` and
-/// every grid, zip and drawn axis), in table order.
-pub fn axis_columns(runs: &DataFrame) -> Vec<String> {
-    super::runs_table::axis_columns(runs)
-}
+pub use super::runs_table::axis_columns;
 
 /// The metric columns of a `runs.parquet` frame, in SPEC §12 order.
 pub fn metric_columns(runs: &DataFrame) -> Vec<&'static str> {

@@ -2,7 +2,8 @@
 //! the runner, which writes them, and the report, which reads what the
 //! runner stored, verify the same way without one importing the other.
 //!
-//! - A run record `runs/<run_id>.json` carries `checksum`: the SHA-256 of
+//! - A run record `runs/<run_id>.json` (or a line of a pack
+//!   `runs/batch-<hash>.jsonl`) carries `checksum`: the SHA-256 of
 //!   its compact JSON without the `checksum` key, keys in the order written.
 //! - A trajectory part file's SHA-256 is in its record (`trajectory_sha256`).
 

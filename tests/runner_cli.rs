@@ -11,7 +11,8 @@ use std::process::Output;
 use std::time::{Duration, Instant};
 
 use common::{
-    assert_success, assert_success_of, bin, read_parquet, run_command, stderr, stdout, write,
+    assert_success, assert_success_of, bin, read_parquet, run_command, stderr, stdout,
+    stored_record, write,
 };
 use neurointerface::experiment::Plan;
 use neurointerface::metrics::Metrics;
@@ -363,21 +364,19 @@ fn set_overrides_a_base_key_typed_by_the_schema() {
         ],
     );
     assert_success(&out);
-    let record: serde_json::Value = serde_json::from_slice(
-        &fs::read(results.join("s/runs").join(format!("{}.json", {
-            let p = Plan::load(
-                &file,
-                &[
-                    "sim.duration=0.5".into(),
-                    "controller.pd.kp=[2, 2, 2]".into(),
-                ],
-            )
-            .unwrap();
-            p.runs[0].id.clone()
-        })))
-        .unwrap(),
+    let id = Plan::load(
+        &file,
+        &[
+            "sim.duration=0.5".into(),
+            "controller.pd.kp=[2, 2, 2]".into(),
+        ],
     )
-    .unwrap();
+    .unwrap()
+    .runs[0]
+        .id
+        .clone();
+    // The two runs were one lane batch: their records are in one pack.
+    let record = stored_record(&results.join("s/runs"), &id);
     assert_eq!(record["steps"], 25);
     assert_eq!(
         record["config"]["controller"]["pd"]["kp"],

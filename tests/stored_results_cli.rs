@@ -13,7 +13,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{
-    assert_success, assert_success_of, bin, read_parquet, root, run_command, stderr, write,
+    StoredAt, assert_success, assert_success_of, bin, read_parquet, replace_stored, root,
+    run_command, stderr, stdout, stored_records, write,
 };
 use polars::prelude::*;
 
@@ -376,10 +377,14 @@ fn compare_simulate_and_run_end_quietly_when_stdout_closes() {
 /// Rewrite `record` with `edit` applied and a checksum that matches the
 /// new content (as the store computes it: SHA-256 of the compact JSON of
 /// every other key, in order), so that it is a valid record of the run.
-fn rewrite_valid(record: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+fn rewrite_valid(record: &StoredAt, edit: impl FnOnce(&mut serde_json::Value)) {
     use sha2::{Digest, Sha256};
-    let mut value: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(record).unwrap()).unwrap();
+    let text = fs::read_to_string(&record.path).unwrap();
+    let line = match record.line {
+        None => text.as_str(),
+        Some(n) => text.lines().nth(n - 1).unwrap(),
+    };
+    let mut value: serde_json::Value = serde_json::from_str(line).unwrap();
     edit(&mut value);
     let map = value.as_object_mut().unwrap();
     map.shift_remove("checksum");
@@ -389,7 +394,7 @@ fn rewrite_valid(record: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
         .as_object_mut()
         .unwrap()
         .insert("checksum".into(), hex.into());
-    fs::write(record, serde_json::to_vec(&value).unwrap()).unwrap();
+    replace_stored(record, &serde_json::to_string(&value).unwrap());
 }
 
 /// Two records of one run that both verify but differ in more than their
@@ -406,7 +411,9 @@ fn merge_refuses_two_valid_but_different_records_of_one_run() {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     assert_success(&run(&file, &a, &[]));
     assert_success(&run(&file, &b, &[]));
-    let record = json_files(&b.join("m/runs")).remove(0);
+    // The two runs were one lane batch: b's records are lines of one pack.
+    let (record, _) = stored_records(&b.join("m/runs")).remove(0);
+    assert!(record.line.is_some(), "{record:?}");
     let merge = |target: &str| {
         bin()
             .arg("merge")
@@ -419,6 +426,15 @@ fn merge_refuses_two_valid_but_different_records_of_one_run() {
     // Only the timings changed: still the same run.
     rewrite_valid(&record, |v| v["wall_ms"] = 12345.0.into());
     assert_success_of("merge with other timings", &merge("t1"));
+    // Packed records are copied in as files of their own, the bytes of their lines.
+    let copied = stored_records(&dir.path().join("t1/m/runs"));
+    assert_eq!(copied.len(), 2);
+    let packed_in_a = fs::read_to_string(&stored_records(&a.join("m/runs"))[0].0.path).unwrap();
+    for (at, _) in &copied {
+        assert_eq!(at.line, None, "{at:?}");
+        let bytes = fs::read_to_string(&at.path).unwrap();
+        assert!(packed_in_a.lines().any(|l| l == bytes), "{at:?}");
+    }
     // A metric changed, with a valid checksum: a conflict.
     rewrite_valid(&record, |v| {
         v["metrics"]["rms_position_error"] = 123.456.into()
@@ -430,5 +446,74 @@ fn merge_refuses_two_valid_but_different_records_of_one_run() {
         err.contains("conflicting records") && err.contains("differ in more than their timings"),
         "{err}"
     );
+    // It names the pack the edited record is in.
+    let pack = record.path.file_name().unwrap().to_string_lossy();
+    assert!(err.contains(&*pack), "{err}");
     assert!(!dir.path().join("t2/m/runs.parquet").exists());
+}
+
+/// The records of a lane batch's runs are one pack (`runs/batch-….jsonl`);
+/// the next `run` reuses every one of them; a line edited without its
+/// checksum reruns only its run, named by pack and line, and that run then
+/// has a file of its own, which the run after trusts.
+#[test]
+fn packed_records_resume_and_a_damaged_line_reruns_only_its_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "p.yaml",
+        "name: p\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 9.5, 10.0]\n  controller.pd.kp: [[2, 2, 2], [3, 3, 3]]\n",
+    );
+    let out = dir.path().join("o");
+    assert_success(&run(&file, &out, &[]));
+    let runs = out.join("p/runs");
+    let stored = stored_records(&runs);
+    assert_eq!(stored.len(), 6);
+    let pack = stored[0].0.path.clone();
+    assert!(
+        stored
+            .iter()
+            .all(|(at, _)| at.path == pack && at.line.is_some()),
+        "{stored:?}"
+    );
+    let table = |o: &Path| {
+        let t = read_parquet(&o.join("p/runs.parquet"));
+        t.drop("wall_ms").unwrap()
+    };
+    let first = table(&out);
+
+    let again = run(&file, &out, &[]);
+    assert_success(&again);
+    assert!(
+        stdout(&again).contains("(0 run now, 6 already done"),
+        "{}",
+        stdout(&again)
+    );
+
+    let (at, damaged) = &stored[2];
+    let text = fs::read_to_string(&pack).unwrap();
+    let line = text.lines().nth(2).unwrap();
+    let steps = format!("\"steps\":{}", damaged["steps"]);
+    let edited = line.replacen(&steps, "\"steps\":1", 1);
+    assert_ne!(edited, line);
+    replace_stored(at, &edited);
+    let rerun = run(&file, &out, &[]);
+    assert_success(&rerun);
+    let err = stderr(&rerun);
+    assert!(
+        err.contains(&format!(
+            "{} line 3: checksum does not match",
+            pack.display()
+        )),
+        "{err}"
+    );
+    assert!(
+        stdout(&rerun).contains("(1 run now, 5 already done"),
+        "{}",
+        stdout(&rerun)
+    );
+    let id = damaged["run_id"].as_str().unwrap();
+    assert!(runs.join(format!("{id}.json")).is_file());
+    assert!(table(&out).equals_missing(&first));
+    assert_rerun_trusts_everything(&file, &out, &[]);
 }

@@ -107,7 +107,7 @@ impl Plan {
         format!(
             "# Resolved from {} by neurointerface {} (model version {}): {} cells, {} excluded, {} distinct runs.\n\
              # Run it again with `neurointerface run` to reproduce every run; each run's full\n\
-             # configuration is also in runs/<run_id>.json.\n{body}",
+             # configuration is also in its record under runs/.\n{body}",
             spec.file,
             env!("CARGO_PKG_VERSION"),
             crate::MODEL_VERSION,

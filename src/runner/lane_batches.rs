@@ -1,6 +1,7 @@
 //! A lane batch, start to stored records: up to [`crate::lanes::LANES`]
 //! runs of one shape simulated together ([`crate::lanes::simulate_batch`]),
-//! each then recorded and stored exactly as a single run would be. A run
+//! each then recorded as a single run would be, and stored together
+//! ([`super::store::Store::save_batch`]: one pack file). A run
 //! whose network is missing fails alone; a panic inside the batch reruns
 //! each of its runs on the scalar path, where it is caught and recorded
 //! run by run.
@@ -69,7 +70,11 @@ pub(super) fn execute_batch(
     let wall_ms = started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
     for record in &mut records {
         record.wall_ms = wall_ms;
-        if let Err(e) = store.save(record) {
+    }
+    // Stored together: one pack file for the runs that had no record.
+    let outcomes = store.save_batch(&mut records);
+    for (record, outcome) in records.iter_mut().zip(outcomes) {
+        if let Err(e) = outcome {
             record.status = RunStatus::Failed;
             record.error = Some(format!("cannot store the result: {e}"));
         }

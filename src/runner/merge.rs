@@ -9,17 +9,18 @@
 //! resume retries failed runs). Missing runs are listed with their shard
 //! (from the shard manifests' N) and no table is written.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashSet};
 use std::fs;
 use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 
 use super::lock::{LockError, LockMode, ResultsLock};
 use super::record::RunRecord;
+use super::record_packs::Listing;
 use super::scheduler::FailedRun;
 use super::sharding::assignment;
 use super::store::{ShardManifest, Store, StoreError};
-use crate::atomic::temporary_sibling;
+use crate::atomic::{temporary_sibling, write_bytes_replacing};
 use crate::cluster::ShardSpec;
 use crate::config::ConfigError;
 use crate::experiment::Plan;
@@ -191,35 +192,51 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
 
     let want = plan.record();
     let shard_stores: Vec<Store> = shard_dirs.iter().map(|d| Store::at(d)).collect();
+    let wanted: HashSet<&str> = ids.iter().copied().collect();
+    // Each store's `runs/` listed once, its packs read once.
+    let stores: Vec<(&Store, Option<Listing>)> = std::iter::once(&store)
+        .chain(&shard_stores)
+        .map(|s| (s, s.listing(&wanted)))
+        .collect();
     let mut chosen: Vec<Option<RunRecord>> = Vec::with_capacity(plan.runs.len());
     let mut missing = Vec::new();
     let mut copied = 0;
     for run in &plan.runs {
-        // (record, the store it is in)
-        let mut candidates: Vec<(RunRecord, &Store)> = Vec::new();
-        for s in std::iter::once(&store).chain(&shard_stores) {
+        // (record, the store it is in, that store's listing)
+        let mut candidates: Vec<(RunRecord, &Store, Option<&Listing>)> = Vec::new();
+        for (s, listing) in &stores {
+            let loaded = match listing {
+                Some(listing) => s.load_listed(listing, &run.id),
+                None => s.load(&run.id),
+            };
             // A record or part file that fails verification is absent.
-            if let Ok(Some(r)) = s.load(&run.id)
+            if let Ok(Some(r)) = loaded
                 && r.model_version == crate::MODEL_VERSION
                 && (r.status == RunStatus::Failed
                     || !want.trajectories
                     || (r.trajectory.is_some_and(|t| t.every == want.every)
                         && s.verify_trajectory(&r).is_ok()))
             {
-                candidates.push((r, s));
+                candidates.push((r, s, listing.as_ref()));
             }
         }
-        let good: Vec<&(RunRecord, &Store)> = candidates
+        let good: Vec<&(RunRecord, &Store, Option<&Listing>)> = candidates
             .iter()
-            .filter(|(r, _)| r.status != RunStatus::Failed)
+            .filter(|(r, _, _)| r.status != RunStatus::Failed)
             .collect();
+        // The file a record is in: its single file or its pack.
+        let file_of = |(_, s, listing): &(RunRecord, &Store, Option<&Listing>)| {
+            listing
+                .and_then(|l| l.packed.get(&run.id))
+                .map_or_else(|| s.record_path(&run.id), |p| p.pack.clone())
+        };
         for pair in good.windows(2) {
             if !agree(&pair[0].0, &pair[1].0) {
                 return Err(MergeError::Conflict {
                     index: run.index,
                     id: run.id.clone(),
-                    first: pair[0].1.record_path(&run.id),
-                    second: pair[1].1.record_path(&run.id),
+                    first: file_of(pair[0]),
+                    second: file_of(pair[1]),
                 });
             }
         }
@@ -233,9 +250,15 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                 });
                 chosen.push(None);
             }
-            Some((record, from)) => {
+            Some((record, from, listing)) => {
                 if from.dir() != store.dir() {
-                    copy_atomically(&from.record_path(&run.id), &store.record_path(&run.id))?;
+                    // A packed record is copied as its own file, the bytes of its line.
+                    let to = store.record_path(&run.id);
+                    match listing.and_then(|l| l.packed.get(&run.id)) {
+                        Some(packed) => write_bytes_replacing(&to, &packed.bytes)
+                            .map_err(|source| StoreError::Io { path: to, source })?,
+                        None => copy_atomically(&from.record_path(&run.id), &to)?,
+                    }
                     if record.trajectory.is_some() && from.trajectory_path(&run.id).is_file() {
                         copy_atomically(
                             &from.trajectory_path(&run.id),

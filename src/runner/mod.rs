@@ -5,7 +5,8 @@
 //!
 //! Inside: `scheduler` (the batch), `networks` (the training phase),
 //! `store` (the results directory: records, trajectory part files),
-//! `record` (one run's stored result),
+//! `record` (one run's stored result), `record_packs` (a lane batch's
+//! records in one file),
 //! `observer` (the events a batch reports).
 
 mod lane_batches;
@@ -14,6 +15,7 @@ mod merge;
 mod networks;
 mod observer;
 mod record;
+mod record_packs;
 mod scheduler;
 mod sharding;
 pub use sharding::shard_balance;

@@ -1,4 +1,5 @@
-//! The stored result of one run: `runs/<run_id>.json` under the
+//! The stored result of one run: `runs/<run_id>.json` (or a line of a
+//! lane batch's pack, `runs/batch-<hash>.jsonl`) under the
 //! experiment's directory, written the moment the run ends.
 
 use serde::{Deserialize, Serialize};

@@ -268,8 +268,8 @@ pub fn run_plan(
 /// For each run of the plan, its stored record when it may stand for the
 /// run (never with `force`; never for a run outside this part of the plan,
 /// `in_part[i]` false, which another shard runs), and the ids of this
-/// part's runs with no record file. `runs/` is listed once, so a run
-/// without a record costs no failed open.
+/// part's runs with no record on disk. `runs/` is listed once (its packs
+/// read once), so a run without a record costs no failed open.
 /// A record or part file that fails verification is treated as absent
 /// (though its file is there), and `observer` hears why
 /// ([`RunObserver::distrusted`]).
@@ -289,8 +289,13 @@ fn stored_records(
             .map(|(r, _)| r)
     };
     let planned: HashSet<&str> = part().map(|r| r.id.as_str()).collect();
-    let listed = store.record_ids(&planned);
-    let on_disk = |id: &str| listed.as_ref().is_none_or(|ids| ids.contains(id));
+    let listed = store.listing(&planned);
+    if let Some(listing) = &listed {
+        for why in &listing.unreadable {
+            observer.distrusted(why);
+        }
+    }
+    let on_disk = |id: &str| listed.as_ref().is_none_or(|l| l.contains(id));
     let absent = part()
         .filter(|run| !on_disk(&run.id))
         .map(|run| run.id.clone())
@@ -303,7 +308,11 @@ fn stored_records(
             if force || !in_part || !on_disk(&run.id) {
                 return None;
             }
-            let record = match store.load(&run.id) {
+            let loaded = match &listed {
+                Some(listing) => store.load_listed(listing, &run.id),
+                None => store.load(&run.id),
+            };
+            let record = match loaded {
                 Ok(record) => record?,
                 Err(why) => {
                     observer.distrusted(&format!("{why}; run {} runs again", run.index));

@@ -3,6 +3,9 @@
 //! - `runs/<run_id>.json`: one run record per finished run, written
 //!   atomically the moment the run ends (so a killed batch loses only the
 //!   runs in flight, and the next batch skips the rest);
+//! - `runs/batch-<hash>.jsonl`: the records of one lane batch's runs that
+//!   had none on disk, one per line, written atomically when the batch ends
+//!   (see [`super::record_packs`]);
 //! - `trajectories/<run_id>.parquet`: one part file per run (the per-step
 //!   rows plus `run_id`), streamed in row groups so memory stays bounded;
 //! - `runs.parquet`: the table of the plan's runs, written at the end;
@@ -17,6 +20,7 @@ use std::sync::Arc;
 use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
+use super::record_packs::{Listing, encode_pack, is_pack_name};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::checksum::{record_checksum, sha256_hex, verify_file};
 use crate::experiment::Plan;
@@ -219,22 +223,60 @@ impl Store {
         self.dir.join("runs.parquet")
     }
 
-    /// The run ids among `wanted` with a record file in `runs/`
-    /// (`<id>.json`; temporaries and other files are left out), from one
-    /// listing of the folder, so that records of runs no longer planned
-    /// cost no memory: `None` when it cannot be listed.
-    pub(crate) fn record_ids(&self, wanted: &HashSet<&str>) -> Option<HashSet<String>> {
-        let entries = fs::read_dir(self.dir.join("runs")).ok()?;
-        let mut ids = HashSet::new();
+    /// What `runs/` holds of the runs in `wanted`, from one listing of the
+    /// folder: the ids with a record file (`<id>.json`; temporaries and other
+    /// files are left out) and the records of the others found in packs
+    /// (`batch-<hash>.jsonl`, each read once, in name order), so that
+    /// records of runs no longer planned cost no memory: `None` when the
+    /// folder cannot be listed.
+    pub(crate) fn listing(&self, wanted: &HashSet<&str>) -> Option<Listing> {
+        let runs = self.dir.join("runs");
+        let entries = fs::read_dir(&runs).ok()?;
+        let mut listing = Listing::default();
+        let mut packs = Vec::new();
         for entry in entries {
             let name = entry.ok()?.file_name();
-            if let Some(id) = name.to_str().and_then(|n| n.strip_suffix(".json"))
+            let Some(name) = name.to_str() else { continue };
+            if let Some(id) = name.strip_suffix(".json")
                 && wanted.contains(id)
             {
-                ids.insert(id.to_string());
+                listing.singles.insert(id.to_string());
+            } else if is_pack_name(name) {
+                packs.push(runs.join(name));
             }
         }
-        Some(ids)
+        packs.sort();
+        for pack in packs {
+            match fs::read(&pack) {
+                Ok(bytes) => listing.add_pack(&pack, &bytes, wanted),
+                Err(e) => listing.unreadable.push(format!(
+                    "{}: cannot read it ({e}); its runs run again",
+                    pack.display()
+                )),
+            }
+        }
+        Some(listing)
+    }
+
+    /// The stored record of a run as [`Store::load`], where `listing` says
+    /// it is: its single file, else its pack line (`Err` naming the pack
+    /// and line).
+    pub(crate) fn load_listed(
+        &self,
+        listing: &Listing,
+        id: &str,
+    ) -> Result<Option<RunRecord>, String> {
+        if listing.singles.contains(id) {
+            return self.load(id);
+        }
+        match listing.packed.get(id) {
+            None => Ok(None),
+            Some(packed) => packed
+                .record
+                .clone()
+                .map(Some)
+                .map_err(|why| format!("{}: {why}", packed.describe())),
+        }
     }
 
     /// This store, told that the records of `ids` are not on disk (a
@@ -276,6 +318,53 @@ impl Store {
     /// Store a record atomically (see [`write_bytes_replacing`]), first
     /// setting its [`RunRecord::checksum`].
     pub(crate) fn save(&self, record: &mut RunRecord) -> Result<(), StoreError> {
+        let bytes = self.encode(record)?;
+        self.write_single(&record.run_id, &bytes)
+    }
+
+    /// Store the records of one lane batch, first setting their checksums:
+    /// those of runs with no record on disk (see [`Store::with_absent`]) in
+    /// one pack `runs/batch-<hash>.jsonl` written atomically, when there are
+    /// two or more; every other one as [`Store::save`] does. The outcome of
+    /// each, in the order of `records`.
+    pub(crate) fn save_batch(&self, records: &mut [RunRecord]) -> Vec<Result<(), StoreError>> {
+        let mut outcomes: Vec<Result<(), StoreError>> = Vec::with_capacity(records.len());
+        let mut packed: Vec<(usize, Vec<u8>)> = Vec::new();
+        for (i, record) in records.iter_mut().enumerate() {
+            let absent = self
+                .absent
+                .as_ref()
+                .is_some_and(|ids| ids.contains(&record.run_id));
+            match self.encode(record) {
+                Ok(bytes) if absent => {
+                    packed.push((i, bytes));
+                    outcomes.push(Ok(()));
+                }
+                Ok(bytes) => outcomes.push(self.write_single(&record.run_id, &bytes)),
+                Err(e) => outcomes.push(Err(e)),
+            }
+        }
+        if packed.len() == 1 {
+            let (i, bytes) = &packed[0];
+            outcomes[*i] = self.write_single(&records[*i].run_id, bytes);
+        } else if !packed.is_empty() {
+            let (bytes, name) = encode_pack(packed.iter().map(|(_, b)| b.as_slice()));
+            let path = self.dir.join("runs").join(name);
+            if let Err(e) = write_bytes_new(&path, &bytes) {
+                let message = e.to_string();
+                for (i, _) in &packed {
+                    outcomes[*i] = Err(StoreError::Io {
+                        path: path.clone(),
+                        source: io::Error::new(e.kind(), message.clone()),
+                    });
+                }
+            }
+        }
+        outcomes
+    }
+
+    /// The bytes of `record`'s file, after setting its checksum.
+    fn encode(&self, record: &mut RunRecord) -> Result<Vec<u8>, StoreError> {
         let path = self.record_path(&record.run_id);
         let encode = |e: serde_json::Error| StoreError::Encode {
             path: path.clone(),
@@ -294,14 +383,18 @@ impl Store {
             }
         };
         record.checksum = Some(checksum);
-        let absent = self
-            .absent
-            .as_ref()
-            .is_some_and(|ids| ids.contains(&record.run_id));
+        Ok(bytes)
+    }
+
+    /// Write `runs/<id>.json` atomically: without removing an old file first
+    /// when the listing found none ([`Store::with_absent`]).
+    fn write_single(&self, id: &str, bytes: &[u8]) -> Result<(), StoreError> {
+        let path = self.record_path(id);
+        let absent = self.absent.as_ref().is_some_and(|ids| ids.contains(id));
         if absent {
-            write_bytes_new(&path, &bytes)
+            write_bytes_new(&path, bytes)
         } else {
-            write_bytes_replacing(&path, &bytes)
+            write_bytes_replacing(&path, bytes)
         }
         .map_err(io_error(&path))
     }
@@ -692,19 +785,19 @@ mod tests {
     /// temporaries, other files or runs not wanted; a record saved for an id the listing called absent is written
     /// whole, also when a file appeared under its name meanwhile.
     #[test]
-    fn record_ids_list_the_records_and_saving_an_absent_one_replaces_a_newcomer() {
+    fn the_listing_names_the_records_and_saving_an_absent_one_replaces_a_newcomer() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path()).unwrap();
         let wanted = HashSet::from(["a", "b", ".b.json.tmp.1.0", "notes.txt", "notes"]);
-        assert_eq!(store.record_ids(&wanted), Some(HashSet::new()));
+        let ids = |store: &Store| store.listing(&wanted).unwrap().singles;
+        assert_eq!(ids(&store), HashSet::new());
         store.save(&mut record("a", &[0.5; 15])).unwrap();
         store.save(&mut record("gone", &[0.5; 15])).unwrap();
         let runs = dir.path().join("runs");
         fs::write(runs.join(".b.json.tmp.1.0"), "partial").unwrap();
         fs::write(runs.join("notes.txt"), "x").unwrap();
         // "gone" is a record of a run no longer planned: not listed.
-        let ids = store.record_ids(&wanted).unwrap();
-        assert_eq!(ids, HashSet::from(["a".to_string()]));
+        assert_eq!(ids(&store), HashSet::from(["a".to_string()]));
 
         let store = store.with_absent(HashSet::from(["b".to_string(), "c".to_string()]));
         store.save(&mut record("b", &[0.25; 15])).unwrap();
@@ -731,5 +824,191 @@ mod tests {
             .filter(|n| n.contains(".tmp.") && !n.starts_with(".b.json.tmp.1."))
             .collect();
         assert!(left.is_empty(), "{left:?}");
+    }
+
+    fn packs_in(store: &Store) -> Vec<PathBuf> {
+        let mut packs: Vec<PathBuf> = fs::read_dir(store.dir().join("runs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| is_pack_name(&p.file_name().unwrap().to_string_lossy()))
+            .collect();
+        packs.sort();
+        packs
+    }
+
+    fn rms(record: &Result<Option<RunRecord>, String>) -> Option<f64> {
+        record
+            .as_ref()
+            .unwrap()
+            .as_ref()
+            .unwrap()
+            .metrics
+            .rms_position_error
+    }
+
+    /// The runs of a batch with no record on disk go into one pack, each
+    /// line the bytes `save` writes for that run's own file; the others get
+    /// their own files; all come back bit-identical through the listing.
+    #[test]
+    fn a_batch_of_absent_runs_is_one_pack_of_single_record_texts() {
+        let dir = tempfile::tempdir().unwrap();
+        let absent = HashSet::from(["a", "b", "c"].map(String::from));
+        let store = Store::open(dir.path()).unwrap().with_absent(absent);
+        let mut records: Vec<RunRecord> = ["a", "b", "d", "c"]
+            .iter()
+            .enumerate()
+            .map(|(i, id)| record(id, &[0.001 * (i as f64 + 1.0) / 3.0; 15]))
+            .collect();
+        let outcomes = store.save_batch(&mut records);
+        assert!(outcomes.iter().all(Result::is_ok));
+        let packs = packs_in(&store);
+        assert_eq!(packs.len(), 1);
+        assert!(store.record_path("d").is_file());
+        for id in ["a", "b", "c"] {
+            assert!(!store.record_path(id).exists(), "{id}");
+        }
+        // Line by line, what `save` writes as a file of its own.
+        let other = tempfile::tempdir().unwrap();
+        let singles = Store::open(other.path()).unwrap();
+        let mut expected = String::new();
+        for r in records.iter().filter(|r| r.run_id != "d") {
+            let mut copy = r.clone();
+            singles.save(&mut copy).unwrap();
+            expected += &fs::read_to_string(singles.record_path(&r.run_id)).unwrap();
+            expected.push('\n');
+        }
+        assert_eq!(fs::read_to_string(&packs[0]).unwrap(), expected);
+        let name = packs[0].file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(
+            name,
+            format!("batch-{}.jsonl", &sha256_hex(expected.as_bytes())[..16])
+        );
+
+        let wanted = HashSet::from(["a", "b", "c", "d", "e"]);
+        let listing = store.listing(&wanted).unwrap();
+        assert_eq!(listing.singles, HashSet::from(["d".to_string()]));
+        assert!(listing.unreadable.is_empty());
+        for r in &records {
+            assert!(listing.contains(&r.run_id));
+            let back = store.load_listed(&listing, &r.run_id).unwrap().unwrap();
+            assert_eq!(&back, r, "{}", r.run_id);
+        }
+        assert!(!listing.contains("e"));
+        assert_eq!(store.load_listed(&listing, "e"), Ok(None));
+        // A run not wanted is not kept.
+        let listing = store.listing(&HashSet::from(["a"])).unwrap();
+        assert_eq!(listing.packed.len(), 1);
+    }
+
+    /// One absent run alone is stored as its own file, not as a pack.
+    #[test]
+    fn a_lone_absent_run_gets_its_own_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path())
+            .unwrap()
+            .with_absent(HashSet::from(["a".to_string()]));
+        let mut records = vec![record("a", &[0.5; 15]), record("b", &[0.25; 15])];
+        assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
+        assert!(packs_in(&store).is_empty());
+        assert!(store.load("a").unwrap().is_some());
+        assert!(store.load("b").unwrap().is_some());
+    }
+
+    /// A run stored again gets its own file, which stands for it from then
+    /// on, whatever its old pack line says.
+    #[test]
+    fn a_single_file_shadows_the_pack_line_of_its_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let absent = HashSet::from(["a", "b"].map(String::from));
+        let store = Store::open(dir.path()).unwrap().with_absent(absent);
+        let mut records = vec![record("a", &[0.5; 15]), record("b", &[0.25; 15])];
+        assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
+        let store = Store::at(dir.path());
+        store.save(&mut record("a", &[0.125; 15])).unwrap();
+        let wanted = HashSet::from(["a", "b"]);
+        let listing = store.listing(&wanted).unwrap();
+        assert!(!listing.packed.contains_key("a"));
+        assert_eq!(rms(&store.load_listed(&listing, "a")), Some(0.125));
+        assert_eq!(rms(&store.load_listed(&listing, "b")), Some(0.25));
+    }
+
+    /// An edited line is distrusted alone, named by pack and line; a cut
+    /// or garbled line names no run and its run is absent; the other lines
+    /// stand.
+    #[test]
+    fn a_damaged_pack_line_makes_only_its_run_absent() {
+        let dir = tempfile::tempdir().unwrap();
+        let absent = HashSet::from(["a", "b", "c", "d"].map(String::from));
+        let store = Store::open(dir.path()).unwrap().with_absent(absent);
+        let mut records: Vec<RunRecord> = ["a", "b", "c", "d"]
+            .iter()
+            .map(|id| record(id, &[0.0018; 15]))
+            .collect();
+        assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
+        let pack = packs_in(&store).remove(0);
+        let text = fs::read_to_string(&pack).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        lines[1] = lines[1].replacen(
+            "\"rms_position_error\":0.0018",
+            "\"rms_position_error\":0.0017",
+            1,
+        );
+        lines[2] = "{\"run_id\": garbled".into();
+        // The last line cut short, without its newline.
+        let cut = lines[3].len() / 2;
+        lines[3].truncate(cut);
+        fs::write(&pack, lines.join("\n")).unwrap();
+
+        let wanted = HashSet::from(["a", "b", "c", "d"]);
+        let listing = store.listing(&wanted).unwrap();
+        assert_eq!(rms(&store.load_listed(&listing, "a")), Some(0.0018));
+        let why = store.load_listed(&listing, "b").unwrap_err();
+        assert!(
+            why.contains(&format!("{} line 2: ", pack.display()))
+                && why.contains("checksum does not match"),
+            "{why}"
+        );
+        for id in ["c", "d"] {
+            assert!(!listing.contains(id), "{id}");
+        }
+        assert_eq!(listing.unreadable.len(), 2, "{:?}", listing.unreadable);
+        for (why, line) in listing.unreadable.iter().zip([3, 4]) {
+            assert!(
+                why.starts_with(&format!("{} line {line}: not a run record", pack.display())),
+                "{why}"
+            );
+        }
+    }
+
+    /// Of several pack lines of one run, a trusted one that did not fail
+    /// stands for it, whichever pack comes first.
+    #[test]
+    fn of_several_pack_lines_of_a_run_a_trusted_one_that_did_not_fail_stands() {
+        for failed_first in [true, false] {
+            let dir = tempfile::tempdir().unwrap();
+            let runs = dir.path().join("runs");
+            let store = Store::open(dir.path()).unwrap();
+            let mut ok = record("a", &[0.5; 15]);
+            let mut failed = record("a", &[0.25; 15]);
+            failed.status = RunStatus::Failed;
+            let mut other = record("b", &[0.75; 15]);
+            let (ok, failed, other) = (
+                store.encode(&mut ok).unwrap(),
+                store.encode(&mut failed).unwrap(),
+                store.encode(&mut other).unwrap(),
+            );
+            let (first, second) = if failed_first {
+                (&failed, &ok)
+            } else {
+                (&ok, &failed)
+            };
+            fs::write(runs.join("batch-00.jsonl"), [&first[..], b"\n"].concat()).unwrap();
+            let (bytes, _) = encode_pack([second.as_slice(), other.as_slice()]);
+            fs::write(runs.join("batch-ff.jsonl"), bytes).unwrap();
+            let listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
+            let a = store.load_listed(&listing, "a").unwrap().unwrap();
+            assert_eq!(a.status, RunStatus::Ok, "failed first: {failed_first}");
+            assert_eq!(rms(&store.load_listed(&listing, "b")), Some(0.75));
+        }
     }
 }

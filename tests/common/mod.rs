@@ -117,3 +117,74 @@ pub fn svg_texts(svg: &str) -> Vec<String> {
         .filter_map(|s| Some(s[s.find('>')? + 1..s.find("</text>")?].trim().to_string()))
         .collect()
 }
+
+/// Where a stored record is: its own file `runs/<id>.json` (`line` None),
+/// or line `line` (from 1) of a pack `runs/batch-<hash>.jsonl`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StoredAt {
+    pub path: PathBuf,
+    pub line: Option<usize>,
+}
+
+/// Every record in a `runs/` folder, single files and pack lines, with
+/// where it is, sorted by place (temporaries left out).
+pub fn stored_records(runs: &Path) -> Vec<(StoredAt, serde_json::Value)> {
+    let mut found = Vec::new();
+    let Ok(entries) = fs::read_dir(runs) else {
+        return found;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path();
+        if name.starts_with('.') {
+            continue;
+        }
+        if name.ends_with(".json") {
+            let value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+            found.push((StoredAt { path, line: None }, value));
+        } else if name.starts_with("batch-") && name.ends_with(".jsonl") {
+            let text = fs::read_to_string(&path).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                let value = serde_json::from_str(line).unwrap();
+                let at = StoredAt {
+                    path: path.clone(),
+                    line: Some(n + 1),
+                };
+                found.push((at, value));
+            }
+        }
+    }
+    found.sort_by(|a, b| (&a.0.path, a.0.line).cmp(&(&b.0.path, b.0.line)));
+    found
+}
+
+/// The stored record of run `id` in `runs/`, wherever it is.
+pub fn stored_record(runs: &Path, id: &str) -> serde_json::Value {
+    stored_records(runs)
+        .into_iter()
+        .map(|(_, v)| v)
+        .find(|v| v["run_id"] == id)
+        .unwrap_or_else(|| panic!("no record of {id} in {}", runs.display()))
+}
+
+/// Replace the stored record at `at` with the text `json` (one line).
+pub fn replace_stored(at: &StoredAt, json: &str) {
+    match at.line {
+        None => fs::write(&at.path, json).unwrap(),
+        Some(n) => {
+            let text = fs::read_to_string(&at.path).unwrap();
+            let lines: Vec<String> = text
+                .lines()
+                .enumerate()
+                .map(|(i, l)| {
+                    if i + 1 == n {
+                        json.to_string()
+                    } else {
+                        l.to_string()
+                    }
+                })
+                .collect();
+            fs::write(&at.path, lines.join("\n") + "\n").unwrap();
+        }
+    }
+}

@@ -1,9 +1,11 @@
 //! The trajectory part of a report: reading the recorded per-step series
 //! (`trajectories/<run_id>.parquet`), verified against the checksum in the
-//! run's record (`runs/<run_id>.json`) before it is used, and the plots
-//! drawn from them: the paths against the reference, the position error
-//! over time (with a marker at the mass change), and with replicates the
-//! mean position error over the replicates of each group with a ±1 std band.
+//! run's record (`runs/<run_id>.json`: runs that record trajectories run
+//! one by one, so their records are never in a lane batch's pack) before
+//! it is used, and the plots drawn from them: the paths against the
+//! reference, the position error over time (with a marker at the mass
+//! change), and with replicates the mean position error over the replicates
+//! of each group with a ±1 std band.
 
 use std::path::Path;
 

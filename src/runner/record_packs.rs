@@ -1,0 +1,177 @@
+//! Record packs: the records of one lane batch in one file,
+//! `runs/batch-<hash>.jsonl`, instead of one file per run.
+//!
+//! A lane batch's runs end together, so their records are stored together:
+//! one file created and renamed instead of up to [`crate::lanes::LANES`],
+//! which on ext4 is most of what storing a record costs. Each line is
+//! byte for byte what `runs/<run_id>.json` would hold (compact JSON with its
+//! own `checksum`; compact JSON never holds a raw newline), so every record
+//! is verified on its own: an edited, truncated or garbled line makes only
+//! its run absent. The pack is written to a temporary name and renamed into
+//! place, so a killed batch leaves either the whole pack or none of it.
+//!
+//! `<hash>` is the first 16 hex digits of the SHA-256 of the pack's bytes:
+//! packs of different batches (other shards, other machines, a resumed
+//! batch) never share a name, and two with one name are the same file.
+//!
+//! Which record stands for a run, when several are on disk: its single file
+//! `runs/<run_id>.json` when there is one (a run that already had a record
+//! is stored that way when it runs again, so the single file is always the
+//! newest); otherwise its pack lines, in pack-name and line order, the first
+//! trusted one that did not fail, else the first trusted one, else the
+//! first one's reason for distrust.
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use super::record::RunRecord;
+use super::store::verify_record;
+use crate::checksum::sha256_hex;
+use crate::sim::RunStatus;
+
+/// File names of packs: `batch-<16 hex>.jsonl`.
+const PREFIX: &str = "batch-";
+const SUFFIX: &str = ".jsonl";
+
+/// Whether `name` (a file name in `runs/`) is a pack's.
+pub(super) fn is_pack_name(name: &str) -> bool {
+    name.strip_prefix(PREFIX)
+        .and_then(|n| n.strip_suffix(SUFFIX))
+        .is_some_and(|hash| !hash.is_empty() && hash.bytes().all(|b| b.is_ascii_hexdigit()))
+}
+
+/// A pack's bytes (each record's bytes, then a newline) and its file name.
+pub(super) fn encode_pack<'a>(records: impl IntoIterator<Item = &'a [u8]>) -> (Vec<u8>, String) {
+    let mut bytes = Vec::new();
+    for record in records {
+        debug_assert!(!record.contains(&b'\n'), "compact JSON has no raw newline");
+        bytes.extend_from_slice(record);
+        bytes.push(b'\n');
+    }
+    let name = format!("{PREFIX}{}{SUFFIX}", &sha256_hex(&bytes)[..16]);
+    (bytes, name)
+}
+
+/// One record found in a pack.
+#[derive(Debug, Clone)]
+pub(crate) struct PackedRecord {
+    /// The pack file.
+    pub pack: PathBuf,
+    /// Its line, from 1.
+    pub line: usize,
+    /// The line's bytes (what `runs/<run_id>.json` would hold).
+    pub bytes: Vec<u8>,
+    /// The verified record, or why it cannot be trusted.
+    pub record: Result<RunRecord, String>,
+}
+
+impl PackedRecord {
+    /// `DIR/runs/batch-….jsonl line N`, for messages.
+    pub(crate) fn describe(&self) -> String {
+        format!("{} line {}", self.pack.display(), self.line)
+    }
+
+    /// Rank among the lines of one run: lower is preferred.
+    fn rank(&self) -> u8 {
+        match &self.record {
+            Ok(r) if r.status != RunStatus::Failed && r.model_version == crate::MODEL_VERSION => 0,
+            Ok(r) if r.status != RunStatus::Failed => 1,
+            Ok(_) => 2,
+            Err(_) => 3,
+        }
+    }
+}
+
+/// What `runs/` holds of the wanted runs, from one listing: the ids with a
+/// single record file, and the pack lines of the others.
+#[derive(Debug, Default)]
+pub(crate) struct Listing {
+    /// Ids with a file `runs/<id>.json`.
+    pub singles: HashSet<String>,
+    /// For each id without a single file, its preferred pack line.
+    pub packed: HashMap<String, PackedRecord>,
+    /// Pack lines (or packs) that name no run: unreadable or not JSON, with
+    /// why (`DIR/runs/batch-….jsonl line 3: not a run record (…)`).
+    pub unreadable: Vec<String>,
+}
+
+impl Listing {
+    /// Whether `id` has a record on disk (trusted or not).
+    pub(crate) fn contains(&self, id: &str) -> bool {
+        self.singles.contains(id) || self.packed.contains_key(id)
+    }
+
+    /// Add the lines of the pack at `path` with `bytes`, keeping those of
+    /// `wanted` runs that have no single file.
+    pub(super) fn add_pack(&mut self, path: &Path, bytes: &[u8], wanted: &HashSet<&str>) {
+        // Every line ends in a newline; a last line without one was cut
+        // short (by hand: the writer renames whole files) and is checked
+        // like the others.
+        let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+        for (n, line) in body.split(|&b| b == b'\n').enumerate() {
+            let described = |why: &str| format!("{} line {}: {why}", path.display(), n + 1);
+            let Some(id) = run_id_of(line) else {
+                self.unreadable.push(described(
+                    "not a run record (not JSON with a run_id); its run, if any, runs again",
+                ));
+                continue;
+            };
+            if !wanted.contains(id.as_str()) || self.singles.contains(&id) {
+                continue;
+            }
+            let entry = PackedRecord {
+                pack: path.to_path_buf(),
+                line: n + 1,
+                bytes: line.to_vec(),
+                record: verify_record(line, &id),
+            };
+            match self.packed.get(&id) {
+                Some(kept) if kept.rank() <= entry.rank() => {}
+                _ => {
+                    self.packed.insert(id, entry);
+                }
+            }
+        }
+    }
+}
+
+/// The `run_id` of a record's JSON, if it is JSON with one.
+fn run_id_of(line: &[u8]) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Id {
+        run_id: String,
+    }
+    serde_json::from_slice::<Id>(line).ok().map(|i| i.run_id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pack_names_are_recognised_and_nothing_else() {
+        let (_, name) = encode_pack([b"{}".as_slice()]);
+        assert!(is_pack_name(&name), "{name}");
+        assert_eq!(name.len(), "batch-".len() + 16 + ".jsonl".len());
+        for other in [
+            "batch-.jsonl",
+            "batch-xyz.jsonl",
+            "batch-0123.json",
+            ".batch-0123.jsonl.tmp.1.0",
+            "0123.json",
+            "notes.jsonl",
+        ] {
+            assert!(!is_pack_name(other), "{other}");
+        }
+    }
+
+    #[test]
+    fn a_pack_is_its_records_one_per_line_and_named_by_its_hash() {
+        let (bytes, name) = encode_pack([b"{\"a\":1}".as_slice(), b"{\"b\":2}".as_slice()]);
+        assert_eq!(bytes, b"{\"a\":1}\n{\"b\":2}\n");
+        // The name is the hash of the bytes: another content, another name.
+        assert_eq!(name, format!("batch-{}.jsonl", &sha256_hex(&bytes)[..16]));
+        let (_, other) = encode_pack([b"{\"a\":1}".as_slice()]);
+        assert_ne!(name, other);
+    }
+}

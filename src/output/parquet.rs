@@ -37,10 +37,25 @@ pub fn trajectory_frame(rows: &[StepRow]) -> PolarsResult<DataFrame> {
 /// Rows per row group of [`write_frame`] (polars' default).
 const ROW_GROUP_ROWS: usize = 512 * 512;
 
+/// How a file's pages are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Codec {
+    /// zstd (its default level): the per-step trajectories, where the bytes
+    /// matter.
+    Zstd,
+    /// Snappy, Parquet's most widely read codec: the small tables (`runs`,
+    /// `summary`, `comparisons`), a hundred-odd column chunks written once
+    /// per command, where zstd's new compression context per page (which
+    /// asks the CPU its features each time, slow in a VM) cost more than the
+    /// bytes it saved: snappy files are 5–18 % bigger, and a 1,000-run `run`
+    /// about 3 % faster.
+    Snappy,
+}
+
 /// A Parquet writer with every column converted at the oldest compat level
-/// (strings `large_string`), zstd-compressed, with column statistics. Write
-/// frames of one schema with [`StreamWriter::write`], then
-/// [`StreamWriter::finish`] once.
+/// (strings `large_string`), compressed with a [`Codec`], with column
+/// statistics. Write frames of one schema with [`StreamWriter::write`],
+/// then [`StreamWriter::finish`] once.
 pub struct StreamWriter<W: Write> {
     writer: FileWriter<W>,
     options: WriteOptions,
@@ -48,12 +63,16 @@ pub struct StreamWriter<W: Write> {
 }
 
 impl<W: Write> StreamWriter<W> {
-    /// A writer for frames with this schema.
-    pub fn new(out: W, schema: &Schema) -> PolarsResult<Self> {
+    /// A writer for frames with this schema, compressed with `codec`.
+    pub fn new(out: W, schema: &Schema, codec: Codec) -> PolarsResult<Self> {
         let arrow = schema.to_arrow(CompatLevel::oldest());
+        let compression = match codec {
+            Codec::Zstd => ParquetCompression::Zstd(None),
+            Codec::Snappy => ParquetCompression::Snappy,
+        };
         let options = WriteOptions {
             statistics: StatisticsOptions::default(),
-            compression: CompressionOptions::from(ParquetCompression::default()),
+            compression: CompressionOptions::from(compression),
             version: Version::V1,
             data_page_size: None,
         };
@@ -103,18 +122,19 @@ impl<W: Write> StreamWriter<W> {
     }
 }
 
-/// Write a whole frame as one Parquet file into `out`: the writer every
-/// table uses (runs, trajectories, summaries).
-pub fn write_frame<W: Write>(frame: &DataFrame, out: W) -> PolarsResult<u64> {
-    let mut writer = StreamWriter::new(out, frame.schema())?;
+/// Write a whole frame as one Parquet file into `out`, compressed with
+/// `codec`: the writer every table uses (runs, summaries with
+/// [`Codec::Snappy`]; trajectories with [`Codec::Zstd`]).
+pub fn write_frame<W: Write>(frame: &DataFrame, out: W, codec: Codec) -> PolarsResult<u64> {
+    let mut writer = StreamWriter::new(out, frame.schema(), codec)?;
     writer.write(frame)?;
     writer.finish()
 }
 
-/// Write a DataFrame to a Parquet file atomically.
+/// Write a trajectory frame to a Parquet file atomically ([`Codec::Zstd`]).
 pub fn write_parquet(frame: &mut DataFrame, path: &Path) -> io::Result<()> {
     write_atomically(path, |file| {
-        write_frame(frame, file)
+        write_frame(frame, file, Codec::Zstd)
             .map(|_| ())
             .map_err(io::Error::other)
     })
@@ -193,7 +213,7 @@ mod tests {
         )
         .unwrap();
         let mut bytes = Vec::new();
-        write_frame(&frame, &mut bytes).unwrap();
+        write_frame(&frame, &mut bytes, Codec::Snappy).unwrap();
         let metadata =
             polars_parquet::read::read_metadata(&mut std::io::Cursor::new(&bytes)).unwrap();
         assert_eq!(metadata.row_groups.len(), 2);
@@ -233,5 +253,38 @@ mod tests {
         assert_eq!(x, [1.0, 2.0, 3.0, 4.0, 5.0]);
         let fz = back.column("tau_fz_l").unwrap().f64().unwrap().get(4);
         assert_eq!(fz, Some(-0.5));
+    }
+
+    /// The codec asked for is the one the file declares for every column.
+    #[test]
+    fn each_codec_is_the_one_the_file_declares() {
+        use polars_parquet::parquet::compression::Compression;
+        let frame = DataFrame::new(
+            3,
+            vec![
+                Column::new("run_id".into(), ["c", "b", "a"]),
+                Column::new("x".into(), [1.5f64, 2.5, 3.5]),
+            ],
+        )
+        .unwrap();
+        for (codec, declared) in [
+            (Codec::Snappy, Compression::Snappy),
+            (Codec::Zstd, Compression::Zstd),
+        ] {
+            let mut bytes = Vec::new();
+            write_frame(&frame, &mut bytes, codec).unwrap();
+            let metadata =
+                polars_parquet::read::read_metadata(&mut std::io::Cursor::new(&bytes)).unwrap();
+            let codecs: Vec<Compression> = metadata.row_groups[0]
+                .parquet_columns()
+                .iter()
+                .map(|c| c.compression())
+                .collect();
+            assert_eq!(codecs, [declared, declared], "{codec:?}");
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("t.parquet");
+            std::fs::write(&path, &bytes).unwrap();
+            assert!(read_parquet(&path).unwrap().equals(&frame), "{codec:?}");
+        }
     }
 }

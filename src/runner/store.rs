@@ -24,7 +24,7 @@ use super::record_packs::{Listing, encode_pack, is_pack_name};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::checksum::{record_checksum, sha256_hex, verify_file};
 use crate::experiment::Plan;
-use crate::output::parquet::{StreamWriter, trajectory_frame, write_frame};
+use crate::output::parquet::{Codec, StreamWriter, trajectory_frame, write_frame};
 use crate::output::runs_table::{RunRow, TableShape, runs_frame};
 use crate::trajectory::{Recorder, StepRow};
 
@@ -443,7 +443,7 @@ impl Store {
             message: e.to_string(),
         })?;
         let mut bytes = Vec::new();
-        write_frame(&frame, &mut bytes).map_err(|e| StoreError::Table {
+        write_frame(&frame, &mut bytes, Codec::Snappy).map_err(|e| StoreError::Table {
             path: path.clone(),
             message: e.to_string(),
         })?;
@@ -534,7 +534,8 @@ impl TrajectoryWriter {
             if self.writer.is_none() {
                 let file = fs::File::create(&self.tmp)
                     .map_err(|e| format!("cannot create {}: {e}", self.tmp.display()))?;
-                let writer = StreamWriter::new(file, frame.schema()).map_err(|e| e.to_string())?;
+                let writer = StreamWriter::new(file, frame.schema(), Codec::Zstd)
+                    .map_err(|e| e.to_string())?;
                 self.writer = Some(writer);
             }
             if frame.height() > 0

@@ -32,9 +32,9 @@ pub use markdown::summary_text;
 pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_table};
 pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
 
-use super::parquet::write_frame;
+use super::parquet::{Codec, write_frame};
 use super::runs_table::STATUS;
-use crate::atomic::write_bytes_atomically;
+use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
 use crate::stats::describe;
 
@@ -205,15 +205,17 @@ pub struct WriteError {
 }
 
 /// Write a frame as Parquet at `path`, atomically, through the one writer
-/// of every table ([`write_frame`]: strings as `large_string`).
+/// of every table ([`write_frame`]: strings as `large_string`). Not forced
+/// to the disk (as `runs.parquet`, which it is computed from: both are
+/// rewritten by the next `run` or `report`; see [`write_bytes_replacing`]).
 pub(crate) fn write_table(frame: &DataFrame, path: &Path) -> Result<(), WriteError> {
     let fail = |message: String| WriteError {
         path: path.to_path_buf(),
         message,
     };
     let mut bytes = Vec::new();
-    write_frame(frame, &mut bytes).map_err(|e| fail(e.to_string()))?;
-    write_bytes_atomically(path, &bytes).map_err(|e| fail(e.to_string()))
+    write_frame(frame, &mut bytes, Codec::Snappy).map_err(|e| fail(e.to_string()))?;
+    write_bytes_replacing(path, &bytes).map_err(|e| fail(e.to_string()))
 }
 
 /// File name of the summary table, next to `runs.parquet`.

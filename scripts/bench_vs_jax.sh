@@ -3,7 +3,8 @@
 # rounds alternate JAX and this runner on the same grid, so that both see the
 # same machine load; each round times JAX's compiled scan (--repeat 3, its
 # own median: Python start-up and compilation excluded, as in the issue's
-# table) and this runner's whole process (3 runs, median). Prints per grid
+# table) and this runner's whole process (3 runs, median), on the same CPU
+# as JAX (its --pin) where both use one core. Prints per grid
 # the medians over the rounds and the ratio JAX / ours round by round.
 # Then the simulation alone, per core: criterion's lane batches
 # (benches/lanes) against JAX's scan in run-steps per second, also paired.
@@ -29,13 +30,19 @@ pair() { # peer-grid experiment jobs jax-flags label
 import json, os, statistics, subprocess, sys
 python, peers, grid, exp, jobs, flags, label, rounds, binp, work = sys.argv[1:11]
 env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")}
+# One core against one core: ours on the CPU JAX's --pin takes (the first
+# of the affinity set). This machine's two vCPUs are not always equally
+# fast (one ran 1.5x slower than the other for minutes at a time).
+cpu = sorted(os.sched_getaffinity(0))[0]
+pin = lambda: os.sched_setaffinity(0, {cpu})
 jax, ours = [], []
 for r in range(int(rounds)):
     out = subprocess.run([python, "batch_jax.py", "--grid", grid, "--repeat", "3", *flags.split()],
                          cwd=peers, env=env, check=True, capture_output=True, text=True).stdout
     jax.append(json.loads(out.strip().splitlines()[-1])["median_s"])
     out = subprocess.run(["python3", "timecmd.py", binp, exp, work, jobs, "3", grid],
-                         cwd=peers, check=True, capture_output=True, text=True).stdout
+                         cwd=peers, check=True, capture_output=True, text=True,
+                         preexec_fn=pin if jobs == "1" else None).stdout
     ours.append(json.loads(out.strip().splitlines()[-1])["median_s"])
 ratios = sorted(j / o for j, o in zip(jax, ours))
 print(f"  {label}: JAX {statistics.median(jax):.3f} s, ours {statistics.median(ours):.3f} s "
@@ -63,6 +70,8 @@ env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "OP
 runs, steps = (10_000 if grid == "fine10k" else 1_000), 3000
 bench_steps = 64 * 3000  # benches/lanes: 64 runs of 3,000 steps an iteration
 target = os.environ.get("CARGO_TARGET_DIR", "target")
+cpu = sorted(os.sched_getaffinity(0))[0]  # JAX's --pin CPU: both on one core
+pin = lambda: os.sched_setaffinity(0, {cpu})
 jax, ours = [], []
 for r in range(int(rounds)):
     out = subprocess.run([python, "batch_jax.py", "--grid", grid, "--repeat", "3", "--pin"],
@@ -70,7 +79,7 @@ for r in range(int(rounds)):
     jax.append(runs * steps / json.loads(out.strip().splitlines()[-1])["median_s"])
     subprocess.run(["cargo", "bench", "--quiet", "--bench", "lanes", "--",
                     f"^r{rules}/lanes_{isa}$", "--warm-up-time", "1", "--measurement-time", "4",
-                    "--noplot"], check=True, capture_output=True, text=True)
+                    "--noplot"], check=True, capture_output=True, text=True, preexec_fn=pin)
     est = json.load(open(f"{target}/criterion/r{rules}/lanes_{isa}/new/estimates.json"))
     ours.append(bench_steps / (est["median"]["point_estimate"] * 1e-9))
 ratios = sorted(o / j for j, o in zip(jax, ours))

@@ -49,7 +49,9 @@ summary() { # dir jobs wall
   python3 - "$1" "$2" "$3" <<'PY'
 import json, pathlib, sys
 d, jobs, wall = pathlib.Path(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
-recs = [json.loads(p.read_text()) for p in d.glob("runs/*.json")]
+# Records: files of their own and lines of lane batches' packs.
+recs = [json.loads(p.read_text()) for p in d.glob("runs/*.json")] + [
+    json.loads(line) for p in d.glob("runs/batch-*.jsonl") for line in p.read_text().splitlines()]
 sim = sum(r["sim_ms"] for r in recs) / 1e3
 bad = sum(r["status"] == "failed" for r in recs)
 print(f"  runs {len(recs)} (failed {bad}), wall {wall:.2f} s, {len(recs)/wall:.1f} runs/s, "
@@ -122,7 +124,9 @@ grep -E "Maximum resident set size|Elapsed \(wall clock\)" "$work/mem.time" | se
 python3 - "$work/mem/memory" <<'PY'
 import json, pathlib, sys
 d = pathlib.Path(sys.argv[1])
-recs = [json.loads(p.read_text()) for p in d.glob("runs/*.json")]
+# Records: files of their own and lines of lane batches' packs.
+recs = [json.loads(p.read_text()) for p in d.glob("runs/*.json")] + [
+    json.loads(line) for p in d.glob("runs/batch-*.jsonl") for line in p.read_text().splitlines()]
 rows = sum((r.get("trajectory") or {}).get("rows", 0) for r in recs)
 size = sum(p.stat().st_size for p in d.glob("trajectories/*.parquet"))
 print(f"  runs {len(recs)}, trajectory rows {rows:,}, part files {size/2**20:.0f} MiB")

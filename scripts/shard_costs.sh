@@ -39,8 +39,10 @@ echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 python3 - "$work/out/costs/runs" <<'PY'
 import glob, json, statistics, sys
 groups = {}
-for path in glob.glob(sys.argv[1] + "/*.json"):
-    r = json.load(open(path))
+# Records: files of their own and lines of lane batches' packs.
+records = [json.load(open(p)) for p in glob.glob(sys.argv[1] + "/*.json")] + [
+    json.loads(line) for p in glob.glob(sys.argv[1] + "/batch-*.jsonl") for line in open(p)]
+for r in records:
     c = r["config"]["controller"]
     fz = c.get("fuzzy")
     label = c["feedforward"]

@@ -517,3 +517,48 @@ fn packed_records_resume_and_a_damaged_line_reruns_only_its_run() {
     assert!(table(&out).equals_missing(&first));
     assert_rerun_trusts_everything(&file, &out, &[]);
 }
+
+/// `--force` reruns a grid stored in packs: each run gets a file of its own
+/// (the newest record stands for its run), the packs that only held those
+/// runs are removed, the table is the same, and the next run reuses all.
+#[test]
+fn force_over_packed_records_leaves_files_of_their_own_and_no_stale_pack() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "f.yaml",
+        "name: f\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 10.0, 11.0]\n",
+    );
+    let out = dir.path().join("o");
+    assert_success(&run(&file, &out, &[]));
+    let runs = out.join("f/runs");
+    assert!(
+        stored_records(&runs)
+            .iter()
+            .all(|(at, _)| at.line.is_some())
+    );
+    let table = || {
+        read_parquet(&out.join("f/runs.parquet"))
+            .drop("wall_ms")
+            .unwrap()
+    };
+    let first = table();
+    let forced = run(&file, &out, &["--force"]);
+    assert_success(&forced);
+    assert!(
+        stdout(&forced).contains("(3 run now, 0 already done"),
+        "{}",
+        stdout(&forced)
+    );
+    let stored = stored_records(&runs);
+    assert_eq!(stored.len(), 3);
+    assert!(stored.iter().all(|(at, _)| at.line.is_none()), "{stored:?}");
+    assert!(table().equals_missing(&first));
+    let again = run(&file, &out, &[]);
+    assert_success(&again);
+    assert!(
+        stdout(&again).contains("(0 run now, 3 already done"),
+        "{}",
+        stdout(&again)
+    );
+}

@@ -10,9 +10,10 @@
 //! its run absent. The pack is written to a temporary name and renamed into
 //! place, so a killed batch leaves either the whole pack or none of it.
 //!
-//! `<hash>` is the first 16 hex digits of the SHA-256 of the pack's bytes:
-//! packs of different batches (other shards, other machines, a resumed
-//! batch) never share a name, and two with one name are the same file.
+//! `<hash>` is the first 16 hex digits of the SHA-256 of the records'
+//! checksums, one per line (see [`encode_pack`]): packs of different
+//! batches (other shards, other machines, a resumed batch) never share a
+//! name, and two with one name are the same file.
 //!
 //! Which record stands for a run, when several are on disk: its single file
 //! `runs/<run_id>.json` when there is one (a run that already had a record
@@ -40,15 +41,27 @@ pub(super) fn is_pack_name(name: &str) -> bool {
         .is_some_and(|hash| !hash.is_empty() && hash.bytes().all(|b| b.is_ascii_hexdigit()))
 }
 
-/// A pack's bytes (each record's bytes, then a newline) and its file name.
-pub(super) fn encode_pack<'a>(records: impl IntoIterator<Item = &'a [u8]>) -> (Vec<u8>, String) {
+/// A pack's bytes (each record's bytes, then a newline) and its file name,
+/// from each record's bytes and checksum. The name hashes the checksums,
+/// which fix the bytes (a record's file is its canonical text and the
+/// checksum of that text), so it names the content as a hash of the bytes
+/// would, for a 64th of the hashing.
+pub(super) fn encode_pack<'a>(
+    records: impl IntoIterator<Item = (&'a [u8], &'a str)>,
+) -> (Vec<u8>, String) {
     let mut bytes = Vec::new();
-    for record in records {
+    let mut checksums = String::new();
+    for (record, checksum) in records {
         debug_assert!(!record.contains(&b'\n'), "compact JSON has no raw newline");
         bytes.extend_from_slice(record);
         bytes.push(b'\n');
+        checksums.push_str(checksum);
+        checksums.push('\n');
     }
-    let name = format!("{PREFIX}{}{SUFFIX}", &sha256_hex(&bytes)[..16]);
+    let name = format!(
+        "{PREFIX}{}{SUFFIX}",
+        &sha256_hex(checksums.as_bytes())[..16]
+    );
     (bytes, name)
 }
 
@@ -93,6 +106,19 @@ pub(crate) struct Listing {
     /// Pack lines (or packs) that name no run: unreadable or not JSON, with
     /// why (`DIR/runs/batch-….jsonl line 3: not a run record (…)`).
     pub unreadable: Vec<String>,
+    /// Every pack read, with the run ids of all its lines, wanted or not
+    /// (for [`super::store::Store::remove_shadowed_packs`]).
+    pub packs: Vec<PackIds>,
+}
+
+/// A pack and the runs its lines are of.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct PackIds {
+    /// The pack file.
+    pub path: PathBuf,
+    /// The run id of each line; `None` when a line names no run (a pack
+    /// with such a line is never removed: what it held is unknown).
+    pub ids: Option<Vec<String>>,
 }
 
 impl Listing {
@@ -108,14 +134,19 @@ impl Listing {
         // short (by hand: the writer renames whole files) and is checked
         // like the others.
         let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+        let mut ids = Some(Vec::new());
         for (n, line) in body.split(|&b| b == b'\n').enumerate() {
             let described = |why: &str| format!("{} line {}: {why}", path.display(), n + 1);
             let Some(id) = run_id_of(line) else {
                 self.unreadable.push(described(
                     "not a run record (not JSON with a run_id); its run, if any, runs again",
                 ));
+                ids = None;
                 continue;
             };
+            if let Some(ids) = &mut ids {
+                ids.push(id.clone());
+            }
             if !wanted.contains(id.as_str()) || self.singles.contains(&id) {
                 continue;
             }
@@ -132,6 +163,10 @@ impl Listing {
                 }
             }
         }
+        self.packs.push(PackIds {
+            path: path.to_path_buf(),
+            ids,
+        });
     }
 }
 
@@ -150,7 +185,7 @@ mod tests {
 
     #[test]
     fn pack_names_are_recognised_and_nothing_else() {
-        let (_, name) = encode_pack([b"{}".as_slice()]);
+        let (_, name) = encode_pack([(b"{}".as_slice(), "00")]);
         assert!(is_pack_name(&name), "{name}");
         assert_eq!(name.len(), "batch-".len() + 16 + ".jsonl".len());
         for other in [
@@ -166,12 +201,17 @@ mod tests {
     }
 
     #[test]
-    fn a_pack_is_its_records_one_per_line_and_named_by_its_hash() {
-        let (bytes, name) = encode_pack([b"{\"a\":1}".as_slice(), b"{\"b\":2}".as_slice()]);
+    fn a_pack_is_its_records_one_per_line_and_named_by_their_checksums() {
+        let records = [
+            (b"{\"a\":1}".as_slice(), "c1"),
+            (b"{\"b\":2}".as_slice(), "c2"),
+        ];
+        let (bytes, name) = encode_pack(records);
         assert_eq!(bytes, b"{\"a\":1}\n{\"b\":2}\n");
-        // The name is the hash of the bytes: another content, another name.
-        assert_eq!(name, format!("batch-{}.jsonl", &sha256_hex(&bytes)[..16]));
-        let (_, other) = encode_pack([b"{\"a\":1}".as_slice()]);
+        // SHA-256 of "c1\nc2\n", by Python's hashlib.
+        assert_eq!(name, "batch-a61ce11799a93485.jsonl");
+        // Other records, another name.
+        let (_, other) = encode_pack([records[0]]);
         assert_ne!(name, other);
     }
 }

@@ -17,6 +17,7 @@ use super::lock::{LockMode, ResultsLock};
 use super::networks::{Networks, panic_message};
 use super::observer::{Phase, RunObserver};
 use super::record::RunRecord;
+use super::record_packs::PackIds;
 use super::sharding::assignment;
 use super::store::{Store, StoreError, TrajectoryWriter};
 use crate::cluster::ShardSpec;
@@ -160,7 +161,8 @@ pub fn run_plan(
             store.write_experiment_if_absent(&plan.resolved_yaml())?;
         }
     }
-    let (mut records, absent) = stored_records(plan, &in_part, &store, options.force, observer);
+    let (mut records, absent, packs) =
+        stored_records(plan, &in_part, &store, options.force, observer);
     let store = store.with_absent(absent);
     let reused = records.iter().flatten().count();
     let pending: Vec<&PlannedRun> = plan
@@ -217,6 +219,11 @@ pub fn run_plan(
         )
     });
     let run_seconds = started.elapsed().as_secs_f64();
+    if options.shard.is_none() {
+        // Packs whose every run was stored again on its own (e.g. `--force`)
+        // would only be read and skipped from now on.
+        store.remove_shadowed_packs(&packs);
+    }
     let executed = done.len();
     let simulation_seconds = done.iter().map(|r| r.sim_ms).sum::<f64>() / 1e3;
     let worker_seconds = done.iter().map(|r| r.wall_ms).sum::<f64>() / 1e3;
@@ -268,8 +275,9 @@ pub fn run_plan(
 /// For each run of the plan, its stored record when it may stand for the
 /// run (never with `force`; never for a run outside this part of the plan,
 /// `in_part[i]` false, which another shard runs), and the ids of this
-/// part's runs with no record on disk. `runs/` is listed once (its packs
-/// read once), so a run without a record costs no failed open.
+/// part's runs with no record on disk, and the packs found (with the runs
+/// of their lines). `runs/` is listed once (its packs read once), so a run
+/// without a record costs no failed open.
 /// A record or part file that fails verification is treated as absent
 /// (though its file is there), and `observer` hears why
 /// ([`RunObserver::distrusted`]).
@@ -279,7 +287,7 @@ fn stored_records(
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
-) -> (Vec<Option<RunRecord>>, HashSet<String>) {
+) -> (Vec<Option<RunRecord>>, HashSet<String>, Vec<PackIds>) {
     let want = plan.record();
     let part = || {
         plan.runs
@@ -331,7 +339,8 @@ fn stored_records(
             Some(record)
         })
         .collect();
-    (records, absent)
+    let packs = listed.map(|l| l.packs).unwrap_or_default();
+    (records, absent, packs)
 }
 
 /// A pool of `jobs` worker threads (0: one per core) for this batch alone.

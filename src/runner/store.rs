@@ -20,7 +20,7 @@ use std::sync::Arc;
 use polars::prelude::*;
 
 use super::record::{RunRecord, TrajectoryInfo};
-use super::record_packs::{Listing, encode_pack, is_pack_name};
+use super::record_packs::{Listing, PackIds, encode_pack, is_pack_name};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::checksum::{record_checksum, sha256_hex, verify_file};
 use crate::experiment::Plan;
@@ -258,6 +258,36 @@ impl Store {
         Some(listing)
     }
 
+    /// Remove the packs every line of which is of a run that now has a
+    /// file of its own (which stands for it instead: see
+    /// [`super::record_packs`]), e.g. after `--force` reran a grid stored in
+    /// packs; the number removed. Only under the exclusive lock (no other
+    /// writer): a shard never calls it. Packs with a line that names no run
+    /// are kept.
+    pub(crate) fn remove_shadowed_packs(&self, packs: &[PackIds]) -> usize {
+        let Ok(entries) = fs::read_dir(self.dir.join("runs")) else {
+            return 0;
+        };
+        let singles: HashSet<String> = entries
+            .flatten()
+            .filter_map(|e| {
+                let name = e.file_name().into_string().ok()?;
+                (!name.starts_with('.'))
+                    .then(|| name.strip_suffix(".json").map(String::from))
+                    .flatten()
+            })
+            .collect();
+        packs
+            .iter()
+            .filter(|pack| {
+                pack.ids
+                    .as_ref()
+                    .is_some_and(|ids| ids.iter().all(|id| singles.contains(id)))
+            })
+            .filter(|pack| fs::remove_file(&pack.path).is_ok())
+            .count()
+    }
+
     /// The stored record of a run as [`Store::load`], where `listing` says
     /// it is: its single file, else its pack line (`Err` naming the pack
     /// and line).
@@ -348,7 +378,10 @@ impl Store {
             let (i, bytes) = &packed[0];
             outcomes[*i] = self.write_single(&records[*i].run_id, bytes);
         } else if !packed.is_empty() {
-            let (bytes, name) = encode_pack(packed.iter().map(|(_, b)| b.as_slice()));
+            let (bytes, name) = encode_pack(packed.iter().map(|(i, b)| {
+                let checksum = records[*i].checksum.as_deref().unwrap_or_default();
+                (b.as_slice(), checksum)
+            }));
             let path = self.dir.join("runs").join(name);
             if let Err(e) = write_bytes_new(&path, &bytes) {
                 let message = e.to_string();
@@ -880,9 +913,14 @@ mod tests {
         }
         assert_eq!(fs::read_to_string(&packs[0]).unwrap(), expected);
         let name = packs[0].file_name().unwrap().to_string_lossy().into_owned();
+        let checksums: String = records
+            .iter()
+            .filter(|r| r.run_id != "d")
+            .map(|r| format!("{}\n", r.checksum.as_deref().unwrap()))
+            .collect();
         assert_eq!(
             name,
-            format!("batch-{}.jsonl", &sha256_hex(expected.as_bytes())[..16])
+            format!("batch-{}.jsonl", &sha256_hex(checksums.as_bytes())[..16])
         );
 
         let wanted = HashSet::from(["a", "b", "c", "d", "e"]);
@@ -1004,12 +1042,51 @@ mod tests {
                 (&ok, &failed)
             };
             fs::write(runs.join("batch-00.jsonl"), [&first[..], b"\n"].concat()).unwrap();
-            let (bytes, _) = encode_pack([second.as_slice(), other.as_slice()]);
+            let (bytes, _) = encode_pack([(second.as_slice(), "x"), (other.as_slice(), "y")]);
             fs::write(runs.join("batch-ff.jsonl"), bytes).unwrap();
             let listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
             let a = store.load_listed(&listing, "a").unwrap().unwrap();
             assert_eq!(a.status, RunStatus::Ok, "failed first: {failed_first}");
             assert_eq!(rms(&store.load_listed(&listing, "b")), Some(0.75));
         }
+    }
+
+    /// A pack is removed once every one of its runs has a file of its own;
+    /// one with a run still only packed, or with a line that names no run,
+    /// stays.
+    #[test]
+    fn only_packs_whose_every_run_has_its_own_file_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let absent = HashSet::from(["a", "b", "x", "y"].map(String::from));
+        let store = Store::open(dir.path()).unwrap().with_absent(absent);
+        let mut first = vec![record("a", &[0.5; 15]), record("b", &[0.5; 15])];
+        let mut second = vec![record("x", &[0.5; 15]), record("y", &[0.5; 15])];
+        assert!(store.save_batch(&mut first).iter().all(Result::is_ok));
+        assert!(store.save_batch(&mut second).iter().all(Result::is_ok));
+        let runs = dir.path().join("runs");
+        // A hand-made pack: a line of "a" and one that names no run.
+        let texts: Vec<String> = packs_in(&store)
+            .iter()
+            .map(|p| fs::read_to_string(p).unwrap())
+            .collect();
+        let line_a = texts
+            .iter()
+            .flat_map(|t| t.lines())
+            .find(|l| l.contains("\"run_id\":\"a\""))
+            .unwrap();
+        fs::write(runs.join("batch-ee.jsonl"), format!("{line_a}\nnot json\n")).unwrap();
+        let store = Store::at(dir.path());
+        for id in ["a", "b", "x"] {
+            store.save(&mut record(id, &[0.25; 15])).unwrap();
+        }
+        let wanted = HashSet::from(["a"]);
+        let listing = store.listing(&wanted).unwrap();
+        assert_eq!(listing.packs.len(), 3);
+        assert_eq!(store.remove_shadowed_packs(&listing.packs), 1);
+        let left = packs_in(&store);
+        assert_eq!(left.len(), 2);
+        assert!(left.contains(&runs.join("batch-ee.jsonl")));
+        let listing = store.listing(&HashSet::from(["y"])).unwrap();
+        assert_eq!(rms(&store.load_listed(&listing, "y")), Some(0.5));
     }
 }

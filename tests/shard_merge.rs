@@ -249,3 +249,64 @@ fn a_shard_reads_only_the_records_of_its_own_runs() {
     assert!(part > 0 && part < 12, "{manifest}");
     assert_eq!(distrusted, part, "{err}");
 }
+
+/// 24 runs of one shape without trajectories: lane batches, their records
+/// in packs.
+const PACKED: &str = "name: packed
+base:
+  sim: {duration: 1.0}
+  controller: {feedforward: model, pd: {}, fuzzy: {labels: 3}}
+grid:
+  robot.mass: [9.0, 9.5, 10.0, 10.5, 11.0, 11.5]
+  controller.pd.kd: [[1, 1, 1], [2, 2, 2], [3, 3, 3], [4, 4, 4]]
+";
+
+/// Shards whose records are in packs, in one shared directory and in
+/// separate ones, merge into the unsharded table; every run's record is
+/// written by exactly one shard.
+#[test]
+fn shards_of_lane_batches_store_packs_and_merge_into_the_unsharded_table() {
+    let tmp = tempfile::tempdir().unwrap();
+    let exp = write(tmp.path(), "packed.yaml", PACKED);
+    let local = tmp.path().join("local");
+    assert_success_of("unsharded run", &run(&exp, &local, &[]));
+    let reference = table(&local.join("packed"));
+    assert_eq!(reference.height(), 24);
+    let shared = tmp.path().join("shared");
+    let mut ids = Vec::new();
+    for k in 1..=3 {
+        let before = common::stored_records(&shared.join("packed/runs")).len();
+        assert_success_of(
+            "shard",
+            &run(&exp, &shared, &["--shard", &format!("{k}/3")]),
+        );
+        let stored = common::stored_records(&shared.join("packed/runs"));
+        assert!(stored.iter().any(|(at, _)| at.line.is_some()), "no pack");
+        assert_eq!(stored.len(), before + 8, "shard {k}/3");
+        ids.extend(stored.into_iter().map(|(_, v)| v["run_id"].clone()));
+    }
+    ids.sort_by_key(|v| v.to_string());
+    ids.dedup();
+    assert_eq!(ids.len(), 24);
+    assert_success_of("merge", &merge(&[&shared.join("packed")]));
+    assert!(table(&shared.join("packed")).equals_missing(&reference));
+
+    // Separate directories: the packed records are copied in, each as a file.
+    let parts: Vec<_> = (1..=2).map(|k| tmp.path().join(format!("p{k}"))).collect();
+    for (k, part) in parts.iter().enumerate() {
+        let shard = format!("{}/2", k + 1);
+        assert_success_of("shard", &run(&exp, part, &["--shard", &shard]));
+    }
+    let target = tmp.path().join("merged/packed");
+    let dirs = [
+        target.clone(),
+        parts[0].join("packed"),
+        parts[1].join("packed"),
+    ];
+    let dirs: Vec<&Path> = dirs.iter().map(|p| p.as_path()).collect();
+    assert_success_of("merge of separate directories", &merge(&dirs));
+    assert!(table(&target).equals_missing(&reference));
+    let copied = common::stored_records(&target.join("runs"));
+    assert_eq!(copied.len(), 24);
+    assert!(copied.iter().all(|(at, _)| at.line.is_none()));
+}

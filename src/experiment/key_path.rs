@@ -27,12 +27,165 @@ pub(crate) fn get_path_mut<'a>(tree: &'a mut Value, path: &str) -> Option<&'a mu
 }
 
 /// The value at a dotted path of a JSON tree, if present.
+#[cfg(test)]
 pub(crate) fn json_at(json: &serde_json::Value, path: &str) -> Option<serde_json::Value> {
     let mut node = json;
     for segment in path.split('.') {
         node = node.get(segment)?;
     }
     Some(node.clone())
+}
+
+/// [`json_at`] of the tree `text` is the JSON of, for each of `paths`, read
+/// off the text in one pass without building the tree (everything off the
+/// paths is skipped unparsed): planning serialises each configuration to
+/// text once, for its id, and takes its axis values from that text. `None`
+/// for a path that is not there; every entry `None` when the text is not
+/// JSON.
+pub(crate) fn json_text_at(text: &str, paths: &[&str]) -> Vec<Option<serde_json::Value>> {
+    use serde::de::DeserializeSeed;
+    let split: Vec<Vec<&str>> = paths.iter().map(|p| p.split('.').collect()).collect();
+    let mut out = vec![None; paths.len()];
+    let wanted: Vec<usize> = (0..paths.len()).collect();
+    let mut de = serde_json::Deserializer::from_str(text);
+    let seed = Collect {
+        paths: &split,
+        wanted: &wanted,
+        depth: 0,
+        out: &mut out,
+    };
+    if seed.deserialize(&mut de).is_err() || de.end().is_err() {
+        return vec![None; paths.len()];
+    }
+    out
+}
+
+/// The values of the `wanted` paths (indices into `paths`), whose first
+/// `depth` segments led here, written into `out`.
+struct Collect<'a, 'p> {
+    paths: &'a [Vec<&'p str>],
+    wanted: &'a [usize],
+    depth: usize,
+    out: &'a mut [Option<serde_json::Value>],
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Collect<'_, '_> {
+    type Value = ();
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        if self
+            .wanted
+            .iter()
+            .any(|&i| self.paths[i].len() == self.depth)
+        {
+            // A path ends here: the value, and the longer paths inside it.
+            let value: serde_json::Value = serde::Deserialize::deserialize(d)?;
+            for &i in self.wanted {
+                let mut node = Some(&value);
+                for segment in &self.paths[i][self.depth..] {
+                    node = node.and_then(|n| n.get(segment));
+                }
+                self.out[i] = node.cloned();
+            }
+            Ok(())
+        } else {
+            d.deserialize_any(self)
+        }
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Collect<'_, '_> {
+    type Value = ();
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let Collect {
+            paths,
+            wanted,
+            depth,
+            out,
+        } = self;
+        while let Some(key) = map.next_key::<Key<'de>>()? {
+            let below: Vec<usize> = wanted
+                .iter()
+                .copied()
+                .filter(|&i| paths[i][depth] == key.as_str())
+                .collect();
+            if below.is_empty() {
+                map.next_value::<serde::de::IgnoredAny>()?;
+                continue;
+            }
+            // (A repeated key: the last one counts, as in the tree.)
+            map.next_value_seed(Collect {
+                paths,
+                wanted: &below,
+                depth: depth + 1,
+                out: &mut *out,
+            })?;
+        }
+        Ok(())
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+        Ok(())
+    }
+
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+}
+
+/// A map key, borrowed from the text unless it has escapes.
+enum Key<'de> {
+    Borrowed(&'de str),
+    Owned(String),
+}
+
+impl Key<'_> {
+    fn as_str(&self) -> &str {
+        match self {
+            Key::Borrowed(s) => s,
+            Key::Owned(s) => s,
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Key<'de> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct KeyVisitor;
+        impl<'de> serde::de::Visitor<'de> for KeyVisitor {
+            type Value = Key<'de>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a key")
+            }
+            fn visit_borrowed_str<E>(self, s: &'de str) -> Result<Key<'de>, E> {
+                Ok(Key::Borrowed(s))
+            }
+            fn visit_str<E>(self, s: &str) -> Result<Key<'de>, E> {
+                Ok(Key::Owned(s.to_string()))
+            }
+        }
+        d.deserialize_str(KeyVisitor)
+    }
 }
 
 /// Write `value` at the dotted `path`: intermediate sections are created
@@ -214,5 +367,87 @@ mod tests {
         assert!(is_inside("a.b.c", "a.b"));
         assert!(!is_inside("a.bc", "a.b"));
         assert!(!is_inside("a.b", "a.b"));
+    }
+
+    /// Every dotted path of a JSON tree (objects only, as `json_at` walks).
+    fn paths(value: &serde_json::Value, prefix: &str, out: &mut Vec<String>) {
+        if let Some(map) = value.as_object() {
+            for (key, child) in map {
+                let path = if prefix.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{prefix}.{key}")
+                };
+                out.push(path.clone());
+                paths(child, &path, out);
+            }
+        }
+    }
+
+    /// Read off the text, every path of the resolved default configuration
+    /// (with the fuzzy term and the NN on) gives what the tree gives, to
+    /// the bit for floats; paths that are not there give None.
+    #[test]
+    fn values_read_off_the_text_are_the_tree_values() {
+        let mut config = crate::config::RunConfig::default();
+        config.controller.fuzzy = Some(crate::config::FuzzyConfig::default());
+        let config = config.resolved();
+        let tree = serde_json::to_value(&config).unwrap();
+        let text = serde_json::to_string(&config).unwrap();
+        let mut all = Vec::new();
+        paths(&tree, "", &mut all);
+        assert!(all.len() > 40, "{}", all.len());
+        // One path at a time, and all of them in one pass (prefixes of
+        // each other among them), with paths that are not there mixed in.
+        let missing = [
+            "robot.nope",
+            "nope",
+            "robot.mass.x",
+            "controller.pd.kp.0",
+            "",
+        ];
+        for path in &all {
+            let read = json_text_at(&text, &[path.as_str()]).remove(0);
+            assert_eq!(read, json_at(&tree, path), "{path}");
+            assert!(read.is_some(), "{path}");
+        }
+        let mut every: Vec<&str> = all.iter().map(String::as_str).collect();
+        every.extend(missing);
+        every.reverse();
+        let read = json_text_at(&text, &every);
+        for (path, value) in every.iter().zip(&read) {
+            assert_eq!(value, &json_at(&tree, path), "{path}");
+        }
+        let mass = json_text_at(&text, &["robot.mass"]).remove(0).unwrap();
+        assert_eq!(mass.as_f64().map(f64::to_bits), Some(10.0f64.to_bits()));
+        for path in missing {
+            assert_eq!(json_text_at(&text, &[path]), [None], "{path}");
+        }
+    }
+
+    /// Escaped keys, nested arrays and values after the one found are read
+    /// and skipped as JSON; text that is not JSON gives None.
+    #[test]
+    fn text_reading_handles_escapes_arrays_and_bad_text() {
+        let text = r#"{"a\"b":{"c":[1,[2,{"d":3}]],"e":0.1},"f":{"g":true},"h":null}"#;
+        let read = json_text_at(
+            text,
+            &["a\"b.e", "a\"b.c", "f.g", "h", "h.x", "a\"b.c.d", "f"],
+        );
+        assert_eq!(
+            read,
+            [
+                Some(serde_json::json!(0.1)),
+                Some(serde_json::json!([1, [2, {"d": 3}]])),
+                Some(serde_json::json!(true)),
+                Some(serde_json::Value::Null),
+                None,
+                None,
+                Some(serde_json::json!({"g": true})),
+            ]
+        );
+        assert_eq!(json_text_at(r#"{"a":1"#, &["a"]), [None]);
+        assert_eq!(json_text_at(r#"{"a":1} x"#, &["a"]), [None]);
+        assert_eq!(json_text_at(r#"{"a":1}"#, &[]), []);
     }
 }

@@ -16,7 +16,7 @@ use sha2::{Digest, Sha256};
 use super::cell;
 use super::exclusion::excluded_cells;
 use super::grid::{Dimension, Grid, axis_value};
-use super::key_path::{self, contains, get_path, json_at};
+use super::key_path::{self, contains, get_path, json_text_at};
 use super::problems::{self, CellProblem, FileProblems};
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
 use crate::config::{ConfigError, ConfigIssue, RunConfig, ValidRunConfig};
@@ -82,15 +82,13 @@ enum Cell {
 /// (Planning uses [`run_id_of_json`], which takes the JSON it already has.)
 #[cfg(test)]
 pub(crate) fn run_id(config: &RunConfig) -> String {
-    run_id_of_json(&serde_json::to_value(config).unwrap_or_default())
+    run_id_of_json(&serde_json::to_string(config).unwrap_or_default())
 }
 
-/// [`run_id`] of a configuration already turned into JSON (its compact
-/// text is the configuration's own: fields in schema order, the same
-/// shortest round-trip floats), so that planning serialises each
-/// configuration once.
-fn run_id_of_json(config: &serde_json::Value) -> String {
-    let json = config.to_string();
+/// [`run_id`] of a configuration already turned into compact JSON text
+/// (fields in schema order, shortest round-trip floats), so that planning
+/// serialises each configuration once.
+fn run_id_of_json(json: &str) -> String {
     let mut hasher = Sha256::new();
     hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
     hasher.update(json.as_bytes());
@@ -227,13 +225,17 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
             }
         }
     };
-    let json = serde_json::to_value(&config).unwrap_or_default();
+    // Text, not a tree: the id hashes the text, and the axis values are
+    // read off it.
+    let json = serde_json::to_string(&config).unwrap_or_default();
     let id = run_id_of_json(&json);
-    // The value of each kept axis in the resolved configuration.
-    let axes = spec
-        .axes()
+    // The value of each kept axis in the resolved configuration, all read
+    // in one pass over the text.
+    let paths: Vec<&str> = spec.axes().map(|axis| axis.path.as_str()).collect();
+    let axes = json_text_at(&json, &paths)
+        .into_iter()
         .zip(kept)
-        .map(|(axis, kept)| kept.then(|| json_at(&json, &axis.path)).flatten())
+        .map(|(value, kept)| value.filter(|_| kept))
         .collect();
     let variant =
         axis_value(spec, grid, &choice, VARIANT_AXIS).and_then(|v| v.as_str().map(String::from));

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use super::lock::{LockError, LockMode, ResultsLock};
 use super::record::RunRecord;
-use super::record_packs::Listing;
+use super::record_packs::{Listing, trusted_line};
 use super::scheduler::FailedRun;
 use super::sharding::assignment;
 use super::store::{ShardManifest, Store, StoreError};
@@ -255,8 +255,16 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                     // A packed record is copied as its own file, the bytes of its line.
                     let to = store.record_path(&run.id);
                     match listing.and_then(|l| l.packed.get(&run.id)) {
-                        Some(packed) => write_bytes_replacing(&to, &packed.bytes)
-                            .map_err(|source| StoreError::Io { path: to, source })?,
+                        Some(packed) => {
+                            let bytes = trusted_line(&packed.pack, packed.line, &run.id).map_err(
+                                |why| StoreError::Io {
+                                    path: packed.pack.clone(),
+                                    source: std::io::Error::other(why),
+                                },
+                            )?;
+                            write_bytes_replacing(&to, &bytes)
+                                .map_err(|source| StoreError::Io { path: to, source })?
+                        }
                         None => copy_atomically(&from.record_path(&run.id), &to)?,
                     }
                     if record.trajectory.is_some() && from.trajectory_path(&run.id).is_file() {

@@ -72,8 +72,6 @@ pub(crate) struct PackedRecord {
     pub pack: PathBuf,
     /// Its line, from 1.
     pub line: usize,
-    /// The line's bytes (what `runs/<run_id>.json` would hold).
-    pub bytes: Vec<u8>,
     /// The verified record, or why it cannot be trusted.
     pub record: Result<RunRecord, String>,
 }
@@ -153,7 +151,6 @@ impl Listing {
             let entry = PackedRecord {
                 pack: path.to_path_buf(),
                 line: n + 1,
-                bytes: line.to_vec(),
                 record: verify_record(line, &id),
             };
             match self.packed.get(&id) {
@@ -168,6 +165,20 @@ impl Listing {
             ids,
         });
     }
+}
+
+/// The bytes of line `line` (from 1) of the pack at `path`, when it is
+/// still a trusted record of run `id` (what `runs/<id>.json` would hold):
+/// `merge` copies a packed record in as a file of its own.
+pub(crate) fn trusted_line(path: &Path, line: usize, id: &str) -> Result<Vec<u8>, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = bytes
+        .split(|&b| b == b'\n')
+        .nth(line.saturating_sub(1))
+        .filter(|_| line > 0)
+        .ok_or_else(|| format!("{} has no line {line}", path.display()))?;
+    verify_record(text, id).map_err(|why| format!("{} line {line}: {why}", path.display()))?;
+    Ok(text.to_vec())
 }
 
 /// The `run_id` of a record's JSON, if it is JSON with one.

@@ -297,15 +297,21 @@ fn stored_records(
             .map(|(r, _)| r)
     };
     let planned: HashSet<&str> = part().map(|r| r.id.as_str()).collect();
-    let listed = store.listing(&planned);
+    let mut listed = store.listing(&planned);
     if let Some(listing) = &listed {
         for why in &listing.unreadable {
             observer.distrusted(why);
         }
     }
-    let on_disk = |id: &str| listed.as_ref().is_none_or(|l| l.contains(id));
+    let on_disk: HashSet<&str> = match &listed {
+        Some(listing) => part()
+            .map(|r| r.id.as_str())
+            .filter(|id| listing.contains(id))
+            .collect(),
+        None => planned.clone(),
+    };
     let absent = part()
-        .filter(|run| !on_disk(&run.id))
+        .filter(|run| !on_disk.contains(run.id.as_str()))
         .map(|run| run.id.clone())
         .collect();
     let records = plan
@@ -313,11 +319,11 @@ fn stored_records(
         .iter()
         .zip(in_part)
         .map(|(run, in_part)| {
-            if force || !in_part || !on_disk(&run.id) {
+            if force || !in_part || !on_disk.contains(run.id.as_str()) {
                 return None;
             }
-            let loaded = match &listed {
-                Some(listing) => store.load_listed(listing, &run.id),
+            let loaded = match &mut listed {
+                Some(listing) => store.take_listed(listing, &run.id),
                 None => store.load(&run.id),
             };
             let record = match loaded {

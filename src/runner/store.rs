@@ -288,6 +288,29 @@ impl Store {
             .count()
     }
 
+    /// As [`Store::load_listed`], moving a packed record out of `listing`
+    /// instead of copying it (so that a resumed batch holds each stored
+    /// record once).
+    pub(crate) fn take_listed(
+        &self,
+        listing: &mut Listing,
+        id: &str,
+    ) -> Result<Option<RunRecord>, String> {
+        if listing.singles.contains(id) {
+            return self.load(id);
+        }
+        match listing.packed.remove(id) {
+            None => Ok(None),
+            Some(packed) => {
+                let described = packed.describe();
+                packed
+                    .record
+                    .map(Some)
+                    .map_err(|why| format!("{described}: {why}"))
+            }
+        }
+    }
+
     /// The stored record of a run as [`Store::load`], where `listing` says
     /// it is: its single file, else its pack line (`Err` naming the pack
     /// and line).
@@ -1088,5 +1111,36 @@ mod tests {
         assert!(left.contains(&runs.join("batch-ee.jsonl")));
         let listing = store.listing(&HashSet::from(["y"])).unwrap();
         assert_eq!(rms(&store.load_listed(&listing, "y")), Some(0.5));
+    }
+
+    /// A packed record taken out of the listing is moved, not copied (the
+    /// listing no longer holds it); a trusted line reads back as the bytes
+    /// of its run's own file, and nothing else does.
+    #[test]
+    fn packed_records_are_taken_once_and_their_lines_read_back_trusted() {
+        use super::super::record_packs::trusted_line;
+        let dir = tempfile::tempdir().unwrap();
+        let absent = HashSet::from(["a", "b"].map(String::from));
+        let store = Store::open(dir.path()).unwrap().with_absent(absent);
+        let mut records = vec![record("a", &[0.5; 15]), record("b", &[0.25; 15])];
+        assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
+        let mut listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
+        assert_eq!(rms(&store.take_listed(&mut listing, "b")), Some(0.25));
+        assert!(!listing.contains("b"));
+        assert_eq!(store.take_listed(&mut listing, "b"), Ok(None));
+        let packed = &listing.packed["a"];
+        let (pack, line) = (packed.pack.clone(), packed.line);
+        let bytes = trusted_line(&pack, line, "a").unwrap();
+        let other = tempfile::tempdir().unwrap();
+        let singles = Store::open(other.path()).unwrap();
+        singles.save(&mut records[0].clone()).unwrap();
+        assert_eq!(bytes, fs::read(singles.record_path("a")).unwrap());
+        for (line, id) in [(line, "b"), (0, "a"), (3, "a"), (9, "a")] {
+            assert!(trusted_line(&pack, line, id).is_err(), "{line} {id}");
+        }
+        let text = fs::read_to_string(&pack).unwrap();
+        fs::write(&pack, text.replacen("0.5", "0.6", 1)).unwrap();
+        let why = trusted_line(&pack, line, "a").unwrap_err();
+        assert!(why.contains("checksum does not match"), "{why}");
     }
 }

@@ -14,7 +14,7 @@ use cli::{Cli, Command};
 /// build and drop many small JSON trees, and glibc's malloc/free took about a
 /// quarter of planning (1,000 × 27 rules, `--jobs 1`: the whole process about
 /// 4 % faster, paired). Without transparent huge pages (`no_thp`), so that
-/// memory grows in small pages: 2,000 recorded runs peak at 63–69 MB
+/// memory grows in small pages: 2,000 recorded runs peak at 56–69 MB
 /// (47 MB with glibc). The results do not depend on the allocator.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

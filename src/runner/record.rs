@@ -74,3 +74,15 @@ impl RunRecord {
         }
     }
 }
+
+/// Parse and verify the bytes of a record (`runs/<id>.json`, or a line of
+/// a pack); `Err`: why it cannot be trusted.
+pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, String> {
+    let value = crate::checksum::verified_record_json(bytes)?;
+    let record: RunRecord =
+        serde_json::from_value(value).map_err(|e| format!("not a run record ({e})"))?;
+    if record.run_id != id {
+        return Err(format!("holds run {}, not {id}", record.run_id));
+    }
+    Ok(record)
+}

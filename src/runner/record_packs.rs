@@ -25,8 +25,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use super::record::RunRecord;
-use super::store::verify_record;
+use super::record::{RunRecord, verify_record};
 use crate::checksum::sha256_hex;
 use crate::sim::RunStatus;
 

@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use polars::prelude::*;
 
-use super::record::{RunRecord, TrajectoryInfo};
+use super::record::{RunRecord, TrajectoryInfo, verify_record};
 use super::record_packs::{Listing, PackIds, encode_pack, is_pack_name};
 use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::checksum::{record_checksum, sha256_hex, verify_file};
@@ -527,17 +527,6 @@ fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
     bytes.extend_from_slice(checksum.as_bytes());
     bytes.extend_from_slice(b"\"}");
     Some((bytes, checksum))
-}
-
-/// Parse and verify the bytes of `runs/<id>.json`; `Err`: why it cannot be trusted.
-pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, String> {
-    let value = crate::checksum::verified_record_json(bytes)?;
-    let record: RunRecord =
-        serde_json::from_value(value).map_err(|e| format!("not a run record ({e})"))?;
-    if record.run_id != id {
-        return Err(format!("holds run {}, not {id}", record.run_id));
-    }
-    Ok(record)
 }
 
 /// Streams a run's rows (every n-th step) into its part file: a temporary

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use super::lock::{LockError, LockMode, ResultsLock};
 use super::record::RunRecord;
-use super::record_packs::{Listing, trusted_line};
+use super::record_packs::{Listing, PackLines};
 use super::scheduler::FailedRun;
 use super::sharding::assignment;
 use super::store::{ShardManifest, Store, StoreError};
@@ -198,6 +198,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         .chain(&shard_stores)
         .map(|s| (s, s.listing(&wanted)))
         .collect();
+    let mut pack_lines = PackLines::default();
     let mut chosen: Vec<Option<RunRecord>> = Vec::with_capacity(plan.runs.len());
     let mut missing = Vec::new();
     let mut copied = 0;
@@ -256,12 +257,12 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                     let to = store.record_path(&run.id);
                     match listing.and_then(|l| l.packed.get(&run.id)) {
                         Some(packed) => {
-                            let bytes = trusted_line(&packed.pack, packed.line, &run.id).map_err(
-                                |why| StoreError::Io {
+                            let bytes = pack_lines
+                                .trusted_line(&packed.pack, packed.line, &run.id)
+                                .map_err(|why| StoreError::Io {
                                     path: packed.pack.clone(),
                                     source: std::io::Error::other(why),
-                                },
-                            )?;
+                                })?;
                             write_bytes_replacing(&to, &bytes)
                                 .map_err(|source| StoreError::Io { path: to, source })?
                         }

@@ -166,18 +166,64 @@ impl Listing {
     }
 }
 
-/// The bytes of line `line` (from 1) of the pack at `path`, when it is
-/// still a trusted record of run `id` (what `runs/<id>.json` would hold):
-/// `merge` copies a packed record in as a file of its own.
-pub(crate) fn trusted_line(path: &Path, line: usize, id: &str) -> Result<Vec<u8>, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let text = bytes
-        .split(|&b| b == b'\n')
-        .nth(line.saturating_sub(1))
-        .filter(|_| line > 0)
-        .ok_or_else(|| format!("{} has no line {line}", path.display()))?;
-    verify_record(text, id).map_err(|why| format!("{} line {line}: {why}", path.display()))?;
-    Ok(text.to_vec())
+/// Reads records out of packs for `merge`, which copies each packed record
+/// in as a file of its own; holds the last pack read, since a pack's runs
+/// mostly come one after another.
+#[derive(Debug, Default)]
+pub(crate) struct PackLines {
+    last: Option<(PathBuf, Vec<u8>)>,
+}
+
+impl PackLines {
+    /// The bytes of line `line` (from 1) of the pack at `path`, when it is
+    /// still a trusted record of run `id` (what `runs/<id>.json` would hold).
+    pub(crate) fn trusted_line(
+        &mut self,
+        path: &Path,
+        line: usize,
+        id: &str,
+    ) -> Result<Vec<u8>, String> {
+        if self.last.as_ref().is_none_or(|(p, _)| p != path) {
+            let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            self.last = Some((path.to_path_buf(), bytes));
+        }
+        let bytes = self.last.as_ref().map_or(&[][..], |(_, b)| b.as_slice());
+        let text = bytes
+            .split(|&b| b == b'\n')
+            .nth(line.saturating_sub(1))
+            .filter(|_| line > 0)
+            .ok_or_else(|| format!("{} has no line {line}", path.display()))?;
+        if !is_sound_as_written(text, id) {
+            // Not as this writer writes it (or damaged): the full check says which.
+            verify_record(text, id)
+                .map_err(|why| format!("{} line {line}: {why}", path.display()))?;
+        }
+        Ok(text.to_vec())
+    }
+}
+
+/// Whether `text` is a record of run `id` exactly as the store writes one:
+/// `{"run_id":"<id>",…,"checksum":"<hex>"}` where `<hex>` is the SHA-256 of
+/// the text without its checksum (its canonical form: see
+/// `Store::encode`), checked on the bytes without parsing them.
+pub(super) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
+    const KEY: &[u8] = b",\"checksum\":\"";
+    let prefix = format!("{{\"run_id\":\"{id}\"");
+    let hex_len = 64;
+    let Some(head) = text.strip_suffix(b"\"}") else {
+        return false;
+    };
+    if !text.starts_with(prefix.as_bytes()) || head.len() < KEY.len() + hex_len {
+        return false;
+    }
+    let (body, hex) = head.split_at(head.len() - hex_len);
+    let Some(body) = body.strip_suffix(KEY) else {
+        return false;
+    };
+    let mut canonical = Vec::with_capacity(body.len() + 1);
+    canonical.extend_from_slice(body);
+    canonical.push(b'}');
+    sha256_hex(&canonical).as_bytes() == hex
 }
 
 /// The `run_id` of a record's JSON, if it is JSON with one.

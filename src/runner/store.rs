@@ -1107,7 +1107,9 @@ mod tests {
     /// of its run's own file, and nothing else does.
     #[test]
     fn packed_records_are_taken_once_and_their_lines_read_back_trusted() {
-        use super::super::record_packs::trusted_line;
+        use super::super::record_packs::PackLines;
+        let trusted_line =
+            |pack: &Path, line, id: &str| PackLines::default().trusted_line(pack, line, id);
         let dir = tempfile::tempdir().unwrap();
         let absent = HashSet::from(["a", "b"].map(String::from));
         let store = Store::open(dir.path()).unwrap().with_absent(absent);
@@ -1127,9 +1129,32 @@ mod tests {
         for (line, id) in [(line, "b"), (0, "a"), (3, "a"), (9, "a")] {
             assert!(trusted_line(&pack, line, id).is_err(), "{line} {id}");
         }
+        // As written, the record passes the check on its bytes alone; an
+        // edit, another id or a cut does not.
+        use super::super::record_packs::is_sound_as_written;
+        assert!(is_sound_as_written(&bytes, "a"));
+        let edited = String::from_utf8(bytes.clone())
+            .unwrap()
+            .replacen("0.5", "0.6", 1);
+        assert!(!is_sound_as_written(edited.as_bytes(), "a"));
+        assert!(!is_sound_as_written(&bytes, "b"));
+        assert!(!is_sound_as_written(&bytes[..bytes.len() - 1], "a"));
+        assert!(!is_sound_as_written(b"{\"run_id\":\"a\"}", "a"));
+        // Re-read after each change (one reader per read here).
+        let mut reader = PackLines::default();
+        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap(), bytes);
         let text = fs::read_to_string(&pack).unwrap();
         fs::write(&pack, text.replacen("0.5", "0.6", 1)).unwrap();
         let why = trusted_line(&pack, line, "a").unwrap_err();
         assert!(why.contains("checksum does not match"), "{why}");
+        // Written otherwise (spaces after the colons) but sound: the full
+        // check, on the parsed JSON, trusts it.
+        let spaced = text.replace("\":", "\": ");
+        fs::write(&pack, &spaced).unwrap();
+        let read = trusted_line(&pack, line, "a").unwrap();
+        assert_eq!(read, spaced.lines().nth(line - 1).unwrap().as_bytes());
+        // A reader holding the old bytes of a pack keeps them (merge reads
+        // each pack while it copies its runs, under its lock).
+        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap(), bytes);
     }
 }

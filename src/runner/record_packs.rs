@@ -18,9 +18,10 @@
 //! Which record stands for a run, when several are on disk: its single file
 //! `runs/<run_id>.json` when there is one (a run that already had a record
 //! is stored that way when it runs again, so the single file is always the
-//! newest); otherwise its pack lines, in pack-name and line order, the first
-//! trusted one that did not fail, else the first trusted one, else the
-//! first one's reason for distrust.
+//! newest); otherwise its pack lines, in pack-name and line order: the
+//! first trusted one of this model version that did not fail, else one of
+//! another version that did not fail, else a failed one, else the first
+//! line's reason for distrust.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};

@@ -172,7 +172,7 @@ pub struct RunArgs {
     /// Results go to DIR/<experiment name>/.
     #[arg(long, value_name = "DIR", default_value = "results")]
     pub out: PathBuf,
-    /// Worker threads; default: all cores.
+    /// Threads for planning, training, runs and tables; default: all cores.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub jobs: Option<u32>,
     /// Rerun every run, even those already stored in DIR.

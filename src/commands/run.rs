@@ -85,11 +85,12 @@ fn injected_panics() -> anyhow::Result<Vec<usize>> {
 
 /// Run the command.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    let plan = Plan::load(&args.experiment, &args.set)?;
     let jobs = match args.jobs {
         Some(n) => n as usize,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    keep_to_threads(jobs)?;
+    let plan = Plan::load(&args.experiment, &args.set)?;
     let options = RunOptions {
         jobs,
         force: args.force,
@@ -119,6 +120,30 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     } else {
         Ok(ExitCode::from(EXIT_FAILURE))
     }
+}
+
+/// Environment variable with which polars sizes its own thread pool
+/// (parquet encoding and table building), read when that pool starts.
+const POLARS_THREADS_VAR: &str = "POLARS_MAX_THREADS";
+
+/// `--jobs N` bounds every thread pool of the process, not just the batch's
+/// workers: rayon's global pool (planning the cells) gets `jobs` threads,
+/// and so does polars' pool unless [`POLARS_THREADS_VAR`] is set already.
+/// So `--jobs 1` keeps the whole command on one core at a time.
+///
+/// Must be called before any other thread exists (first thing in `run`).
+fn keep_to_threads(jobs: usize) -> anyhow::Result<()> {
+    if std::env::var_os(POLARS_THREADS_VAR).is_none() {
+        // SAFETY: `run` is called from `main` after argument parsing and
+        // calls this before anything starts a thread (no pool, progress bar
+        // or polars call yet), so no other thread reads the environment.
+        unsafe { std::env::set_var(POLARS_THREADS_VAR, jobs.to_string()) };
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("neurointerface-plan-{i}"))
+        .build_global()
+        .with_context(|| format!("cannot start {jobs} planning threads"))
 }
 
 /// Most groups whose summary table `run` prints.

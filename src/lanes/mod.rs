@@ -26,7 +26,11 @@
 //! dependency chains (the exp and sin polynomials) overlap. Measured on the
 //! benchmark grid (1,000 × 27 rules, whole process, user CPU time, 3 runs
 //! each): 16 lanes 0.22–0.25 s, 32 lanes 0.18–0.21 s (the scalar path
-//! 0.68–0.72 s); see the README's performance table.
+//! 0.68–0.72 s); see the README's performance table. A batch of at most 16
+//! or at most 8 runs (a shape's last, or a shape of few runs) takes a
+//! 16- or 8-lane kernel instead, since padding lanes cost as much as used
+//! ones: a grid of four shapes of 4–8 runs each, 0.73 of the wall time of
+//! 32 lanes for all (15 pairs, `--jobs 1`).
 //!
 //! # What runs in lanes
 //!
@@ -56,6 +60,12 @@ use kernel::{Kernel, LaneInput};
 
 /// Runs per lane batch: four AVX-512 vectors of f64.
 pub const LANES: usize = 32;
+
+/// Kernel width for a batch of at most 16 runs (two AVX-512 vectors).
+const HALF_LANES: usize = LANES / 2;
+
+/// Kernel width for a batch of at most 8 runs (one AVX-512 vector).
+const NARROW_LANES: usize = LANES / 4;
 
 /// The elementary functions the kernel calls, per lane.
 pub trait Math {
@@ -179,8 +189,18 @@ pub fn simulate_batch_with<M: Math>(
                     network: runs[i].network.clone(),
                 })
                 .collect();
-            let kernel = Kernel::<LANES>::new(&shape, &inputs);
-            let outcomes = run_dispatched::<M>(kernel, isa);
+            // A short batch (a shape's last, or a shape of few runs) takes
+            // the narrowest kernel that holds it: padding lanes cost as much
+            // as used ones. The width does not change a lane's bits.
+            let outcomes = match inputs.len() {
+                n if n <= NARROW_LANES => {
+                    run_dispatched::<M, NARROW_LANES>(Kernel::new(&shape, &inputs), isa)
+                }
+                n if n <= HALF_LANES => {
+                    run_dispatched::<M, HALF_LANES>(Kernel::new(&shape, &inputs), isa)
+                }
+                _ => run_dispatched::<M, LANES>(Kernel::new(&shape, &inputs), isa),
+            };
             for (&i, outcome) in chunk.iter().zip(outcomes) {
                 results[i] = Some(Ok(outcome));
             }
@@ -192,24 +212,24 @@ pub fn simulate_batch_with<M: Math>(
         .collect()
 }
 
-fn run_dispatched<M: Math>(kernel: Kernel<LANES>, isa: Isa) -> Vec<RunOutcome> {
+fn run_dispatched<M: Math, const L: usize>(kernel: Kernel<L>, isa: Isa) -> Vec<RunOutcome> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn avx512<M: Math>(kernel: Kernel<LANES>) -> Vec<RunOutcome> {
+    unsafe fn avx512<M: Math, const L: usize>(kernel: Kernel<L>) -> Vec<RunOutcome> {
         kernel.run::<M>()
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn avx2<M: Math>(kernel: Kernel<LANES>) -> Vec<RunOutcome> {
+    unsafe fn avx2<M: Math, const L: usize>(kernel: Kernel<L>) -> Vec<RunOutcome> {
         kernel.run::<M>()
     }
     match isa {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX-512F (checked by `available`).
-        Isa::Avx512 if isa.available() => unsafe { avx512::<M>(kernel) },
+        Isa::Avx512 if isa.available() => unsafe { avx512::<M, L>(kernel) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked by `available`).
-        Isa::Avx2 if isa.available() => unsafe { avx2::<M>(kernel) },
+        Isa::Avx2 if isa.available() => unsafe { avx2::<M, L>(kernel) },
         _ => kernel.run::<M>(),
     }
 }

@@ -104,6 +104,21 @@ fn benchmark_shape_matches_the_scalar_loop_in_full_and_partial_batches() {
     assert_same_as_scalar(&bench_grid("", 1), None);
 }
 
+/// Batches of 8 or fewer runs take an 8-lane kernel, of 9 to 16 a 16-lane
+/// one, larger ones 32 lanes: each width at its edges, against the scalar loop.
+#[test]
+fn every_kernel_width_matches_the_scalar_loop() {
+    for count in [
+        2,
+        NARROW_LANES,
+        NARROW_LANES + 1,
+        HALF_LANES,
+        HALF_LANES + 1,
+    ] {
+        assert_same_as_scalar(&bench_grid("", count), None);
+    }
+}
+
 #[test]
 fn mixed_durations_and_a_diverging_lane() {
     let mut runs = bench_grid("", LANES);

@@ -65,21 +65,33 @@ impl Checker {
     /// Every element must be finite and ≥ 0.
     pub(crate) fn require_all_non_negative(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            self.require_non_negative(&format!("{path}[{i}]"), *v);
+            // The element's path is written only for a value that fails
+            // (planning checks every cell's configuration).
+            if !(v.is_finite() && *v >= 0.0) {
+                self.require_non_negative(&format!("{path}[{i}]"), *v);
+            }
         }
     }
 
     /// Every element must be finite.
     pub(crate) fn require_all_finite(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            self.require_finite(&format!("{path}[{i}]"), *v);
+            // The element's path is written only for a value that fails
+            // (planning checks every cell's configuration).
+            if !(v.is_finite()) {
+                self.require_finite(&format!("{path}[{i}]"), *v);
+            }
         }
     }
 
     /// Every element must be finite and > 0.
     pub(crate) fn require_all_positive(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            self.require_positive(&format!("{path}[{i}]"), *v);
+            // The element's path is written only for a value that fails
+            // (planning checks every cell's configuration).
+            if !(v.is_finite() && *v > 0.0) {
+                self.require_positive(&format!("{path}[{i}]"), *v);
+            }
         }
     }
 
@@ -111,5 +123,41 @@ mod tests {
         assert_eq!(paths, ["a", "b", "c", "e[1]"]);
         assert_eq!(issues[0].message, "must be > 0 (got 0)");
         assert!(issues[1].message.contains("finite"));
+    }
+
+    #[test]
+    fn list_checks_name_each_failing_element_as_the_single_checks_do() {
+        let values = [0.0, -0.0, 1.0, -1.0, f64::NAN, f64::INFINITY];
+        let issues = |f: &dyn Fn(&mut Checker)| {
+            let mut c = Checker::new();
+            f(&mut c);
+            c.into_issues()
+        };
+        let single = |g: fn(&mut Checker, &str, f64)| {
+            issues(&|c| {
+                for (i, v) in values.iter().enumerate() {
+                    g(c, &format!("k[{i}]"), *v);
+                }
+            })
+        };
+        assert_eq!(
+            issues(&|c| c.require_all_finite("k", &values)),
+            single(|c, p, v| {
+                c.require_finite(p, v);
+            })
+        );
+        assert_eq!(
+            issues(&|c| c.require_all_non_negative("k", &values)),
+            single(Checker::require_non_negative)
+        );
+        assert_eq!(
+            issues(&|c| c.require_all_positive("k", &values)),
+            single(Checker::require_positive)
+        );
+        let paths: Vec<String> = issues(&|c| c.require_all_positive("k", &values))
+            .into_iter()
+            .map(|i| i.path)
+            .collect();
+        assert_eq!(paths, ["k[0]", "k[1]", "k[3]", "k[4]", "k[5]"]);
     }
 }

@@ -174,7 +174,7 @@ fn tags_and_aliases_are_refused_with_their_key_path() {
         let file = write(dir.path(), "tagged.yaml", text);
         let (code, err) = refused(&["plan".as_ref(), file.as_os_str()]);
         assert_eq!(code, Some(2), "{text}: {err}");
-        assert!(err.contains(&format!("tagged.yaml:")), "{err}");
+        assert!(err.contains("tagged.yaml:"), "{err}");
         assert!(
             err.contains(&format!(": {path}: ")) && err.contains(what),
             "{text}: {err}"

@@ -42,6 +42,12 @@
 //! ([`LaneShape::of`] is `None`) and recorded trajectories stay on the
 //! scalar path.
 
+// Lane loops index several per-lane arrays by the lane number (`for i in
+// 0..L`): the form that mirrors the scalar code line by line and that the
+// compiler vectorises; zipped iterators over three or four arrays would hide
+// which lane an operation reads.
+#![allow(clippy::needless_range_loop)]
+
 mod fuzzy;
 mod kernel;
 mod plan;

@@ -30,10 +30,12 @@ fn valid(config: &RunConfig) -> ValidRunConfig {
 }
 
 fn frictionless_circle() -> RunConfig {
-    let mut c = RunConfig::default();
-    c.reference = ReferenceConfig::Circle {
-        speed: 0.5,
-        radius: 2.0,
+    let mut c = RunConfig {
+        reference: ReferenceConfig::Circle {
+            speed: 0.5,
+            radius: 2.0,
+        },
+        ..RunConfig::default()
     };
     c.robot.coulomb_friction = [0.0, 0.0];
     c.controller.known_friction = [0.0, 0.0];

@@ -654,7 +654,7 @@ mod tests {
             let mut gradient = vec![0.0; net.params().len()];
             net.loss_and_gradient(&x, &y, &mut ws, &mut gradient);
             let h = 1e-5;
-            for p in 0..gradient.len() {
+            for (p, &analytic) in gradient.iter().enumerate() {
                 let original = net.params()[p];
                 net.params_mut()[p] = original + h;
                 let up = net.loss(&x, &y, &mut ws);
@@ -665,8 +665,8 @@ mod tests {
                 // Truncation O(h²) ≈ 1e−10 and rounding ≈ 1e−16/h ≈ 1e−11.
                 let tolerance = 1e-8 + 1e-6 * numeric.abs();
                 prop_assert!(
-                    (gradient[p] - numeric).abs() < tolerance,
-                    "parameter {} of {:?}: backprop {} vs numeric {}", p, widths, gradient[p], numeric
+                    (analytic - numeric).abs() < tolerance,
+                    "parameter {} of {:?}: backprop {} vs numeric {}", p, widths, analytic, numeric
                 );
             }
         }

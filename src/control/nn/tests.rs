@@ -259,7 +259,8 @@ fn cache_key_is_none_without_nn() {
 fn cache_key_changes_with_everything_that_shapes_the_network() {
     let base = config(SMALL).into_inner();
     let key = cache_key(&base).unwrap();
-    let changes: Vec<(&str, Box<dyn Fn(&mut RunConfig)>)> = vec![
+    type Change = Box<dyn Fn(&mut RunConfig)>;
+    let changes: Vec<(&str, Change)> = vec![
         ("robot.mass", Box::new(|c| c.robot.mass = 11.0)),
         ("robot.inertia", Box::new(|c| c.robot.inertia = 6.0)),
         ("robot.half_tread", Box::new(|c| c.robot.half_tread = 0.4)),

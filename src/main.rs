@@ -22,7 +22,8 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 /// A closed stdout (`… | head`) ends the program quietly, as for any Unix
 /// tool: restore the default SIGPIPE action, which Rust's runtime ignores
 /// (then `println!` would panic with "Broken pipe"). The status is then the
-/// shell's 141 (128 + SIGPIPE).
+/// shell's 141 (128 + SIGPIPE). Other write failures (a full disk) are
+/// errors (`commands::console`).
 fn restore_default_sigpipe() {
     #[cfg(unix)]
     // SAFETY: called once at the start of main, before any thread exists;
@@ -43,11 +44,13 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Merge(args) => commands::merge::run(&args),
         Command::Slurm(args) => commands::slurm::run(&args),
-    };
+    }
+    // What is still buffered is written now, so that its failure is told.
+    .and_then(|code| commands::console::flush_stdout().map(|()| code));
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            commands::console::stderr_fmt(format_args!("error: {error:#}\n"));
             commands::exit_code_for(&error)
         }
     }

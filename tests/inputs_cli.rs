@@ -1,5 +1,6 @@
 //! Hostile inputs through the binary: tables wider than a format width,
-//! stdout closed early by the reader, and the types a table declares.
+//! stdout closed early by the reader or failing (`/dev/full`), stderr
+//! failing, and the types a table declares.
 
 mod common;
 
@@ -68,6 +69,111 @@ fn a_closed_stdout_ends_plan_quietly() {
         "{:?}",
         out.status
     );
+}
+
+/// `neurointerface ARGS…` with standard output (or, with `stderr_full`,
+/// standard error) on `/dev/full`, where every write fails with ENOSPC:
+/// exit status and both streams (the full one reads empty).
+#[cfg(target_os = "linux")]
+fn with_a_full_stream(
+    args: &[&std::ffi::OsStr],
+    stderr_full: bool,
+) -> (Option<i32>, String, String) {
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_neurointerface"));
+    cmd.args(args);
+    if stderr_full {
+        cmd.stderr(full()).stdout(Stdio::piped());
+    } else {
+        cmd.stdout(full()).stderr(Stdio::piped());
+    }
+    let out = cmd.output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A standard output that fails (a full disk) is an error that names it,
+/// exit status 1, never a panic; `run` still writes every table first.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_stdout_is_an_error_and_run_keeps_its_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "two.yaml",
+        "name: two\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 10.0]\n",
+    );
+    let results = dir.path().join("results");
+    let config = write(dir.path(), "one.yaml", "sim: {duration: 1.0}\n");
+    let cases: Vec<Vec<&std::ffi::OsStr>> = vec![
+        vec!["plan".as_ref(), experiment.as_os_str()],
+        vec!["simulate".as_ref(), config.as_os_str()],
+        vec!["simulate".as_ref(), "--json".as_ref(), config.as_os_str()],
+        vec![
+            "run".as_ref(),
+            experiment.as_os_str(),
+            "--out".as_ref(),
+            results.as_os_str(),
+            "--quiet".as_ref(),
+        ],
+    ];
+    for args in &cases {
+        let (code, _, err) = with_a_full_stream(args, false);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            err.contains("error: cannot write to standard output: "),
+            "{args:?}: {err}"
+        );
+    }
+    let two = results.join("two");
+    for table in ["runs.parquet", "summary.parquet"] {
+        assert!(two.join(table).is_file(), "{table} missing");
+    }
+    // `compare` tells a failing stdout apart from bad input (status 2).
+    let (code, _, err) = with_a_full_stream(
+        &["compare".as_ref(), two.as_os_str(), two.as_os_str()],
+        false,
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("cannot write to standard output"), "{err}");
+}
+
+/// A standard error that fails (progress and notes) is not fatal: the
+/// command does its work and prints its results.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_stderr_does_not_stop_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "two.yaml",
+        "name: two\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 10.0]\n",
+    );
+    let results = dir.path().join("results");
+    let (code, out, _) = with_a_full_stream(
+        &[
+            "run".as_ref(),
+            experiment.as_os_str(),
+            "--out".as_ref(),
+            results.as_os_str(),
+        ],
+        true,
+    );
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("ok 2, diverged 0, failed 0"), "{out}");
+    // An error told on a failing stderr still gives its exit status.
+    let missing = dir.path().join("missing.yaml");
+    let (code, _, _) = with_a_full_stream(&["plan".as_ref(), missing.as_os_str()], true);
+    assert_eq!(code, Some(2));
 }
 
 /// The exit status and standard error of `neurointerface ARGS…`.

@@ -23,10 +23,30 @@ use crate::cli::{CompareArgs, CompareFormat};
 pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
     match gate(args) {
         Ok(code) => Ok(code),
-        Err(message) => {
-            eprintln!("error: {message}");
+        Err(GateError::Input(message)) => {
+            errln!("error: {message}");
             Ok(ExitCode::from(EXIT_BAD_INPUT))
         }
+        Err(GateError::Output(error)) => Err(error),
+    }
+}
+
+/// Why the gate could not judge: bad input (exit status 2), or standard
+/// output failing (an error, exit status 1).
+enum GateError {
+    Input(String),
+    Output(anyhow::Error),
+}
+
+impl From<String> for GateError {
+    fn from(message: String) -> Self {
+        Self::Input(message)
+    }
+}
+
+impl From<anyhow::Error> for GateError {
+    fn from(error: anyhow::Error) -> Self {
+        Self::Output(error)
     }
 }
 
@@ -95,16 +115,16 @@ fn rules(args: &CompareArgs) -> Result<RuleSet, String> {
     Ok(set)
 }
 
-fn gate(args: &CompareArgs) -> Result<ExitCode, String> {
+fn gate(args: &CompareArgs) -> Result<ExitCode, GateError> {
     let rules = rules(args)?;
     let current = load_runs_table(&args.results).map_err(|e| e.to_string())?;
     let baseline_file = runs_table_path(&args.baseline);
     if args.accept && !baseline_file.exists() {
-        println!(
+        outln!(
             "no baseline at {} yet: nothing to compare",
             args.baseline.display()
         );
-        return accept(&current, &args.baseline);
+        return Ok(accept(&current, &args.baseline)?);
     }
     let baseline = load_runs_table(&args.baseline).map_err(|e| e.to_string())?;
     if baseline.runs.is_empty() && !args.allow_empty {
@@ -112,7 +132,8 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, String> {
             "the baseline {} has no runs, so it cannot vouch for anything \
              (--allow-empty accepts that)",
             baseline.path.display()
-        ));
+        )
+        .into());
     }
     let comparison = compare(&current, &baseline, &rules, args.strict);
     let results_name = args.results.display().to_string();
@@ -125,13 +146,13 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, String> {
         strict: args.strict,
     };
     match args.format {
-        CompareFormat::Text => print!("{}", render::text(&comparison, &ctx)),
-        CompareFormat::Markdown => print!("{}", render::markdown(&comparison, &ctx)),
-        CompareFormat::Json => println!("{:#}", render::json(&comparison, &ctx)),
+        CompareFormat::Text => out!("{}", render::text(&comparison, &ctx)),
+        CompareFormat::Markdown => out!("{}", render::markdown(&comparison, &ctx)),
+        CompareFormat::Json => outln!("{:#}", render::json(&comparison, &ctx)),
     }
     if args.accept {
         if !comparison.failed_runs.is_empty() {
-            eprintln!(
+            errln!(
                 "not accepted: {} run(s) failed in the results ({}); a baseline must not \
                  record failures",
                 comparison.failed_runs.len(),
@@ -139,7 +160,7 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, String> {
             );
             return Ok(ExitCode::from(EXIT_FAILURE));
         }
-        return accept(&current, &args.baseline);
+        return Ok(accept(&current, &args.baseline)?);
     }
     Ok(if comparison.fails(args.allow_missing) {
         ExitCode::from(EXIT_FAILURE)
@@ -154,7 +175,7 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, String> {
 /// exit status 1 and leaves the baseline as it was.
 fn accept(current: &RunsTable, baseline: &Path) -> Result<ExitCode, String> {
     if current.runs.iter().any(|r| r.status == "failed") {
-        eprintln!("not accepted: a run failed in the results; a baseline must not record failures");
+        errln!("not accepted: a run failed in the results; a baseline must not record failures");
         return Ok(ExitCode::from(EXIT_FAILURE));
     }
     let target = if baseline.is_dir()
@@ -178,7 +199,7 @@ fn accept(current: &RunsTable, baseline: &Path) -> Result<ExitCode, String> {
     })();
     match copied {
         Ok(()) => {
-            eprintln!(
+            errln!(
                 "baseline updated: {} copied to {}",
                 current.path.display(),
                 target.display()
@@ -186,7 +207,7 @@ fn accept(current: &RunsTable, baseline: &Path) -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => {
-            eprintln!("error: not accepted: {e}");
+            errln!("error: not accepted: {e}");
             Ok(ExitCode::from(EXIT_FAILURE))
         }
     }

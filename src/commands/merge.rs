@@ -30,12 +30,12 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
             | MergeError::NoExperiment { .. }
             | MergeError::Plan(_)),
         ) => {
-            eprintln!("error: {e}");
+            errln!("error: {e}");
             return Ok(ExitCode::from(EXIT_BAD_INPUT));
         }
         Err(e) => return Err(e.into()),
     };
-    println!(
+    outln!(
         "{}: {} planned runs, {} with records ({} copied in), {} missing",
         report.dir.display(),
         report.total,
@@ -44,7 +44,7 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         report.missing.len()
     );
     if !report.missing.is_empty() {
-        eprintln!(
+        errln!(
             "error: {} of {} runs have no record, so runs.parquet was not written:",
             report.missing.len(),
             report.total
@@ -66,18 +66,18 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
             } else {
                 "no record of it finishing"
             };
-            eprintln!(
+            errln!(
                 "  {shard} ({state}): {} runs missing: {}",
                 runs.len(),
                 runs.join(", ")
             );
         }
-        eprintln!(
+        errln!(
             "  rerun those shards (`run EXPERIMENT --shard K/N`), or `run` the experiment: only the missing runs run"
         );
     }
     for (f, s) in &report.failed {
-        eprintln!(
+        errln!(
             "failed: run {} ({}) in {}: {}",
             f.index,
             f.id,
@@ -86,13 +86,13 @@ pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
         );
     }
     if let Some(table) = &report.table {
-        println!(
+        outln!(
             "  ok {}, diverged {}, failed {}",
             report.ok,
             report.diverged,
             report.failed.len()
         );
-        println!("  results: {}", table.display());
+        outln!("  results: {}", table.display());
     }
     if report.missing.is_empty() && report.failed.is_empty() {
         Ok(ExitCode::SUCCESS)

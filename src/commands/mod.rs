@@ -1,5 +1,8 @@
 //! One module per subcommand.
 
+#[macro_use]
+pub mod console;
+
 pub mod compare;
 pub mod merge;
 pub mod plan;

@@ -91,8 +91,8 @@ pub fn table(plan: &Plan) -> String {
 /// Run the command.
 pub fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     let plan = Plan::load(&args.experiment, &args.set)?;
-    println!("{}: {}", plan.name(), counts(&plan));
-    println!();
-    println!("{}", table(&plan));
+    outln!("{}: {}", plan.name(), counts(&plan));
+    outln!();
+    outln!("{}", table(&plan));
     Ok(ExitCode::SUCCESS)
 }

@@ -73,7 +73,7 @@ impl ConsoleProgress {
             (Some(multi), _) => {
                 let _ = multi.println(text);
             }
-            (None, _) => eprintln!("{text}"),
+            (None, _) => errln!("{text}"),
         }
     }
 
@@ -137,7 +137,7 @@ impl RunObserver for ConsoleProgress {
             (Some(multi), _) => {
                 let _ = multi.println(format!("{}: not trusted: {message}", self.name));
             }
-            (None, _) => eprintln!("{}: not trusted: {message}", self.name),
+            (None, _) => errln!("{}: not trusted: {message}", self.name),
         }
     }
 
@@ -163,7 +163,7 @@ impl RunObserver for ConsoleProgress {
             bar
         });
         if self.mode == ProgressMode::Plain && total > 0 {
-            eprintln!("{label}: {total} to do");
+            errln!("{label}: {total} to do");
         }
         let state = PhaseState {
             label,
@@ -198,7 +198,7 @@ impl RunObserver for ConsoleProgress {
                 && state.done < state.total
             {
                 state.last_line = Instant::now();
-                eprintln!("{}", state.status_line());
+                errln!("{}", state.status_line());
             }
         });
     }
@@ -218,10 +218,10 @@ impl RunObserver for ConsoleProgress {
                 // by a plain line so that what follows starts on a new one.
                 bar.finish_and_clear();
                 if state.total > 0 {
-                    eprintln!("{}", summary());
+                    errln!("{}", summary());
                 }
             } else if mode == ProgressMode::Plain && state.total > 0 {
-                eprintln!("{}", summary());
+                errln!("{}", summary());
             }
         });
     }

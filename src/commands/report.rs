@@ -27,6 +27,6 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         Analysis::default()
     };
     let path = write_report_with(&args.results, &out, &analysis)?;
-    println!("report: {}", path.display());
+    outln!("report: {}", path.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -109,11 +109,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     let report = run_plan(&plan, &args.out, &options, &observer)
         .with_context(|| format!("cannot run {}", args.experiment.display()))?;
-    print_summary(&plan, &report, jobs);
+    // The summary tables are written even when standard output fails
+    // (`> /dev/full`): the error is told after them, so nothing is lost.
+    let printed = print_summary(&plan, &report, jobs);
     if report.table.is_some() {
         let summaries = summarize_results(&report.dir, plan.analysis())
             .with_context(|| format!("cannot summarise {}", report.dir.display()))?;
-        print_groups(&summaries, &report.dir);
+        printed?;
+        print_groups(&summaries, &report.dir)?;
+    } else {
+        printed?;
     }
     if report.failed.is_empty() {
         Ok(ExitCode::SUCCESS)
@@ -152,23 +157,24 @@ const MAX_PRINTED_GROUPS: usize = 30;
 /// The summary table (mean and 95 % CI of the analysis metrics per group)
 /// when there are at most [`MAX_PRINTED_GROUPS`] groups, then the command
 /// that writes the report.
-fn print_groups(summaries: &Summaries, dir: &Path) {
+fn print_groups(summaries: &Summaries, dir: &Path) -> anyhow::Result<()> {
     let groups = summaries.summary.height();
-    println!(
+    outln!(
         "  summary: {} ({groups} group{})",
         dir.join(neurointerface::output::summary::SUMMARY_FILE)
             .display(),
         if groups == 1 { "" } else { "s" }
     );
     if groups <= MAX_PRINTED_GROUPS {
-        print!("{}", summary_text(&summaries.summary, &summaries.analysis));
+        out!("{}", summary_text(&summaries.summary, &summaries.analysis));
     }
-    println!("report: neurointerface report {}", dir.display());
+    outln!("report: neurointerface report {}", dir.display());
+    Ok(())
 }
 
 /// The summary on stdout: counts, throughput, each failed run, the table's path.
-fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) {
-    println!(
+fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) -> anyhow::Result<()> {
+    outln!(
         "{}: {} ({} run now, {} already done, {} network{} of which {} trained) on {jobs} thread{}",
         plan.name(),
         super::plan::counts(plan),
@@ -184,7 +190,7 @@ fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) {
     // batches of a second or more.
     if report.executed > 0 && report.run_seconds >= 1.0 {
         let capacity = report.run_seconds.max(1e-12) * jobs as f64;
-        println!(
+        outln!(
             "  {:.2} s wall, {:.1} runs/s; simulation {:.2} s of {jobs} x {:.2} s ({:.1}% overhead)",
             report.run_seconds,
             report.executed as f64 / report.run_seconds.max(1e-12),
@@ -193,26 +199,29 @@ fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) {
             100.0 * (1.0 - report.simulation_seconds / capacity).max(0.0)
         );
     }
-    println!(
+    outln!(
         "  ok {}, diverged {}, failed {}",
         report.ok,
         report.diverged,
         report.failed.len()
     );
     for failed in &report.failed {
-        println!(
+        outln!(
             "  failed: run {} ({}): {}",
-            failed.index, failed.id, failed.message
+            failed.index,
+            failed.id,
+            failed.message
         );
     }
     match (&report.table, report.shard) {
-        (Some(table), _) => println!("  results: {}", table.display()),
-        (None, Some(shard)) => println!(
+        (Some(table), _) => outln!("  results: {}", table.display()),
+        (None, Some(shard)) => outln!(
             "  shard {shard}: {} runs, records in {}; `neurointerface merge {}` assembles runs.parquet",
             report.total,
             report.dir.join("runs").display(),
             report.dir.display()
         ),
-        (None, None) => println!("  networks ready in the cache; no run was run (--networks-only)"),
+        (None, None) => outln!("  networks ready in the cache; no run was run (--networks-only)"),
     }
+    Ok(())
 }

@@ -48,22 +48,28 @@ fn network_line(loaded: &LoadedNetwork) -> String {
     }
 }
 
-fn print_table(config_name: &str, outcome: &RunOutcome, seconds: f64, network: Option<&str>) {
-    println!("{config_name}: {}", outcome.status.as_str());
+fn print_table(
+    config_name: &str,
+    outcome: &RunOutcome,
+    seconds: f64,
+    network: Option<&str>,
+) -> anyhow::Result<()> {
+    outln!("{config_name}: {}", outcome.status.as_str());
     if let Some(line) = network {
-        println!("  {line}");
+        outln!("  {line}");
     }
     match outcome.diverged_at {
-        Some(t) => println!("  diverged at t = {t} s after {} steps", outcome.steps),
-        None => println!("  {} steps in {:.3} s", outcome.steps, seconds),
+        Some(t) => outln!("  diverged at t = {t} s after {} steps", outcome.steps),
+        None => outln!("  {} steps in {:.3} s", outcome.steps, seconds),
     }
-    println!();
-    println!("  {:<34} {:>14}  unit", "metric", "value");
+    outln!();
+    outln!("  {:<34} {:>14}  unit", "metric", "value");
     for metric in &Metrics::TABLE {
         let shown =
             (metric.get)(&outcome.metrics).map_or_else(|| "-".to_string(), |v| format!("{v:.6e}"));
-        println!("  {:<34} {shown:>14}  {}", metric.name, metric.unit);
+        outln!("  {:<34} {shown:>14}  {}", metric.name, metric.unit);
     }
+    Ok(())
 }
 
 /// Run the command.
@@ -101,18 +107,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     if args.json {
         // stdout stays one JSON object; the note goes to stderr.
         if let Some(note) = &network_note {
-            eprintln!("{note}");
+            errln!("{note}");
         }
-        println!("{}", outcome_json(&outcome));
+        outln!("{}", outcome_json(&outcome));
     } else {
         print_table(
             &args.config.display().to_string(),
             &outcome,
             seconds,
             network_note.as_deref(),
-        );
+        )?;
         if let Some(path) = &args.trajectory {
-            println!("\n  trajectory: {} ({} rows)", path.display(), rows.len());
+            outln!("\n  trajectory: {} ({} rows)", path.display(), rows.len());
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -91,7 +91,7 @@ pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
     }
     let (loads, imbalance) = shard_balance(&plan, shards);
     let busiest = loads.iter().max().copied().unwrap_or(0) as f64 / 1e12;
-    println!(
+    outln!(
         "{}: {} runs in {} shards ({} array{} of at most {} tasks{}); expected cost of the busiest shard {:.3} s, {:.4} x the mean",
         plan.name(),
         plan.runs.len(),
@@ -118,9 +118,9 @@ pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
         busiest,
         imbalance
     );
-    println!("  scripts: {}", slurm_dir.display());
+    outln!("  scripts: {}", slurm_dir.display());
     if !args.submit {
-        println!("  submit with {}", slurm_dir.join("submit.sh").display());
+        outln!("  submit with {}", slurm_dir.join("submit.sh").display());
         return Ok(ExitCode::SUCCESS);
     }
     let mut ids: Vec<String> = Vec::new();
@@ -145,7 +145,7 @@ pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
             }
             neurointerface::cluster::slurm::JobKind::Merge => "merge".to_owned(),
         };
-        println!("{label}: {id}");
+        outln!("{label}: {id}");
         ids.push(id);
     }
     Ok(ExitCode::SUCCESS)

@@ -171,6 +171,50 @@ fn a_resumed_run_and_a_no_op_rerun_give_exactly_the_fresh_table() {
     assert_same_cells(&before, &cells(&table, true), "no-op rerun");
 }
 
+/// A torn `runs.parquet` (cut to 2,000 bytes): `report` refuses it with
+/// status 2 and says how to get it back; `run` rebuilds it from the stored
+/// records without simulating anything, cell for cell the table it was.
+#[test]
+fn a_torn_runs_table_is_refused_by_report_and_rebuilt_by_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "t.yaml",
+        "name: t\nbase: {sim: {duration: 2.0}, controller: {pd: {}}}\n\
+         grid:\n  robot.mass: [9.0, 10.0, 11.0]\n",
+    );
+    let out = dir.path().join("r");
+    assert_success(&run(&file, &out, &[]));
+    let table = out.join("t/runs.parquet");
+    let original = cells(&table, false);
+    let bytes = fs::read(&table).unwrap();
+    fs::write(&table, &bytes[..2000.min(bytes.len() / 2)]).unwrap();
+
+    let refused = bin()
+        .arg("report")
+        .arg(out.join("t"))
+        .arg("--out")
+        .arg(dir.path().join("report"))
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let err = stderr(&refused);
+    assert!(
+        err.contains("cannot read") && err.contains("runs.parquet"),
+        "{err}"
+    );
+    assert!(err.contains("rebuilds it from the stored records"), "{err}");
+
+    let rerun = run_command(&file, &out).output().unwrap();
+    assert_success_of("rerun", &rerun);
+    assert!(
+        stdout(&rerun).contains("(0 run now, 3 already done"),
+        "{}",
+        stdout(&rerun)
+    );
+    assert_same_cells(&original, &cells(&table, false), "rebuilt vs original");
+}
+
 /// Truncated, garbage and overwritten part files are each re-simulated by
 /// `run`, with one line naming the run and why; the files then verify (a
 /// further `run` trusts them all) and equal the originals byte for byte.

@@ -43,7 +43,7 @@ const TABLE_METRICS: [(&str, &str); 6] = [
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// A results file is missing or unreadable.
-    #[error("cannot read {}: {message} (run `neurointerface run` on the experiment first)", path.display())]
+    #[error("cannot read {}: {message} (`neurointerface run` on the experiment writes it, or rebuilds it from the stored records)", path.display())]
     Read {
         /// The file.
         path: PathBuf,

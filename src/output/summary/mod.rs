@@ -227,7 +227,7 @@ pub const COMPARISONS_FILE: &str = "comparisons.parquet";
 #[derive(Debug, thiserror::Error)]
 pub enum SummaryError {
     /// `runs.parquet` is missing or unreadable, or polars failed.
-    #[error("cannot read {}: {message} (run `neurointerface run` on the experiment first)", path.display())]
+    #[error("cannot read {}: {message} (`neurointerface run` on the experiment writes it, or rebuilds it from the stored records)", path.display())]
     Read {
         /// The file.
         path: PathBuf,

@@ -38,60 +38,53 @@ impl Checker {
         });
     }
 
-    /// The value must be a finite number.
-    pub(crate) fn require_finite(&mut self, path: &str, value: f64) -> bool {
+    /// The value must be a finite number. `path` is written out only for a
+    /// value that fails (planning checks every cell's configuration, so a
+    /// list element's path is passed as `format_args!`, unformatted).
+    pub(crate) fn require_finite<P: fmt::Display + Copy>(&mut self, path: P, value: f64) -> bool {
         if value.is_finite() {
             true
         } else {
-            self.fail(path, format!("must be a finite number (got {value})"));
+            self.fail(
+                path.to_string(),
+                format!("must be a finite number (got {value})"),
+            );
             false
         }
     }
 
     /// The value must be finite and > 0.
-    pub(crate) fn require_positive(&mut self, path: &str, value: f64) {
+    pub(crate) fn require_positive<P: fmt::Display + Copy>(&mut self, path: P, value: f64) {
         if self.require_finite(path, value) && value <= 0.0 {
-            self.fail(path, format!("must be > 0 (got {value})"));
+            self.fail(path.to_string(), format!("must be > 0 (got {value})"));
         }
     }
 
     /// The value must be finite and ≥ 0.
-    pub(crate) fn require_non_negative(&mut self, path: &str, value: f64) {
+    pub(crate) fn require_non_negative<P: fmt::Display + Copy>(&mut self, path: P, value: f64) {
         if self.require_finite(path, value) && value < 0.0 {
-            self.fail(path, format!("must be >= 0 (got {value})"));
+            self.fail(path.to_string(), format!("must be >= 0 (got {value})"));
         }
     }
 
     /// Every element must be finite and ≥ 0.
     pub(crate) fn require_all_non_negative(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            // The element's path is written only for a value that fails
-            // (planning checks every cell's configuration).
-            if !(v.is_finite() && *v >= 0.0) {
-                self.require_non_negative(&format!("{path}[{i}]"), *v);
-            }
+            self.require_non_negative(format_args!("{path}[{i}]"), *v);
         }
     }
 
     /// Every element must be finite.
     pub(crate) fn require_all_finite(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            // The element's path is written only for a value that fails
-            // (planning checks every cell's configuration).
-            if !(v.is_finite()) {
-                self.require_finite(&format!("{path}[{i}]"), *v);
-            }
+            self.require_finite(format_args!("{path}[{i}]"), *v);
         }
     }
 
     /// Every element must be finite and > 0.
     pub(crate) fn require_all_positive(&mut self, path: &str, values: &[f64]) {
         for (i, v) in values.iter().enumerate() {
-            // The element's path is written only for a value that fails
-            // (planning checks every cell's configuration).
-            if !(v.is_finite() && *v > 0.0) {
-                self.require_positive(&format!("{path}[{i}]"), *v);
-            }
+            self.require_positive(format_args!("{path}[{i}]"), *v);
         }
     }
 
@@ -148,11 +141,11 @@ mod tests {
         );
         assert_eq!(
             issues(&|c| c.require_all_non_negative("k", &values)),
-            single(Checker::require_non_negative)
+            single(|c, p, v| c.require_non_negative(p, v))
         );
         assert_eq!(
             issues(&|c| c.require_all_positive("k", &values)),
-            single(Checker::require_positive)
+            single(|c, p, v| c.require_positive(p, v))
         );
         let paths: Vec<String> = issues(&|c| c.require_all_positive("k", &values))
             .into_iter()

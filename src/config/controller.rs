@@ -139,7 +139,7 @@ impl ControllerConfig {
             ("wheel_radius", n.wheel_radius),
         ] {
             if let Some(v) = value {
-                c.require_positive(&format!("controller.nominal.{key}"), v);
+                c.require_positive(format_args!("controller.nominal.{key}"), v);
             }
         }
         let nominal = n.resolve(robot);

@@ -2,6 +2,7 @@
 //! errors to exit codes (0 success, 1 a run or batch failed, 2 bad input).
 
 mod cli;
+#[macro_use]
 mod commands;
 
 use std::process::ExitCode;
@@ -50,7 +51,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            commands::console::stderr_fmt(format_args!("error: {error:#}\n"));
+            errln!("error: {error:#}");
             commands::exit_code_for(&error)
         }
     }

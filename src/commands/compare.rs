@@ -124,7 +124,7 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, GateError> {
             "no baseline at {} yet: nothing to compare",
             args.baseline.display()
         );
-        return Ok(accept(&current, &args.baseline)?);
+        return Ok(accept(&current, &args.baseline));
     }
     let baseline = load_runs_table(&args.baseline).map_err(|e| e.to_string())?;
     if baseline.runs.is_empty() && !args.allow_empty {
@@ -160,7 +160,7 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, GateError> {
             );
             return Ok(ExitCode::from(EXIT_FAILURE));
         }
-        return Ok(accept(&current, &args.baseline)?);
+        return Ok(accept(&current, &args.baseline));
     }
     Ok(if comparison.fails(args.allow_missing) {
         ExitCode::from(EXIT_FAILURE)
@@ -173,10 +173,10 @@ fn gate(args: &CompareArgs) -> Result<ExitCode, GateError> {
 /// `runs.parquet` inside; a path not there yet is a directory unless it
 /// ends in `.parquet`). A failed run, or a file that cannot be written, is
 /// exit status 1 and leaves the baseline as it was.
-fn accept(current: &RunsTable, baseline: &Path) -> Result<ExitCode, String> {
+fn accept(current: &RunsTable, baseline: &Path) -> ExitCode {
     if current.runs.iter().any(|r| r.status == "failed") {
         errln!("not accepted: a run failed in the results; a baseline must not record failures");
-        return Ok(ExitCode::from(EXIT_FAILURE));
+        return ExitCode::from(EXIT_FAILURE);
     }
     let target = if baseline.is_dir()
         || (!baseline.exists() && baseline.extension().is_none_or(|e| e != "parquet"))
@@ -204,11 +204,11 @@ fn accept(current: &RunsTable, baseline: &Path) -> Result<ExitCode, String> {
                 current.path.display(),
                 target.display()
             );
-            Ok(ExitCode::SUCCESS)
+            ExitCode::SUCCESS
         }
         Err(e) => {
             errln!("error: not accepted: {e}");
-            Ok(ExitCode::from(EXIT_FAILURE))
+            ExitCode::from(EXIT_FAILURE)
         }
     }
 }

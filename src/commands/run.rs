@@ -112,13 +112,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
     let printed = print_summary(&plan, &report, jobs);
-    if report.table.is_some() {
-        let summaries = summarize_results(&report.dir, plan.analysis())
-            .with_context(|| format!("cannot summarise {}", report.dir.display()))?;
-        printed?;
-        print_groups(&summaries, &report.dir)?;
-    } else {
-        printed?;
+    let summaries = match report.table {
+        Some(_) => Some(
+            summarize_results(&report.dir, plan.analysis())
+                .with_context(|| format!("cannot summarise {}", report.dir.display()))?,
+        ),
+        None => None,
+    };
+    printed?;
+    if let Some(summaries) = &summaries {
+        print_groups(summaries, &report.dir)?;
     }
     if report.failed.is_empty() {
         Ok(ExitCode::SUCCESS)

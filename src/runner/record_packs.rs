@@ -77,9 +77,11 @@ pub(crate) struct PackedRecord {
 }
 
 impl PackedRecord {
-    /// `DIR/runs/batch-….jsonl line N`, for messages.
-    pub(crate) fn describe(&self) -> String {
-        format!("{} line {}", self.pack.display(), self.line)
+    /// The verified record, or why it cannot be trusted, naming its pack
+    /// and line (`DIR/runs/batch-….jsonl line N: …`).
+    pub(crate) fn into_record(self) -> Result<RunRecord, String> {
+        let line = pack_line(&self.pack, self.line);
+        self.record.map_err(|why| format!("{line}: {why}"))
     }
 
     /// Rank among the lines of one run: lower is preferred.
@@ -134,7 +136,7 @@ impl Listing {
         let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
         let mut ids = Some(Vec::new());
         for (n, line) in body.split(|&b| b == b'\n').enumerate() {
-            let described = |why: &str| format!("{} line {}: {why}", path.display(), n + 1);
+            let described = |why: &str| format!("{}: {why}", pack_line(path, n + 1));
             let Some(id) = run_id_of(line) else {
                 self.unreadable.push(described(
                     "not a run record (not JSON with a run_id); its run, if any, runs again",
@@ -196,8 +198,7 @@ impl PackLines {
             .ok_or_else(|| format!("{} has no line {line}", path.display()))?;
         if !is_sound_as_written(text, id) {
             // Not as this writer writes it (or damaged): the full check says which.
-            verify_record(text, id)
-                .map_err(|why| format!("{} line {line}: {why}", path.display()))?;
+            verify_record(text, id).map_err(|why| format!("{}: {why}", pack_line(path, line)))?;
         }
         Ok(text.to_vec())
     }
@@ -225,6 +226,11 @@ pub(super) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
     canonical.extend_from_slice(body);
     canonical.push(b'}');
     sha256_hex(&canonical).as_bytes() == hex
+}
+
+/// `DIR/runs/batch-….jsonl line N` (N from 1), how messages name a line.
+fn pack_line(pack: &Path, line: usize) -> String {
+    format!("{} line {line}", pack.display())
 }
 
 /// The `run_id` of a record's JSON, if it is JSON with one.

@@ -208,7 +208,7 @@ impl Store {
         &self.dir
     }
 
-    /// `runs/<id>.json`.
+    /// `runs/<id>.json` (see [`single_record_id`]).
     pub(crate) fn record_path(&self, id: &str) -> PathBuf {
         self.dir.join("runs").join(format!("{id}.json"))
     }
@@ -237,7 +237,7 @@ impl Store {
         for entry in entries {
             let name = entry.ok()?.file_name();
             let Some(name) = name.to_str() else { continue };
-            if let Some(id) = name.strip_suffix(".json")
+            if let Some(id) = single_record_id(name)
                 && wanted.contains(id)
             {
                 listing.singles.insert(id.to_string());
@@ -270,12 +270,7 @@ impl Store {
         };
         let singles: HashSet<String> = entries
             .flatten()
-            .filter_map(|e| {
-                let name = e.file_name().into_string().ok()?;
-                (!name.starts_with('.'))
-                    .then(|| name.strip_suffix(".json").map(String::from))
-                    .flatten()
-            })
+            .filter_map(|e| single_record_id(e.file_name().to_str()?).map(String::from))
             .collect();
         packs
             .iter()
@@ -299,16 +294,10 @@ impl Store {
         if listing.singles.contains(id) {
             return self.load(id);
         }
-        match listing.packed.remove(id) {
-            None => Ok(None),
-            Some(packed) => {
-                let described = packed.describe();
-                packed
-                    .record
-                    .map(Some)
-                    .map_err(|why| format!("{described}: {why}"))
-            }
-        }
+        listing
+            .packed
+            .remove(id)
+            .map_or(Ok(None), |packed| packed.into_record().map(Some))
     }
 
     /// The stored record of a run as [`Store::load`], where `listing` says
@@ -322,14 +311,11 @@ impl Store {
         if listing.singles.contains(id) {
             return self.load(id);
         }
-        match listing.packed.get(id) {
-            None => Ok(None),
-            Some(packed) => packed
-                .record
-                .clone()
-                .map(Some)
-                .map_err(|why| format!("{}: {why}", packed.describe())),
-        }
+        listing
+            .packed
+            .get(id)
+            .cloned()
+            .map_or(Ok(None), |packed| packed.into_record().map(Some))
     }
 
     /// This store, told that the records of `ids` are not on disk (a
@@ -384,10 +370,7 @@ impl Store {
         let mut outcomes: Vec<Result<(), StoreError>> = Vec::with_capacity(records.len());
         let mut packed: Vec<(usize, Vec<u8>)> = Vec::new();
         for (i, record) in records.iter_mut().enumerate() {
-            let absent = self
-                .absent
-                .as_ref()
-                .is_some_and(|ids| ids.contains(&record.run_id));
+            let absent = self.is_absent(&record.run_id);
             match self.encode(record) {
                 Ok(bytes) if absent => {
                     packed.push((i, bytes));
@@ -442,12 +425,17 @@ impl Store {
         Ok(bytes)
     }
 
+    /// Whether the listing found no record of run `id` on disk
+    /// ([`Store::with_absent`]).
+    fn is_absent(&self, id: &str) -> bool {
+        self.absent.as_ref().is_some_and(|ids| ids.contains(id))
+    }
+
     /// Write `runs/<id>.json` atomically: without removing an old file first
     /// when the listing found none ([`Store::with_absent`]).
     fn write_single(&self, id: &str, bytes: &[u8]) -> Result<(), StoreError> {
         let path = self.record_path(id);
-        let absent = self.absent.as_ref().is_some_and(|ids| ids.contains(id));
-        if absent {
+        if self.is_absent(id) {
             write_bytes_new(&path, bytes)
         } else {
             write_bytes_replacing(&path, bytes)
@@ -527,6 +515,12 @@ fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
     bytes.extend_from_slice(checksum.as_bytes());
     bytes.extend_from_slice(b"\"}");
     Some((bytes, checksum))
+}
+
+/// The run id of a file in `runs/` that is a run's own record,
+/// `<id>.json` (not a temporary: those start with a dot; not a pack).
+fn single_record_id(name: &str) -> Option<&str> {
+    name.strip_suffix(".json").filter(|id| !id.starts_with('.'))
 }
 
 /// Streams a run's rows (every n-th step) into its part file: a temporary

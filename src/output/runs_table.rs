@@ -10,6 +10,11 @@ use polars::prelude::*;
 use super::text::{format_number, value_text};
 use crate::metrics::Metrics;
 
+/// What to do about a `runs.parquet` that cannot be read (missing, torn,
+/// hand-edited), for the errors of those who read it.
+pub(crate) const READ_HINT: &str =
+    "`neurointerface run` on the experiment writes it, or rebuilds it from the stored records";
+
 /// Column: the run id (16 hex digits).
 pub(crate) const RUN_ID: &str = "run_id";
 /// Column: the run's position in the plan (0-based).

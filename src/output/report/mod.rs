@@ -21,7 +21,7 @@ use trajectories::{plot_note, plots, read_trajectories};
 
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
-use super::runs_table::run_summaries;
+use super::runs_table::{READ_HINT, run_summaries};
 use super::summary::{
     Analysis, Summaries, SummaryError, analysis_markdown, drawn_keys, summarize_results,
 };
@@ -43,7 +43,7 @@ const TABLE_METRICS: [(&str, &str); 6] = [
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// A results file is missing or unreadable.
-    #[error("cannot read {}: {message} (`neurointerface run` on the experiment writes it, or rebuilds it from the stored records)", path.display())]
+    #[error("cannot read {}: {message} ({READ_HINT})", path.display())]
     Read {
         /// The file.
         path: PathBuf,

@@ -33,7 +33,7 @@ pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_ta
 pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
 
 use super::parquet::{Codec, write_frame};
-use super::runs_table::STATUS;
+use super::runs_table::{READ_HINT, STATUS};
 use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
 use crate::stats::describe;
@@ -227,7 +227,7 @@ pub const COMPARISONS_FILE: &str = "comparisons.parquet";
 #[derive(Debug, thiserror::Error)]
 pub enum SummaryError {
     /// `runs.parquet` is missing or unreadable, or polars failed.
-    #[error("cannot read {}: {message} (`neurointerface run` on the experiment writes it, or rebuilds it from the stored records)", path.display())]
+    #[error("cannot read {}: {message} ({READ_HINT})", path.display())]
     Read {
         /// The file.
         path: PathBuf,

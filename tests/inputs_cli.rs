@@ -71,6 +71,11 @@ fn a_closed_stdout_ends_plan_quietly() {
     );
 }
 
+/// An experiment of two short runs, `two`.
+#[cfg(target_os = "linux")]
+const TWO_RUNS: &str = "name: two\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\n\
+    grid:\n  robot.mass: [9.0, 10.0]\n";
+
 /// `neurointerface ARGS…` with standard output (or, with `stderr_full`,
 /// standard error) on `/dev/full`, where every write fails with ENOSPC:
 /// exit status and both streams (the full one reads empty).
@@ -93,11 +98,7 @@ fn with_a_full_stream(
         cmd.stdout(full()).stderr(Stdio::piped());
     }
     let out = cmd.output().unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    (out.status.code(), stdout(&out), common::stderr(&out))
 }
 
 /// A standard output that fails (a full disk) is an error that names it,
@@ -106,11 +107,7 @@ fn with_a_full_stream(
 #[test]
 fn a_failing_stdout_is_an_error_and_run_keeps_its_tables() {
     let dir = tempfile::tempdir().unwrap();
-    let experiment = write(
-        dir.path(),
-        "two.yaml",
-        "name: two\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 10.0]\n",
-    );
+    let experiment = write(dir.path(), "two.yaml", TWO_RUNS);
     let results = dir.path().join("results");
     let config = write(dir.path(), "one.yaml", "sim: {duration: 1.0}\n");
     let cases: Vec<Vec<&std::ffi::OsStr>> = vec![
@@ -153,11 +150,7 @@ fn a_failing_stdout_is_an_error_and_run_keeps_its_tables() {
 #[test]
 fn a_failing_stderr_does_not_stop_run() {
     let dir = tempfile::tempdir().unwrap();
-    let experiment = write(
-        dir.path(),
-        "two.yaml",
-        "name: two\nbase: {sim: {duration: 1.0}, controller: {pd: {}}}\ngrid:\n  robot.mass: [9.0, 10.0]\n",
-    );
+    let experiment = write(dir.path(), "two.yaml", TWO_RUNS);
     let results = dir.path().join("results");
     let (code, out, _) = with_a_full_stream(
         &[

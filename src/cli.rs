@@ -31,6 +31,42 @@ pub enum Command {
     Merge(MergeArgs),
     /// Write (and with --submit, submit) Slurm batch scripts that run an experiment as shards.
     Slurm(SlurmArgs),
+    /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
+    Completions(CompletionsArgs),
+    /// Print the man page (roff) of the tool or of one subcommand; with --dir, write every page.
+    Man(ManArgs),
+}
+
+/// `neurointerface completions SHELL`.
+#[derive(Debug, clap::Args)]
+pub struct CompletionsArgs {
+    /// The shell to complete for.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// `neurointerface man [COMMAND] [--dir DIR]`.
+#[derive(Debug, clap::Args)]
+pub struct ManArgs {
+    /// A subcommand (e.g. `run`): print its page, neurointerface-COMMAND(1); default: the
+    /// page of the tool, neurointerface(1).
+    #[arg(value_name = "COMMAND", value_parser = subcommand_name)]
+    pub command: Option<String>,
+    /// Write every page (neurointerface.1 and one neurointerface-COMMAND.1 per subcommand)
+    /// into DIR instead of printing one, e.g. for /usr/local/share/man/man1.
+    #[arg(long, value_name = "DIR", conflicts_with = "command")]
+    pub dir: Option<PathBuf>,
+}
+
+/// A name of one of [`Command`]'s subcommands, for `man COMMAND`.
+fn subcommand_name(name: &str) -> Result<String, String> {
+    let cli = <Cli as clap::CommandFactory>::command();
+    if cli.find_subcommand(name).is_some() {
+        Ok(name.to_string())
+    } else {
+        let names: Vec<&str> = cli.get_subcommands().map(|c| c.get_name()).collect();
+        Err(format!("not a subcommand; allowed: {}", names.join(", ")))
+    }
 }
 
 /// `neurointerface merge RESULTS_DIR [SHARD_DIR...]`.
@@ -141,7 +177,7 @@ pub struct ReportArgs {
 pub struct SimulateArgs {
     /// Run configuration (YAML).
     pub config: PathBuf,
-    /// Print one JSON object (status, diverged_at and the SPEC §12 metrics) instead of a table.
+    /// Print one JSON object (status, diverged_at and the docs/model.md §12 metrics) instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Write the per-step rows to this Parquet file.

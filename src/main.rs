@@ -45,6 +45,8 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Merge(args) => commands::merge::run(&args),
         Command::Slurm(args) => commands::slurm::run(&args),
+        Command::Completions(args) => commands::completions::completions(&args),
+        Command::Man(args) => commands::completions::man(&args),
     }
     // What is still buffered is written now, so that its failure is told.
     .and_then(|code| commands::console::flush_stdout().map(|()| code));

@@ -4,6 +4,7 @@
 pub mod console;
 
 pub mod compare;
+pub mod completions;
 pub mod merge;
 pub mod plan;
 pub mod progress;

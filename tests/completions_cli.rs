@@ -231,6 +231,18 @@ fn man_dir_writes_every_page() {
     let mut sorted = expected.clone();
     sorted.sort();
     assert_eq!(written, sorted);
+    // The tool's page refers to exactly the subcommands' pages written.
+    let tool = std::fs::read_to_string(pages.join("neurointerface.1")).unwrap();
+    let mut referred: Vec<String> = tool
+        .split("neurointerface\\-")
+        .skip(1)
+        .filter_map(|rest| rest.split_once("(1)"))
+        .map(|(name, _)| format!("neurointerface-{name}.1"))
+        .collect();
+    referred.sort();
+    let mut subcommand_pages = expected[1..].to_vec();
+    subcommand_pages.sort();
+    assert_eq!(referred, subcommand_pages, "{tool}");
     let listed = stdout(&out);
     for file in &expected {
         assert!(

@@ -34,12 +34,19 @@ pub fn man(args: &ManArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let page = match &args.command {
-        None => render(Cli::command())?,
+        None => render(tool_page())?,
         // `subcommand_name` in cli.rs accepted only existing names.
         Some(name) => render(subcommand_page(name).context("no such subcommand")?)?,
     };
     out!("{}", String::from_utf8_lossy(&page));
     Ok(ExitCode::SUCCESS)
+}
+
+/// The tool's command for its page. Without clap's `help` subcommand,
+/// which is `--help` by another name: the page would otherwise refer to a
+/// neurointerface-help(1) that no one writes.
+fn tool_page() -> clap::Command {
+    Cli::command().disable_help_subcommand(true)
 }
 
 /// The command of subcommand `name`, named `neurointerface-NAME` as its
@@ -61,7 +68,7 @@ fn subcommand_page(name: &str) -> Option<clap::Command> {
 /// Every page as (file name, roff): the tool's, then one per subcommand.
 fn pages() -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     let cli = Cli::command();
-    let mut pages = vec![(format!("{BIN}.1"), render(cli.clone())?)];
+    let mut pages = vec![(format!("{BIN}.1"), render(tool_page())?)];
     for sub in cli.get_subcommands() {
         let name = sub.get_name();
         let command = subcommand_page(name).context("a listed subcommand is found")?;

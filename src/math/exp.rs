@@ -4,6 +4,12 @@
 
 use super::round_with_int;
 
+/// ln 2 = LN2_HI + LN2_LO (fdlibm's split): LN2_HI has 21 trailing zero
+/// bits, so n · LN2_HI is exact for |n| < 2²¹.
+pub(crate) const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+/// The rest of ln 2 after [`LN2_HI`].
+pub(crate) const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+
 /// e^x for every f64: x = n ln 2 + r with |r| ≤ ln 2 / 2 (Cody–Waite, the
 /// fdlibm split of ln 2), e^r by its Taylor polynomial to degree 13
 /// (remainder < 5·10⁻¹⁸ there), then scaled by 2ⁿ = 2^⌊n/2⌋ · 2^(n−⌊n/2⌋)
@@ -13,12 +19,16 @@ use super::round_with_int;
 ///
 /// Where the result is normal this gives the same bits as the `exp` inside
 /// the NN's portable `tanh` (one scale, 2ⁿ, instead of two exact ones).
+///
+/// The statistics use fdlibm's rational `exp` instead (`stats/portable.rs`,
+/// with the same reduction and constants): both are within one ulp of e^x,
+/// but they round differently on about 6 % of arguments (6.4 % of 2·10⁶
+/// samples on [−5, 5], 5.8 % on [−1, 1], 6.3 % on [−745, 0]), so neither
+/// can serve the other's callers without moving simulated numbers or
+/// statistics by an ulp.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     const LOG2_E: f64 = std::f64::consts::LOG2_E;
-    // ln 2 = LN2_HI + LN2_LO, LN2_HI with 21 trailing zero bits so n · LN2_HI is exact.
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
     // Comparisons, not min/max: NaN must pass through.
     let z = if x > 710.0 { 710.0 } else { x };
     let z = if z < -746.0 { -746.0 } else { z };

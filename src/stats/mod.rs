@@ -4,8 +4,9 @@
 //! replicate draws (common random numbers).
 //!
 //! Pure functions of their arguments, depending on nothing else in the
-//! crate; they print nothing and never panic on bad input (errors say what
-//! is allowed: [`StatsError`], [`DrawError`]).
+//! crate but [`crate::math`]'s argument reduction; they print nothing and
+//! never panic on bad input (errors say what is allowed: [`StatsError`],
+//! [`DrawError`]).
 //!
 //! | concept | items | file |
 //! |---|---|---|
@@ -17,7 +18,8 @@
 //!
 //! Internals: the standard normal (`normal.rs`: tail and AS 241 quantile),
 //! ln Γ, ln B, I_x(a, b), Q(a, x) (`special.rs`), and portable `exp`/`ln`
-//! (`portable.rs`).
+//! (`portable.rs`; its `exp` is fdlibm's, not the simulation's
+//! [`crate::math::exp`]: they round differently on about 6 % of arguments).
 //!
 //! # Assumptions
 //!

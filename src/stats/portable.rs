@@ -12,12 +12,7 @@
 // they were published with.
 #![allow(clippy::excessive_precision)]
 
-/// 1.5 · 2⁵²: adding it to |x| < 2⁵¹ rounds x to the nearest integer (ties to even).
-const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
-/// ln 2 = LN2_HI + LN2_LO; LN2_HI has 21 trailing zero bits so that
-/// n · LN2_HI is exact for |n| < 2²¹ (fdlibm's split).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+use crate::math::{LN2_HI, LN2_LO, round_with_int};
 
 /// 2^k for an integer k in the normal range −1022 ≤ k ≤ 1023, through the exponent bits.
 #[inline]
@@ -33,6 +28,11 @@ fn pow2(k: i64) -> f64 {
 /// with c from a degree-10 minimax polynomial in r (error below 2⁻⁵⁹), then
 /// the exact scaling by 2ᵏ, in two steps where 2ᵏ itself is not a normal
 /// number (overflow edge, subnormal results). Error below 1 ulp.
+///
+/// Not [`crate::math::exp`] (the simulation's branch-free Taylor form,
+/// which shares the reduction and its constants): the two round
+/// differently on about 6 % of arguments, and these are the bits every
+/// statistic, p-value and draw was checked with.
 pub fn exp(x: f64) -> f64 {
     const P1: f64 = 1.666_666_666_666_660_190_37e-1;
     const P2: f64 = -2.777_777_777_701_559_338_42e-3;
@@ -50,14 +50,15 @@ pub fn exp(x: f64) -> f64 {
     if x < -745.133_219_101_941_2 {
         return 0.0;
     }
-    let k = (x * std::f64::consts::LOG2_E + ROUND_MAGIC) - ROUND_MAGIC;
+    // k = round(x log₂ e), ties to even; as an integer too (exact: k is in
+    // [−1075, 1024]).
+    let (k, k_int) = round_with_int(x * std::f64::consts::LOG2_E);
     let hi = x - k * LN2_HI;
     let lo = k * LN2_LO;
     let r = hi - lo;
     let t = r * r;
     let c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))));
-    // k is an integer in [−1075, 1024], so the conversion is exact.
-    let k = k as i64;
+    let k = k_int;
     if k == 0 {
         return 1.0 - ((r * c) / (c - 2.0) - r);
     }

@@ -30,6 +30,29 @@ pub(crate) struct Schema {
     root: SchemaNode,
 }
 
+/// What is wrong with a key path into the run configuration (a grid axis,
+/// a `--set` or a variant's key); the message says what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub(crate) enum KeyPathError {
+    /// An empty path.
+    #[error("an empty key path; write a dotted path such as controller.pd.kp")]
+    Empty,
+    /// A path with `[` or `]`.
+    #[error("`{0}`: indexing into a list is not supported; give the whole list as the value")]
+    Indexed(String),
+    /// A path that continues past a value.
+    #[error("`{value}` is a value, not a section, so `{path}` does not exist")]
+    NotASection {
+        /// The prefix that is a value.
+        value: String,
+        /// The whole path.
+        path: String,
+    },
+    /// A segment that its section does not have.
+    #[error("{0}")]
+    UnknownKey(String),
+}
+
 impl Schema {
     /// The schema of [`RunConfig`], built once: every optional section is
     /// switched on so that its keys appear, and the keys of every
@@ -72,28 +95,31 @@ impl Schema {
         })
     }
 
-    /// The node at a dotted path, or a message saying what is wrong with
-    /// the path (with a did-you-mean when a known path is close).
-    pub(crate) fn lookup(&self, path: &str) -> Result<&SchemaNode, String> {
+    /// The node at a dotted path, or what is wrong with the path (with a
+    /// did-you-mean when a known path is close).
+    pub(crate) fn lookup(&self, path: &str) -> Result<&SchemaNode, KeyPathError> {
         if path.is_empty() {
-            return Err("an empty key path; write a dotted path such as controller.pd.kp".into());
+            return Err(KeyPathError::Empty);
         }
         if path.contains('[') || path.contains(']') {
-            return Err(format!(
-                "`{path}`: indexing into a list is not supported; give the whole list as the value"
-            ));
+            return Err(KeyPathError::Indexed(path.into()));
         }
         let mut node = &self.root;
         let mut walked = String::new();
         for segment in path.split('.') {
             let SchemaNode::Section(keys) = node else {
-                return Err(format!(
-                    "`{walked}` is a value, not a section, so `{path}` does not exist"
-                ));
+                return Err(KeyPathError::NotASection {
+                    value: walked,
+                    path: path.into(),
+                });
             };
             match keys.get(segment) {
                 Some(child) => node = child,
-                None => return Err(self.unknown_key(&walked, segment, keys)),
+                None => {
+                    return Err(KeyPathError::UnknownKey(
+                        self.unknown_key(&walked, segment, keys),
+                    ));
+                }
             }
             walked = if walked.is_empty() {
                 segment.to_string()
@@ -291,14 +317,20 @@ mod tests {
     #[test]
     fn unknown_paths_get_a_did_you_mean() {
         let s = Schema::run_config();
-        let e = s.lookup("controler.pd").unwrap_err();
+        let e = s.lookup("controler.pd").unwrap_err().to_string();
         assert!(e.contains("did you mean `controller`"), "{e}");
-        let e = s.lookup("controller.fuzzy.etta").unwrap_err();
+        let e = s.lookup("controller.fuzzy.etta").unwrap_err().to_string();
         assert!(e.contains("did you mean `controller.fuzzy.eta`"), "{e}");
-        let e = s.lookup("controller.eta").unwrap_err();
+        let e = s.lookup("controller.eta").unwrap_err().to_string();
         assert!(e.contains("did you mean `controller.fuzzy.eta`"), "{e}");
-        let e = s.lookup("robot.mass.value").unwrap_err();
+        let e = s.lookup("robot.mass.value").unwrap_err().to_string();
         assert!(e.contains("`robot.mass` is a value"), "{e}");
+        assert_eq!(s.lookup(""), Err(KeyPathError::Empty));
+        assert_eq!(
+            s.lookup("controller.pd.kp[0]").unwrap_err().to_string(),
+            "`controller.pd.kp[0]`: indexing into a list is not supported; \
+             give the whole list as the value"
+        );
     }
 
     #[test]

@@ -369,7 +369,7 @@ impl Parser {
         match self.schema.lookup(path) {
             Ok(_) => Some(path.to_string()),
             Err(message) => {
-                self.fail(source, message);
+                self.fail(source, message.to_string());
                 None
             }
         }

@@ -52,12 +52,12 @@ pub enum TableError {
         message: String,
     },
     /// Readable, but not a runs table that can be compared.
-    #[error("{} is not a usable runs table: {message}", path.display())]
+    #[error("{} is not a usable runs table: {reason}", path.display())]
     Unusable {
         /// The file.
         path: PathBuf,
         /// What is wrong.
-        message: String,
+        reason: Unusable,
     },
 }
 
@@ -89,13 +89,13 @@ pub fn load_runs_table(path: &Path) -> Result<RunsTable, TableError> {
         path: path.clone(),
         message: e.to_string(),
     })?;
-    check_frame(&frame).map_err(|message| TableError::Unusable {
+    check_frame(&frame).map_err(|reason| TableError::Unusable {
         path: path.clone(),
-        message,
+        reason,
     })?;
     let runs = run_summaries(&frame).map_err(|e| TableError::Unusable {
         path: path.clone(),
-        message: e.to_string(),
+        reason: Unusable::Rows(e.to_string()),
     })?;
     let model_version = model_version(&frame);
     Ok(RunsTable {
@@ -105,36 +105,83 @@ pub fn load_runs_table(path: &Path) -> Result<RunsTable, TableError> {
     })
 }
 
-/// Everything [`load_runs_table`] refuses, as one message.
-pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
+/// Why a readable table is not a runs table that can be compared (the
+/// first problem [`check_frame`] finds).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unusable {
+    /// A trajectory file (one row per step) was given.
+    #[error(
+        "it is a trajectory file (one row per step: k, t, x, …), not a runs table; \
+         give the experiment's runs.parquet or its directory"
+    )]
+    TrajectoryFile,
+    /// `run_id` or `status` (or both) is missing.
+    #[error(
+        "it lacks the column{} {}; a runs table as written by `neurointerface run` has \
+         run_id, status and the metrics",
+        if .0.len() == 1 { "" } else { "s" },
+        .0.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(" and ")
+    )]
+    LacksColumns(Vec<&'static str>),
+    /// `run_id` or `status` does not hold strings.
+    #[error("column `{column}` must hold strings (it is {dtype})")]
+    NotStrings {
+        /// The column.
+        column: &'static str,
+        /// Its type, as polars names it.
+        dtype: String,
+    },
+    /// A null run id (0-based row).
+    #[error("row {0} has no run_id")]
+    NoRunId(usize),
+    /// A run id on two rows.
+    #[error("run id {0} appears twice")]
+    DuplicateRunId(String),
+    /// A status that is not one of [`STATUSES`] (`None`: null).
+    #[error(
+        "row {row} has status {}; allowed: {}",
+        .status.as_ref().map_or_else(|| "null".to_string(), |s| format!("`{s}`")),
+        STATUSES.join(", ")
+    )]
+    BadStatus {
+        /// 0-based row.
+        row: usize,
+        /// The status found.
+        status: Option<String>,
+    },
+    /// A metric (or `diverged_at`) column that does not hold numbers.
+    #[error("column `{column}` must hold numbers (it is {dtype})")]
+    NotNumbers {
+        /// The column.
+        column: &'static str,
+        /// Its type, as polars names it.
+        dtype: String,
+    },
+    /// A `model_version` column that does not hold whole numbers.
+    #[error("column `model_version` must hold whole numbers (it is {0})")]
+    ModelVersion(String),
+    /// polars could not read the rows.
+    #[error("{0}")]
+    Rows(String),
+}
+
+/// Everything [`load_runs_table`] refuses.
+pub fn check_frame(frame: &DataFrame) -> Result<(), Unusable> {
     let has = |name: &str| frame.column(name).is_ok();
     if !has(STATUS) && has("k") && has("t") {
-        return Err(
-            "it is a trajectory file (one row per step: k, t, x, …), not a runs table; \
-             give the experiment's runs.parquet or its directory"
-                .into(),
-        );
+        return Err(Unusable::TrajectoryFile);
     }
     let lacking: Vec<&str> = [RUN_ID, STATUS].into_iter().filter(|c| !has(c)).collect();
     if !lacking.is_empty() {
-        return Err(format!(
-            "it lacks the column{} {}; a runs table as written by `neurointerface run` has \
-             run_id, status and the metrics",
-            if lacking.len() == 1 { "" } else { "s" },
-            lacking
-                .iter()
-                .map(|c| format!("`{c}`"))
-                .collect::<Vec<_>>()
-                .join(" and ")
-        ));
+        return Err(Unusable::LacksColumns(lacking));
     }
-    let strings = |name: &str| -> Result<Vec<Option<String>>, String> {
-        let column = frame.column(name).map_err(|e| e.to_string())?;
-        let column = column.str().map_err(|_| {
-            format!(
-                "column `{name}` must hold strings (it is {})",
-                column.dtype()
-            )
+    let strings = |name: &'static str| -> Result<Vec<Option<String>>, Unusable> {
+        let column = frame
+            .column(name)
+            .map_err(|e| Unusable::Rows(e.to_string()))?;
+        let column = column.str().map_err(|_| Unusable::NotStrings {
+            column: name,
+            dtype: column.dtype().to_string(),
         })?;
         Ok(column.iter().map(|v| v.map(str::to_owned)).collect())
     };
@@ -142,40 +189,34 @@ pub fn check_frame(frame: &DataFrame) -> Result<(), String> {
     let mut seen = HashSet::new();
     for (row, id) in ids.iter().enumerate() {
         match id {
-            None => return Err(format!("row {row} has no run_id")),
+            None => return Err(Unusable::NoRunId(row)),
             Some(id) if !seen.insert(id.as_str()) => {
-                return Err(format!("run id {id} appears twice"));
+                return Err(Unusable::DuplicateRunId(id.clone()));
             }
             Some(_) => {}
         }
     }
-    for (row, status) in strings(STATUS)?.iter().enumerate() {
+    for (row, status) in strings(STATUS)?.into_iter().enumerate() {
         match status.as_deref() {
             Some(s) if STATUSES.contains(&s) => {}
-            other => {
-                return Err(format!(
-                    "row {row} has status {}; allowed: {}",
-                    other.map_or_else(|| "null".to_string(), |s| format!("`{s}`")),
-                    STATUSES.join(", ")
-                ));
-            }
+            _ => return Err(Unusable::BadStatus { row, status }),
         }
     }
     for name in QUANTITIES {
         if let Ok(column) = frame.column(name) {
             let dtype = column.dtype();
             if !(dtype.is_primitive_numeric() || matches!(dtype, DataType::Null)) {
-                return Err(format!("column `{name}` must hold numbers (it is {dtype})"));
+                return Err(Unusable::NotNumbers {
+                    column: name,
+                    dtype: dtype.to_string(),
+                });
             }
         }
     }
     if let Ok(column) = frame.column(MODEL_VERSION)
         && !(column.dtype().is_integer() || matches!(column.dtype(), DataType::Null))
     {
-        return Err(format!(
-            "column `model_version` must hold whole numbers (it is {})",
-            column.dtype()
-        ));
+        return Err(Unusable::ModelVersion(column.dtype().to_string()));
     }
     Ok(())
 }
@@ -251,7 +292,7 @@ mod tests {
             ),
         ];
         for (f, expected) in cases {
-            let e = check_frame(&f).unwrap_err();
+            let e = check_frame(&f).unwrap_err().to_string();
             assert!(e.contains(expected), "{expected}: {e}");
         }
         assert_eq!(check_frame(&frame(vec![ids(&[]), status(&[])])), Ok(()));

@@ -9,6 +9,8 @@ use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use super::PlotError;
+
 /// The colour of a cell without a value.
 pub(crate) const MISSING: RGBColor = RGBColor(224, 224, 224);
 
@@ -100,24 +102,23 @@ impl Heatmap {
     }
 
     /// Render to an SVG document of `width`×`height` pixels.
-    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
+    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, PlotError> {
         let (nx, ny) = (self.x_ticks.len(), self.y_ticks.len());
         if nx == 0
             || ny == 0
             || self.values.len() != ny
             || self.values.iter().any(|r| r.len() != nx)
         {
-            return Err(format!(
-                "a heatmap needs {ny} rows of {nx} values (one per pair of axis values)"
-            ));
+            return Err(PlotError::HeatmapShape {
+                rows: ny,
+                columns: nx,
+            });
         }
-        let (lo, hi) = self
-            .value_range()
-            .ok_or_else(|| "no cell has a value to plot".to_string())?;
+        let (lo, hi) = self.value_range().ok_or(PlotError::NoValue)?;
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-            let err = |e: DrawingAreaErrorKind<_>| e.to_string();
+            let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
             root.fill(&WHITE).map_err(err)?;
             let (main, side) = root.split_horizontally(width.saturating_sub(200));
             let x_ticks = self.x_ticks.clone();
@@ -417,10 +418,13 @@ mod tests {
     fn bad_shapes_and_no_values_are_errors() {
         let mut h = sample();
         h.values.pop();
-        assert!(h.to_svg(900, 650).unwrap_err().contains("2 rows of 3"));
+        assert_eq!(
+            h.to_svg(900, 650).unwrap_err().to_string(),
+            "a heatmap needs 2 rows of 3 values (one per pair of axis values)"
+        );
         let mut h = sample();
         h.values = vec![vec![None; 3]; 2];
-        assert!(h.to_svg(900, 650).is_err());
+        assert_eq!(h.to_svg(900, 650), Err(PlotError::NoValue));
         // One cell is a plot (one colour-bar tick, in the middle).
         let one = Heatmap {
             x_ticks: vec!["30".into()],

@@ -5,7 +5,7 @@
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use super::{PALETTE, padded};
+use super::{PALETTE, PlotError, padded};
 
 /// A vertical error bar at `x` from `low` to `high` (e.g. the 95 %
 /// confidence interval of a mean).
@@ -313,10 +313,10 @@ impl LinePlot {
     /// the frame or the bounds of everything drawn, padded by 5 % of the
     /// span on each side, and with `equal_aspect` the narrower range
     /// widened about its centre so one unit is as long on both axes.
-    pub(crate) fn ranges(&self, width: u32, height: u32) -> Result<Frame, String> {
+    pub(crate) fn ranges(&self, width: u32, height: u32) -> Result<Frame, PlotError> {
         let ((x0, x1), (y0, y1)) = match self.frame {
             Some(f) => f,
-            None => bounds(self).ok_or_else(|| "nothing finite to plot".to_string())?,
+            None => bounds(self).ok_or(PlotError::NothingFinite)?,
         };
         let (mut x0, mut x1) = padded(x0, x1);
         let (mut y0, mut y1) = padded(y0, y1);
@@ -336,13 +336,13 @@ impl LinePlot {
     }
 
     /// Render to an SVG document of `width`×`height` pixels.
-    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
+    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, PlotError> {
         let frame = self.ranges(width, height)?;
         let ((x0, x1), (y0, y1)) = frame;
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-            let err = |e: DrawingAreaErrorKind<_>| e.to_string();
+            let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
             root.fill(&WHITE).map_err(err)?;
             let mut chart = ChartBuilder::on(&root)
                 .caption(&self.title, ("sans-serif", 18))

@@ -28,10 +28,32 @@ pub(crate) enum Plot {
     Heatmap(Heatmap),
 }
 
+/// Why a plot cannot be drawn.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub(crate) enum PlotError {
+    /// A line plot with no finite point and no fixed frame.
+    #[error("nothing finite to plot")]
+    NothingFinite,
+    /// A heatmap whose values do not form `rows` × `columns` cells.
+    #[error("a heatmap needs {rows} rows of {columns} values (one per pair of axis values)")]
+    HeatmapShape {
+        /// The number of y ticks.
+        rows: usize,
+        /// The number of x ticks.
+        columns: usize,
+    },
+    /// A heatmap with no value in any cell.
+    #[error("no cell has a value to plot")]
+    NoValue,
+    /// plotters failed to draw (its message).
+    #[error("{0}")]
+    Draw(String),
+}
+
 #[allow(dead_code)]
 impl Plot {
     /// Render to an SVG document of `width`×`height` pixels.
-    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, String> {
+    pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, PlotError> {
         match self {
             Plot::Line(p) => p.to_svg(width, height),
             Plot::Heatmap(h) => h.to_svg(width, height),

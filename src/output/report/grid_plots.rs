@@ -78,16 +78,51 @@ fn cell(value: AnyValue<'_>) -> Cell {
     }
 }
 
-fn axis_cells(summary: &DataFrame, name: &str) -> Result<Vec<Cell>, String> {
+/// Why the grid plots of a summary cannot be drawn (the report shows the
+/// message in place of the plots).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub(crate) enum GridPlotError {
+    /// A column the plots need is not in the summary.
+    #[error("the summary has no column `{0}`")]
+    MissingColumn(String),
+    /// A cell polars could not read.
+    #[error("cannot read the summary's column `{column}`: {message}")]
+    Unreadable {
+        /// The column.
+        column: String,
+        /// polars' message.
+        message: String,
+    },
+    /// One series has several groups at one point of the plot.
+    #[error(
+        "the summary has several groups for `{series}` at {at}: group by the axes that vary (or name them in the plot's axes)"
+    )]
+    SeveralGroups {
+        /// The series (variant).
+        series: String,
+        /// Where (`axis = value`, or the heatmap cell).
+        at: String,
+    },
+}
+
+fn axis_cells(summary: &DataFrame, name: &str) -> Result<Vec<Cell>, GridPlotError> {
     let column = summary
         .column(name)
-        .map_err(|_| format!("the summary has no column `{name}`"))?;
+        .map_err(|_| GridPlotError::MissingColumn(name.into()))?;
     (0..summary.height())
-        .map(|i| column.get(i).map(cell).map_err(|e| e.to_string()))
+        .map(|i| {
+            column
+                .get(i)
+                .map(cell)
+                .map_err(|e| GridPlotError::Unreadable {
+                    column: name.into(),
+                    message: e.to_string(),
+                })
+        })
         .collect()
 }
 
-fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, String> {
+fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, GridPlotError> {
     Ok(axis_cells(summary, name)?
         .into_iter()
         .map(|c| c.number)
@@ -234,7 +269,7 @@ fn read_rows(
     metric: &str,
     series_axis: &str,
     axes: &[&str],
-) -> Result<Rows, String> {
+) -> Result<Rows, GridPlotError> {
     let height = summary.height();
     let series: Vec<String> = if summary.column(series_axis).is_ok() {
         axis_cells(summary, series_axis)?
@@ -278,10 +313,11 @@ fn panel_suffix(combo: &[(String, String)]) -> String {
         .join(", ")
 }
 
-fn duplicate_error(series: &str, at: &str) -> String {
-    format!(
-        "the summary has several groups for `{series}` at {at}: group by the axes that vary (or name them in the plot's axes)"
-    )
+fn duplicate_error(series: &str, at: &str) -> GridPlotError {
+    GridPlotError::SeveralGroups {
+        series: series.into(),
+        at: at.into(),
+    }
 }
 
 /// The line plot of one panel (`rows`) against `axis`.
@@ -290,7 +326,7 @@ fn line_panel(
     rows: &[usize],
     axis: &str,
     metric_label: &str,
-) -> Result<(LinePlot, bool), String> {
+) -> Result<(LinePlot, bool), GridPlotError> {
     let xs = data.axis(axis);
     let x_values: Vec<f64> = rows.iter().filter_map(|&i| xs[i].number).collect();
     let (x_lo, x_hi) = x_values
@@ -411,7 +447,7 @@ fn heatmap_panel(
     x_axis: &str,
     y_axis: &str,
     metric_label: &str,
-) -> Result<Option<Heatmap>, String> {
+) -> Result<Option<Heatmap>, GridPlotError> {
     let (xs, ys) = (data.axis(x_axis), data.axis(y_axis));
     let mine: Vec<usize> = rows
         .iter()
@@ -484,7 +520,7 @@ pub(crate) fn grid_plots(
     series_axis: &str,
     x_axes: &[String],
     heatmap: Option<(&str, &str)>,
-) -> Result<Vec<(Plot, String, String)>, String> {
+) -> Result<Vec<(Plot, String, String)>, GridPlotError> {
     let x_axes: Vec<String> = x_axes
         .iter()
         .filter(|a| a.as_str() != series_axis)
@@ -845,7 +881,7 @@ mod tests {
         );
         // Several fuzzy groups at factor 1 (η 30 and 150) cannot be one point.
         assert!(
-            err.unwrap_err().contains("several groups"),
+            err.unwrap_err().to_string().contains("several groups"),
             "ambiguous summary"
         );
         let plots = grid_plots("a", &s, "m", "RMS [m]", "variant", &axes(), None).unwrap();
@@ -868,7 +904,7 @@ mod tests {
     fn a_missing_column_is_named() {
         let err =
             grid_plots("a", &summary(), "rms", "RMS [m]", "variant", &axes(), None).unwrap_err();
-        assert!(err.contains("`rms_mean`"), "{err}");
+        assert_eq!(err, GridPlotError::MissingColumn("rms_mean".into()));
         let err = grid_plots(
             "a",
             &summary(),
@@ -878,7 +914,8 @@ mod tests {
             &["robot.mass".into()],
             None,
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(err.contains("`robot.mass`"), "{err}");
     }
 }

@@ -254,7 +254,7 @@ fn grid_plot_files(
     ) {
         Ok(plots) => plots,
         Err(message) => {
-            let _ = writeln!(md, "No grid plots: {}.", markdown_text(&message));
+            let _ = writeln!(md, "No grid plots: {}.", markdown_text(&message.to_string()));
             Vec::new()
         }
     }
@@ -302,9 +302,9 @@ pub fn write_report_with(
     for (plot, file, heading) in plots(&results.name, &trajectories) {
         let svg = plot
             .to_svg(900, 650)
-            .map_err(|message| ReportError::Write {
+            .map_err(|e| ReportError::Write {
                 path: out_dir.join(file),
-                message,
+                message: e.to_string(),
             })?;
         write(file, &svg)?;
         links.push(PlotLink {
@@ -316,9 +316,9 @@ pub fn write_report_with(
     for (plot, file, heading) in grid_plot_files(&results.name, &summaries, &mut analysis_md) {
         let svg = plot
             .to_svg(900, 650)
-            .map_err(|message| ReportError::Write {
+            .map_err(|e| ReportError::Write {
                 path: out_dir.join(&file),
-                message,
+                message: e.to_string(),
             })?;
         write(&file, &svg)?;
         // Plain text: the axis names lose their code quotes.

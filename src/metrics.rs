@@ -2,9 +2,12 @@
 //! that no trajectory needs to be kept.
 //!
 //! Public: [`Metrics`] (the values) and [`Metrics::TABLE`] (each metric's
-//! name, unit and field, the one list every table and printout follows).
+//! name, unit, label, better direction, default inclusion and field: the
+//! one list every table, rule, analysis default and printout follows).
 
 use serde::{Deserialize, Serialize};
+
+pub use crate::stats::Direction;
 
 /// Every SPEC §12 metric; `None` where it does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -35,16 +38,53 @@ pub struct Metrics {
     pub nn_validation_rmse: Option<f64>,
 }
 
-/// One SPEC §12 metric: its name (the `runs.parquet` column and JSON key),
-/// its unit, and where its value is in [`Metrics`].
+/// One SPEC §12 metric: everything the crate knows of it besides how it is
+/// accumulated. The tables (`runs.parquet`, `summary.parquet`), the JSON
+/// records, the regression rules, the analysis defaults, the report and its
+/// plots all read it from [`Metrics::TABLE`]; adding a metric is a field of
+/// [`Metrics`], its row there and the line of `MetricsAccumulator::finish`
+/// that computes it.
 #[derive(Debug, Clone, Copy)]
 pub struct Metric {
-    /// The SPEC §12 name.
+    /// The SPEC §12 name: the `runs.parquet` column, the JSON key and the
+    /// name a regression rule or an `analysis:` section uses.
     pub name: &'static str,
-    /// SI unit, as printed (`m`, `rad`, `m s`, `N^2 m^2 s`, `N m`).
+    /// SI unit, as printed in text (`m`, `rad`, `m s`, `N^2 m^2 s`, `N m`);
+    /// [`Metric::unit_text`] gives it with superscripts.
     pub unit: &'static str,
+    /// Words for a table heading or a plot axis, without the unit
+    /// (`RMS position error`); [`Metric::title`] adds it.
+    pub label: &'static str,
+    /// Which way is better: the best configuration of the analysis, the
+    /// verdict of a paired comparison and the default regression rule
+    /// (`lower` / `higher`) follow it.
+    pub better: Direction,
+    /// Whether the default regression rule judges a move by [`Self::better`]
+    /// (true: a move the wrong way beyond tolerance fails the gate) or only
+    /// shows it (false: `info`, e.g. `control_effort`, which a controller
+    /// may rightly trade for accuracy). A paired comparison of an ungated
+    /// metric is worded `lower` / `higher`, not better / worse.
+    pub gated: bool,
+    /// Whether the summary and the analysis show it when the experiment's
+    /// `analysis.metrics` names none (it is left out when no run has a value).
+    pub in_summary: bool,
+    /// Its column in the report's table of runs (columns in ascending
+    /// order), `None`: not shown there (it is in `runs.parquet`).
+    pub report_column: Option<u8>,
     /// The metric's value in a [`Metrics`].
     pub get: fn(&Metrics) -> Option<f64>,
+}
+
+impl Metric {
+    /// The unit with superscripts (`N² m² s`), for reports and plots.
+    pub fn unit_text(&self) -> String {
+        self.unit.replace("^2", "²")
+    }
+
+    /// `label [unit]`, e.g. `control effort [N² m² s]`.
+    pub fn title(&self) -> String {
+        format!("{} [{}]", self.label, self.unit_text())
+    }
 }
 
 /// Number of metrics, the length of [`Metrics::TABLE`].
@@ -52,66 +92,126 @@ const COUNT: usize = 12;
 
 impl Metrics {
     /// Every metric, in the order of the tables (SPEC §12): the one place
-    /// that pairs a name with its unit and its field.
+    /// that pairs a name with its unit, label, direction, defaults and field.
     pub const TABLE: [Metric; COUNT] = [
         Metric {
             name: "rms_position_error",
             unit: "m",
+            label: "RMS position error",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: true,
+            report_column: Some(0),
             get: |m| m.rms_position_error,
         },
         Metric {
             name: "max_position_error",
             unit: "m",
+            label: "max position error",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: Some(1),
             get: |m| m.max_position_error,
         },
         Metric {
             name: "final_position_error",
             unit: "m",
+            label: "final position error",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: None,
             get: |m| m.final_position_error,
         },
         Metric {
             name: "rms_heading_error",
             unit: "rad",
+            label: "RMS heading error",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: Some(3),
             get: |m| m.rms_heading_error,
         },
         Metric {
             name: "iae_position",
             unit: "m s",
+            label: "integrated position error",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: None,
             get: |m| m.iae_position,
         },
         Metric {
             name: "rms_position_error_before_change",
             unit: "m",
+            label: "RMS before change",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: None,
             get: |m| m.rms_position_error_before_change,
         },
         Metric {
             name: "rms_position_error_after_change",
             unit: "m",
+            label: "RMS after change",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: true,
+            report_column: Some(2),
             get: |m| m.rms_position_error_after_change,
         },
         Metric {
             name: "max_position_error_after_change",
             unit: "m",
+            label: "max after change",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: None,
             get: |m| m.max_position_error_after_change,
         },
         Metric {
             name: "control_effort",
             unit: "N^2 m^2 s",
+            label: "control effort",
+            better: Direction::LowerIsBetter,
+            gated: false,
+            in_summary: true,
+            report_column: Some(4),
             get: |m| m.control_effort,
         },
         Metric {
             name: "max_abs_torque",
             unit: "N m",
+            label: "max |torque|",
+            better: Direction::LowerIsBetter,
+            gated: false,
+            in_summary: false,
+            report_column: None,
             get: |m| m.max_abs_torque,
         },
         Metric {
             name: "nn_train_rmse",
             unit: "N m",
+            label: "NN training RMSE",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: None,
             get: |m| m.nn_train_rmse,
         },
         Metric {
             name: "nn_validation_rmse",
             unit: "N m",
+            label: "NN validation RMSE",
+            better: Direction::LowerIsBetter,
+            gated: true,
+            in_summary: false,
+            report_column: Some(5),
             get: |m| m.nn_validation_rmse,
         },
     ];
@@ -126,6 +226,11 @@ impl Metrics {
         }
         names
     };
+
+    /// The row of the metric called `name`, if it is one.
+    pub fn metric(name: &str) -> Option<&'static Metric> {
+        Self::TABLE.iter().find(|m| m.name == name)
+    }
 
     /// The values, in [`Metrics::TABLE`] order.
     pub(crate) fn values(&self) -> [Option<f64>; COUNT] {
@@ -330,6 +435,59 @@ mod tests {
         assert_eq!(unit("control_effort"), "N^2 m^2 s");
         assert_eq!(unit("max_abs_torque"), "N m");
         assert_eq!(unit("nn_validation_rmse"), "N m");
+    }
+
+    #[test]
+    fn labels_and_defaults_are_those_the_reports_show() {
+        // The report's table of runs: these headings, in this order (as in
+        // the committed reports).
+        let mut report: Vec<_> = Metrics::TABLE
+            .iter()
+            .filter_map(|m| m.report_column.map(|c| (c, m.title())))
+            .collect();
+        report.sort();
+        let headings: Vec<_> = report.into_iter().map(|(_, t)| t).collect();
+        assert_eq!(
+            headings,
+            [
+                "RMS position error [m]",
+                "max position error [m]",
+                "RMS after change [m]",
+                "RMS heading error [rad]",
+                "control effort [N² m² s]",
+                "NN validation RMSE [N m]",
+            ]
+        );
+        let names = |keep: fn(&Metric) -> bool| -> Vec<&str> {
+            Metrics::TABLE
+                .iter()
+                .filter(|m| keep(m))
+                .map(|m| m.name)
+                .collect()
+        };
+        assert_eq!(
+            names(|m| m.in_summary),
+            [
+                "rms_position_error",
+                "rms_position_error_after_change",
+                "control_effort"
+            ]
+        );
+        assert_eq!(names(|m| !m.gated), ["control_effort", "max_abs_torque"]);
+        assert_eq!(names(|m| m.better == Direction::HigherIsBetter), [""; 0]);
+        assert_eq!(
+            Metrics::metric("max_abs_torque").map(Metric::title),
+            Some("max |torque| [N m]".to_string())
+        );
+        assert!(Metrics::metric("diverged_at").is_none());
+        // Every report column is used once.
+        let mut columns: Vec<u8> = Metrics::TABLE
+            .iter()
+            .filter_map(|m| m.report_column)
+            .collect();
+        columns.sort_unstable();
+        columns.dedup();
+        assert_eq!(columns, [0, 1, 2, 3, 4, 5]);
     }
 
     #[test]

@@ -101,7 +101,7 @@ fn rules(args: &CompareArgs) -> Result<RuleSet, String> {
     }
     set.apply_to_all(
         RulePatch {
-            direction: None,
+            gate: None,
             rtol: args.rtol,
             atol: args.atol,
         },

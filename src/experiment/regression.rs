@@ -12,48 +12,51 @@ use std::path::Path;
 use serde_yaml_ng::Value;
 
 use crate::config::{ConfigError, ConfigIssue};
-use crate::metrics::Metrics;
+use crate::metrics::{Direction, Metrics};
 
-/// The quantities a rule can name: every SPEC §12 metric, then `diverged_at`
-/// (compared when both runs diverged).
-pub const QUANTITIES: [&str; 13] = [
-    Metrics::NAMES[0],
-    Metrics::NAMES[1],
-    Metrics::NAMES[2],
-    Metrics::NAMES[3],
-    Metrics::NAMES[4],
-    Metrics::NAMES[5],
-    Metrics::NAMES[6],
-    Metrics::NAMES[7],
-    Metrics::NAMES[8],
-    Metrics::NAMES[9],
-    Metrics::NAMES[10],
-    Metrics::NAMES[11],
-    "diverged_at",
-];
+/// The quantities a rule can name: every SPEC §12 metric of
+/// [`Metrics::TABLE`], in its order, then `diverged_at` (compared when both
+/// runs diverged).
+pub const QUANTITIES: [&str; Metrics::NAMES.len() + 1] = {
+    let mut names = [DIVERGED_AT; Metrics::NAMES.len() + 1];
+    let mut i = 0;
+    while i < Metrics::NAMES.len() {
+        names[i] = Metrics::NAMES[i];
+        i += 1;
+    }
+    names
+};
 
-/// Which way a metric is better.
+/// The quantity that is not a metric: the time a run diverged [s].
+const DIVERGED_AT: &str = "diverged_at";
+
+/// How a rule judges a move beyond its tolerance (written `direction:` in a
+/// rule: `lower`, `higher`, `either` or `info`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    /// Lower is better: a rise beyond tolerance is a regression, a fall an improvement.
-    Lower,
-    /// Higher is better.
-    Higher,
-    /// Any move beyond tolerance is a regression.
+pub enum Gate {
+    /// `lower` or `higher` is better: a move the other way is a regression,
+    /// a move this way an improvement.
+    Better(Direction),
+    /// `either`: any move is a regression.
     Either,
-    /// Shown when it moves beyond tolerance, never fails.
+    /// `info`: shown when it moves, never fails.
     Info,
 }
 
-impl Direction {
-    /// Every direction, as written.
+impl Gate {
+    /// Every gate, as written.
     pub const NAMES: [&'static str; 4] = ["lower", "higher", "either", "info"];
+
+    /// `lower`: lower is better.
+    pub const LOWER: Self = Self::Better(Direction::LowerIsBetter);
+    /// `higher`: higher is better.
+    pub const HIGHER: Self = Self::Better(Direction::HigherIsBetter);
 
     /// Parse `lower`, `higher`, `either` or `info`.
     pub fn parse(text: &str) -> Option<Self> {
         match text {
-            "lower" => Some(Self::Lower),
-            "higher" => Some(Self::Higher),
+            "lower" => Some(Self::LOWER),
+            "higher" => Some(Self::HIGHER),
             "either" => Some(Self::Either),
             "info" => Some(Self::Info),
             _ => None,
@@ -63,8 +66,8 @@ impl Direction {
     /// The name as written.
     pub fn as_str(self) -> &'static str {
         match self {
-            Self::Lower => "lower",
-            Self::Higher => "higher",
+            Self::Better(Direction::LowerIsBetter) => "lower",
+            Self::Better(Direction::HigherIsBetter) => "higher",
             Self::Either => "either",
             Self::Info => "info",
         }
@@ -74,8 +77,8 @@ impl Direction {
 /// One metric's rule: a move counts when |now − base| > atol + rtol·|base|.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rule {
-    /// Which way is better.
-    pub direction: Direction,
+    /// How a move is judged.
+    pub gate: Gate,
     /// Relative tolerance, finite, ≥ 0.
     pub rtol: f64,
     /// Absolute tolerance in the metric's unit, finite, ≥ 0.
@@ -87,7 +90,7 @@ impl fmt::Display for Rule {
         write!(
             f,
             "{}, rtol {}, atol {}",
-            self.direction.as_str(),
+            self.gate.as_str(),
             short(self.rtol),
             short(self.atol)
         )
@@ -104,21 +107,23 @@ pub fn short(v: f64) -> String {
 }
 
 /// The built-in rule of a quantity of [`QUANTITIES`]:
-/// - the tracking errors (`rms_/max_/final_position_error`, `rms_heading_error`,
-///   `iae_position`, the before/after-change windows) and the network's
-///   `nn_train_rmse`, `nn_validation_rmse`: `lower`, rtol 10⁻³, atol 10⁻⁹;
-/// - `control_effort` and `max_abs_torque`: `info`, rtol 10⁻³, atol 10⁻⁹ (a
-///   controller may trade effort for accuracy; shown, never fails);
-/// - `diverged_at`: `either`, rtol 0, atol 10⁻⁹ s (any move of a whole step).
+/// - a metric: rtol 10⁻³, atol 10⁻⁹, judged by its row of [`Metrics::TABLE`]:
+///   its better direction (`lower` for every tracking error and the
+///   network's RMSEs) where it is [`gated`](crate::metrics::Metric::gated),
+///   else `info` (`control_effort`, `max_abs_torque`: a controller may trade
+///   effort for accuracy; shown, never fails);
+/// - `diverged_at`: `either`, rtol 0, atol 10⁻⁹ s (any move of a whole step);
+/// - any other name: `lower`, rtol 10⁻³, atol 10⁻⁹.
 pub fn default_rule(name: &str) -> Rule {
-    let direction = match name {
-        "control_effort" | "max_abs_torque" => Direction::Info,
-        "diverged_at" => Direction::Either,
-        _ => Direction::Lower,
+    let gate = match Metrics::metric(name) {
+        Some(m) if m.gated => Gate::Better(m.better),
+        Some(_) => Gate::Info,
+        None if name == DIVERGED_AT => Gate::Either,
+        None => Gate::LOWER,
     };
-    let rtol = if name == "diverged_at" { 0.0 } else { 1e-3 };
+    let rtol = if name == DIVERGED_AT { 0.0 } else { 1e-3 };
     Rule {
-        direction,
+        gate,
         rtol,
         atol: 1e-9,
     }
@@ -127,8 +132,8 @@ pub fn default_rule(name: &str) -> Rule {
 /// What one layer says of one quantity: only the fields it names.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RulePatch {
-    /// Direction, if set.
-    pub direction: Option<Direction>,
+    /// How a move is judged, if set.
+    pub gate: Option<Gate>,
     /// Relative tolerance, if set.
     pub rtol: Option<f64>,
     /// Absolute tolerance, if set.
@@ -187,7 +192,7 @@ impl RuleSet {
     /// Today's bit-for-bit check: every quantity `either`, one tolerance.
     pub fn strict(rtol: f64, atol: f64) -> Self {
         let rule = Rule {
-            direction: Direction::Either,
+            gate: Gate::Either,
             rtol,
             atol,
         };
@@ -206,7 +211,7 @@ impl RuleSet {
                 continue;
             }
             if let Some((_, rule, from)) = self.rules.iter_mut().find(|(q, _, _)| q == name) {
-                rule.direction = patch.direction.unwrap_or(rule.direction);
+                rule.gate = patch.gate.unwrap_or(rule.gate);
                 rule.rtol = patch.rtol.unwrap_or(rule.rtol);
                 rule.atol = patch.atol.unwrap_or(rule.atol);
                 *from = (*from).max(source);
@@ -234,56 +239,105 @@ impl RuleSet {
     }
 }
 
-fn quantity(name: &str) -> Result<String, String> {
+/// What is wrong with a rule as written (on the command line, or as a
+/// string or a field in a rules mapping); the message says what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RuleError {
+    /// Not a name of [`QUANTITIES`].
+    #[error("unknown metric `{name}`{}; allowed: {}", .suggestion.map(|q| format!(" (did you mean `{q}`?)")).unwrap_or_default(), QUANTITIES.join(", "))]
+    UnknownMetric {
+        /// The name given.
+        name: String,
+        /// The closest quantity, if one is close (Jaro–Winkler ≥ 0.8).
+        suggestion: Option<&'static str>,
+    },
+    /// An empty item between commas.
+    #[error("empty field; give a direction ({}) and/or rtol=R, atol=A", Gate::NAMES.join(", "))]
+    EmptyField,
+    /// A direction word that is not one of [`Gate::NAMES`].
+    #[error("unknown direction `{0}`; allowed: {allowed}", allowed = Gate::NAMES.join(", "))]
+    UnknownDirection(String),
+    /// A key other than a direction, `rtol` or `atol`.
+    #[error("unknown field `{0}`; allowed: a direction ({allowed}), rtol=R, atol=A", allowed = Gate::NAMES.join(", "))]
+    UnknownField(String),
+    /// A field given twice (`direction`, `rtol` or `atol`).
+    #[error("{}", if *.0 == "direction" { "the direction is given twice".to_string() } else { format!("{} is given twice", .0) })]
+    Twice(&'static str),
+    /// A tolerance that does not parse as a number.
+    #[error("{key} must be a number (got `{text}`)")]
+    NotANumber {
+        /// `rtol` or `atol`.
+        key: &'static str,
+        /// The text given.
+        text: String,
+    },
+    /// A tolerance that is negative, infinite or NaN.
+    #[error("{key} must be a finite number >= 0 (got {value})")]
+    BadTolerance {
+        /// `rtol` or `atol`.
+        key: &'static str,
+        /// The number given.
+        value: f64,
+    },
+    /// A `--rule` argument without `=`.
+    #[error("`{0}`: expected METRIC=FIELDS, e.g. rms_position_error=lower,rtol=0.01")]
+    NoFields(String),
+    /// A problem of one `--rule` argument.
+    #[error("`{text}`: {source}")]
+    InArgument {
+        /// The whole argument.
+        text: String,
+        /// What is wrong with it.
+        source: Box<RuleError>,
+    },
+}
+
+fn quantity(name: &str) -> Result<String, RuleError> {
     if QUANTITIES.contains(&name) {
         return Ok(name.to_string());
     }
-    let hint = QUANTITIES
+    let suggestion = QUANTITIES
         .iter()
-        .map(|q| (strsim::jaro_winkler(name, q), q))
+        .map(|q| (strsim::jaro_winkler(name, q), *q))
         .filter(|(score, _)| *score >= 0.8)
         .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, q)| format!(" (did you mean `{q}`?)"))
-        .unwrap_or_default();
-    Err(format!(
-        "unknown metric `{name}`{hint}; allowed: {}",
-        QUANTITIES.join(", ")
-    ))
+        .map(|(_, q)| q);
+    Err(RuleError::UnknownMetric {
+        name: name.to_string(),
+        suggestion,
+    })
 }
 
-fn tolerance(key: &str, value: f64) -> Result<f64, String> {
+fn tolerance(key: &'static str, value: f64) -> Result<f64, RuleError> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(format!("{key} must be a finite number >= 0 (got {value})"))
+        Err(RuleError::BadTolerance { key, value })
     }
 }
 
 /// Parse the fields of a rule as written after `NAME=` on the command line:
 /// comma-separated, a direction word and/or `rtol=R`, `atol=A`
 /// (e.g. `lower,rtol=0.01`, `info`, `atol=1e-6`). Each field at most once.
-pub fn parse_fields(text: &str) -> Result<RulePatch, String> {
+pub fn parse_fields(text: &str) -> Result<RulePatch, RuleError> {
     let mut patch = RulePatch::default();
-    let directions = Direction::NAMES.join(", ");
     for item in text.split(',').map(str::trim) {
         match item.split_once('=').map(|(k, v)| (k.trim(), v.trim())) {
-            None if item.is_empty() => {
-                return Err(format!(
-                    "empty field; give a direction ({directions}) and/or rtol=R, atol=A"
-                ));
-            }
+            None if item.is_empty() => return Err(RuleError::EmptyField),
             None | Some(("direction", _)) => {
                 let word = item.split_once('=').map_or(item, |(_, v)| v.trim());
-                let direction = Direction::parse(word)
-                    .ok_or_else(|| format!("unknown direction `{word}`; allowed: {directions}"))?;
-                if patch.direction.replace(direction).is_some() {
-                    return Err("the direction is given twice".into());
+                let gate =
+                    Gate::parse(word).ok_or_else(|| RuleError::UnknownDirection(word.into()))?;
+                if patch.gate.replace(gate).is_some() {
+                    return Err(RuleError::Twice("direction"));
                 }
             }
-            Some((key @ ("rtol" | "atol"), value)) => {
-                let number: f64 = value
-                    .parse()
-                    .map_err(|_| format!("{key} must be a number (got `{value}`)"))?;
+            Some((key, value)) if key == "rtol" || key == "atol" => {
+                let key = if key == "rtol" { "rtol" } else { "atol" };
+                let number: f64 = value.parse().map_err(|_| RuleError::NotANumber {
+                    key,
+                    text: value.into(),
+                })?;
                 let number = tolerance(key, number)?;
                 let slot = if key == "rtol" {
                     &mut patch.rtol
@@ -291,28 +345,26 @@ pub fn parse_fields(text: &str) -> Result<RulePatch, String> {
                     &mut patch.atol
                 };
                 if slot.replace(number).is_some() {
-                    return Err(format!("{key} is given twice"));
+                    return Err(RuleError::Twice(key));
                 }
             }
-            Some((key, _)) => {
-                return Err(format!(
-                    "unknown field `{key}`; allowed: a direction ({directions}), rtol=R, atol=A"
-                ));
-            }
+            Some((key, _)) => return Err(RuleError::UnknownField(key.into())),
         }
     }
     Ok(patch)
 }
 
 /// Parse one `--rule NAME=FIELDS` (see [`parse_fields`]).
-pub fn parse_rule_arg(text: &str) -> Result<(String, RulePatch), String> {
+pub fn parse_rule_arg(text: &str) -> Result<(String, RulePatch), RuleError> {
     let Some((name, fields)) = text.split_once('=') else {
-        return Err(format!(
-            "`{text}`: expected METRIC=FIELDS, e.g. rms_position_error=lower,rtol=0.01"
-        ));
+        return Err(RuleError::NoFields(text.into()));
     };
-    let name = quantity(name.trim()).map_err(|e| format!("`{text}`: {e}"))?;
-    let patch = parse_fields(fields).map_err(|e| format!("`{text}`: {e}"))?;
+    let in_argument = |e| RuleError::InArgument {
+        text: text.into(),
+        source: Box::new(e),
+    };
+    let name = quantity(name.trim()).map_err(in_argument)?;
+    let patch = parse_fields(fields).map_err(in_argument)?;
     Ok((name, patch))
 }
 
@@ -367,7 +419,7 @@ pub fn parse_section(value: &Value, prefix: &str) -> (RuleLayer, Vec<ConfigIssue
         let name = match quantity(name) {
             Ok(n) => n,
             Err(e) => {
-                fail(here, e);
+                fail(here, e.to_string());
                 continue;
             }
         };
@@ -375,7 +427,7 @@ pub fn parse_section(value: &Value, prefix: &str) -> (RuleLayer, Vec<ConfigIssue
             Value::String(s) => match parse_fields(s) {
                 Ok(p) => p,
                 Err(e) => {
-                    fail(here, e);
+                    fail(here, e.to_string());
                     continue;
                 }
             },
@@ -385,23 +437,24 @@ pub fn parse_section(value: &Value, prefix: &str) -> (RuleLayer, Vec<ConfigIssue
                     let field = k.as_str().unwrap_or("?");
                     let path = format!("{here}.{field}");
                     match field {
-                        "direction" => match v.as_str().and_then(Direction::parse) {
-                            Some(d) => patch.direction = Some(d),
+                        "direction" => match v.as_str().and_then(Gate::parse) {
+                            Some(g) => patch.gate = Some(g),
                             None => fail(
                                 path,
                                 format!(
                                     "must be one of {} (got {})",
-                                    Direction::NAMES.join(", "),
+                                    Gate::NAMES.join(", "),
                                     show(v)
                                 ),
                             ),
                         },
-                        "rtol" | "atol" => {
+                        key @ ("rtol" | "atol") => {
+                            let key = if key == "rtol" { "rtol" } else { "atol" };
                             match number(v)
                                 .ok_or_else(|| format!("must be a number (got {})", show(v)))
-                                .and_then(|n| tolerance(field, n))
+                                .and_then(|n| tolerance(key, n).map_err(|e| e.to_string()))
                             {
-                                Ok(n) if field == "rtol" => patch.rtol = Some(n),
+                                Ok(n) if key == "rtol" => patch.rtol = Some(n),
                                 Ok(n) => patch.atol = Some(n),
                                 Err(e) => fail(path, e),
                             }
@@ -466,17 +519,17 @@ mod tests {
         assert_eq!(
             patch,
             RulePatch {
-                direction: Some(Direction::Lower),
+                gate: Some(Gate::LOWER),
                 rtol: Some(0.01),
                 atol: Some(1e-6)
             }
         );
         let (_, patch) = parse_rule_arg("control_effort= atol=2 , either").unwrap();
-        assert_eq!(patch.direction, Some(Direction::Either));
+        assert_eq!(patch.gate, Some(Gate::Either));
         assert_eq!(patch.atol, Some(2.0));
         assert_eq!(patch.rtol, None);
         let (_, patch) = parse_rule_arg("diverged_at=direction=info").unwrap();
-        assert_eq!(patch.direction, Some(Direction::Info));
+        assert_eq!(patch.gate, Some(Gate::Info));
     }
 
     #[test]
@@ -506,7 +559,7 @@ mod tests {
             ("rms_position_error=tol=1", "unknown field `tol`"),
         ];
         for (text, expected) in cases {
-            let e = parse_rule_arg(text).unwrap_err();
+            let e = parse_rule_arg(text).unwrap_err().to_string();
             assert!(e.contains(expected), "{text}: {e}");
         }
     }
@@ -521,7 +574,7 @@ mod tests {
         let experiment = vec![(
             "rms_position_error".to_string(),
             RulePatch {
-                direction: Some(Direction::Either),
+                gate: Some(Gate::Either),
                 rtol: Some(0.5),
                 atol: Some(0.25),
             },
@@ -536,7 +589,7 @@ mod tests {
         let command_line = vec![(
             "rms_position_error".to_string(),
             RulePatch {
-                direction: Some(Direction::Higher),
+                gate: Some(Gate::HIGHER),
                 ..RulePatch::default()
             },
         )];
@@ -546,7 +599,7 @@ mod tests {
         assert_eq!(
             rules.get("rms_position_error"),
             Rule {
-                direction: Direction::Higher,
+                gate: Gate::HIGHER,
                 rtol: 0.1,
                 atol: 0.25
             }
@@ -561,11 +614,29 @@ mod tests {
                 .any(|(q, _, s)| q == "iae_position" && s == Source::Default)
         );
         // Untouched metrics keep their defaults and source.
-        assert_eq!(rules.get("control_effort").direction, Direction::Info);
+        assert_eq!(rules.get("control_effort").gate, Gate::Info);
         assert!(
             rules
                 .iter()
                 .any(|(q, _, s)| q == "control_effort" && s == Source::Default)
+        );
+    }
+
+    #[test]
+    fn the_quantities_are_the_metric_table_then_diverged_at() {
+        assert_eq!(QUANTITIES.len(), 13);
+        assert_eq!(QUANTITIES[..12], Metrics::NAMES);
+        assert_eq!(QUANTITIES[12], "diverged_at");
+        // The typed error keeps the suggestion it prints.
+        assert_eq!(
+            parse_rule_arg("iae_postion=lower"),
+            Err(RuleError::InArgument {
+                text: "iae_postion=lower".into(),
+                source: Box::new(RuleError::UnknownMetric {
+                    name: "iae_postion".into(),
+                    suggestion: Some("iae_position"),
+                }),
+            })
         );
     }
 
@@ -575,19 +646,12 @@ mod tests {
             let r = default_rule(q);
             assert!(r.rtol >= 0.0 && r.atol >= 0.0);
         }
-        assert_eq!(
-            default_rule("nn_validation_rmse").direction,
-            Direction::Lower
-        );
-        assert_eq!(default_rule("iae_position").direction, Direction::Lower);
-        assert_eq!(default_rule("max_abs_torque").direction, Direction::Info);
-        assert_eq!(default_rule("diverged_at").direction, Direction::Either);
+        assert_eq!(default_rule("nn_validation_rmse").gate, Gate::LOWER);
+        assert_eq!(default_rule("iae_position").gate, Gate::LOWER);
+        assert_eq!(default_rule("max_abs_torque").gate, Gate::Info);
+        assert_eq!(default_rule("diverged_at").gate, Gate::Either);
         let strict = RuleSet::strict(1e-9, 0.0);
-        assert!(
-            strict
-                .iter()
-                .all(|(_, r, _)| r.direction == Direction::Either)
-        );
+        assert!(strict.iter().all(|(_, r, _)| r.gate == Gate::Either));
     }
 
     #[test]
@@ -624,7 +688,7 @@ regression:
                 (
                     "rms_position_error".to_string(),
                     RulePatch {
-                        direction: Some(Direction::Lower),
+                        gate: Some(Gate::LOWER),
                         rtol: Some(0.01),
                         atol: None
                     }
@@ -632,7 +696,7 @@ regression:
                 (
                     "control_effort".to_string(),
                     RulePatch {
-                        direction: Some(Direction::Either),
+                        gate: Some(Gate::Either),
                         rtol: None,
                         atol: Some(5.0)
                     }

@@ -9,7 +9,8 @@
 
 use super::RunsTable;
 use super::STATUSES;
-use super::rules::{Direction, QUANTITIES, Rule, RuleSet};
+use super::rules::{Gate, QUANTITIES, Rule, RuleSet};
+use crate::metrics::Direction;
 use crate::output::report::RunSummary;
 
 /// What a difference means, worst first.
@@ -102,7 +103,7 @@ impl Versions {
 
 /// The outcome of a comparison.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Comparison {
+pub struct BaselineComparison {
     /// Every finding, baseline runs in baseline order, then new runs.
     pub findings: Vec<Finding>,
     /// Runs in the baseline.
@@ -132,7 +133,7 @@ pub struct RunCounts {
     pub new: usize,
 }
 
-impl Comparison {
+impl BaselineComparison {
     /// Worst class of each run with findings, in order of first finding.
     pub fn run_classes(&self) -> Vec<(&str, Class)> {
         let mut out: Vec<(&str, Class)> = Vec::new();
@@ -221,12 +222,12 @@ pub fn classify_value(
     // worse: it fails under every direction but `info`, so that a
     // degenerate baseline (∞, NaN) can never let the gate pass.
     let comparable = b.is_finite() && n.is_finite();
-    match rule.direction {
-        Direction::Info => Class::Changed,
-        Direction::Either => Class::Regression,
-        Direction::Lower if comparable && n < b => Class::Improvement,
-        Direction::Higher if comparable && n > b => Class::Improvement,
-        Direction::Lower | Direction::Higher => Class::Regression,
+    match rule.gate {
+        Gate::Info => Class::Changed,
+        Gate::Either => Class::Regression,
+        Gate::Better(Direction::LowerIsBetter) if comparable && n < b => Class::Improvement,
+        Gate::Better(Direction::HigherIsBetter) if comparable && n > b => Class::Improvement,
+        Gate::Better(_) => Class::Regression,
     }
 }
 
@@ -245,7 +246,7 @@ pub fn compare(
     baseline: &RunsTable,
     rules: &RuleSet,
     strict: bool,
-) -> Comparison {
+) -> BaselineComparison {
     let versions = Versions {
         baseline: baseline.model_version,
         current: current.model_version,
@@ -256,7 +257,7 @@ pub fn compare(
         .filter(|r| r.status == "failed")
         .map(|r| r.run_id.clone())
         .collect();
-    let mut out = Comparison {
+    let mut out = BaselineComparison {
         findings: Vec::new(),
         baseline_runs: baseline.runs.len(),
         unchanged_runs: 0,
@@ -347,13 +348,13 @@ mod tests {
     use std::path::PathBuf;
 
     const LOWER: Rule = Rule {
-        direction: Direction::Lower,
+        gate: Gate::LOWER,
         rtol: 0.01,
         atol: 0.001,
     };
 
-    fn with(direction: Direction) -> Rule {
-        Rule { direction, ..LOWER }
+    fn with(gate: Gate) -> Rule {
+        Rule { gate, ..LOWER }
     }
 
     #[test]
@@ -396,10 +397,10 @@ mod tests {
         let up = (Some(1.0), Some(2.0));
         let down = (Some(2.0), Some(1.0));
         let cases = [
-            (Direction::Lower, Class::Regression, Class::Improvement),
-            (Direction::Higher, Class::Improvement, Class::Regression),
-            (Direction::Either, Class::Regression, Class::Regression),
-            (Direction::Info, Class::Changed, Class::Changed),
+            (Gate::LOWER, Class::Regression, Class::Improvement),
+            (Gate::HIGHER, Class::Improvement, Class::Regression),
+            (Gate::Either, Class::Regression, Class::Regression),
+            (Gate::Info, Class::Changed, Class::Changed),
         ];
         for (d, on_up, on_down) in cases {
             assert_eq!(
@@ -434,7 +435,7 @@ mod tests {
         let inf = f64::INFINITY;
         // A huge tolerance does not let inf absorb a finite value.
         let loose = Rule {
-            direction: Direction::Either,
+            gate: Gate::Either,
             rtol: 1e300,
             atol: 1e300,
         };
@@ -460,7 +461,7 @@ mod tests {
         );
         // Whatever the direction: a non-finite value on one side only is a
         // regression, even when the order would call it better.
-        for d in [Direction::Lower, Direction::Higher] {
+        for d in [Gate::LOWER, Gate::HIGHER] {
             for (b, n) in [
                 (inf, 1.0),
                 (1.0, inf),
@@ -476,7 +477,7 @@ mod tests {
             }
         }
         assert_eq!(
-            classify_value(Some(inf), Some(1.0), &with(Direction::Info), false),
+            classify_value(Some(inf), Some(1.0), &with(Gate::Info), false),
             Class::Changed
         );
     }
@@ -484,7 +485,7 @@ mod tests {
     #[test]
     fn nan_matches_nothing_and_is_never_an_improvement() {
         let nan = f64::NAN;
-        for d in [Direction::Lower, Direction::Higher, Direction::Either] {
+        for d in [Gate::LOWER, Gate::HIGHER, Gate::Either] {
             for (b, n) in [(nan, nan), (nan, 1.0), (1.0, nan), (f64::INFINITY, nan)] {
                 assert_eq!(
                     classify_value(Some(b), Some(n), &with(d), false),
@@ -494,7 +495,7 @@ mod tests {
             }
         }
         assert_eq!(
-            classify_value(Some(nan), Some(nan), &with(Direction::Info), false),
+            classify_value(Some(nan), Some(nan), &with(Gate::Info), false),
             Class::Changed
         );
     }
@@ -591,7 +592,7 @@ mod tests {
         assert!(c.fails(false));
         assert!(c.fails(true), "b and d regressed");
         // Without the regressions only the missing ones decide.
-        let only_missing = Comparison {
+        let only_missing = BaselineComparison {
             findings: c
                 .findings
                 .iter()

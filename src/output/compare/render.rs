@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::{Map, Value as J, json};
 
-use super::classify::{Class, Comparison, Finding, Subject};
+use super::classify::{BaselineComparison, Class, Finding, Subject};
 use super::rules::{RuleSet, Source, short};
 
 /// What a rendering says besides the comparison itself.
@@ -69,7 +69,7 @@ pub fn stale_line(baseline: u32, current: u32) -> String {
 }
 
 /// Run counts in one line.
-pub fn summary_line(c: &Comparison) -> String {
+pub fn summary_line(c: &BaselineComparison) -> String {
     let n = c.counts();
     format!(
         "{} baseline runs: {} unchanged, {} regressed, {} improved, {} changed (info only), \
@@ -78,7 +78,7 @@ pub fn summary_line(c: &Comparison) -> String {
     )
 }
 
-fn verdict(c: &Comparison, ctx: &Context<'_>) -> String {
+fn verdict(c: &BaselineComparison, ctx: &Context<'_>) -> String {
     if let Some((b, n)) = c.versions.stale() {
         return format!("FAIL: {}", stale_line(b, n));
     }
@@ -163,7 +163,7 @@ fn delta_cells(f: &Finding) -> (String, String) {
 }
 
 /// Findings worst first, keeping run order within a class.
-fn sorted(c: &Comparison) -> Vec<&Finding> {
+fn sorted(c: &BaselineComparison) -> Vec<&Finding> {
     let mut f: Vec<&Finding> = c.findings.iter().collect();
     f.sort_by_key(|f| f.class);
     f
@@ -178,7 +178,7 @@ fn non_default_rules(rules: &RuleSet) -> Vec<String> {
 }
 
 /// Plain text: one line per finding (worst first), the counts, the verdict.
-pub fn text(c: &Comparison, ctx: &Context<'_>) -> String {
+pub fn text(c: &BaselineComparison, ctx: &Context<'_>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "{} against the baseline {}", ctx.results, ctx.baseline);
     if let Some((b, n)) = c.versions.stale() {
@@ -231,7 +231,7 @@ fn md_cell(s: &str) -> String {
 /// Markdown for a pull request: the verdict, a table of every finding
 /// (run id, axis values, metric, baseline, now, Δ, Δ %), one line for the
 /// unchanged runs, and the rules in a folded section.
-pub fn markdown(c: &Comparison, ctx: &Context<'_>) -> String {
+pub fn markdown(c: &BaselineComparison, ctx: &Context<'_>) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "### Regression check: {}\n", verdict(c, ctx));
     let version = match (c.versions.baseline, c.versions.current) {
@@ -299,7 +299,7 @@ pub fn markdown(c: &Comparison, ctx: &Context<'_>) -> String {
         let _ = writeln!(
             md,
             "| `{q}` | {} | {} | {} | {} |",
-            r.direction.as_str(),
+            r.gate.as_str(),
             short(r.rtol),
             short(r.atol),
             s.as_str()
@@ -319,7 +319,7 @@ fn number(v: Option<f64>) -> J {
 }
 
 /// JSON for machines: verdict, versions, counts, every finding, every rule.
-pub fn json(c: &Comparison, ctx: &Context<'_>) -> J {
+pub fn json(c: &BaselineComparison, ctx: &Context<'_>) -> J {
     let n = c.counts();
     let findings: Vec<J> = c
         .findings
@@ -363,7 +363,7 @@ pub fn json(c: &Comparison, ctx: &Context<'_>) -> J {
                         name.to_string(),
                         number(*baseline),
                         number(*current),
-                        json!({"direction": rule.direction.as_str(), "rtol": rule.rtol, "atol": rule.atol}),
+                        json!({"direction": rule.gate.as_str(), "rtol": rule.rtol, "atol": rule.atol}),
                         d,
                         p,
                     )
@@ -384,7 +384,7 @@ pub fn json(c: &Comparison, ctx: &Context<'_>) -> J {
         .map(|(q, r, s)| {
             (
                 q.to_string(),
-                json!({"direction": r.direction.as_str(), "rtol": r.rtol, "atol": r.atol, "source": s.as_str()}),
+                json!({"direction": r.gate.as_str(), "rtol": r.rtol, "atol": r.atol, "source": s.as_str()}),
             )
         })
         .collect();
@@ -414,7 +414,7 @@ pub fn json(c: &Comparison, ctx: &Context<'_>) -> J {
 #[cfg(test)]
 mod tests {
     use super::super::classify::Versions;
-    use super::super::rules::{Direction, Rule};
+    use super::super::rules::{Gate, Rule};
     use super::*;
 
     #[test]
@@ -439,9 +439,9 @@ mod tests {
         assert_eq!(delta(None, Some(1.0)), (None, None));
     }
 
-    fn sample() -> Comparison {
+    fn sample() -> BaselineComparison {
         let rule = Rule {
-            direction: Direction::Lower,
+            gate: Gate::LOWER,
             rtol: 1e-3,
             atol: 1e-9,
         };
@@ -452,7 +452,7 @@ mod tests {
                 "2".to_string(),
             ),
         ];
-        Comparison {
+        BaselineComparison {
             findings: vec![
                 Finding {
                     run_id: "aaaa".into(),

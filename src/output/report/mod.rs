@@ -29,16 +29,6 @@ pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
 
-/// Metrics shown in the report's table (the rest are in `runs.parquet`).
-const TABLE_METRICS: [(&str, &str); 6] = [
-    ("rms_position_error", "RMS position error [m]"),
-    ("max_position_error", "max position error [m]"),
-    ("rms_position_error_after_change", "RMS after change [m]"),
-    ("rms_heading_error", "RMS heading error [rad]"),
-    ("control_effort", "control effort [N² m² s]"),
-    ("nn_validation_rmse", "NN validation RMSE [N m]"),
-];
-
 /// Why a report could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -172,14 +162,19 @@ pub(crate) fn render_markdown(
     md
 }
 
-/// The table of every run: its id, axis values, status and the main
-/// metrics (a metric no run has, such as one after a mass change that no
-/// run makes, gets no column).
+/// The table of every run: its id, axis values, status and the metrics of
+/// [`Metrics::TABLE`](crate::metrics::Metrics::TABLE) that have a
+/// `report_column`, in that order, headed by their titles (a metric no run
+/// has, such as one after a mass change that no run makes, gets no column;
+/// the rest are in `runs.parquet`).
 fn runs_table(md: &mut String, results: &ExperimentResults) {
-    let metrics: Vec<_> = TABLE_METRICS
+    let mut metrics: Vec<_> = crate::metrics::Metrics::TABLE
         .iter()
-        .filter(|(name, _)| results.runs.iter().any(|r| r.metric(name).is_some()))
+        .filter(|m| m.report_column.is_some())
+        .filter(|m| results.runs.iter().any(|r| r.metric(m.name).is_some()))
+        .map(|m| (m.report_column, m.name, m.title()))
         .collect();
+    metrics.sort_by_key(|(column, _, _)| *column);
     let axis_names: Vec<&str> = results
         .runs
         .first()
@@ -188,7 +183,7 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     let mut header = vec!["run".to_string()];
     header.extend(axis_names.iter().map(|n| format!("`{n}`")));
     header.push("status".into());
-    header.extend(metrics.iter().map(|(_, title)| title.to_string()));
+    header.extend(metrics.iter().map(|(_, _, title)| title.clone()));
     let _ = writeln!(md, "| {} |", header.join(" | "));
     let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
     for run in &results.runs {
@@ -198,7 +193,7 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
             ("diverged", Some(t)) => format!("diverged at {} s", format_number(t)),
             (s, _) => s.to_string(),
         });
-        for (name, _) in &metrics {
+        for (_, name, _) in &metrics {
             cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
         }
         let _ = writeln!(md, "| {} |", cells.join(" | "));
@@ -235,11 +230,8 @@ fn grid_plot_files(
     if x_axes.is_empty() && heatmap.is_none() {
         return Vec::new();
     }
-    let label = match crate::metrics::Metrics::TABLE
-        .iter()
-        .find(|m| m.name == metric)
-    {
-        Some(m) => format!("{metric} [{}]", m.unit.replace("^2", "²")),
+    let label = match crate::metrics::Metrics::metric(&metric) {
+        Some(m) => format!("{metric} [{}]", m.unit_text()),
         None => metric.clone(),
     };
     let _ = writeln!(md, "\n## Plots of the grid\n");
@@ -254,7 +246,11 @@ fn grid_plot_files(
     ) {
         Ok(plots) => plots,
         Err(message) => {
-            let _ = writeln!(md, "No grid plots: {}.", markdown_text(&message.to_string()));
+            let _ = writeln!(
+                md,
+                "No grid plots: {}.",
+                markdown_text(&message.to_string())
+            );
             Vec::new()
         }
     }
@@ -300,12 +296,10 @@ pub fn write_report_with(
     };
     let mut links = Vec::new();
     for (plot, file, heading) in plots(&results.name, &trajectories) {
-        let svg = plot
-            .to_svg(900, 650)
-            .map_err(|e| ReportError::Write {
-                path: out_dir.join(file),
-                message: e.to_string(),
-            })?;
+        let svg = plot.to_svg(900, 650).map_err(|e| ReportError::Write {
+            path: out_dir.join(file),
+            message: e.to_string(),
+        })?;
         write(file, &svg)?;
         links.push(PlotLink {
             heading: heading.into(),
@@ -314,12 +308,10 @@ pub fn write_report_with(
     }
     let mut analysis_md = analysis_markdown(&summaries);
     for (plot, file, heading) in grid_plot_files(&results.name, &summaries, &mut analysis_md) {
-        let svg = plot
-            .to_svg(900, 650)
-            .map_err(|e| ReportError::Write {
-                path: out_dir.join(&file),
-                message: e.to_string(),
-            })?;
+        let svg = plot.to_svg(900, 650).map_err(|e| ReportError::Write {
+            path: out_dir.join(&file),
+            message: e.to_string(),
+        })?;
         write(&file, &svg)?;
         // Plain text: the axis names lose their code quotes.
         let heading = markdown_text(&heading.replace('`', ""));

@@ -6,6 +6,7 @@
 use polars::prelude::*;
 
 use super::{axis_columns, metric_columns};
+use crate::metrics::Metrics;
 use crate::output::runs_table::{REPLICATE, VARIANT};
 
 pub use crate::experiment::analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec};
@@ -31,6 +32,40 @@ pub struct Resolved {
     pub numeric_axes: Vec<String>,
 }
 
+/// A field of the `analysis:` section that names what the results lack;
+/// the message names the key path and lists what the results have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// An axis name that is not a column of the runs.
+    #[error("analysis.{field}: `{name}` is not an axis of the results; axes: {}", .axes.join(", "))]
+    NotAnAxis {
+        /// The key under `analysis` (`group_by`, `pivot.rows`, …).
+        field: &'static str,
+        /// The name given.
+        name: String,
+        /// The axes of the results.
+        axes: Vec<String>,
+    },
+    /// A metric name that is not a metric column of the runs.
+    #[error("analysis.{field}: `{name}` is not a metric of the results; metrics: {}", .metrics.join(", "))]
+    NotAMetric {
+        /// The key under `analysis` (`metrics`, `pivot.metric`, `best.metric`).
+        field: &'static str,
+        /// The name given.
+        name: String,
+        /// The metrics of the results.
+        metrics: Vec<&'static str>,
+    },
+    /// `analysis.reference` names no variant of the runs.
+    #[error("analysis.reference: `{name}` is not a variant of the results; variants: {}", .variants.join(", "))]
+    NotAVariant {
+        /// The name given.
+        name: String,
+        /// The variants of the results.
+        variants: Vec<String>,
+    },
+}
+
 /// Whether a column holds numbers.
 fn is_numeric(runs: &DataFrame, name: &str) -> bool {
     runs.column(name)
@@ -40,27 +75,31 @@ fn is_numeric(runs: &DataFrame, name: &str) -> bool {
 impl Analysis {
     /// The defaults filled in from `runs` (a `runs.parquet` frame); an error
     /// names a field whose axis, variant or metric the runs do not have.
-    pub fn resolve(&self, runs: &DataFrame) -> Result<Resolved, String> {
+    /// Without `metrics`, the metrics of [`Metrics::TABLE`] marked
+    /// [`in_summary`](crate::metrics::Metric::in_summary) that some run has.
+    pub fn resolve(&self, runs: &DataFrame) -> Result<Resolved, AnalysisError> {
         let axes = axis_columns(runs);
         let metrics_present = metric_columns(runs);
-        let axis = |what: &str, name: &str| -> Result<String, String> {
+        let axis = |field: &'static str, name: &str| -> Result<String, AnalysisError> {
             if axes.iter().any(|a| a == name) {
                 Ok(name.to_string())
             } else {
-                Err(format!(
-                    "analysis.{what}: `{name}` is not an axis of the results; axes: {}",
-                    axes.join(", ")
-                ))
+                Err(AnalysisError::NotAnAxis {
+                    field,
+                    name: name.to_string(),
+                    axes: axes.clone(),
+                })
             }
         };
-        let metric = |what: &str, name: &str| -> Result<String, String> {
+        let metric = |field: &'static str, name: &str| -> Result<String, AnalysisError> {
             if metrics_present.contains(&name) {
                 Ok(name.to_string())
             } else {
-                Err(format!(
-                    "analysis.{what}: `{name}` is not a metric of the results; metrics: {}",
-                    metrics_present.join(", ")
-                ))
+                Err(AnalysisError::NotAMetric {
+                    field,
+                    name: name.to_string(),
+                    metrics: metrics_present.clone(),
+                })
             }
         };
         let group_by = match &self.group_by {
@@ -78,10 +117,10 @@ impl Analysis {
         let reference = match (&self.reference, variants.first()) {
             (Some(r), _) if variants.contains(r) => Some(r.clone()),
             (Some(r), _) => {
-                return Err(format!(
-                    "analysis.reference: `{r}` is not a variant of the results; variants: {}",
-                    variants.join(", ")
-                ));
+                return Err(AnalysisError::NotAVariant {
+                    name: r.clone(),
+                    variants,
+                });
             }
             (None, first) => first.cloned(),
         };
@@ -91,20 +130,18 @@ impl Analysis {
                 .iter()
                 .map(|m| metric("metrics", m))
                 .collect::<Result<Vec<_>, _>>()?,
-            None => [
-                "rms_position_error",
-                "rms_position_error_after_change",
-                "control_effort",
-            ]
-            .into_iter()
-            .filter(|m| has_values(m))
-            .map(String::from)
-            .collect(),
+            None => Metrics::TABLE
+                .iter()
+                .filter(|m| m.in_summary && has_values(m.name))
+                .map(|m| m.name.to_string())
+                .collect(),
         };
-        let first_metric = metrics
-            .first()
-            .cloned()
-            .unwrap_or_else(|| "rms_position_error".to_string());
+        // With no metric to show, the pivot and the best follow the first
+        // default one.
+        let first_metric = metrics.first().cloned().unwrap_or_else(|| {
+            let first = Metrics::TABLE.iter().find(|m| m.in_summary);
+            first.map_or(Metrics::NAMES[0], |m| m.name).to_string()
+        });
         let pivot_spec = self.pivot.clone().unwrap_or_default();
         let columns = match &pivot_spec.columns {
             Some(c) => Some(axis("pivot.columns", c)?),

@@ -6,17 +6,17 @@ use std::fmt::Write as _;
 
 use polars::prelude::*;
 
-use super::paired::{Comparison, metric_direction};
+use super::paired::{VariantComparison, metric_direction};
 use super::{N_DIVERGED, N_FAILED, N_OK, N_RUNS, Resolved, metric_column};
 use crate::metrics::Metrics;
 use crate::output::runs_table::cell_text;
 use crate::output::text::{format_number, markdown_text};
 use crate::stats::Direction;
 
-/// `name [unit]` of a metric.
+/// `name [unit]` of a metric (the unit from [`Metrics::TABLE`]).
 fn metric_title(metric: &str) -> String {
-    match Metrics::TABLE.iter().find(|m| m.name == metric) {
-        Some(m) => format!("`{metric}` [{}]", m.unit.replace("^2", "²")),
+    match Metrics::metric(metric) {
+        Some(m) => format!("`{metric}` [{}]", m.unit_text()),
         None => format!("`{metric}`"),
     }
 }
@@ -399,7 +399,7 @@ pub(crate) fn best_table(md: &mut String, summary: &DataFrame, analysis: &Resolv
 /// The paired comparisons: per group and metric, the variant minus the
 /// reference over the paired replicates — mean difference [95 % CI],
 /// relative change, Wilcoxon p and the verdict at α = 0.05.
-pub(crate) fn comparisons_table(md: &mut String, comparisons: &[Comparison]) {
+pub(crate) fn comparisons_table(md: &mut String, comparisons: &[VariantComparison]) {
     let Some(first) = comparisons.first() else {
         return;
     };
@@ -450,9 +450,9 @@ pub(crate) fn comparisons_table(md: &mut String, comparisons: &[Comparison]) {
                 );
                 line.push(p.p_value().map_or_else(|| "-".into(), format_p));
             }
-            Err(message) => {
+            Err(why) => {
                 line.extend(["0", "-", "-", "-"].map(String::from));
-                notes.push(message.clone());
+                notes.push(why.to_string());
             }
         }
         line.push(c.verdict_text().into());

@@ -10,7 +10,7 @@
 //! |---|---|---|
 //! | what to summarise and how (the `analysis:` section, resolved) | [`Analysis`], [`Resolved`] | `analysis.rs` |
 //! | the grouped table | [`summarize`], column names | `mod.rs` |
-//! | variant vs reference | [`compare_variants`] → [`Comparison`] | `paired.rs` |
+//! | variant vs reference | [`compare_variants`] → [`VariantComparison`] | `paired.rs` |
 //! | markdown | summary table, pivot, best, comparisons | `markdown.rs` |
 //!
 //! Diverged and failed runs have no metrics: they are counted (`n_diverged`,
@@ -27,10 +27,14 @@ mod analysis;
 mod markdown;
 mod paired;
 
-pub use analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved};
+pub use analysis::{
+    Analysis, AnalysisError, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved,
+};
 pub use markdown::summary_text;
 pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_table};
-pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
+pub use paired::{
+    Unpaired, VariantComparison, compare_variants, comparisons_frame, metric_direction,
+};
 
 use super::parquet::{Codec, write_frame};
 use super::runs_table::{READ_HINT, STATUS};
@@ -240,7 +244,7 @@ pub enum SummaryError {
         /// The experiment file of the results.
         file: String,
         /// What is wrong.
-        message: String,
+        message: AnalysisError,
     },
     /// A table could not be written.
     #[error(transparent)]
@@ -255,7 +259,7 @@ pub struct Summaries {
     /// The summary table ([`summarize`]), as written to `summary.parquet`.
     pub summary: DataFrame,
     /// The paired comparisons of the analysis metrics (empty without a reference).
-    pub comparisons: Vec<Comparison>,
+    pub comparisons: Vec<VariantComparison>,
 }
 
 /// The keys of `replicates.draw` in a results directory's

@@ -11,13 +11,28 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use crate::output::compare::rules::{Direction as RuleDirection, default_rule};
+use crate::metrics::Metrics;
 use crate::output::runs_table::{REPLICATE, STATUS, VARIANT, cell_text};
-use crate::stats::{ALPHA, Direction, PairedComparison, compare_paired};
+use crate::stats::{ALPHA, Direction, PairedComparison, StatsError, compare_paired};
+
+/// Why a [`VariantComparison`] has no result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unpaired {
+    /// A replicate index that is negative or does not fit 32 bits.
+    #[error("replicate {0} out of range")]
+    ReplicateOutOfRange(i64),
+    /// The paired comparison refused its inputs (e.g. two runs of one
+    /// replicate in a group).
+    #[error(
+        "{0} (a group holds more than one run per replicate: \
+         list every axis that varies in analysis.group_by)"
+    )]
+    Refused(StatsError),
+}
 
 /// One variant against the reference, in one group, for one metric.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Comparison {
+pub struct VariantComparison {
     /// The grouping axes other than `variant`: (name, value as text; None
     /// where the axis applies to neither variant).
     pub axes: Vec<(String, Option<String>)>,
@@ -30,10 +45,10 @@ pub struct Comparison {
     /// The comparison over the replicates where both runs are ok, or why
     /// there is none (e.g. two runs of one replicate in a group, when the
     /// grouping leaves out an axis that varies).
-    pub result: Result<PairedComparison, String>,
+    pub result: Result<PairedComparison, Unpaired>,
 }
 
-impl Comparison {
+impl VariantComparison {
     /// The verdict as a word: `better`, `worse`, `no significant difference`
     /// or `too few pairs`; for a metric without a better direction
     /// (`control_effort`, `max_abs_torque`: `info` in the regression rules)
@@ -52,17 +67,18 @@ impl Comparison {
     }
 }
 
-/// Which way `metric` improves, and whether it only informs (no better
-/// direction). Agrees with the regression gate's default rules
-/// ([`default_rule`]): every error metric and the network RMSEs are
-/// `lower`; `control_effort` and `max_abs_torque` are `info` (a controller
-/// may rightly trade effort for accuracy), compared as lower-is-better but
-/// worded `lower` / `higher`.
+/// Which way `metric` improves, and whether it only informs, from its row
+/// of [`Metrics::TABLE`] ([`better`](crate::metrics::Metric::better), and
+/// not [`gated`](crate::metrics::Metric::gated): the regression gate's
+/// default rule is `info`). Every error metric and the network RMSEs are
+/// lower-is-better; `control_effort` and `max_abs_torque` inform (a
+/// controller may rightly trade effort for accuracy): compared as
+/// lower-is-better but worded `lower` / `higher`. A name not in the table:
+/// lower-is-better.
 pub fn metric_direction(metric: &str) -> (Direction, bool) {
-    match default_rule(metric).direction {
-        RuleDirection::Higher => (Direction::HigherIsBetter, false),
-        RuleDirection::Lower => (Direction::LowerIsBetter, false),
-        RuleDirection::Info | RuleDirection::Either => (Direction::LowerIsBetter, true),
+    match Metrics::metric(metric) {
+        Some(m) => (m.better, !m.gated),
+        None => (Direction::LowerIsBetter, false),
     }
 }
 
@@ -93,7 +109,7 @@ pub fn compare_variants(
     group_by: &[String],
     reference: &str,
     metrics: &[String],
-) -> PolarsResult<Vec<Comparison>> {
+) -> PolarsResult<Vec<VariantComparison>> {
     let Ok(variant_column) = runs.column(VARIANT) else {
         return Ok(Vec::new());
     };
@@ -167,14 +183,14 @@ pub fn compare_variants(
                 .map(|(a, (x, y))| ((*a).clone(), x.clone().or_else(|| y.clone())))
                 .collect();
             for (m, values) in metrics.iter().zip(&metric_values) {
-                let sample = |rows: &[usize]| -> Result<Vec<(u32, f64)>, String> {
+                let sample = |rows: &[usize]| -> Result<Vec<(u32, f64)>, Unpaired> {
                     let mut pairs = Vec::new();
                     for &row in rows {
                         let replicate = match &replicates {
                             None => 0,
                             Some(reps) => match reps[row] {
                                 Some(r) => u32::try_from(r)
-                                    .map_err(|_| format!("replicate {r} out of range"))?,
+                                    .map_err(|_| Unpaired::ReplicateOutOfRange(r))?,
                                 None => continue,
                             },
                         };
@@ -195,14 +211,9 @@ pub fn compare_variants(
                         metric_direction(m).0,
                         ALPHA,
                     )
-                    .map_err(|e| {
-                        format!(
-                            "{e} (a group holds more than one run per replicate: \
-                             list every axis that varies in analysis.group_by)"
-                        )
-                    })
+                    .map_err(Unpaired::Refused)
                 });
-                out.push(Comparison {
+                out.push(VariantComparison {
                     axes: merged.clone(),
                     variant: other.0.clone(),
                     reference: reference.to_string(),
@@ -220,9 +231,9 @@ pub fn compare_variants(
 /// `reference`, `metric`, `n_pairs` (UInt32), `mean_difference` (other −
 /// reference), `ci95_low`, `ci95_high`, `relative_change` (mean difference
 /// / reference mean), `p_value` (Wilcoxon signed-rank, two-sided),
-/// `verdict` (as [`Comparison::verdict_text`]), `note` (why there is no
+/// `verdict` (as [`VariantComparison::verdict_text`]), `note` (why there is no
 /// comparison).
-pub fn comparisons_frame(comparisons: &[Comparison]) -> PolarsResult<DataFrame> {
+pub fn comparisons_frame(comparisons: &[VariantComparison]) -> PolarsResult<DataFrame> {
     let height = comparisons.len();
     let mut columns = Vec::new();
     let axis_names: Vec<String> = comparisons
@@ -238,7 +249,7 @@ pub fn comparisons_frame(comparisons: &[Comparison]) -> PolarsResult<DataFrame> 
                 .collect::<Vec<_>>(),
         ));
     }
-    let text = |name: &str, f: &dyn Fn(&Comparison) -> Option<String>| {
+    let text = |name: &str, f: &dyn Fn(&VariantComparison) -> Option<String>| {
         Column::new(name.into(), comparisons.iter().map(f).collect::<Vec<_>>())
     };
     let float = |name: &str, f: &dyn Fn(&PairedComparison) -> Option<f64>| {
@@ -266,6 +277,8 @@ pub fn comparisons_frame(comparisons: &[Comparison]) -> PolarsResult<DataFrame> 
     columns.push(float("relative_change", &|r| r.relative_change));
     columns.push(float("p_value", &|r| r.p_value()));
     columns.push(text("verdict", &|c| Some(c.verdict_text().to_string())));
-    columns.push(text("note", &|c| c.result.as_ref().err().cloned()));
+    columns.push(text("note", &|c| {
+        c.result.as_ref().err().map(ToString::to_string)
+    }));
     DataFrame::new(height, columns)
 }

@@ -337,7 +337,7 @@ fn paired_rows() -> Vec<Row> {
     rows
 }
 
-fn comparisons(rows: &[Row], reference: &str) -> Vec<Comparison> {
+fn comparisons(rows: &[Row], reference: &str) -> Vec<VariantComparison> {
     let runs = frame(rows);
     let resolved = Analysis::default().resolve(&runs).unwrap();
     compare_variants(
@@ -463,7 +463,7 @@ fn two_runs_of_one_replicate_in_a_group_is_explained() {
         &["rms_position_error".into()],
     )
     .unwrap();
-    let message = c[0].result.as_ref().unwrap_err();
+    let message = c[0].result.as_ref().unwrap_err().to_string();
     assert!(message.contains("group_by"), "{message}");
     assert_eq!(c[0].verdict_text(), "too few pairs");
     let frame = comparisons_frame(&c).unwrap();
@@ -608,7 +608,7 @@ fn resolve_names_what_the_results_lack() {
         reference: Some("c".into()),
         ..Analysis::default()
     };
-    let message = bad.resolve(&runs).unwrap_err();
+    let message = bad.resolve(&runs).unwrap_err().to_string();
     assert!(
         message.contains("analysis.reference") && message.contains("a, b"),
         "{message}"
@@ -617,5 +617,10 @@ fn resolve_names_what_the_results_lack() {
         metrics: Some(vec!["rms".into()]),
         ..Analysis::default()
     };
-    assert!(bad.resolve(&runs).unwrap_err().contains("analysis.metrics"));
+    assert!(
+        bad.resolve(&runs)
+            .unwrap_err()
+            .to_string()
+            .contains("analysis.metrics")
+    );
 }

@@ -8,7 +8,8 @@
 //! [`Plan`](experiment::Plan) of distinct runs) → [`runner`] (the runs, in
 //! parallel, stored as they finish) → [`output`] (the `runs.parquet` table
 //! read back, a markdown report, a comparison with a baseline). No module
-//! imports one above it in that chain.
+//! imports one above it in that chain. The results directory's format (its
+//! paths, records and checksums) is [`results`]', below both.
 //!
 //! Equation numbers (Eq. N) cite the source paper; `SPEC §N` cites the
 //! project's mathematical contract.
@@ -64,9 +65,6 @@
 pub(crate) mod atomic;
 #[doc(hidden)]
 pub mod bench_support;
-pub(crate) mod checksum;
-#[allow(dead_code, unused_imports)]
-// wired into `run --shard`, `merge` and `slurm` by the shards work
 pub mod cluster;
 pub mod config;
 pub mod control;
@@ -76,6 +74,7 @@ pub mod math;
 pub mod metrics;
 pub mod output;
 pub(crate) mod reference;
+pub mod results;
 pub(crate) mod robot;
 pub mod runner;
 pub mod sim;

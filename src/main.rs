@@ -47,12 +47,15 @@ fn main() -> ExitCode {
         Command::Slurm(args) => commands::slurm::run(&args),
     }
     // What is still buffered is written now, so that its failure is told.
-    .and_then(|code| commands::console::flush_stdout().map(|()| code));
+    .and_then(|code| {
+        commands::console::flush_stdout()?;
+        Ok(code)
+    });
     match result {
         Ok(code) => code,
-        Err(error) => {
-            errln!("error: {error:#}");
-            commands::exit_code_for(&error)
+        Err(failure) => {
+            errln!("error: {:#}", failure.error);
+            failure.kind.exit_code()
         }
     }
 }

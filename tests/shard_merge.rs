@@ -310,3 +310,19 @@ fn shards_of_lane_batches_store_packs_and_merge_into_the_unsharded_table() {
     assert_eq!(copied.len(), 24);
     assert!(copied.iter().all(|(at, _)| at.line.is_none()));
 }
+
+/// Merging a directory that holds no experiment is bad input (exit 2, the
+/// kind of `MergeError::NoExperiment`), told once, with what to do.
+#[test]
+fn merge_of_a_directory_without_an_experiment_exits_2_saying_what_to_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let result = merge(&[dir.path()]);
+    assert_eq!(result.status.code(), Some(2), "{}", stderr(&result));
+    let err = stderr(&result);
+    assert_eq!(err.matches("error: ").count(), 1, "{err}");
+    assert!(
+        err.contains("no experiment.yaml in")
+            && err.contains("run the experiment (or one shard) there first"),
+        "{err}"
+    );
+}

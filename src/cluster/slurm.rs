@@ -39,6 +39,12 @@ pub struct SlurmSetup {
     pub experiment: PathBuf,
     /// The results root `--out DIR` (absolute path).
     pub out: PathBuf,
+    /// The experiment's results directory `DIR/NAME` (absolute path).
+    pub results: PathBuf,
+    /// Where the jobs' logs go, `DIR/NAME/slurm/logs` (absolute path).
+    pub log_dir: PathBuf,
+    /// The networks' shared cache, `DIR/cache` (absolute path).
+    pub cache_dir: PathBuf,
     /// Number of shards N.
     pub shards: NonZeroU32,
     /// `--partition`, if any (default: the cluster's default partition).
@@ -317,9 +323,8 @@ pub fn array_ranges(shards: NonZeroU32, cap: NonZeroU32) -> Vec<(u32, u32)> {
 
 /// Generates the scripts and the submission order of the module docs.
 pub fn generate(setup: &SlurmSetup) -> Result<SlurmScripts, SlurmError> {
-    let results = setup.out.join(&setup.name);
-    let slurm_dir = results.join("slurm");
-    let log_dir = slurm_dir.join("logs");
+    let results = &setup.results;
+    let log_dir = setup.log_dir.clone();
     check_sbatch_path("results directory", &log_dir)?;
     if let Some(p) = &setup.partition {
         check_partition(p)?;
@@ -361,7 +366,7 @@ pub fn generate(setup: &SlurmSetup) -> Result<SlurmScripts, SlurmError> {
              # cache {cache}, once, before the shard arrays start.\n\
              set -euo pipefail\n\
              exec {binary} run {experiment} --out {out} --networks-only --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
-            cache = setup.out.join("cache").display(),
+            cache = setup.cache_dir.display(),
         );
         scripts.push(Script {
             file_name: "networks.sh".into(),
@@ -497,6 +502,9 @@ mod tests {
             binary: "/opt/ni/bin/neurointerface".into(),
             experiment: "/data/results/fig9/slurm/experiment.yaml".into(),
             out: "/data/results".into(),
+            results: "/data/results/fig9".into(),
+            log_dir: "/data/results/fig9/slurm/logs".into(),
+            cache_dir: "/data/results/cache".into(),
             shards: nz(shards),
             partition: Some("debug".into()),
             time: Some("1:00:00".into()),
@@ -780,14 +788,14 @@ mod tests {
         assert_eq!(args[1], "/data/it's here.yaml");
         assert_eq!(args[5], "2/2");
         let mut y = setup(2, 1001, false);
-        y.out = "/data/my results".into();
+        y.log_dir = "/data/my results/fig9/slurm/logs".into();
         assert_eq!(
             generate(&y).unwrap_err().to_string(),
             "results directory `/data/my results/fig9/slurm/logs`: contains whitespace, a quote, a \
              backslash or `%`, which #SBATCH lines and Slurm's file-name patterns cannot carry; \
              choose a path without them"
         );
-        y.out = "/data/100%".into();
+        y.log_dir = "/data/100%/fig9/slurm/logs".into();
         assert!(matches!(generate(&y), Err(SlurmError::Path { .. })));
     }
 

@@ -5,9 +5,9 @@
 
 use std::process::ExitCode;
 
-use neurointerface::runner::{MergeError, ShardSpec, merge};
+use neurointerface::runner::{ShardSpec, merge};
 
-use super::{EXIT_BAD_INPUT, EXIT_FAILURE};
+use super::error::{CommandError, EXIT_FAILURE};
 use crate::cli::MergeArgs;
 
 fn shards(list: &[ShardSpec]) -> String {
@@ -21,20 +21,8 @@ fn shards(list: &[ShardSpec]) -> String {
 }
 
 /// Run the command.
-pub fn run(args: &MergeArgs) -> anyhow::Result<ExitCode> {
-    let report = match merge(&args.results, &args.shard_dirs) {
-        Ok(r) => r,
-        Err(
-            e @ (MergeError::Conflict { .. }
-            | MergeError::DifferentExperiment { .. }
-            | MergeError::NoExperiment { .. }
-            | MergeError::Plan(_)),
-        ) => {
-            errln!("error: {e}");
-            return Ok(ExitCode::from(EXIT_BAD_INPUT));
-        }
-        Err(e) => return Err(e.into()),
-    };
+pub fn run(args: &MergeArgs) -> Result<ExitCode, CommandError> {
+    let report = merge(&args.results, &args.shard_dirs)?;
     outln!(
         "{}: {} planned runs, {} with records ({} copied in), {} missing",
         report.dir.display(),

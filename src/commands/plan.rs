@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use neurointerface::experiment::Plan;
 use neurointerface::output::value_text;
 
+use super::CommandError;
 use crate::cli::PlanArgs;
 
 /// A table cell for an axis value: `-` where the axis does not apply.
@@ -89,7 +90,7 @@ pub fn table(plan: &Plan) -> String {
 }
 
 /// Run the command.
-pub fn run(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
     let plan = Plan::load(&args.experiment, &args.set)?;
     outln!("{}: {}", plan.name(), counts(&plan));
     outln!();

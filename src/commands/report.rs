@@ -3,14 +3,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use neurointerface::experiment::load_analysis_of_results;
 use neurointerface::output::report::write_report_with;
-use neurointerface::output::summary::Analysis;
+use neurointerface::results::{ExperimentSnapshot, Layout};
 
+use super::CommandError;
 use crate::cli::ReportArgs;
 
 /// Run the command.
-pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
     let name = args
         .results
         .file_name()
@@ -21,11 +21,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(name));
     // Results written before `experiment.yaml` existed get the default analysis.
-    let analysis = if args.results.join("experiment.yaml").exists() {
-        load_analysis_of_results(&args.results)?
-    } else {
-        Analysis::default()
-    };
+    let analysis = ExperimentSnapshot::analysis(&Layout::new(&args.results))?;
     let path = write_report_with(&args.results, &out, &analysis)?;
     outln!("report: {}", path.display());
     Ok(ExitCode::SUCCESS)

@@ -11,9 +11,10 @@ use std::path::Path;
 use anyhow::Context;
 use neurointerface::experiment::{Plan, PlannedRun};
 use neurointerface::output::summary::{Summaries, summarize_results, summary_text};
+use neurointerface::results::Layout;
 use neurointerface::runner::{BatchReport, Phase, RunObserver, RunOptions, run_plan};
 
-use super::EXIT_FAILURE;
+use super::error::{CommandError, EXIT_FAILURE, WithKind};
 use super::progress::{ConsoleProgress, ProgressMode};
 use crate::cli::RunArgs;
 
@@ -84,7 +85,7 @@ fn injected_panics() -> anyhow::Result<Vec<usize>> {
 }
 
 /// Run the command.
-pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     let jobs = match args.jobs {
         Some(n) => n as usize,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -108,14 +109,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         inner: ConsoleProgress::new(mode, plan.name()),
     };
     let report = run_plan(&plan, &args.out, &options, &observer)
-        .with_context(|| format!("cannot run {}", args.experiment.display()))?;
+        .kind_context(|| format!("cannot run {}", args.experiment.display()))?;
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
     let printed = print_summary(&plan, &report, jobs);
     let summaries = match report.table {
         Some(_) => Some(
             summarize_results(&report.dir, plan.analysis())
-                .with_context(|| format!("cannot summarise {}", report.dir.display()))?,
+                .kind_context(|| format!("cannot summarise {}", report.dir.display()))?,
         ),
         None => None,
     };
@@ -164,8 +165,7 @@ fn print_groups(summaries: &Summaries, dir: &Path) -> anyhow::Result<()> {
     let groups = summaries.summary.height();
     outln!(
         "  summary: {} ({groups} group{})",
-        dir.join(neurointerface::output::summary::SUMMARY_FILE)
-            .display(),
+        Layout::new(dir).summary_table().display(),
         if groups == 1 { "" } else { "s" }
     );
     if groups <= MAX_PRINTED_GROUPS {
@@ -221,7 +221,7 @@ fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) -> anyhow::Resu
         (None, Some(shard)) => outln!(
             "  shard {shard}: {} runs, records in {}; `neurointerface merge {}` assembles runs.parquet",
             report.total,
-            report.dir.join("runs").display(),
+            Layout::new(&report.dir).records_dir().display(),
             report.dir.display()
         ),
         (None, None) => outln!("  networks ready in the cache; no run was run (--networks-only)"),

@@ -13,6 +13,7 @@ use neurointerface::output::parquet::{trajectory_frame, write_parquet};
 use neurointerface::sim::{RunOutcome, simulate};
 use neurointerface::trajectory::StepRow;
 
+use super::CommandError;
 use crate::cli::SimulateArgs;
 
 /// The JSON object of the `--json` output.
@@ -73,7 +74,7 @@ fn print_table(
 }
 
 /// Run the command.
-pub fn run(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &SimulateArgs) -> Result<ExitCode, CommandError> {
     let config = RunConfig::load(&args.config)?;
     // The neural feedforward needs its network first: trained once, then
     // read from `<cache>/nn/<key>.json` (SPEC §7).

@@ -1,21 +1,25 @@
 //! `neurointerface slurm EXPERIMENT --shards N [--out DIR] [--partition P]
 //! [--time T] [--cpus-per-task C] [--max-array-size M] [--submit]`: write
-//! the batch scripts of a sharded run under DIR/<name>/slurm/ (see
-//! `neurointerface::cluster::slurm`), and with `--submit` submit them.
+//! the batch scripts of a sharded run under DIR/<name>/slurm/ (their text:
+//! `neurointerface::cluster::slurm`; the paths: `neurointerface::results::Layout`),
+//! and with `--submit` submit them. The side effects of sharding on Slurm
+//! live here; `scripts/slurm-testbed/` starts a local cluster to test them on.
 
 use std::num::NonZeroU32;
 use std::path::Path;
 use std::process::{Command, ExitCode};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use neurointerface::cluster::slurm::{
     SlurmSetup, effective_max_array_size, generate, parse_job_id, parse_scontrol_config,
     sbatch_args,
 };
 use neurointerface::config::FeedforwardKind;
 use neurointerface::experiment::Plan;
+use neurointerface::results::Layout;
 use neurointerface::runner::shard_balance;
 
+use super::error::CommandError;
 use crate::cli::SlurmArgs;
 
 fn absolute(path: &Path) -> anyhow::Result<std::path::PathBuf> {
@@ -37,22 +41,24 @@ fn cluster_max_array_size() -> Option<u32> {
 }
 
 /// Run the command.
-pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     let plan = Plan::load(&args.experiment, &args.set)?;
-    let shards = NonZeroU32::new(args.shards).context("--shards must be at least 1")?;
+    let shards = NonZeroU32::new(args.shards)
+        .ok_or_else(|| CommandError::bad_input(anyhow::anyhow!("--shards must be at least 1")))?;
     let out = absolute(&args.out)?;
-    let dir = out.join(plan.name());
-    let slurm_dir = dir.join("slurm");
+    let layout = Layout::under(&out, plan.name());
+    let slurm_dir = layout.slurm_dir();
     std::fs::create_dir_all(&slurm_dir)
         .with_context(|| format!("cannot create {}", slurm_dir.display()))?;
     // The jobs run a frozen copy of the resolved experiment; the results
     // directory gets the same text, so shards and merge plan the same runs.
     let resolved = plan.resolved_yaml();
-    let frozen = slurm_dir.join("experiment.yaml");
+    let frozen = layout.slurm_experiment_file();
     std::fs::write(&frozen, &resolved)
         .with_context(|| format!("cannot write {}", frozen.display()))?;
-    std::fs::write(dir.join("experiment.yaml"), &resolved)
-        .with_context(|| format!("cannot write {}", dir.join("experiment.yaml").display()))?;
+    let snapshot = layout.experiment_file();
+    std::fs::write(&snapshot, &resolved)
+        .with_context(|| format!("cannot write {}", snapshot.display()))?;
     let cap = effective_max_array_size(
         args.max_array_size.and_then(NonZeroU32::new),
         cluster_max_array_size(),
@@ -62,11 +68,15 @@ pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
         binary: std::env::current_exe().context("cannot find this program's path")?,
         experiment: frozen,
         out: out.clone(),
+        results: layout.dir().to_path_buf(),
+        log_dir: layout.slurm_logs_dir(),
+        cache_dir: Layout::cache_dir(&out),
         shards,
         partition: args.partition.clone(),
         time: args.time.clone(),
-        cpus_per_task: NonZeroU32::new(args.cpus_per_task)
-            .context("--cpus-per-task must be at least 1")?,
+        cpus_per_task: NonZeroU32::new(args.cpus_per_task).ok_or_else(|| {
+            CommandError::bad_input(anyhow::anyhow!("--cpus-per-task must be at least 1"))
+        })?,
         max_array_size: cap,
         networks: plan
             .runs
@@ -131,11 +141,12 @@ pub fn run(args: &SlurmArgs) -> anyhow::Result<ExitCode> {
             .output()
             .context("cannot run sbatch (is Slurm installed here?)")?;
         if !out.status.success() {
-            bail!(
+            return Err(anyhow::anyhow!(
                 "sbatch {} failed: {}",
                 script.display(),
                 String::from_utf8_lossy(&out.stderr).trim()
-            );
+            )
+            .into());
         }
         let id = parse_job_id(&String::from_utf8_lossy(&out.stdout))?;
         let label = match step.kind {

@@ -14,8 +14,8 @@
 //! applies.
 //!
 //! Public: [`Plan`] (load, from text), its [`PlannedRun`]s and [`RecordSpec`],
-//! the [`regression`] rules, and [`load_analysis_of_results`] (the
-//! `analysis:` section of a results directory's `experiment.yaml`).
+//! the [`regression`] rules, and [`load_analysis`] (the `analysis:` section
+//! of an experiment file, e.g. a results directory's `experiment.yaml`).
 
 pub mod analysis;
 mod cell;
@@ -31,4 +31,4 @@ mod schema;
 mod spec;
 
 pub use plan::{Plan, PlannedRun};
-pub use spec::{RecordSpec, load_analysis_of_results};
+pub use spec::{RecordSpec, load_analysis};

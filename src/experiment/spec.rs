@@ -915,13 +915,11 @@ impl Parser {
     }
 }
 
-/// The `analysis:` section of a results directory's `experiment.yaml`
-/// (written by `run`), checked; every default when the file has none.
-pub fn load_analysis_of_results(
-    results_dir: &Path,
-) -> Result<super::analysis::Analysis, ConfigError> {
-    let path = results_dir.join("experiment.yaml");
-    let (spec, issues) = ExperimentSpec::load(&path, &[])?;
+/// The `analysis:` section of the experiment file at `path` (a results
+/// directory's is [`crate::results::ExperimentSnapshot::analysis`]),
+/// checked; every default when the file has none.
+pub fn load_analysis(path: &Path) -> Result<super::analysis::Analysis, ConfigError> {
+    let (spec, issues) = ExperimentSpec::load(path, &[])?;
     if issues.is_empty() {
         Ok(spec.analysis)
     } else {

@@ -70,11 +70,7 @@ pub fn replace_baseline(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// The `runs.parquet` a results path names: the path itself when it is a
 /// file, `runs.parquet` inside it when it is a directory.
 pub fn runs_table_path(path: &Path) -> PathBuf {
-    if path.is_dir() {
-        path.join("runs.parquet")
-    } else {
-        path.to_path_buf()
-    }
+    crate::results::runs_table_in(path)
 }
 
 /// Read a `runs.parquet`, given it or the directory holding it.

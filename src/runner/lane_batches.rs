@@ -1,7 +1,7 @@
 //! A lane batch, start to stored records: up to [`crate::lanes::LANES`]
 //! runs of one shape simulated together ([`crate::lanes::simulate_batch`]),
 //! each then recorded as a single run would be, and stored together
-//! ([`super::store::Store::save_batch`]: one pack file). A run
+//! ([`crate::results::Store::save_batch`]: one pack file). A run
 //! whose network is missing fails alone; a panic inside the batch reruns
 //! each of its runs on the scalar path, where it is caught and recorded
 //! run by run.
@@ -11,10 +11,9 @@ use std::time::Instant;
 
 use super::networks::Networks;
 use super::observer::RunObserver;
-use super::record::RunRecord;
-use super::store::Store;
 use crate::experiment::PlannedRun;
 use crate::lanes::{LaneRun, simulate_batch};
+use crate::results::{RunRecord, Store};
 use crate::sim::RunStatus;
 
 /// Simulate `runs` (one shape, no trajectories) in one lane batch and store
@@ -32,7 +31,7 @@ pub(super) fn execute_batch(
     let mut in_batch = Vec::with_capacity(runs.len());
     for (i, run) in runs.iter().enumerate() {
         match networks.for_run(&run.config) {
-            Err(e) => records[i].error = Some(e),
+            Err(e) => records[i].error = Some(e.to_string()),
             Ok(network) => {
                 lane_runs.push(LaneRun {
                     config: &run.config,

@@ -27,9 +27,7 @@ use std::io::{self, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use crate::cluster::ShardSpec;
-
-/// Name of the experiment directory's lock file.
-pub const LOCK_FILE: &str = ".lock";
+use crate::results::Layout;
 
 /// What the lock is taken for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,7 +152,7 @@ impl ResultsLock {
     /// Takes the lock of `mode` on the experiment directory `dir` (created
     /// if missing), or says who holds it.
     pub fn acquire(dir: &Path, mode: LockMode) -> Result<Self, LockError> {
-        let main_path = dir.join(LOCK_FILE);
+        let main_path = Layout::new(dir).lock_file();
         let io_error = |path: &Path| {
             let path = path.to_path_buf();
             move |source| LockError::Io { path, source }
@@ -239,7 +237,7 @@ impl ResultsLock {
 
 /// `DIR/.lock.shard-K-of-N`.
 pub fn shard_lock_path(dir: &Path, shard: ShardSpec) -> PathBuf {
-    dir.join(format!("{LOCK_FILE}.{}", shard.file_tag()))
+    Layout::new(dir).shard_lock_file(shard)
 }
 
 fn open(path: &Path) -> io::Result<File> {
@@ -297,11 +295,10 @@ fn holders_of_main(dir: &Path, main_path: &Path) -> Vec<Holder> {
 }
 
 fn shard_lock_files(dir: &Path) -> io::Result<Vec<PathBuf>> {
-    let prefix = format!("{LOCK_FILE}.shard-");
     let mut paths = Vec::new();
     for entry in fs::read_dir(dir)? {
         let entry = entry?;
-        if entry.file_name().to_string_lossy().starts_with(&prefix) {
+        if Layout::is_shard_lock_name(&entry.file_name().to_string_lossy()) {
             paths.push(entry.path());
         }
     }

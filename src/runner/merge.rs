@@ -15,15 +15,16 @@ use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 
 use super::lock::{LockError, LockMode, ResultsLock};
-use super::record::RunRecord;
-use super::record_packs::{Listing, PackLines};
 use super::scheduler::FailedRun;
 use super::sharding::assignment;
-use super::store::{ShardManifest, Store, StoreError};
+use super::table::write_runs_table;
 use crate::atomic::{temporary_sibling, write_bytes_replacing};
 use crate::cluster::ShardSpec;
 use crate::config::ConfigError;
 use crate::experiment::Plan;
+use crate::results::{
+    Layout, Listing, PackLines, RecordError, RunRecord, ShardManifest, Store, StoreError,
+};
 use crate::sim::RunStatus;
 
 /// A planned run without a usable record.
@@ -98,6 +99,10 @@ pub enum MergeError {
     /// A file could not be written or copied.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// A packed record read before could not be read again to be copied
+    /// (its pack changed meanwhile).
+    #[error(transparent)]
+    Record(#[from] RecordError),
 }
 
 /// Two records of one run agree when everything but the timings is equal.
@@ -123,19 +128,6 @@ fn copy_atomically(from: &Path, to: &Path) -> Result<(), StoreError> {
     fs::rename(&temporary, to).map_err(io(to))
 }
 
-fn manifests(dir: &Path) -> Vec<ShardManifest> {
-    let Ok(entries) = fs::read_dir(dir.join("shards")) else {
-        return Vec::new();
-    };
-    let mut found: Vec<ShardManifest> = entries
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".json"))
-        .filter_map(|e| serde_json::from_slice(&fs::read(e.path()).ok()?).ok())
-        .collect();
-    found.sort_by(|a, b| a.shard.cmp(&b.shard));
-    found
-}
-
 /// Merges the records of `results` (an experiment directory `DIR/<name>`)
 /// and of `shard_dirs` into `results/runs.parquet`.
 pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, MergeError> {
@@ -146,7 +138,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         .collect();
     let experiments: Vec<PathBuf> = dirs
         .iter()
-        .map(|d| d.join("experiment.yaml"))
+        .map(|d| Layout::new(d).experiment_file())
         .filter(|p| p.is_file())
         .collect();
     let first = experiments
@@ -166,15 +158,16 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
             });
         }
     }
-    if !results.join("experiment.yaml").is_file() {
-        copy_atomically(first, &results.join("experiment.yaml"))?;
+    let target = store.layout().experiment_file();
+    if !target.is_file() {
+        copy_atomically(first, &target)?;
     }
 
     // Shard counts the shards ran with, and shards that did not finish.
     let mut counts = BTreeSet::new();
     let mut unfinished = BTreeSet::new();
     for dir in &dirs {
-        for m in manifests(dir) {
+        for m in ShardManifest::read_all(&Layout::new(dir)) {
             if let Ok(spec) = m.shard.parse::<ShardSpec>() {
                 counts.insert(spec.count());
                 if !m.finished {
@@ -257,12 +250,8 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                     let to = store.record_path(&run.id);
                     match listing.and_then(|l| l.packed.get(&run.id)) {
                         Some(packed) => {
-                            let bytes = pack_lines
-                                .trusted_line(&packed.pack, packed.line, &run.id)
-                                .map_err(|why| StoreError::Io {
-                                    path: packed.pack.clone(),
-                                    source: std::io::Error::other(why),
-                                })?;
+                            let bytes =
+                                pack_lines.trusted_line(&packed.pack, packed.line, &run.id)?;
                             write_bytes_replacing(&to, &bytes)
                                 .map_err(|source| StoreError::Io { path: to, source })?
                         }
@@ -307,7 +296,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                 )),
             }
         }
-        report.table = Some(store.write_table(&plan, &records)?);
+        report.table = Some(write_runs_table(store.layout(), &plan, &records)?);
         // No shard can hold its lock now; their files have served.
         let _ = lock.remove_shard_lock_files();
     } else {

@@ -3,28 +3,27 @@
 //! parallel, stores each result the moment it is done and writes the
 //! `runs.parquet` table; a [`RunObserver`] hears how it goes.
 //!
-//! Inside: `scheduler` (the batch), `networks` (the training phase),
-//! `store` (the results directory: records, trajectory part files),
-//! `record` (one run's stored result), `record_packs` (a lane batch's
-//! records in one file),
-//! `observer` (the events a batch reports).
+//! Inside: `scheduler` (the batch), `lane_batches` (a batch of runs of one
+//! shape), `networks` (the training phase), `trajectory_writer` (a run's
+//! trajectory part file, streamed), `table` (`runs.parquet` from the records), `lock` (one writer per results
+//! directory), `merge` (assembling shards), `sharding` (the split of a plan
+//! into shards), `observer` (the events a batch reports). What is stored
+//! where, and the records themselves, are [`crate::results`]'.
 
 mod lane_batches;
 pub(crate) mod lock;
 mod merge;
 mod networks;
 mod observer;
-mod record;
-mod record_packs;
 mod scheduler;
 mod sharding;
 pub use sharding::shard_balance;
-mod store;
+mod table;
+mod trajectory_writer;
 
 pub use crate::cluster::ShardSpec;
+pub use crate::results::{RunRecord, StoreError, TrajectoryInfo};
 pub use lock::LockError;
 pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
-pub use record::{RunRecord, TrajectoryInfo};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};
-pub use store::StoreError;

@@ -17,12 +17,36 @@ use crate::config::{RunConfig, ValidRunConfig};
 use crate::control::InverseModel;
 use crate::control::nn;
 
-/// A trained network, or why there is none.
-pub(crate) type NetworkResult = Result<Arc<dyn InverseModel>, String>;
+/// Why a network could not be trained (or loaded).
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum NetworkError {
+    /// Training (or the cache) failed.
+    #[error(transparent)]
+    Nn(#[from] nn::NnError),
+    /// Training panicked.
+    #[error("training panicked: {0}")]
+    Panicked(String),
+}
 
-/// A network and whether it was trained now (false: read from the cache),
-/// or why there is none.
-type Loaded = Result<(Arc<dyn InverseModel>, bool, Option<String>), String>;
+/// Why a run has no network.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum NoNetwork {
+    /// Its network could not be trained.
+    #[error("its network could not be trained: {0}")]
+    NotTrained(Arc<NetworkError>),
+    /// [`Networks::prepare`] was not given the run's configuration.
+    #[error("its network was not prepared")]
+    NotPrepared,
+}
+
+/// A network made ready: trained now, or read from the cache.
+struct Ready {
+    network: Arc<dyn InverseModel>,
+    /// Trained now (false: read from the cache).
+    trained: bool,
+    /// Why a cache file was there but not used.
+    distrusted: Option<String>,
+}
 
 /// The key under which a run's network is trained and cached (the NN
 /// module's `cache_key`); None when the run needs no network. Two
@@ -34,19 +58,19 @@ pub(crate) fn cache_key(config: &RunConfig) -> Option<String> {
 /// Load the network of `config` from `cache_dir`, or train it and store it
 /// there (`<cache_dir>/nn/<key>.json`); whether it was trained, and why a
 /// cache file there was not used.
-pub(crate) fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Loaded {
-    nn::load_or_train(config, cache_dir)
-        .map(|loaded| {
-            let network = loaded.network as Arc<dyn InverseModel>;
-            (network, loaded.trained, loaded.distrusted)
-        })
-        .map_err(|e| e.to_string())
+fn load_or_train(config: &ValidRunConfig, cache_dir: &Path) -> Result<Ready, NetworkError> {
+    let loaded = nn::load_or_train(config, cache_dir)?;
+    Ok(Ready {
+        network: loaded.network as Arc<dyn InverseModel>,
+        trained: loaded.trained,
+        distrusted: loaded.distrusted,
+    })
 }
 
 /// Networks by cache key.
 #[derive(Default)]
 pub(crate) struct Networks {
-    by_key: HashMap<String, NetworkResult>,
+    by_key: HashMap<String, Result<Arc<dyn InverseModel>, Arc<NetworkError>>>,
     trained: usize,
 }
 
@@ -70,18 +94,17 @@ impl Networks {
             return Self::default();
         }
         observer.phase_started(Phase::Training, needed.len());
-        let results: Vec<(String, Loaded)> = needed
+        let results: Vec<(String, Result<Ready, NetworkError>)> = needed
             .par_iter()
             .map(|(key, config)| {
                 let result = std::panic::catch_unwind(|| load_or_train(config, cache_dir))
-                    .unwrap_or_else(|panic| {
-                        Err(format!("training panicked: {}", panic_message(&*panic)))
-                    });
+                    .unwrap_or_else(|panic| Err(NetworkError::Panicked(panic_message(&*panic))));
                 match &result {
                     Err(e) => observer.failed(Phase::Training, &format!("network {key}: {e}")),
-                    Ok((_, _, Some(why))) => {
-                        observer.distrusted(&format!("{why}; the network was retrained"))
-                    }
+                    Ok(Ready {
+                        distrusted: Some(why),
+                        ..
+                    }) => observer.distrusted(&format!("{why}; the network was retrained")),
                     Ok(_) => {}
                 }
                 observer.advanced(Phase::Training);
@@ -91,11 +114,11 @@ impl Networks {
         observer.phase_finished(Phase::Training);
         let trained = results
             .iter()
-            .filter(|(_, r)| matches!(r, Ok((_, true, _))))
+            .filter(|(_, r)| r.as_ref().is_ok_and(|ready| ready.trained))
             .count();
         let by_key = results
             .into_iter()
-            .map(|(key, r)| (key, r.map(|(network, _, _)| network)))
+            .map(|(key, r)| (key, r.map(|ready| ready.network).map_err(Arc::new)))
             .collect();
         Self { by_key, trained }
     }
@@ -110,19 +133,19 @@ impl Networks {
         self.by_key.len()
     }
 
-    /// The network a run needs: None when it needs none, an error message
-    /// when its network could not be trained.
+    /// The network a run needs: None when it needs none; why there is
+    /// none when its network could not be trained.
     pub(crate) fn for_run(
         &self,
         config: &RunConfig,
-    ) -> Result<Option<Arc<dyn InverseModel>>, String> {
+    ) -> Result<Option<Arc<dyn InverseModel>>, NoNetwork> {
         let Some(key) = cache_key(config) else {
             return Ok(None);
         };
         match self.by_key.get(&key) {
             Some(Ok(network)) => Ok(Some(network.clone())),
-            Some(Err(e)) => Err(format!("its network could not be trained: {e}")),
-            None => Err("its network was not prepared".into()),
+            Some(Err(e)) => Err(NoNetwork::NotTrained(e.clone())),
+            None => Err(NoNetwork::NotPrepared),
         }
     }
 }

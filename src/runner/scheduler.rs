@@ -16,13 +16,13 @@ use super::lane_batches::execute_batch;
 use super::lock::{LockMode, ResultsLock};
 use super::networks::{Networks, panic_message};
 use super::observer::{Phase, RunObserver};
-use super::record::RunRecord;
-use super::record_packs::PackIds;
 use super::sharding::assignment;
-use super::store::{Store, StoreError, TrajectoryWriter};
+use super::table::write_runs_table;
+use super::trajectory_writer::{TrajectoryWriter, WrittenTrajectory};
 use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
+use crate::results::{PackIds, RunRecord, Store, StoreError};
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
@@ -183,7 +183,7 @@ pub fn run_plan(
     }
     // Networks are cached beside the experiments (`DIR/cache`), so that
     // experiments sharing a network train it once between them.
-    let cache_dir = out.join("cache");
+    let cache_dir = crate::results::Layout::cache_dir(out);
     let networks =
         pool.install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, observer));
     if options.networks_only {
@@ -238,7 +238,7 @@ pub fn run_plan(
         .filter_map(|(run, r)| r.map(|r| (run, r)))
         .unzip();
     let table = match options.shard {
-        None => Some(store.write_table(plan, &records)?),
+        None => Some(write_runs_table(store.layout(), plan, &records)?),
         Some(_) => None,
     };
 
@@ -300,7 +300,7 @@ fn stored_records(
     let mut listed = store.listing(&planned);
     if let Some(listing) = &listed {
         for why in &listing.unreadable {
-            observer.distrusted(why);
+            observer.distrusted(&why.to_string());
         }
     }
     let on_disk: HashSet<&str> = match &listed {
@@ -444,7 +444,7 @@ fn execute(
     let started = Instant::now();
     let mut record = RunRecord::blank(run);
     let result = match networks.for_run(&run.config) {
-        Err(e) => Err(e),
+        Err(e) => Err(e.to_string()),
         Ok(network) => catch_unwind(AssertUnwindSafe(|| {
             observer.run_started(run);
             let sim_started = Instant::now();
@@ -457,16 +457,12 @@ fn execute(
                 let outcome = simulate(&run.config, network, &mut writer);
                 let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3;
                 let outcome = outcome.map_err(|e| e.to_string())?;
-                let info = writer.finish()?;
+                let info = writer.finish().map_err(|e| e.to_string())?;
                 Ok((outcome, Some(info), sim_ms))
             } else {
                 let outcome = simulate(&run.config, network, &mut ()).map_err(|e| e.to_string());
                 let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3;
-                Ok((
-                    outcome?,
-                    None::<(super::record::TrajectoryInfo, String)>,
-                    sim_ms,
-                ))
+                Ok((outcome?, None::<WrittenTrajectory>, sim_ms))
             }
         }))
         .unwrap_or_else(|panic| Err(format!("panicked: {}", panic_message(&*panic)))),
@@ -477,9 +473,9 @@ fn execute(
             record.diverged_at = outcome.diverged_at;
             record.steps = outcome.steps;
             record.metrics = outcome.metrics;
-            if let Some((info, hash)) = trajectory {
-                record.trajectory = Some(info);
-                record.trajectory_sha256 = Some(hash);
+            if let Some(written) = trajectory {
+                record.trajectory = Some(written.info);
+                record.trajectory_sha256 = Some(written.sha256);
             }
             record.sim_ms = sim_ms;
         }

@@ -3,9 +3,10 @@
 //! [`super::summary`]), a table of every run's main metrics and SVG plots
 //! of the recorded paths and position errors.
 //!
-//! Reads what `neurointerface run` wrote under `DIR/<name>/`: `runs.parquet`,
-//! `experiment.yaml` (for the description, the drawn keys and, through the
-//! caller, the `analysis:` section) and, where present,
+//! Reads what `neurointerface run` wrote under `DIR/<name>/` (the paths:
+//! [`crate::results::Layout`]): `runs.parquet`, `experiment.yaml` (once, as
+//! an [`ExperimentSnapshot`]: the description, the drawn keys; the caller
+//! reads its `analysis:` section) and, where present,
 //! `trajectories/<run_id>.parquet`; rewrites `summary.parquet` and
 //! `comparisons.parquet` there.
 
@@ -22,12 +23,11 @@ use trajectories::{plot_note, plots, read_trajectories};
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
 use super::runs_table::{READ_HINT, run_summaries};
-use super::summary::{
-    Analysis, Summaries, SummaryError, analysis_markdown, drawn_keys, summarize_results,
-};
+use super::summary::{Analysis, Summaries, SummaryError, analysis_markdown, summarize_results};
 pub(crate) use super::text::format_number;
 use super::text::markdown_text;
 use crate::atomic::write_bytes_atomically;
+use crate::results::{ExperimentSnapshot, Layout};
 
 /// Metrics shown in the report's table (the rest are in `runs.parquet`).
 const TABLE_METRICS: [(&str, &str); 6] = [
@@ -69,8 +69,9 @@ pub enum ReportError {
 pub struct ExperimentResults {
     /// Experiment name.
     pub name: String,
-    /// Its description, if it has one.
-    pub description: Option<String>,
+    /// What its `experiment.yaml` says of it (the description, whether
+    /// trajectories were asked for, the drawn keys).
+    pub experiment: ExperimentSnapshot,
     /// Every run, in run-index order.
     pub runs: Vec<RunSummary>,
 }
@@ -85,24 +86,17 @@ fn read_error(path: &Path) -> impl FnOnce(PolarsError) -> ReportError + '_ {
 impl ExperimentResults {
     /// Read `DIR/runs.parquet` and `DIR/experiment.yaml`.
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
-        let table = dir.join("runs.parquet");
+        let layout = Layout::new(dir);
+        let table = layout.runs_table();
         let frame = read_parquet(&table).map_err(read_error(&table))?;
         let name = dir
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "experiment".into());
-        let description = std::fs::read_to_string(dir.join("experiment.yaml"))
-            .ok()
-            .and_then(|text| serde_yaml_ng::from_str::<serde_yaml_ng::Value>(&text).ok())
-            .and_then(|v| {
-                v.get("description")
-                    .and_then(|d| d.as_str())
-                    .map(str::to_owned)
-            });
         let runs = run_summaries(&frame).map_err(read_error(&table))?;
         Ok(Self {
             name,
-            description,
+            experiment: ExperimentSnapshot::read(&layout),
             runs,
         })
     }
@@ -126,7 +120,7 @@ pub(crate) fn render_markdown(
 ) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# {}\n", results.name);
-    if let Some(d) = &results.description {
+    if let Some(d) = &results.experiment.description {
         let _ = writeln!(md, "{d}\n");
     }
     let count = |s: &str| results.runs.iter().filter(|r| r.status == s).count();
@@ -221,7 +215,7 @@ fn grid_plot_files(
     let Some(metric) = a
         .pivot
         .as_ref()
-        .map(|(_, _, m)| m.clone())
+        .map(|p| p.metric.clone())
         .or_else(|| a.metrics.first().cloned())
     else {
         return Vec::new();
@@ -263,14 +257,16 @@ fn grid_plot_files(
 /// Write `OUT/README.md` and its SVG plots for the results in `results_dir`,
 /// with the default analysis (the drawn keys read from its
 /// `experiment.yaml`; the experiment's `analysis:` section is read by
-/// `experiment::load_analysis_of_results`, see [`write_report_with`]).
+/// [`crate::results::ExperimentSnapshot::analysis`], see [`write_report_with`]).
 /// Returns the report's path.
 pub fn write_report(results_dir: &Path, out_dir: &Path) -> Result<PathBuf, ReportError> {
+    check_out_dir(out_dir)?;
+    let results = ExperimentResults::load(results_dir)?;
     let analysis = Analysis {
-        drawn: drawn_keys(results_dir),
+        drawn: results.experiment.drawn.clone(),
         ..Analysis::default()
     };
-    write_report_with(results_dir, out_dir, &analysis)
+    report_of(&results, results_dir, out_dir, &analysis)
 }
 
 /// As [`write_report`], with this analysis; also rewrites
@@ -280,6 +276,13 @@ pub fn write_report_with(
     out_dir: &Path,
     analysis: &Analysis,
 ) -> Result<PathBuf, ReportError> {
+    check_out_dir(out_dir)?;
+    let results = ExperimentResults::load(results_dir)?;
+    report_of(&results, results_dir, out_dir, analysis)
+}
+
+/// A report is a directory: refuse a file in its place before reading anything.
+fn check_out_dir(out_dir: &Path) -> Result<(), ReportError> {
     if out_dir.exists() && !out_dir.is_dir() {
         return Err(ReportError::Write {
             path: out_dir.to_path_buf(),
@@ -288,9 +291,18 @@ pub fn write_report_with(
                     .into(),
         });
     }
-    let results = ExperimentResults::load(results_dir)?;
+    Ok(())
+}
+
+/// The report of `results`, read from `results_dir`, into `out_dir`.
+fn report_of(
+    results: &ExperimentResults,
+    results_dir: &Path,
+    out_dir: &Path,
+    analysis: &Analysis,
+) -> Result<PathBuf, ReportError> {
     let summaries = summarize_results(results_dir, analysis)?;
-    let trajectories = read_trajectories(results_dir, &results);
+    let trajectories = read_trajectories(results_dir, results);
     let write = |file: &str, text: &str| -> Result<(), ReportError> {
         let path = out_dir.join(file);
         write_bytes_atomically(&path, text.as_bytes()).map_err(|e| ReportError::Write {
@@ -326,7 +338,7 @@ pub fn write_report_with(
         let _ = writeln!(analysis_md, "\n### {heading}\n\n![{heading}]({file})");
     }
     let md = render_markdown(
-        &results,
+        results,
         Some(&analysis_md),
         &links,
         plot_note(&trajectories).as_deref(),
@@ -358,7 +370,10 @@ mod tests {
         };
         ExperimentResults {
             name: "fig9".into(),
-            description: Some("NN+PD vs NN+PD+fuzzy".into()),
+            experiment: ExperimentSnapshot {
+                description: Some("NN+PD vs NN+PD+fuzzy".into()),
+                ..ExperimentSnapshot::default()
+            },
             runs: vec![
                 RunSummary {
                     run_id: "aaaa".into(),

@@ -10,9 +10,9 @@
 use std::path::Path;
 
 use super::{ExperimentResults, RunSummary};
-use crate::checksum::{verified_record_json, verify_file};
 use crate::output::parquet::read_parquet;
 use crate::output::plot::{ErrorBar, LinePlot, Series, VerticalMarker, decimate};
+use crate::results::{Distrust, RecordError, RunRecord, Store, trajectory_name};
 use crate::stats::describe;
 
 /// At most this many runs (or replicate groups) are drawn in one plot (one
@@ -53,7 +53,7 @@ pub(super) struct Trajectories {
     recorded: usize,
     /// Runs whose record says a part file was written but that have none.
     missing: usize,
-    /// Whether the experiment (`experiment.yaml`) asks for trajectories.
+    /// Whether the experiment (`record.trajectories`) asks for trajectories.
     asked: bool,
     /// One line per part file that was not used, with the reason.
     skipped: Vec<String>,
@@ -61,11 +61,10 @@ pub(super) struct Trajectories {
     mass_changes: Vec<(f64, f64)>,
 }
 
-fn read_trajectory(path: &Path, run: &RunSummary) -> Result<RunTrajectory, String> {
-    let frame = read_parquet(path).map_err(|e| e.to_string())?;
-    let get = |name: &str| -> Result<Vec<f64>, String> {
-        let c = frame.column(name).map_err(|e| e.to_string())?;
-        let c = c.f64().map_err(|e| e.to_string())?;
+fn read_trajectory(path: &Path, run: &RunSummary) -> polars::prelude::PolarsResult<RunTrajectory> {
+    let frame = read_parquet(path)?;
+    let get = |name: &str| -> polars::prelude::PolarsResult<Vec<f64>> {
+        let c = frame.column(name)?.f64()?;
         Ok(c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
     };
     let (e_x, e_y) = (get("e_x")?, get("e_y")?);
@@ -96,27 +95,6 @@ fn group_label(run: &RunSummary, replicate_axes: &[String]) -> String {
     .label()
 }
 
-/// What the report needs from `experiment.yaml`: whether it asks for
-/// trajectories (`record.trajectories`), and the axes that differ between
-/// the replicates of a cell (`replicate` and the keys of `replicates.draw`).
-fn experiment_settings(dir: &Path) -> (bool, Vec<String>) {
-    let yaml = std::fs::read_to_string(dir.join("experiment.yaml"))
-        .ok()
-        .and_then(|text| serde_yaml_ng::from_str::<serde_yaml_ng::Value>(&text).ok());
-    let asked = yaml
-        .as_ref()
-        .and_then(|v| v.get("record")?.get("trajectories")?.as_bool())
-        .unwrap_or(false);
-    let mut replicate_axes = vec![REPLICATE.to_string()];
-    if let Some(draw) = yaml
-        .as_ref()
-        .and_then(|v| v.get("replicates")?.get("draw")?.as_mapping())
-    {
-        replicate_axes.extend(draw.keys().filter_map(|k| k.as_str().map(str::to_owned)));
-    }
-    (asked, replicate_axes)
-}
-
 fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
     decimate(
         &a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>(),
@@ -124,19 +102,17 @@ fn zip_points(a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
     )
 }
 
-/// The verified record of a run as JSON: None when there is none.
-fn record_json(dir: &Path, id: &str) -> Result<Option<serde_json::Value>, String> {
-    let path = dir.join("runs").join(format!("{id}.json"));
-    let bytes = match std::fs::read(&path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(format!("its record cannot be read ({e})")),
-    };
-    let value = verified_record_json(&bytes).map_err(|why| format!("its record: {why}"))?;
-    if value.get("run_id").and_then(|v| v.as_str()) != Some(id) {
-        return Err("its record is another run's".into());
+/// Why a part file is skipped for its record, as the report says it.
+fn record_problem(error: &RecordError) -> String {
+    match error {
+        RecordError::Unreadable { source, .. } => format!("its record cannot be read ({source})"),
+        RecordError::Untrusted {
+            why: Distrust::OtherRun { .. },
+            ..
+        } => "its record is another run's".into(),
+        RecordError::Untrusted { why, .. } => format!("its record: {why}"),
+        RecordError::NoLine { .. } => "its record cannot be read".into(),
     }
-    Ok(Some(value))
 }
 
 /// Read the trajectories of `results` from `results_dir`, each part file
@@ -148,7 +124,13 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
         .runs
         .first()
         .is_some_and(|r| r.axes.iter().any(|(n, _)| n == REPLICATE));
-    let (asked, replicate_axes) = experiment_settings(results_dir);
+    let asked = results.experiment.trajectories;
+    // The axes that differ between the replicates of a cell.
+    let mut replicate_axes = vec![REPLICATE.to_string()];
+    replicate_axes.extend(results.experiment.drawn.iter().cloned());
+    // Runs that record trajectories run one by one, so their records are
+    // single files, never pack lines.
+    let store = Store::at(results_dir);
     let mut out = Trajectories {
         runs: Vec::new(),
         groups: Vec::new(),
@@ -159,10 +141,10 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
         mass_changes: Vec::new(),
     };
     for run in &results.runs {
-        let name = format!("trajectories/{}.parquet", run.run_id);
-        let path = results_dir.join(&name);
-        let record = record_json(results_dir, &run.run_id);
-        let claims_part = matches!(&record, Ok(Some(r)) if !r["trajectory"].is_null());
+        let name = trajectory_name(&run.run_id);
+        let path = store.trajectory_path(&run.run_id);
+        let record: Result<Option<RunRecord>, RecordError> = store.load(&run.run_id);
+        let claims_part = matches!(&record, Ok(Some(r)) if r.trajectory.is_some());
         if !path.is_file() {
             out.missing += usize::from(claims_part);
             continue;
@@ -175,13 +157,14 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
                 ));
                 continue;
             }
-            Err(why) => {
-                out.skipped.push(format!("`{name}` skipped: {why}"));
+            Err(error) => {
+                out.skipped
+                    .push(format!("`{name}` skipped: {}", record_problem(&error)));
                 continue;
             }
         };
-        if let Err(why) = verify_file(&path, record["trajectory_sha256"].as_str()) {
-            out.skipped.push(format!("`{name}` skipped: {why}"));
+        if let Err(error) = store.verify_trajectory(&record) {
+            out.skipped.push(format!("`{name}` skipped: {}", error.why));
             continue;
         }
         out.recorded += 1;
@@ -206,11 +189,10 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
                 continue;
             }
         };
-        let change = &record["config"]["disturbance"]["mass_change"];
-        if let (Some(at), Some(factor)) = (change["at"].as_f64(), change["factor"].as_f64())
-            && !out.mass_changes.contains(&(at, factor))
+        if let Some(change) = &record.config.disturbance.mass_change
+            && !out.mass_changes.contains(&(change.at, change.factor))
         {
-            out.mass_changes.push((at, factor));
+            out.mass_changes.push((change.at, change.factor));
         }
         if wanted_in_group {
             match group_index {

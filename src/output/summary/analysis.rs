@@ -19,8 +19,8 @@ pub struct Resolved {
     pub reference: Option<String>,
     /// Metrics of the tables, each a column of the runs.
     pub metrics: Vec<String>,
-    /// Pivot (rows, columns, metric); None when there is no column axis.
-    pub pivot: Option<(Option<String>, String, String)>,
+    /// The pivot table; None when there is no column axis.
+    pub pivot: Option<ResolvedPivot>,
     /// Best (metric, over, per).
     pub best: (String, Option<String>, Vec<String>),
     /// Line plots on.
@@ -29,6 +29,18 @@ pub struct Resolved {
     pub heatmap: Option<(String, String)>,
     /// Numeric grouping axes other than `variant` (for the line plots).
     pub numeric_axes: Vec<String>,
+}
+
+/// The pivot of a [`Resolved`] analysis: mean ± std of `metric`, a row per
+/// value of the `rows` axis, a column per value of the `columns` axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedPivot {
+    /// The rows axis; None when there is no other grouping axis.
+    pub rows: Option<String>,
+    /// The columns axis.
+    pub columns: String,
+    /// The metric shown.
+    pub metric: String,
 }
 
 /// Whether a column holds numbers.
@@ -121,7 +133,11 @@ impl Analysis {
                     Some(m) => metric("pivot.metric", m)?,
                     None => first_metric.clone(),
                 };
-                Some((rows, columns, m))
+                Some(ResolvedPivot {
+                    rows,
+                    columns,
+                    metric: m,
+                })
             }
         };
         let best_spec = self.best.clone().unwrap_or_default();

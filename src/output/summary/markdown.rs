@@ -257,7 +257,12 @@ fn compatible(a: &[Option<String>], b: &[Option<String>]) -> bool {
 /// not apply to them, e.g. η without the fuzzy term) fills every row that
 /// agrees with it on the other axes.
 pub(crate) fn pivot_table(md: &mut String, summary: &DataFrame, analysis: &Resolved) {
-    let Some((rows_axis, columns_axis, metric)) = &analysis.pivot else {
+    let Some(super::ResolvedPivot {
+        rows: rows_axis,
+        columns: columns_axis,
+        metric,
+    }) = &analysis.pivot
+    else {
         return;
     };
     let cells = Cells(summary);

@@ -27,7 +27,9 @@ mod analysis;
 mod markdown;
 mod paired;
 
-pub use analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved};
+pub use analysis::{
+    Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved, ResolvedPivot,
+};
 pub use markdown::summary_text;
 pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_table};
 pub use paired::{Comparison, compare_variants, comparisons_frame, metric_direction};
@@ -36,6 +38,7 @@ use super::parquet::{Codec, write_frame};
 use super::runs_table::{READ_HINT, STATUS};
 use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
+use crate::results::Layout;
 use crate::stats::describe;
 
 /// Column: runs in the group (every status).
@@ -218,11 +221,6 @@ pub(crate) fn write_table(frame: &DataFrame, path: &Path) -> Result<(), WriteErr
     write_bytes_replacing(path, &bytes).map_err(|e| fail(e.to_string()))
 }
 
-/// File name of the summary table, next to `runs.parquet`.
-pub const SUMMARY_FILE: &str = "summary.parquet";
-/// File name of the paired comparisons, next to `runs.parquet`.
-pub const COMPARISONS_FILE: &str = "comparisons.parquet";
-
 /// Why an experiment's results could not be summarised.
 #[derive(Debug, thiserror::Error)]
 pub enum SummaryError {
@@ -258,25 +256,6 @@ pub struct Summaries {
     pub comparisons: Vec<Comparison>,
 }
 
-/// The keys of `replicates.draw` in a results directory's
-/// `experiment.yaml` (none when it has no replicates or cannot be read).
-pub fn drawn_keys(results_dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(results_dir.join("experiment.yaml"))
-        .ok()
-        .and_then(|text| serde_yaml_ng::from_str::<serde_yaml_ng::Value>(&text).ok())
-        .and_then(|v| {
-            v.get("replicates")
-                .and_then(|r| r.get("draw"))
-                .and_then(|d| d.as_mapping())
-                .map(|m| {
-                    m.keys()
-                        .filter_map(|k| k.as_str().map(String::from))
-                        .collect()
-                })
-        })
-        .unwrap_or_default()
-}
-
 /// Summarise the results in `results_dir` as `analysis` says: writes
 /// `summary.parquet` and `comparisons.parquet` next to `runs.parquet`
 /// (replacing them) and returns the tables.
@@ -284,7 +263,8 @@ pub fn summarize_results(
     results_dir: &Path,
     analysis: &Analysis,
 ) -> Result<Summaries, SummaryError> {
-    let table = results_dir.join("runs.parquet");
+    let layout = Layout::new(results_dir);
+    let table = layout.runs_table();
     let read = |e: PolarsError| SummaryError::Read {
         path: table.clone(),
         message: e.to_string(),
@@ -293,11 +273,11 @@ pub fn summarize_results(
     let resolved = analysis
         .resolve(&runs)
         .map_err(|message| SummaryError::Analysis {
-            file: results_dir.join("experiment.yaml").display().to_string(),
+            file: layout.experiment_file().display().to_string(),
             message,
         })?;
     let summary = summarize(&runs, &resolved.group_by).map_err(read)?;
-    write_table(&summary, &results_dir.join(SUMMARY_FILE))?;
+    write_table(&summary, &layout.summary_table())?;
     let comparisons = match &resolved.reference {
         Some(reference) => {
             compare_variants(&runs, &resolved.group_by, reference, &resolved.metrics)
@@ -305,7 +285,7 @@ pub fn summarize_results(
         }
         None => Vec::new(),
     };
-    let path = results_dir.join(COMPARISONS_FILE);
+    let path = layout.comparisons_table();
     if comparisons.is_empty() {
         // No stale table from an earlier analysis.
         let _ = std::fs::remove_file(&path);

@@ -1,6 +1,6 @@
-//! Checksums of stored artefacts (issue 10 §2), a leaf module so that both
-//! the runner, which writes them, and the report, which reads what the
-//! runner stored, verify the same way without one importing the other.
+//! Checksums of stored artefacts (issue 10 §2): the runner, which writes
+//! them, and the report, which reads what the runner stored, verify the
+//! same way through this module.
 //!
 //! - A run record `runs/<run_id>.json` (or a line of a pack
 //!   `runs/batch-<hash>.jsonl`) carries `checksum`: the SHA-256 of
@@ -8,6 +8,8 @@
 //! - A trajectory part file's SHA-256 is in its record (`trajectory_sha256`).
 
 use std::path::Path;
+
+use super::error::{Distrust, FileDistrust};
 
 /// Hex SHA-256 of `bytes` (64 lower-case hex digits).
 pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
@@ -29,28 +31,29 @@ pub(crate) fn record_checksum(mut value: serde_json::Value) -> Result<String, se
 
 /// Parse the bytes of a record and check its `checksum`: the JSON value,
 /// or why it cannot be trusted.
-pub(crate) fn verified_record_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
+pub(crate) fn verified_record_json(bytes: &[u8]) -> Result<serde_json::Value, Distrust> {
     let value: serde_json::Value =
-        serde_json::from_slice(bytes).map_err(|e| format!("not a run record ({e})"))?;
+        serde_json::from_slice(bytes).map_err(|e| Distrust::NotARecord(e.to_string()))?;
     let Some(stored) = value.get("checksum").and_then(serde_json::Value::as_str) else {
-        return Err("no checksum (written by an older version)".into());
+        return Err(Distrust::NoChecksum);
     };
     let stored = stored.to_string();
-    let actual = record_checksum(value.clone()).map_err(|e| e.to_string())?;
+    // A parsed JSON value always serialises again.
+    let actual = record_checksum(value.clone()).map_err(|e| Distrust::NotARecord(e.to_string()))?;
     if actual != stored {
-        return Err("checksum does not match the content (edited or damaged)".into());
+        return Err(Distrust::Mismatch);
     }
     Ok(value)
 }
 
 /// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).
-pub(crate) fn verify_file(path: &Path, expected: Option<&str>) -> Result<(), String> {
+pub(crate) fn verify_file(path: &Path, expected: Option<&str>) -> Result<(), FileDistrust> {
     let Some(expected) = expected else {
-        return Err("its record holds no checksum of it".into());
+        return Err(FileDistrust::NoChecksum);
     };
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read it ({e})"))?;
+    let bytes = std::fs::read(path).map_err(FileDistrust::Unreadable)?;
     if sha256_hex(&bytes) != expected {
-        return Err("checksum does not match the record (truncated, edited or damaged)".into());
+        return Err(FileDistrust::Mismatch);
     }
     Ok(())
 }
@@ -78,21 +81,17 @@ mod tests {
         let bytes = serde_json::to_vec(&stored).unwrap();
         assert_eq!(verified_record_json(&bytes).unwrap()["x"], 1.5);
         let edited = String::from_utf8(bytes).unwrap().replace("1.5", "2.5");
-        assert!(
-            verified_record_json(edited.as_bytes())
-                .unwrap_err()
-                .contains("does not match")
+        assert_eq!(
+            verified_record_json(edited.as_bytes()),
+            Err(Distrust::Mismatch)
         );
-        assert!(
-            verified_record_json(br#"{"run_id":"a"}"#)
-                .unwrap_err()
-                .contains("no checksum")
+        assert_eq!(
+            verified_record_json(br#"{"run_id":"a"}"#),
+            Err(Distrust::NoChecksum)
         );
-        assert!(
-            verified_record_json(b"{")
-                .unwrap_err()
-                .contains("not a run record")
-        );
+        let why = verified_record_json(b"{").unwrap_err();
+        assert!(matches!(why, Distrust::NotARecord(_)), "{why:?}");
+        assert!(why.to_string().starts_with("not a run record ("), "{why}");
     }
 
     #[test]
@@ -103,20 +102,11 @@ mod tests {
         let good = sha256_hex(b"abc");
         assert!(verify_file(&path, Some(&good)).is_ok());
         std::fs::write(&path, b"abd").unwrap();
-        assert!(
-            verify_file(&path, Some(&good))
-                .unwrap_err()
-                .contains("does not match")
-        );
-        assert!(
-            verify_file(&path, None)
-                .unwrap_err()
-                .contains("no checksum")
-        );
-        assert!(
-            verify_file(&dir.path().join("gone"), Some(&good))
-                .unwrap_err()
-                .contains("cannot read")
-        );
+        let why = verify_file(&path, Some(&good)).unwrap_err();
+        assert!(why.to_string().contains("does not match"), "{why}");
+        let why = verify_file(&path, None).unwrap_err();
+        assert!(why.to_string().contains("no checksum"), "{why}");
+        let why = verify_file(&dir.path().join("gone"), Some(&good)).unwrap_err();
+        assert!(why.to_string().starts_with("cannot read it ("), "{why}");
     }
 }

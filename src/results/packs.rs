@@ -26,20 +26,11 @@
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
+use super::checksum::sha256_hex;
+use super::error::{Distrust, PackError, RecordError, RecordPlace};
+use super::layout::pack_name;
 use super::record::{RunRecord, verify_record};
-use crate::checksum::sha256_hex;
 use crate::sim::RunStatus;
-
-/// File names of packs: `batch-<16 hex>.jsonl`.
-const PREFIX: &str = "batch-";
-const SUFFIX: &str = ".jsonl";
-
-/// Whether `name` (a file name in `runs/`) is a pack's.
-pub(super) fn is_pack_name(name: &str) -> bool {
-    name.strip_prefix(PREFIX)
-        .and_then(|n| n.strip_suffix(SUFFIX))
-        .is_some_and(|hash| !hash.is_empty() && hash.bytes().all(|b| b.is_ascii_hexdigit()))
-}
 
 /// A pack's bytes (each record's bytes, then a newline) and its file name,
 /// from each record's bytes and checksum. The name hashes the checksums,
@@ -58,10 +49,7 @@ pub(super) fn encode_pack<'a>(
         checksums.push_str(checksum);
         checksums.push('\n');
     }
-    let name = format!(
-        "{PREFIX}{}{SUFFIX}",
-        &sha256_hex(checksums.as_bytes())[..16]
-    );
+    let name = pack_name(&sha256_hex(checksums.as_bytes())[..16]);
     (bytes, name)
 }
 
@@ -73,15 +61,20 @@ pub(crate) struct PackedRecord {
     /// Its line, from 1.
     pub line: usize,
     /// The verified record, or why it cannot be trusted.
-    pub record: Result<RunRecord, String>,
+    pub record: Result<RunRecord, Distrust>,
 }
 
 impl PackedRecord {
     /// The verified record, or why it cannot be trusted, naming its pack
     /// and line (`DIR/runs/batch-….jsonl line N: …`).
-    pub(crate) fn into_record(self) -> Result<RunRecord, String> {
-        let line = pack_line(&self.pack, self.line);
-        self.record.map_err(|why| format!("{line}: {why}"))
+    pub(crate) fn into_record(self) -> Result<RunRecord, RecordError> {
+        self.record.map_err(|why| RecordError::Untrusted {
+            place: RecordPlace::PackLine {
+                pack: self.pack,
+                line: self.line,
+            },
+            why,
+        })
     }
 
     /// Rank among the lines of one run: lower is preferred.
@@ -103,11 +96,11 @@ pub(crate) struct Listing {
     pub singles: HashSet<String>,
     /// For each id without a single file, its preferred pack line.
     pub packed: HashMap<String, PackedRecord>,
-    /// Pack lines (or packs) that name no run: unreadable or not JSON, with
-    /// why (`DIR/runs/batch-….jsonl line 3: not a run record (…)`).
-    pub unreadable: Vec<String>,
+    /// Pack lines (or packs) that name no run: unreadable or not JSON
+    /// (`DIR/runs/batch-….jsonl line 3: not a run record (…)`).
+    pub unreadable: Vec<PackError>,
     /// Every pack read, with the run ids of all its lines, wanted or not
-    /// (for [`super::store::Store::remove_shadowed_packs`]).
+    /// (for [`super::Store::remove_shadowed_packs`]).
     pub packs: Vec<PackIds>,
 }
 
@@ -136,11 +129,11 @@ impl Listing {
         let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
         let mut ids = Some(Vec::new());
         for (n, line) in body.split(|&b| b == b'\n').enumerate() {
-            let described = |why: &str| format!("{}: {why}", pack_line(path, n + 1));
             let Some(id) = run_id_of(line) else {
-                self.unreadable.push(described(
-                    "not a run record (not JSON with a run_id); its run, if any, runs again",
-                ));
+                self.unreadable.push(PackError::NamesNoRun {
+                    pack: path.to_path_buf(),
+                    line: n + 1,
+                });
                 ids = None;
                 continue;
             };
@@ -185,9 +178,12 @@ impl PackLines {
         path: &Path,
         line: usize,
         id: &str,
-    ) -> Result<Vec<u8>, String> {
+    ) -> Result<Vec<u8>, RecordError> {
         if self.last.as_ref().is_none_or(|(p, _)| p != path) {
-            let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let bytes = std::fs::read(path).map_err(|source| RecordError::Unreadable {
+                path: path.to_path_buf(),
+                source,
+            })?;
             self.last = Some((path.to_path_buf(), bytes));
         }
         let bytes = self.last.as_ref().map_or(&[][..], |(_, b)| b.as_slice());
@@ -195,10 +191,19 @@ impl PackLines {
             .split(|&b| b == b'\n')
             .nth(line.saturating_sub(1))
             .filter(|_| line > 0)
-            .ok_or_else(|| format!("{} has no line {line}", path.display()))?;
+            .ok_or_else(|| RecordError::NoLine {
+                pack: path.to_path_buf(),
+                line,
+            })?;
         if !is_sound_as_written(text, id) {
             // Not as this writer writes it (or damaged): the full check says which.
-            verify_record(text, id).map_err(|why| format!("{}: {why}", pack_line(path, line)))?;
+            verify_record(text, id).map_err(|why| RecordError::Untrusted {
+                place: RecordPlace::PackLine {
+                    pack: path.to_path_buf(),
+                    line,
+                },
+                why,
+            })?;
         }
         Ok(text.to_vec())
     }
@@ -207,8 +212,8 @@ impl PackLines {
 /// Whether `text` is a record of run `id` exactly as the store writes one:
 /// `{"run_id":"<id>",…,"checksum":"<hex>"}` where `<hex>` is the SHA-256 of
 /// the text without its checksum (its canonical form: see
-/// `Store::encode`), checked on the bytes without parsing them.
-pub(super) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
+/// `RunRecord::encode`), checked on the bytes without parsing them.
+pub(crate) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
     const KEY: &[u8] = b",\"checksum\":\"";
     let prefix = format!("{{\"run_id\":\"{id}\"");
     let hex_len = 64;
@@ -228,11 +233,6 @@ pub(super) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
     sha256_hex(&canonical).as_bytes() == hex
 }
 
-/// `DIR/runs/batch-….jsonl line N` (N from 1), how messages name a line.
-fn pack_line(pack: &Path, line: usize) -> String {
-    format!("{} line {line}", pack.display())
-}
-
 /// The `run_id` of a record's JSON, if it is JSON with one.
 fn run_id_of(line: &[u8]) -> Option<String> {
     #[derive(serde::Deserialize)]
@@ -245,6 +245,7 @@ fn run_id_of(line: &[u8]) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::results::layout::is_pack_name;
 
     #[test]
     fn pack_names_are_recognised_and_nothing_else() {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Checks that the Slurm cluster of scripts/slurm/start.sh works the way the
+# Checks that the Slurm cluster of scripts/slurm-testbed/start.sh works the way the
 # generated scripts rely on it (nothing of neurointerface runs here):
 #
 #  1. the cluster's MaxArraySize and MaxJobCount (`scontrol show config`);
@@ -10,7 +10,7 @@
 #     --kill-on-invalid-dep=yes: Slurm cancels it instead of leaving it
 #     pending forever (what the merge job does when a shard fails).
 #
-# Usage: sudo scripts/slurm/smoke.sh      (after scripts/slurm/start.sh)
+# Usage: sudo scripts/slurm-testbed/smoke.sh      (after scripts/slurm-testbed/start.sh)
 set -euo pipefail
 
 say() { printf '[slurm smoke] %s\n' "$*"; }

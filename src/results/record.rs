@@ -1,9 +1,12 @@
 //! The stored result of one run: `runs/<run_id>.json` (or a line of a
 //! lane batch's pack, `runs/batch-<hash>.jsonl`) under the
-//! experiment's directory, written the moment the run ends.
+//! experiment's directory, written the moment the run ends; its encoding
+//! with its checksum, and its verification when read back.
 
 use serde::{Deserialize, Serialize};
 
+use super::checksum::{record_checksum, sha256_hex, verified_record_json};
+use super::error::Distrust;
 use crate::config::RunConfig;
 use crate::experiment::PlannedRun;
 use crate::metrics::Metrics;
@@ -73,16 +76,58 @@ impl RunRecord {
             checksum: None,
         }
     }
+
+    /// The bytes of the record's file (compact JSON, `checksum` last),
+    /// after setting its [`RunRecord::checksum`].
+    pub(crate) fn encode(&mut self) -> Result<Vec<u8>, serde_json::Error> {
+        self.checksum = None;
+        let bytes = serde_json::to_vec(&*self)?;
+        let (bytes, checksum) = match with_checksum(&bytes) {
+            Some(done) => done,
+            None => {
+                // Not the expected `…,"checksum":null}` ending: the slow way.
+                let checksum = record_checksum(serde_json::to_value(&*self)?)?;
+                self.checksum = Some(checksum.clone());
+                (serde_json::to_vec(&*self)?, checksum)
+            }
+        };
+        self.checksum = Some(checksum);
+        Ok(bytes)
+    }
+}
+
+/// The compact JSON of a record whose checksum is null (it ends in
+/// `,"checksum":null}`, `checksum` being the last field): its canonical
+/// form is that text without the checksum, the form [`record_checksum`]
+/// hashes, so the record's file is the canonical text with
+/// `,"checksum":"<hex>"}` in place of the null: one serialisation instead of
+/// three. `None` if the text does not end that way.
+fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
+    const TAIL: &[u8] = b",\"checksum\":null}";
+    let body = null_checksum.strip_suffix(TAIL)?;
+    let mut canonical = Vec::with_capacity(body.len() + 1);
+    canonical.extend_from_slice(body);
+    canonical.push(b'}');
+    let checksum = sha256_hex(&canonical);
+    let mut bytes = canonical;
+    bytes.pop();
+    bytes.extend_from_slice(b",\"checksum\":\"");
+    bytes.extend_from_slice(checksum.as_bytes());
+    bytes.extend_from_slice(b"\"}");
+    Some((bytes, checksum))
 }
 
 /// Parse and verify the bytes of a record (`runs/<id>.json`, or a line of
 /// a pack); `Err`: why it cannot be trusted.
-pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, String> {
-    let value = crate::checksum::verified_record_json(bytes)?;
+pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, Distrust> {
+    let value = verified_record_json(bytes)?;
     let record: RunRecord =
-        serde_json::from_value(value).map_err(|e| format!("not a run record ({e})"))?;
+        serde_json::from_value(value).map_err(|e| Distrust::NotARecord(e.to_string()))?;
     if record.run_id != id {
-        return Err(format!("holds run {}, not {id}", record.run_id));
+        return Err(Distrust::OtherRun {
+            found: record.run_id,
+            wanted: id.to_string(),
+        });
     }
     Ok(record)
 }

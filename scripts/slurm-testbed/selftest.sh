@@ -2,8 +2,8 @@
 # End-to-end test of sharded experiments on a real Slurm cluster, on this
 # machine (not part of `cargo test`: it needs root and apt).
 #
-#  1. installs and starts a single-node Slurm (scripts/slurm/start.sh) and
-#     checks arrays and dependencies on it (scripts/slurm/smoke.sh);
+#  1. installs and starts a single-node Slurm (scripts/slurm-testbed/start.sh) and
+#     checks arrays and dependencies on it (scripts/slurm-testbed/smoke.sh);
 #  2. builds the release binary;
 #  3. runs a 72-run experiment (mixed durations, rule counts, an NN variant,
 #     trajectories) unsharded, as the reference;
@@ -20,8 +20,8 @@
 #  6. resubmits without the fault: only the failed and missing runs run, the
 #     merge job completes, and the table equals the unsharded one.
 #
-# Usage: sudo scripts/slurm/selftest.sh [WORKDIR]    (default: a new temp dir)
-# The cluster stays up afterwards; scripts/slurm/stop.sh stops it.
+# Usage: sudo scripts/slurm-testbed/selftest.sh [WORKDIR]    (default: a new temp dir)
+# The cluster stays up afterwards; scripts/slurm-testbed/stop.sh stops it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -35,8 +35,8 @@ work=$(cd "$work" && pwd)
 say "work directory $work"
 
 say "1. Slurm cluster"
-scripts/slurm/start.sh
-scripts/slurm/smoke.sh
+scripts/slurm-testbed/start.sh
+scripts/slurm-testbed/smoke.sh
 sinfo
 
 say "2. release build"

@@ -4,9 +4,9 @@
 # (slurmctld) and one node daemon (slurmd), both in the foreground mode
 # (-D) but sent to the background, so that no init system is needed.
 #
-# Usage: sudo scripts/slurm/start.sh        (needs root and apt)
+# Usage: sudo scripts/slurm-testbed/start.sh        (needs root and apt)
 #   Idempotent: when the daemons already run and the node is idle, it only
-#   says so. Stop everything with scripts/slurm/stop.sh.
+#   says so. Stop everything with scripts/slurm-testbed/stop.sh.
 #
 # Environment:
 #   SLURM_PARTITION   partition name (default: debug)
@@ -75,7 +75,7 @@ node_line=$(sed -E "s/^NodeName=[^ ]+/NodeName=$host/" <<<"$node_line")
 install -d -m 0755 /etc/slurm "$state" "$state/ctld" "$state/d" "$state/log"
 [[ -f /etc/slurm/slurm.conf && ! -f /etc/slurm/slurm.conf.bak ]] && cp /etc/slurm/slurm.conf /etc/slurm/slurm.conf.bak
 cat >/etc/slurm/slurm.conf <<CONF
-# Written by scripts/slurm/start.sh: a single-node test cluster.
+# Written by scripts/slurm-testbed/start.sh: a single-node test cluster.
 ClusterName=neurointerface
 SlurmctldHost=$host
 SlurmUser=root

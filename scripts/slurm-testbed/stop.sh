@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Stops the single-node Slurm cluster that scripts/slurm/start.sh started:
+# Stops the single-node Slurm cluster that scripts/slurm-testbed/start.sh started:
 # cancels every job, then stops slurmd, slurmctld and munged by the pids
 # they recorded. Packages, the munge key and slurm.conf stay.
 #
-# Usage: sudo scripts/slurm/stop.sh
+# Usage: sudo scripts/slurm-testbed/stop.sh
 set -euo pipefail
 
 state=${SLURM_STATE:-/var/lib/neurointerface-slurm}

@@ -1,15 +1,7 @@
-//! Results on disk, under `DIR/<name>/`:
-//!
-//! - `runs/<run_id>.json`: one run record per finished run, written
-//!   atomically the moment the run ends (so a killed batch loses only the
-//!   runs in flight, and the next batch skips the rest);
-//! - `runs/batch-<hash>.jsonl`: the records of one lane batch's runs that
-//!   had none on disk, one per line, written atomically when the batch ends
-//!   (see [`super::record_packs`]);
-//! - `trajectories/<run_id>.parquet`: one part file per run (the per-step
-//!   rows plus `run_id`), streamed in row groups so memory stays bounded;
-//! - `runs.parquet`: the table of the plan's runs, written at the end;
-//! - `experiment.yaml`: the experiment as resolved.
+//! The run records of a results directory (`runs/`): each run's record
+//! stored the moment it ends, atomically, as a file of its own or as a line
+//! of its lane batch's pack ([`super::packs`]); read back through one
+//! listing of the folder, each record verified against its checksum.
 
 use std::collections::HashSet;
 use std::fs;
@@ -17,70 +9,19 @@ use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use polars::prelude::*;
+use super::checksum::verify_file;
+use super::error::{PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
+use super::layout::{Layout, is_pack_name, single_record_id};
+use super::manifest::ShardManifest;
+use super::packs::{Listing, PackIds, encode_pack};
+use super::record::{RunRecord, verify_record};
+use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
+use crate::cluster::ShardSpec;
 
-use super::record::{RunRecord, TrajectoryInfo, verify_record};
-use super::record_packs::{Listing, PackIds, encode_pack, is_pack_name};
-use crate::atomic::{remove_if_present, temporary_sibling, write_bytes_new, write_bytes_replacing};
-use crate::checksum::{record_checksum, sha256_hex, verify_file};
-use crate::experiment::Plan;
-use crate::output::parquet::{Codec, StreamWriter, trajectory_frame, write_frame};
-use crate::output::runs_table::{RunRow, TableShape, runs_frame};
-use crate::trajectory::{Recorder, StepRow};
-
-/// Rows buffered before a row group is written to a trajectory part file.
-pub(crate) const TRAJECTORY_CHUNK_ROWS: usize = 65_536;
-
-/// Why results could not be stored.
-#[derive(Debug, thiserror::Error)]
-pub enum StoreError {
-    /// A file or directory could not be written.
-    #[error("cannot write {}: {source}", path.display())]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The cause.
-        source: io::Error,
-    },
-    /// A table could not be built or encoded.
-    #[error("cannot build the table {}: {message}", path.display())]
-    Table {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        message: String,
-    },
-    /// A run's record could not be encoded as JSON.
-    #[error("cannot encode the record {}: {message}", path.display())]
-    Encode {
-        /// The record's file.
-        path: PathBuf,
-        /// The cause.
-        message: String,
-    },
-}
-
-/// A shard's manifest, `shards/shard-K-of-N.json`.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub(crate) struct ShardManifest {
-    /// `K/N`.
-    pub shard: String,
-    /// Runs in the shard.
-    pub runs: usize,
-    /// Whether the shard ran to its end.
-    pub finished: bool,
-    /// Runs ok, when finished.
-    pub ok: Option<usize>,
-    /// Runs diverged, when finished.
-    pub diverged: Option<usize>,
-    /// Runs failed, when finished.
-    pub failed: Option<usize>,
-}
-
-/// The results directory of one experiment.
+/// The results directory of one experiment, as a store of run records.
 #[derive(Debug, Clone)]
 pub(crate) struct Store {
-    dir: PathBuf,
+    layout: Layout,
     /// Run ids that had no record in `runs/` when the batch listed it
     /// ([`Store::with_absent`]): [`Store::save`] writes theirs without first
     /// removing an old file (one system call less per run).
@@ -97,14 +38,8 @@ fn io_error(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
 impl Store {
     /// Open (creating) `dir` with its `runs/` and `trajectories/` folders.
     pub(crate) fn open(dir: &Path) -> Result<Self, StoreError> {
-        for sub in ["runs", "trajectories"] {
-            let path = dir.join(sub);
-            fs::create_dir_all(&path).map_err(io_error(&path))?;
-        }
-        let store = Self {
-            dir: dir.to_path_buf(),
-            absent: None,
-        };
+        let store = Self::at(dir);
+        store.create(&[store.layout.records_dir(), store.layout.trajectories_dir()])?;
         store.remove_stale_temporaries();
         Ok(store)
     }
@@ -112,7 +47,7 @@ impl Store {
     /// `dir` to read from, creating nothing.
     pub(crate) fn at(dir: &Path) -> Self {
         Self {
-            dir: dir.to_path_buf(),
+            layout: Layout::new(dir),
             absent: None,
         }
     }
@@ -121,20 +56,28 @@ impl Store {
     /// [`Store::open`], but leaves every temporary file alone, since other
     /// shards, maybe on other machines, may be writing theirs.
     pub(crate) fn open_shared(dir: &Path) -> Result<Self, StoreError> {
-        for sub in ["runs", "trajectories", "shards"] {
-            let path = dir.join(sub);
-            fs::create_dir_all(&path).map_err(io_error(&path))?;
+        let store = Self::at(dir);
+        let l = &store.layout;
+        store.create(&[l.records_dir(), l.trajectories_dir(), l.shards_dir()])?;
+        Ok(store)
+    }
+
+    fn create(&self, dirs: &[PathBuf]) -> Result<(), StoreError> {
+        for path in dirs {
+            fs::create_dir_all(path).map_err(io_error(path))?;
         }
-        Ok(Self {
-            dir: dir.to_path_buf(),
-            absent: None,
-        })
+        Ok(())
+    }
+
+    /// The paths of the directory.
+    pub(crate) fn layout(&self) -> &Layout {
+        &self.layout
     }
 
     /// Write `experiment.yaml` only when there is none (a shard: the first
     /// one writes it, by an atomic hard link, the others leave it).
     pub(crate) fn write_experiment_if_absent(&self, text: &str) -> Result<(), StoreError> {
-        let path = self.dir.join("experiment.yaml");
+        let path = self.layout.experiment_file();
         if path.exists() {
             return Ok(());
         }
@@ -152,14 +95,11 @@ impl Store {
     /// count, and, once finished, its counts of ok, diverged and failed runs.
     pub(crate) fn write_manifest(
         &self,
-        shard: crate::cluster::ShardSpec,
+        shard: ShardSpec,
         runs: usize,
         finished: Option<[usize; 3]>,
     ) -> Result<(), StoreError> {
-        let path = self
-            .dir
-            .join("shards")
-            .join(format!("{}.json", shard.file_tag()));
+        let path = self.layout.shard_manifest(shard);
         let manifest = ShardManifest {
             shard: shard.to_string(),
             runs,
@@ -168,9 +108,9 @@ impl Store {
             diverged: finished.map(|c| c[1]),
             failed: finished.map(|c| c[2]),
         };
-        let bytes = serde_json::to_vec(&manifest).map_err(|e| StoreError::Encode {
+        let bytes = serde_json::to_vec(&manifest).map_err(|source| StoreError::Encode {
             path: path.clone(),
-            message: e.to_string(),
+            source,
         })?;
         write_bytes_replacing(&path, &bytes).map_err(io_error(&path))
     }
@@ -184,8 +124,8 @@ impl Store {
         if !Path::new("/proc/self").exists() {
             return;
         }
-        for sub in ["runs", "trajectories"] {
-            let Ok(entries) = fs::read_dir(self.dir.join(sub)) else {
+        for sub in [self.layout.records_dir(), self.layout.trajectories_dir()] {
+            let Ok(entries) = fs::read_dir(sub) else {
                 continue;
             };
             for entry in entries.flatten() {
@@ -205,22 +145,17 @@ impl Store {
 
     /// The experiment's directory.
     pub(crate) fn dir(&self) -> &Path {
-        &self.dir
+        self.layout.dir()
     }
 
-    /// `runs/<id>.json` (see [`single_record_id`]).
+    /// `runs/<id>.json`.
     pub(crate) fn record_path(&self, id: &str) -> PathBuf {
-        self.dir.join("runs").join(format!("{id}.json"))
+        self.layout.record(id)
     }
 
     /// `trajectories/<id>.parquet`.
     pub(crate) fn trajectory_path(&self, id: &str) -> PathBuf {
-        self.dir.join("trajectories").join(format!("{id}.parquet"))
-    }
-
-    /// `runs.parquet`.
-    pub(crate) fn table_path(&self) -> PathBuf {
-        self.dir.join("runs.parquet")
+        self.layout.trajectory(id)
     }
 
     /// What `runs/` holds of the runs in `wanted`, from one listing of the
@@ -230,8 +165,7 @@ impl Store {
     /// records of runs no longer planned cost no memory: `None` when the
     /// folder cannot be listed.
     pub(crate) fn listing(&self, wanted: &HashSet<&str>) -> Option<Listing> {
-        let runs = self.dir.join("runs");
-        let entries = fs::read_dir(&runs).ok()?;
+        let entries = fs::read_dir(self.layout.records_dir()).ok()?;
         let mut listing = Listing::default();
         let mut packs = Vec::new();
         for entry in entries {
@@ -242,17 +176,16 @@ impl Store {
             {
                 listing.singles.insert(id.to_string());
             } else if is_pack_name(name) {
-                packs.push(runs.join(name));
+                packs.push(self.layout.pack(name));
             }
         }
         packs.sort();
         for pack in packs {
             match fs::read(&pack) {
                 Ok(bytes) => listing.add_pack(&pack, &bytes, wanted),
-                Err(e) => listing.unreadable.push(format!(
-                    "{}: cannot read it ({e}); its runs run again",
-                    pack.display()
-                )),
+                Err(source) => listing
+                    .unreadable
+                    .push(PackError::Unreadable { path: pack, source }),
             }
         }
         Some(listing)
@@ -260,12 +193,12 @@ impl Store {
 
     /// Remove the packs every line of which is of a run that now has a
     /// file of its own (which stands for it instead: see
-    /// [`super::record_packs`]), e.g. after `--force` reran a grid stored in
+    /// [`super::packs`]), e.g. after `--force` reran a grid stored in
     /// packs; the number removed. Only under the exclusive lock (no other
     /// writer): a shard never calls it. Packs with a line that names no run
     /// are kept.
     pub(crate) fn remove_shadowed_packs(&self, packs: &[PackIds]) -> usize {
-        let Ok(entries) = fs::read_dir(self.dir.join("runs")) else {
+        let Ok(entries) = fs::read_dir(self.layout.records_dir()) else {
             return 0;
         };
         let singles: HashSet<String> = entries
@@ -290,7 +223,7 @@ impl Store {
         &self,
         listing: &mut Listing,
         id: &str,
-    ) -> Result<Option<RunRecord>, String> {
+    ) -> Result<Option<RunRecord>, RecordError> {
         if listing.singles.contains(id) {
             return self.load(id);
         }
@@ -307,7 +240,7 @@ impl Store {
         &self,
         listing: &Listing,
         id: &str,
-    ) -> Result<Option<RunRecord>, String> {
+    ) -> Result<Option<RunRecord>, RecordError> {
         if listing.singles.contains(id) {
             return self.load(id);
         }
@@ -334,24 +267,27 @@ impl Store {
     /// with the reason when there is one that cannot be trusted (unreadable,
     /// not JSON, another run's, no checksum or a checksum that does not match
     /// its content; see [`RunRecord::checksum`]).
-    pub(crate) fn load(&self, id: &str) -> Result<Option<RunRecord>, String> {
+    pub(crate) fn load(&self, id: &str) -> Result<Option<RunRecord>, RecordError> {
         let path = self.record_path(id);
         let text = match fs::read(&path) {
             Ok(text) => text,
             Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
+            Err(source) => return Err(RecordError::Unreadable { path, source }),
         };
         verify_record(&text, id)
             .map(Some)
-            .map_err(|why| format!("{}: {why}", path.display()))
+            .map_err(|why| RecordError::Untrusted {
+                place: RecordPlace::File(path),
+                why,
+            })
     }
 
     /// Whether the part file of `record` is there with the bytes it was
     /// written with (`Err`: why not).
-    pub(crate) fn verify_trajectory(&self, record: &RunRecord) -> Result<(), String> {
+    pub(crate) fn verify_trajectory(&self, record: &RunRecord) -> Result<(), TrajectoryError> {
         let path = self.trajectory_path(&record.run_id);
         verify_file(&path, record.trajectory_sha256.as_deref())
-            .map_err(|why| format!("{}: {why}", path.display()))
+            .map_err(|why| TrajectoryError { path, why })
     }
 
     /// Store a record atomically (see [`write_bytes_replacing`]), first
@@ -388,7 +324,7 @@ impl Store {
                 let checksum = records[*i].checksum.as_deref().unwrap_or_default();
                 (b.as_slice(), checksum)
             }));
-            let path = self.dir.join("runs").join(name);
+            let path = self.layout.pack(&name);
             if let Err(e) = write_bytes_new(&path, &bytes) {
                 let message = e.to_string();
                 for (i, _) in &packed {
@@ -404,25 +340,10 @@ impl Store {
 
     /// The bytes of `record`'s file, after setting its checksum.
     fn encode(&self, record: &mut RunRecord) -> Result<Vec<u8>, StoreError> {
-        let path = self.record_path(&record.run_id);
-        let encode = |e: serde_json::Error| StoreError::Encode {
-            path: path.clone(),
-            message: e.to_string(),
-        };
-        record.checksum = None;
-        let bytes = serde_json::to_vec(&*record).map_err(encode)?;
-        let (bytes, checksum) = match with_checksum(&bytes) {
-            Some(done) => done,
-            None => {
-                // Not the expected `…,"checksum":null}` ending: the slow way.
-                let value = serde_json::to_value(&*record).map_err(encode)?;
-                let checksum = record_checksum(value).map_err(encode)?;
-                record.checksum = Some(checksum.clone());
-                (serde_json::to_vec(&*record).map_err(encode)?, checksum)
-            }
-        };
-        record.checksum = Some(checksum);
-        Ok(bytes)
+        record.encode().map_err(|source| StoreError::Encode {
+            path: self.record_path(&record.run_id),
+            source,
+        })
     }
 
     /// Whether the listing found no record of run `id` on disk
@@ -445,211 +366,9 @@ impl Store {
 
     /// Write `experiment.yaml` atomically (see [`write_bytes_replacing`]).
     pub(crate) fn write_experiment(&self, text: &str) -> Result<PathBuf, StoreError> {
-        let path = self.dir.join("experiment.yaml");
+        let path = self.layout.experiment_file();
         write_bytes_replacing(&path, text.as_bytes()).map_err(io_error(&path))?;
         Ok(path)
-    }
-
-    /// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
-    /// row per run of the plan, in run order;
-    /// `records[i]` belongs to `plan.runs[i]`.
-    pub(crate) fn write_table(
-        &self,
-        plan: &Plan,
-        records: &[RunRecord],
-    ) -> Result<PathBuf, StoreError> {
-        let path = self.table_path();
-        let rows: Vec<RunRow<'_>> = plan
-            .runs
-            .iter()
-            .zip(records)
-            .map(|(run, record)| RunRow {
-                run_id: &record.run_id,
-                index: run.index,
-                variant: run.variant.as_deref(),
-                replicate: run.replicate,
-                axes: &run.axes,
-                status: record.status.as_str(),
-                error: record.error.as_deref(),
-                diverged_at: record.diverged_at,
-                metrics: record.metrics.values(),
-                wall_ms: record.wall_ms,
-                model_version: record.model_version,
-            })
-            .collect();
-        let shape = TableShape {
-            axis_names: &plan.axis_names,
-            variants: plan.has_variants(),
-            replicates: plan.replicates().is_some(),
-        };
-        let frame = runs_frame(shape, &rows).map_err(|e| StoreError::Table {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        let mut bytes = Vec::new();
-        write_frame(&frame, &mut bytes, Codec::Snappy).map_err(|e| StoreError::Table {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        write_bytes_replacing(&path, &bytes).map_err(io_error(&path))?;
-        Ok(path)
-    }
-}
-
-/// The compact JSON of a record whose checksum is null (it ends in
-/// `,"checksum":null}`, `checksum` being the last field): its canonical
-/// form is that text without the checksum, the form [`record_checksum`]
-/// hashes, so the record's file is the canonical text with
-/// `,"checksum":"<hex>"}` in place of the null: one serialisation instead of
-/// three. `None` if the text does not end that way.
-fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
-    const TAIL: &[u8] = b",\"checksum\":null}";
-    let body = null_checksum.strip_suffix(TAIL)?;
-    let mut canonical = Vec::with_capacity(body.len() + 1);
-    canonical.extend_from_slice(body);
-    canonical.push(b'}');
-    let checksum = sha256_hex(&canonical);
-    let mut bytes = canonical;
-    bytes.pop();
-    bytes.extend_from_slice(b",\"checksum\":\"");
-    bytes.extend_from_slice(checksum.as_bytes());
-    bytes.extend_from_slice(b"\"}");
-    Some((bytes, checksum))
-}
-
-/// The run id of a file in `runs/` that is a run's own record,
-/// `<id>.json` (not a temporary: those start with a dot; not a pack).
-fn single_record_id(name: &str) -> Option<&str> {
-    name.strip_suffix(".json").filter(|id| !id.starts_with('.'))
-}
-
-/// Streams a run's rows (every n-th step) into its part file: a temporary
-/// sibling written in row groups of [`TRAJECTORY_CHUNK_ROWS`], renamed into
-/// place by [`TrajectoryWriter::finish`]. Errors are kept and reported by
-/// `finish` (a [`Recorder`] cannot fail).
-pub(crate) struct TrajectoryWriter {
-    run_id: String,
-    every: usize,
-    path: PathBuf,
-    tmp: PathBuf,
-    buffer: Vec<StepRow>,
-    writer: Option<StreamWriter<fs::File>>,
-    rows: usize,
-    error: Option<String>,
-}
-
-impl TrajectoryWriter {
-    /// A writer for `path`, keeping steps with k mod `every` = 0.
-    pub(crate) fn new(path: PathBuf, run_id: &str, every: usize) -> Self {
-        let tmp = temporary_sibling(&path);
-        Self {
-            run_id: run_id.to_string(),
-            every: every.max(1),
-            path,
-            tmp,
-            buffer: Vec::new(),
-            writer: None,
-            rows: 0,
-            error: None,
-        }
-    }
-
-    fn frame(&self, rows: &[StepRow]) -> PolarsResult<DataFrame> {
-        let mut frame = trajectory_frame(rows)?;
-        frame.insert_column(
-            0,
-            Column::new("run_id".into(), vec![self.run_id.as_str(); rows.len()]),
-        )?;
-        Ok(frame)
-    }
-
-    fn flush(&mut self) {
-        if self.error.is_some() {
-            self.buffer.clear();
-            return;
-        }
-        let result = (|| -> Result<(), String> {
-            let frame = self.frame(&self.buffer).map_err(|e| e.to_string())?;
-            if self.writer.is_none() {
-                let file = fs::File::create(&self.tmp)
-                    .map_err(|e| format!("cannot create {}: {e}", self.tmp.display()))?;
-                let writer = StreamWriter::new(file, frame.schema(), Codec::Zstd)
-                    .map_err(|e| e.to_string())?;
-                self.writer = Some(writer);
-            }
-            if frame.height() > 0
-                && let Some(writer) = &mut self.writer
-            {
-                writer.write(&frame).map_err(|e| e.to_string())?;
-            }
-            Ok(())
-        })();
-        if let Err(e) = result {
-            self.error = Some(e);
-        }
-        self.rows += self.buffer.len();
-        self.buffer.clear();
-    }
-
-    /// Write what is left and move the file into place; the rows written
-    /// and the hex SHA-256 of the file's bytes.
-    pub(crate) fn finish(mut self) -> Result<(TrajectoryInfo, String), String> {
-        self.flush();
-        let result = match (self.error.take(), self.writer.take()) {
-            (Some(e), _) => Err(e),
-            (None, Some(writer)) => writer.finish().map_err(|e| e.to_string()).and_then(|_| {
-                // See `write_bytes_replacing` for why the old file goes first.
-                // The checksum is of the bytes as they reached the file.
-                let hash = fs::read(&self.tmp).map(|bytes| sha256_hex(&bytes));
-                hash.and_then(|hash| {
-                    remove_if_present(&self.path)?;
-                    fs::rename(&self.tmp, &self.path)?;
-                    Ok(hash)
-                })
-                .map_err(|e| e.to_string())
-            }),
-            (None, None) => Err("no trajectory was written".into()),
-        };
-        match result {
-            Ok(hash) => Ok((
-                TrajectoryInfo {
-                    every: self.every,
-                    rows: self.rows,
-                },
-                hash,
-            )),
-            Err(e) => {
-                let _ = fs::remove_file(&self.tmp);
-                Err(format!("cannot write {}: {e}", self.path.display()))
-            }
-        }
-    }
-}
-
-impl Drop for TrajectoryWriter {
-    fn drop(&mut self) {
-        // A writer dropped without `finish` (a panicking run) leaves no temporary behind.
-        if self.writer.is_some() {
-            self.writer = None;
-            let _ = fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-impl Recorder for TrajectoryWriter {
-    fn begin(&mut self, steps: usize) {
-        self.buffer
-            .reserve(steps.div_ceil(self.every).min(TRAJECTORY_CHUNK_ROWS));
-    }
-
-    #[inline]
-    fn record(&mut self, row: &StepRow) {
-        if row.k.is_multiple_of(self.every) {
-            self.buffer.push(*row);
-            if self.buffer.len() >= TRAJECTORY_CHUNK_ROWS {
-                self.flush();
-            }
-        }
     }
 }
 
@@ -661,6 +380,8 @@ mod tests {
     use super::*;
     use crate::config::RunConfig;
     use crate::metrics::Metrics;
+    use crate::results::checksum::{record_checksum, sha256_hex};
+    use crate::results::error::Distrust;
     use crate::sim::RunStatus;
 
     fn record(id: &str, values: &[f64; 15]) -> RunRecord {
@@ -809,16 +530,27 @@ mod tests {
             assert_ne!(edited, text);
             fs::write(store.record_path("a"), &edited).unwrap();
             let why = store.load("a").unwrap_err();
-            assert!(why.contains("checksum does not match"), "{why}");
+            assert!(
+                matches!(
+                    &why,
+                    RecordError::Untrusted {
+                        why: Distrust::Mismatch,
+                        ..
+                    }
+                ),
+                "{why}"
+            );
+            assert!(why.to_string().contains("checksum does not match"), "{why}");
         }
         // A record of an older build (no checksum) is not trusted either.
         let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
         value.as_object_mut().unwrap().shift_remove("checksum");
         fs::write(store.record_path("a"), value.to_string()).unwrap();
-        assert!(store.load("a").unwrap_err().contains("no checksum"));
+        let why = store.load("a").unwrap_err().to_string();
+        assert!(why.contains("no checksum"), "{why}");
         fs::write(store.record_path("a"), &text).unwrap();
         assert!(store.load("a").unwrap().is_some());
-        assert_eq!(store.load("b"), Ok(None));
+        assert!(store.load("b").unwrap().is_none());
     }
 
     /// One listing names the stored records of the wanted runs, never
@@ -876,7 +608,7 @@ mod tests {
         packs
     }
 
-    fn rms(record: &Result<Option<RunRecord>, String>) -> Option<f64> {
+    fn rms(record: &Result<Option<RunRecord>, RecordError>) -> Option<f64> {
         record
             .as_ref()
             .unwrap()
@@ -939,7 +671,7 @@ mod tests {
             assert_eq!(&back, r, "{}", r.run_id);
         }
         assert!(!listing.contains("e"));
-        assert_eq!(store.load_listed(&listing, "e"), Ok(None));
+        assert!(store.load_listed(&listing, "e").unwrap().is_none());
         // A run not wanted is not kept.
         let listing = store.listing(&HashSet::from(["a"])).unwrap();
         assert_eq!(listing.packed.len(), 1);
@@ -1007,7 +739,7 @@ mod tests {
         let wanted = HashSet::from(["a", "b", "c", "d"]);
         let listing = store.listing(&wanted).unwrap();
         assert_eq!(rms(&store.load_listed(&listing, "a")), Some(0.0018));
-        let why = store.load_listed(&listing, "b").unwrap_err();
+        let why = store.load_listed(&listing, "b").unwrap_err().to_string();
         assert!(
             why.contains(&format!("{} line 2: ", pack.display()))
                 && why.contains("checksum does not match"),
@@ -1019,7 +751,8 @@ mod tests {
         assert_eq!(listing.unreadable.len(), 2, "{:?}", listing.unreadable);
         for (why, line) in listing.unreadable.iter().zip([3, 4]) {
             assert!(
-                why.starts_with(&format!("{} line {line}: not a run record", pack.display())),
+                why.to_string()
+                    .starts_with(&format!("{} line {line}: not a run record", pack.display())),
                 "{why}"
             );
         }
@@ -1101,7 +834,7 @@ mod tests {
     /// of its run's own file, and nothing else does.
     #[test]
     fn packed_records_are_taken_once_and_their_lines_read_back_trusted() {
-        use super::super::record_packs::PackLines;
+        use crate::results::packs::PackLines;
         let trusted_line =
             |pack: &Path, line, id: &str| PackLines::default().trusted_line(pack, line, id);
         let dir = tempfile::tempdir().unwrap();
@@ -1112,7 +845,7 @@ mod tests {
         let mut listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
         assert_eq!(rms(&store.take_listed(&mut listing, "b")), Some(0.25));
         assert!(!listing.contains("b"));
-        assert_eq!(store.take_listed(&mut listing, "b"), Ok(None));
+        assert!(store.take_listed(&mut listing, "b").unwrap().is_none());
         let packed = &listing.packed["a"];
         let (pack, line) = (packed.pack.clone(), packed.line);
         let bytes = trusted_line(&pack, line, "a").unwrap();
@@ -1125,7 +858,7 @@ mod tests {
         }
         // As written, the record passes the check on its bytes alone; an
         // edit, another id or a cut does not.
-        use super::super::record_packs::is_sound_as_written;
+        use crate::results::packs::is_sound_as_written;
         assert!(is_sound_as_written(&bytes, "a"));
         let edited = String::from_utf8(bytes.clone())
             .unwrap()
@@ -1139,7 +872,7 @@ mod tests {
         assert_eq!(reader.trusted_line(&pack, line, "a").unwrap(), bytes);
         let text = fs::read_to_string(&pack).unwrap();
         fs::write(&pack, text.replacen("0.5", "0.6", 1)).unwrap();
-        let why = trusted_line(&pack, line, "a").unwrap_err();
+        let why = trusted_line(&pack, line, "a").unwrap_err().to_string();
         assert!(why.contains("checksum does not match"), "{why}");
         // Written otherwise (spaces after the colons) but sound: the full
         // check, on the parsed JSON, trusts it.

@@ -1,0 +1,213 @@
+//! A command's error and the exit status it is told with: 2 when the input
+//! (a file, a flag) is wrong, 1 when a run, the batch, or writing failed.
+//!
+//! The kind is decided where the error is made, by its type ([`Classify`]
+//! for the library's errors), and carried with it: never guessed afterwards
+//! from the message or from what the error wraps.
+
+use std::process::ExitCode;
+
+use neurointerface::cluster::slurm::SlurmError;
+use neurointerface::config::ConfigError;
+use neurointerface::output::compare::TableError;
+use neurointerface::output::report::ReportError;
+use neurointerface::output::summary::SummaryError;
+use neurointerface::runner::{MergeError, RunnerError};
+
+/// Exit status when the input (a file, a flag) is wrong.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit status when a run or the batch failed.
+pub const EXIT_FAILURE: u8 = 1;
+
+/// What kind of failure an error is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// The input is wrong: the user must change a file or a flag (exit 2).
+    BadInput,
+    /// Something failed while doing the work: a run, the batch, a write,
+    /// standard output (exit 1).
+    Failure,
+}
+
+impl Kind {
+    /// The documented exit status of this kind.
+    pub fn exit_code(self) -> ExitCode {
+        ExitCode::from(match self {
+            Self::BadInput => EXIT_BAD_INPUT,
+            Self::Failure => EXIT_FAILURE,
+        })
+    }
+}
+
+/// The kind of a library error, from its type (and variant).
+pub trait Classify {
+    /// Bad input or a failure.
+    fn kind(&self) -> Kind;
+}
+
+/// A command's error: what to tell (printed `{:#}`, with its context) and
+/// its [`Kind`].
+#[derive(Debug)]
+pub struct CommandError {
+    /// Bad input or a failure.
+    pub kind: Kind,
+    /// The error with its context.
+    pub error: anyhow::Error,
+}
+
+impl CommandError {
+    /// The input is wrong, as `error` says.
+    pub fn bad_input(error: impl Into<anyhow::Error>) -> Self {
+        Self {
+            kind: Kind::BadInput,
+            error: error.into(),
+        }
+    }
+
+    /// This error, with `context` told before it; the kind stays.
+    pub fn context(self, context: impl std::fmt::Display + Send + Sync + 'static) -> Self {
+        Self {
+            kind: self.kind,
+            error: self.error.context(context),
+        }
+    }
+}
+
+impl<E> From<E> for CommandError
+where
+    E: Classify + std::error::Error + Send + Sync + 'static,
+{
+    fn from(error: E) -> Self {
+        Self {
+            kind: error.kind(),
+            error: error.into(),
+        }
+    }
+}
+
+/// An error made without a type of its own (`anyhow`: standard output, a
+/// file of the command's own, a thread pool) is a failure, never bad input:
+/// bad input always has a type that says so.
+impl From<anyhow::Error> for CommandError {
+    fn from(error: anyhow::Error) -> Self {
+        Self {
+            kind: Kind::Failure,
+            error,
+        }
+    }
+}
+
+/// Context for a classified error, keeping its kind (the counterpart of
+/// `anyhow::Context` for [`CommandError`]).
+pub trait WithKind<T> {
+    /// The error with `context()` told before it.
+    fn kind_context<C, F>(self, context: F) -> Result<T, CommandError>
+    where
+        C: std::fmt::Display + Send + Sync + 'static,
+        F: FnOnce() -> C;
+}
+
+impl<T, E> WithKind<T> for Result<T, E>
+where
+    CommandError: From<E>,
+{
+    fn kind_context<C, F>(self, context: F) -> Result<T, CommandError>
+    where
+        C: std::fmt::Display + Send + Sync + 'static,
+        F: FnOnce() -> C,
+    {
+        self.map_err(|e| CommandError::from(e).context(context()))
+    }
+}
+
+/// A file or process of the command's own (scripts written, `sbatch` run).
+impl Classify for std::io::Error {
+    fn kind(&self) -> Kind {
+        Kind::Failure
+    }
+}
+
+impl Classify for ConfigError {
+    fn kind(&self) -> Kind {
+        Kind::BadInput
+    }
+}
+
+impl Classify for ReportError {
+    fn kind(&self) -> Kind {
+        match self {
+            // Missing or unreadable results: the directory given is wrong.
+            Self::Read { .. } => Kind::BadInput,
+            Self::Write { .. } => Kind::Failure,
+            Self::Summary(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for SummaryError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Read { .. } | Self::Analysis { .. } | Self::Write(_) => Kind::Failure,
+        }
+    }
+}
+
+impl Classify for RunnerError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Store(_) | Self::Lock(_) | Self::Threads { .. } => Kind::Failure,
+        }
+    }
+}
+
+impl Classify for MergeError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::NoExperiment { .. }
+            | Self::Plan(_)
+            | Self::DifferentExperiment { .. }
+            | Self::Conflict { .. } => Kind::BadInput,
+            Self::Lock(_) | Self::Store(_) | Self::Record(_) => Kind::Failure,
+        }
+    }
+}
+
+impl Classify for TableError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Unreadable { .. } | Self::Unusable { .. } => Kind::BadInput,
+        }
+    }
+}
+
+impl Classify for SlurmError {
+    fn kind(&self) -> Kind {
+        match self {
+            // The flags and paths the scripts are generated from.
+            Self::Path { .. } | Self::Time(_) | Self::Partition(_) => Kind::BadInput,
+            // What the cluster answered.
+            Self::ArraysDisabled | Self::ConfigValue { .. } | Self::JobId(_) => Kind::Failure,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_kind_is_carried_through_context_and_untyped_errors_are_failures() {
+        let bad = ConfigError {
+            file: "x.yaml".into(),
+            problems: Vec::new(),
+        };
+        let e: Result<(), ConfigError> = Err(bad);
+        let e = e.kind_context(|| "cannot run x.yaml").unwrap_err();
+        assert_eq!(e.kind, Kind::BadInput);
+        assert!(format!("{:#}", e.error).starts_with("cannot run x.yaml: "));
+        let e = CommandError::from(anyhow::anyhow!("cannot write to standard output"));
+        assert_eq!(e.kind, Kind::Failure);
+        assert_eq!(Kind::BadInput.exit_code(), ExitCode::from(2));
+        assert_eq!(Kind::Failure.exit_code(), ExitCode::from(1));
+    }
+}

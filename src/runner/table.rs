@@ -1,0 +1,57 @@
+//! Writing `runs.parquet` from a plan and its runs' records (the columns
+//! are [`crate::output::runs_table`]'s, the path
+//! [`Layout::runs_table`]).
+
+use std::path::PathBuf;
+
+use crate::atomic::write_bytes_replacing;
+use crate::experiment::Plan;
+use crate::output::parquet::{Codec, write_frame};
+use crate::output::runs_table::{RunRow, TableShape, runs_frame};
+use crate::results::{Layout, RunRecord, StoreError};
+
+/// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
+/// row per run of the plan, in run order; `records[i]` belongs to
+/// `plan.runs[i]`. Its path.
+pub(super) fn write_runs_table(
+    layout: &Layout,
+    plan: &Plan,
+    records: &[RunRecord],
+) -> Result<PathBuf, StoreError> {
+    let path = layout.runs_table();
+    let rows: Vec<RunRow<'_>> = plan
+        .runs
+        .iter()
+        .zip(records)
+        .map(|(run, record)| RunRow {
+            run_id: &record.run_id,
+            index: run.index,
+            variant: run.variant.as_deref(),
+            replicate: run.replicate,
+            axes: &run.axes,
+            status: record.status.as_str(),
+            error: record.error.as_deref(),
+            diverged_at: record.diverged_at,
+            metrics: record.metrics.values(),
+            wall_ms: record.wall_ms,
+            model_version: record.model_version,
+        })
+        .collect();
+    let shape = TableShape {
+        axis_names: &plan.axis_names,
+        variants: plan.has_variants(),
+        replicates: plan.replicates().is_some(),
+    };
+    let table_error = |e: polars::prelude::PolarsError| StoreError::Table {
+        path: path.clone(),
+        message: e.to_string(),
+    };
+    let frame = runs_frame(shape, &rows).map_err(table_error)?;
+    let mut bytes = Vec::new();
+    write_frame(&frame, &mut bytes, Codec::Snappy).map_err(table_error)?;
+    write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}

@@ -45,16 +45,19 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Merge(args) => commands::merge::run(&args),
         Command::Slurm(args) => commands::slurm::run(&args),
-        Command::Completions(args) => commands::completions::completions(&args),
-        Command::Man(args) => commands::completions::man(&args),
+        Command::Completions(args) => commands::completions::completions(&args).map_err(Into::into),
+        Command::Man(args) => commands::completions::man(&args).map_err(Into::into),
     }
     // What is still buffered is written now, so that its failure is told.
-    .and_then(|code| commands::console::flush_stdout().map(|()| code));
+    .and_then(|code| {
+        commands::console::flush_stdout()?;
+        Ok(code)
+    });
     match result {
         Ok(code) => code,
-        Err(error) => {
-            errln!("error: {error:#}");
-            commands::exit_code_for(&error)
+        Err(failure) => {
+            errln!("error: {:#}", failure.error);
+            failure.kind.exit_code()
         }
     }
 }

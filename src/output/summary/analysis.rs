@@ -20,8 +20,8 @@ pub struct Resolved {
     pub reference: Option<String>,
     /// Metrics of the tables, each a column of the runs.
     pub metrics: Vec<String>,
-    /// Pivot (rows, columns, metric); None when there is no column axis.
-    pub pivot: Option<(Option<String>, String, String)>,
+    /// The pivot table; None when there is no column axis.
+    pub pivot: Option<ResolvedPivot>,
     /// Best (metric, over, per).
     pub best: (String, Option<String>, Vec<String>),
     /// Line plots on.
@@ -64,6 +64,18 @@ pub enum AnalysisError {
         /// The variants of the results.
         variants: Vec<String>,
     },
+}
+
+/// The pivot of a [`Resolved`] analysis: mean ± std of `metric`, a row per
+/// value of the `rows` axis, a column per value of the `columns` axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedPivot {
+    /// The rows axis; None when there is no other grouping axis.
+    pub rows: Option<String>,
+    /// The columns axis.
+    pub columns: String,
+    /// The metric shown.
+    pub metric: String,
 }
 
 /// Whether a column holds numbers.
@@ -158,7 +170,11 @@ impl Analysis {
                     Some(m) => metric("pivot.metric", m)?,
                     None => first_metric.clone(),
                 };
-                Some((rows, columns, m))
+                Some(ResolvedPivot {
+                    rows,
+                    columns,
+                    metric: m,
+                })
             }
         };
         let best_spec = self.best.clone().unwrap_or_default();

@@ -36,4 +36,44 @@ pub enum StatsError {
         /// The repeated replicate index.
         replicate: u32,
     },
+    /// A p-value that is NaN or outside [0, 1].
+    #[error("p-value {value} at position {index} is not a number in [0, 1]")]
+    PValue {
+        /// 0-based position in the input slice.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// Two samples that must pair up value by value have different lengths.
+    #[error(
+        "paired samples differ in length: {reference} reference values, {other} other values; give one value per pair on each side"
+    )]
+    LengthMismatch {
+        /// Number of reference values.
+        reference: usize,
+        /// Number of other values.
+        other: usize,
+    },
+    /// A sample too large for a statistic whose cost grows as n².
+    #[error("{n} values are more than the {max} this statistic accepts (its cost grows as n²)")]
+    TooManyValues {
+        /// Number of values given.
+        n: usize,
+        /// The largest number allowed.
+        max: usize,
+    },
+    /// A relative margin that is not a finite number > 0.
+    #[error("relative margin {0} must be a finite number > 0; write ±5 % as 0.05")]
+    Margin(f64),
+    /// A negative reference value where a relative margin needs a
+    /// non-negative metric (a positive reference mean).
+    #[error(
+        "reference value {value} at position {index} is negative; a relative margin needs a metric that is never negative (an error, an effort)"
+    )]
+    NegativeReference {
+        /// 0-based position in the input slice.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
 }

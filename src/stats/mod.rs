@@ -12,7 +12,13 @@
 //! | one sample | [`describe`] → [`Summary`] (n, mean, std, SE, 95 % CI, median, min, max), [`mean_interval`] | `describe.rs` |
 //! | Student t | [`t_quantile`], [`t_critical`], [`t_sf`] | `student_t.rs` |
 //! | paired test | [`signed_rank_test`] → [`SignedRankTest`] | `wilcoxon.rs` |
+//! | paired shift | [`hodges_lehmann`] → [`HodgesLehmann`] (median of the Walsh averages; [`ShiftInterval`] from the signed-rank distribution, exact or normal) | `hodges_lehmann.rs` |
+//! | relative change | [`relative_change_fieller`] → [`FiellerRelativeChange`], [`RelativeSet`] (Fieller; unbounded when the reference mean is not distinguishable from 0) | `relative.rs` |
 //! | variant vs reference | [`compare_paired`] → [`PairedComparison`], [`Verdict`] | `paired.rs` |
+//! | margin | [`margin_test`] → [`MarginTest`], [`MarginVerdict`] (equivalence within ±δ by two one-sided signed-rank tests; beyond ±δ) | `margin.rs` |
+//! | divergence | [`compare_divergence`] → [`DivergenceComparison`], [`DivergenceVerdict`], [`Outcome`] (counts of both arms, exact McNemar) | `divergence.rs` |
+//! | best vs runner-up | [`best_vs_runner_up`] → [`BestVsRunnerUp`] (the above, composed for best − runner-up; a tie within a margin) | `best.rs` |
+//! | many tests | [`adjust_p_values`] → [`AdjustedPValues`], [`Correction`] (Holm, BH, none) | `multiple.rs` |
 //! | replicate draws | [`Distribution`], [`draw`], [`stream`] | `draw.rs` |
 //!
 //! Internals: the standard normal (`normal.rs`: tail and AS 241 quantile),
@@ -49,21 +55,37 @@
 //! panics on p outside [0, 1], and has no signed-rank test, which was needed
 //! anyway. Its build cost would have been small (about 20 s, `num-traits`
 //! and `approx` with default features off).
+mod best;
 mod describe;
+mod divergence;
 mod draw;
 mod error;
+mod hodges_lehmann;
+mod margin;
+mod multiple;
 mod normal;
 mod paired;
 mod portable;
+mod relative;
 mod special;
 mod student_t;
 #[cfg(test)]
 mod test_support;
 mod wilcoxon;
 
+pub use best::{BestVsRunnerUp, best_vs_runner_up};
 pub use describe::{CONFIDENCE_95, Interval, Summary, describe, mean_interval};
+pub use divergence::{
+    DivergenceComparison, DivergenceVerdict, Outcome, OutcomeCounts, compare_divergence,
+};
 pub use draw::{Distribution, DrawError, DrawProblem, Drawn, Param, SEED_LIMIT, draw, stream};
 pub use error::StatsError;
+pub use hodges_lehmann::{
+    HodgesLehmann, RankIntervalMethod, ShiftInterval, WALSH_MAX_N, hodges_lehmann,
+};
+pub use margin::{MarginTest, MarginVerdict, margin_test};
+pub use multiple::{AdjustedPValues, Correction, adjust_p_values};
 pub use paired::{ALPHA, Direction, PairedComparison, Verdict, compare_paired};
+pub use relative::{FiellerRelativeChange, RelativeSet, relative_change_fieller};
 pub use student_t::{t_critical, t_quantile, t_sf};
 pub use wilcoxon::{EXACT_MAX_N, PValueMethod, SignedRankTest, signed_rank_test};

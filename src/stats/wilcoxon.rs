@@ -139,8 +139,10 @@ pub fn signed_rank_test(differences: &[f64]) -> Result<SignedRankTest, StatsErro
     })
 }
 
-/// min(1, 2 P₀(W ≤ w)) for n ≤ 50 untied ranks; the division by 2ⁿ is exact.
-fn exact_p_value(n: usize, w: usize) -> f64 {
+/// The null distribution of W⁺ for n ≤ [`EXACT_MAX_N`] untied ranks:
+/// `counts[w]` = number of the 2ⁿ sign patterns with W⁺ = w, for
+/// w = 0 ..= n(n + 1)/2 (the coefficients of Π_{k=1}^{n} (1 + x^k)).
+pub(crate) fn null_counts(n: usize) -> Vec<u64> {
     let total = n * (n + 1) / 2;
     // counts[s] = number of subsets of {1, …, k} with sum s, built up over k.
     let mut counts = vec![0u64; total + 1];
@@ -151,6 +153,13 @@ fn exact_p_value(n: usize, w: usize) -> f64 {
             counts[s] += counts[s - k];
         }
     }
+    counts
+}
+
+/// min(1, 2 P₀(W ≤ w)) for n ≤ 50 untied ranks; the division by 2ⁿ is exact.
+fn exact_p_value(n: usize, w: usize) -> f64 {
+    let total = n * (n + 1) / 2;
+    let counts = null_counts(n);
     let at_most: u64 = counts[..=w.min(total)].iter().sum();
     let patterns = 1u64 << n;
     if 2 * at_most >= patterns {

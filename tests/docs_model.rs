@@ -5,6 +5,10 @@
 //! page keeps the contract's numbering. They hold before and after
 //! `scripts/cite_model.sh` rewrites the old citations (`SPEC §N`): before,
 //! the code cites none this way, and the README and docs/ cite valid ones.
+//!
+//! Also the docs a newcomer navigates: the README stays short, starts with
+//! its two commands and links every page of docs/, and every relative link
+//! of the README and docs/ reaches a file (and a heading, for `#anchor`).
 
 use std::collections::BTreeSet;
 use std::fs;
@@ -202,4 +206,162 @@ fn the_page_keeps_the_contracts_numbering() {
     let spec_topics = section_topics(&spec);
     assert_eq!(spec_topics.len(), 12, "{spec_topics:?}");
     assert_eq!(section_topics(&model_page()), spec_topics);
+}
+
+/// GitHub's anchor of a heading: lower case, spaces to `-`, every other
+/// character but letters, digits, `-` and `_` dropped.
+fn slug(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The anchors of a markdown page's headings (outside code blocks).
+fn anchors(markdown: &str) -> BTreeSet<String> {
+    let mut in_code = false;
+    let mut found = BTreeSet::new();
+    for line in markdown.lines() {
+        if line.starts_with("```") {
+            in_code = !in_code;
+        } else if !in_code && line.starts_with('#') {
+            found.insert(slug(line.trim_start_matches('#')));
+        }
+    }
+    found
+}
+
+/// The targets of the inline links `[text](target)` of a markdown page,
+/// outside code blocks and code spans.
+fn link_targets(markdown: &str) -> Vec<String> {
+    let mut in_code = false;
+    let mut targets = Vec::new();
+    for line in markdown.lines() {
+        if line.starts_with("```") {
+            in_code = !in_code;
+            continue;
+        }
+        if in_code {
+            continue;
+        }
+        // Drop code spans, whose brackets are no links.
+        let text: String = line.split('`').step_by(2).collect::<Vec<_>>().join("");
+        let mut rest = text.as_str();
+        while let Some(at) = rest.find("](") {
+            rest = &rest[at + 2..];
+            if let Some(end) = rest.find(')') {
+                targets.push(rest[..end].to_string());
+                rest = &rest[end..];
+            }
+        }
+    }
+    targets
+}
+
+#[test]
+fn the_link_helpers_on_hand_written_text() {
+    assert_eq!(
+        slug(" Outputs (under `DIR/<name>/`)"),
+        "outputs-under-dirname"
+    );
+    assert_eq!(
+        slug(" 1. State, kinematics, time"),
+        "1-state-kinematics-time"
+    );
+    assert_eq!(
+        link_targets("see [a](x.md#b) and `[c](not)`, [d](../e/f.md)\n```\n[g](h)\n```"),
+        ["x.md#b", "../e/f.md"]
+    );
+}
+
+/// Every relative link of README.md and docs/*.md reaches a file, and an
+/// `#anchor` a heading of that page.
+#[test]
+fn every_relative_link_of_the_docs_resolves() {
+    let mut pages = vec![root().join("README.md")];
+    files_under(&root().join("docs"), &[".md"], &mut pages);
+    assert!(pages.len() > 10, "{pages:?}");
+    let mut broken = Vec::new();
+    let mut checked = 0;
+    for page in &pages {
+        let text = fs::read_to_string(page).unwrap();
+        for target in link_targets(&text) {
+            if target.contains("://") || target.starts_with("mailto:") {
+                continue;
+            }
+            checked += 1;
+            let (path, anchor) = target.split_once('#').unwrap_or((&target, ""));
+            let file = if path.is_empty() {
+                page.clone()
+            } else {
+                page.parent().unwrap().join(path)
+            };
+            if !file.exists() {
+                broken.push(format!("{}: {target}: no such file", page.display()));
+            } else if !anchor.is_empty() {
+                let headings = anchors(&fs::read_to_string(&file).unwrap());
+                if !headings.contains(anchor) {
+                    broken.push(format!("{}: {target}: no such heading", page.display()));
+                }
+            }
+        }
+    }
+    assert!(broken.is_empty(), "{}", broken.join("\n"));
+    assert!(checked > 50, "{checked} links");
+}
+
+/// The README stays short (≤ 350 lines), opens with its two commands, the
+/// main job on a shipped experiment and the test command that CI runs, and
+/// links every page of docs/.
+#[test]
+fn the_readme_is_short_starts_with_two_commands_and_links_every_page() {
+    let readme = fs::read_to_string(root().join("README.md")).unwrap();
+    let lines = readme.lines().count();
+    assert!(lines <= 350, "README.md has {lines} lines");
+    let first_block: Vec<&str> = readme
+        .split("```")
+        .nth(1)
+        .expect("a first code block")
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split('#').next().unwrap().trim())
+        .collect();
+    assert_eq!(
+        first_block,
+        [
+            "cargo run --release -- run experiments/fig9.yaml",
+            "cargo test"
+        ]
+    );
+    assert!(root().join("experiments/fig9.yaml").exists());
+    let ci = fs::read_to_string(root().join(".ci/run")).unwrap();
+    assert_eq!(ci.lines().last().map(str::trim), Some("cargo test"), "{ci}");
+
+    let linked: BTreeSet<String> = link_targets(&readme)
+        .into_iter()
+        .filter_map(|t| {
+            t.strip_prefix("docs/")
+                .map(|p| p.split('#').next().unwrap().to_string())
+        })
+        .collect();
+    let mut pages = Vec::new();
+    files_under(&root().join("docs"), &[".md"], &mut pages);
+    for page in pages {
+        let name = page
+            .strip_prefix(root().join("docs"))
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            linked.contains(&name),
+            "README.md does not link docs/{name}"
+        );
+    }
 }

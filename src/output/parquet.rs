@@ -89,7 +89,7 @@ impl<W: Write> StreamWriter<W> {
     }
 
     /// Append a frame (its schema must be the one given to `new`) as row
-    /// groups of at most [`ROW_GROUP_ROWS`] rows.
+    /// groups of at most 512 × 512 = 262,144 rows (`ROW_GROUP_ROWS`).
     pub fn write(&mut self, frame: &DataFrame) -> PolarsResult<()> {
         if frame.height() == 0 {
             return Ok(());

@@ -834,3 +834,51 @@ fn shipped_experiments_plan_and_run() {
     let tau_fz = fuzzy_rows.column("tau_fz_r").unwrap().f64().unwrap();
     assert!(tau_fz.into_no_null_iter().any(|t| t != 0.0));
 }
+
+/// `slurm` writes its scripts where the results directory's layout says
+/// (`slurm/`, the frozen `slurm/experiment.yaml`, the same text as the
+/// results' `experiment.yaml`, `slurm/logs/`); a bad `--time` is bad input
+/// (exit 2), named, and nothing is submitted.
+#[test]
+fn slurm_writes_its_scripts_into_the_results_directory_and_refuses_a_bad_time_with_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "tiny.yaml",
+        "name: tiny\nbase:\n  sim: {duration: 0.5}\n  controller: {feedforward: model, pd: {}}\n\
+         grid:\n  robot.mass: [10, 12, 14]\n",
+    );
+    let out_dir = dir.path().join("out");
+    let slurm = |extra: &[&str]| {
+        bin()
+            .arg("slurm")
+            .arg(&file)
+            .args(["--shards", "2", "--out"])
+            .arg(&out_dir)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = slurm(&["--time", "1:2:3:4"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--time `1:2:3:4`: expected"),
+        "{}",
+        stderr(&out)
+    );
+    let out = slurm(&[]);
+    assert_success(&out);
+    let results = out_dir.join("tiny");
+    let frozen = fs::read_to_string(results.join("slurm/experiment.yaml")).unwrap();
+    assert_eq!(
+        fs::read_to_string(results.join("experiment.yaml")).unwrap(),
+        frozen
+    );
+    assert!(results.join("slurm/logs").is_dir());
+    let merge = fs::read_to_string(results.join("slurm/merge.sh")).unwrap();
+    assert!(
+        merge.contains(&format!("merge {}", results.display())),
+        "{merge}"
+    );
+    assert!(results.join("slurm/submit.sh").is_file());
+}

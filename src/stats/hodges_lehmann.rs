@@ -283,6 +283,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // 3.14 is a measurement, not π
     fn depression_data_of_hollander_and_wolfe_against_r() {
         // R 4.2.2's ?wilcox.test example (Hollander & Wolfe, p. 29), two-sided:
         // wilcox.test(x − y, conf.int = TRUE) → [0.010000000000000009,
@@ -297,8 +298,8 @@ mod tests {
         assert_eq!((ci.order, ci.achieved_confidence), (6, 1.0 - 0.039_062_5));
         assert_eq!(ci.method, RankIntervalMethod::Exact);
         assert!((ci.interval.lo - 0.010_000_000_000_000_009).abs() < 1e-17);
-        assert!((ci.interval.hi - 0.786_000_000_000_000_03).abs() < 1e-16);
-        assert!((h.estimate - 0.460_000_000_000_000_08).abs() < 1e-16);
+        assert!((ci.interval.hi - 0.786).abs() < 1e-16);
+        assert!((h.estimate - 0.460_000_000_000_000_1).abs() < 1e-16);
         assert_eq!(
             crate::stats::signed_rank_test(&d).unwrap().p_value,
             0.039_062_5
@@ -325,10 +326,7 @@ mod tests {
         // R: qsignrank(0.025, 50) = 435, 2·psignrank(434, 50) =
         // 0.049446406800601743; qsignrank(0.025, 10) = 9, and 2·P(W⁺ ≤ 8) =
         // 50/1024 (the classic table value 0.0488).
-        assert_eq!(
-            exact_order(50, 0.05),
-            (435, 1.0 - 0.049_446_406_800_601_743)
-        );
+        assert_eq!(exact_order(50, 0.05), (435, 1.0 - 0.049_446_406_800_601_74));
         assert_eq!(exact_order(10, 0.05), (9, 1.0 - 50.0 / 1024.0));
         // n = 51: μ = 663, σ = √(51·52·103/24) = 106.68411315655204,
         // z σ = 209.09…, k = ⌊663.5 − 209.09⌋ = 454 (R's exact qsignrank(0.025,

@@ -4,6 +4,22 @@
 //! Public: [`Metrics`] (the values) and [`Metrics::TABLE`] (each metric's
 //! name, unit, label, better direction, default inclusion and field: the
 //! one list every table, rule, analysis default and printout follows).
+//!
+//! # Adding a metric
+//!
+//! 1. a field of [`Metrics`] (doc: formula, unit, SPEC section);
+//! 2. its row in [`Metrics::TABLE`] (name, unit, label, which way is
+//!    better, whether the regression gate judges it or only shows it,
+//!    whether the summary shows it by default, its report column), and
+//!    `COUNT` one higher;
+//! 3. the running sum in `MetricsAccumulator` and its line in `finish`
+//!    (and, until the lane path shares the accumulator, the same line in
+//!    the lane kernel's `metrics`; the compiler points at it, and at the
+//!    hand-built record of a store test, by the missing field).
+//!
+//! `runs.parquet`, `summary.parquet`, the JSON records, `simulate`'s
+//! output, the regression rules (`--rule NAME=…`, `regression:`), the
+//! analysis defaults and the report then follow from the row.
 
 use serde::{Deserialize, Serialize};
 
@@ -87,7 +103,8 @@ impl Metric {
     }
 }
 
-/// Number of metrics, the length of [`Metrics::TABLE`].
+/// Number of metrics, the length of [`Metrics::TABLE`] (a wrong count is
+/// a compile error there).
 const COUNT: usize = 12;
 
 impl Metrics {

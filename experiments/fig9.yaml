@@ -8,8 +8,7 @@
 # change almost nothing: the output Jacobian (Eq. 23) carries dt^2 = 4e-4, so
 # eta = 0.1 moves the consequents by ~1e-6 N m per step.
 # nn+pd+fuzzy_tuned uses robot-frame inputs, a 5 cm range and eta = 150, which
-# cut the error after the change by a factor of about 5 (README, "Adaptive
-# fuzzy compensator").
+# cut the error after the change by a factor of about 5 (docs/fuzzy.md).
 #
 # 8 replicates over the network's seed: replicate r trains the same network
 # for every variant (common random numbers), so each fuzzy variant is

@@ -30,7 +30,7 @@ variants:
   ff+pd+fuzzy_accel:     {controller.fuzzy: {inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05], output: acceleration, eta: 2400.0}}
   ff+pd+fuzzy_accel_learning: {controller.fuzzy: {inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05], output: acceleration, eta: 2400.0, eta_center: 3.0, eta_width: 1.0e6}}
   ff+fuzzy:              {controller.pd: null, controller.fuzzy: {inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05], eta: 30.0}}
-  # A learning rate far past stability (README, "Choosing η"): the run must
+  # A learning rate far past stability (docs/fuzzy.md, "Choosing η"): the run must
   # end as `diverged`, and keep doing so.
   diverges:              {controller.fuzzy: {inputs: [e_long, e_lat, e_theta], range: [0.05, 0.05, 0.05], eta: 1.0e5}}
 exclude:

@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::math::real::Real;
+
 /// Every SPEC §12 metric; `None` where it does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Metrics {
@@ -133,39 +135,129 @@ impl Metrics {
     }
 }
 
-/// Running sums for [`Metrics`].
+/// The running sums of [`MetricsAccumulator`] at any width (one run per
+/// lane): the accumulation law of SPEC §12, written once for the scalar loop
+/// and the lane kernel.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MetricSums<R> {
+    pub sum_p2: R,
+    pub max_p: R,
+    pub last_p: R,
+    pub sum_theta2: R,
+    pub sum_p: R,
+    /// Σ p² over k < k_c (every row without a mass change; then unused).
+    pub before_p2: R,
+    /// Σ p² and max p over k ≥ k_c.
+    pub after_p2: R,
+    pub after_max_p: R,
+    pub effort: R,
+    pub max_torque: R,
+}
+
+impl<R: Real> MetricSums<R> {
+    /// Nothing added yet.
+    pub(crate) fn zero() -> Self {
+        let z = R::splat(0.0);
+        Self {
+            sum_p2: z,
+            max_p: z,
+            last_p: z,
+            sum_theta2: z,
+            sum_p: z,
+            before_p2: z,
+            after_p2: z,
+            after_max_p: z,
+            effort: z,
+            max_torque: z,
+        }
+    }
+
+    /// Add a row: p² = e_x² + e_y², p = √p², e_θ, the applied torques, and
+    /// whether the row comes before the mass change (k < k_c).
+    #[inline(always)]
+    pub(crate) fn add(&mut self, p2: R, p: R, e_theta: R, tau: [R; 2], before: R::Mask) {
+        let zero = R::splat(0.0);
+        self.sum_p2 += p2;
+        self.max_p = self.max_p.max(p);
+        self.last_p = p;
+        self.sum_theta2 += e_theta * e_theta;
+        self.sum_p += p;
+        // x + 0 = x for these sums of non-negative terms: the other window's
+        // sum keeps its bits.
+        self.before_p2 += R::select(before, p2, zero);
+        self.after_p2 += R::select(before, zero, p2);
+        self.after_max_p = R::select(before, self.after_max_p, self.after_max_p.max(p));
+        self.effort += tau[0] * tau[0] + tau[1] * tau[1];
+        self.max_torque = self.max_torque.max(tau[0].abs()).max(tau[1].abs());
+    }
+
+    /// Whether every metric of the rows added so far is finite (SPEC §11,
+    /// extended: a run whose torque or a metric sum overflows or turns NaN
+    /// diverges at that step). The window sums are bounded by `sum_p2`
+    /// (sums of non-negative terms, rounded monotonically), the maxima by the
+    /// sums (a non-finite |τ| makes `effort` non-finite, a NaN one too, which
+    /// `f64::max` would skip), so four checks cover every field of
+    /// [`MetricsAccumulator::finish`]; the sums scaled by Δt are checked as
+    /// `finish` forms them.
+    #[inline(always)]
+    pub(crate) fn finite(&self, dt: R) -> R::Mask {
+        self.sum_p2.is_finite()
+            & self.sum_theta2.is_finite()
+            & (self.sum_p * dt).is_finite()
+            & (self.effort * dt).is_finite()
+    }
+
+    /// The sums of lane i.
+    pub(crate) fn lane(&self, i: usize) -> MetricSums<f64> {
+        MetricSums {
+            sum_p2: self.sum_p2.lane(i),
+            max_p: self.max_p.lane(i),
+            last_p: self.last_p.lane(i),
+            sum_theta2: self.sum_theta2.lane(i),
+            sum_p: self.sum_p.lane(i),
+            before_p2: self.before_p2.lane(i),
+            after_p2: self.after_p2.lane(i),
+            after_max_p: self.after_max_p.lane(i),
+            effort: self.effort.lane(i),
+            max_torque: self.max_torque.lane(i),
+        }
+    }
+}
+
+/// p² = e_x² + e_y² and the position error p = √p² [m] (SPEC §11, §12).
+#[inline(always)]
+pub(crate) fn position_error<R: Real>(e_x: R, e_y: R) -> (R, R) {
+    let p2 = e_x * e_x + e_y * e_y;
+    (p2, p2.sqrt())
+}
+
+/// Running sums for [`Metrics`] of one run.
 #[derive(Debug, Clone)]
 pub(crate) struct MetricsAccumulator {
     dt: f64,
     change_step: Option<usize>,
     count: usize,
-    sum_p2: f64,
-    max_p: f64,
-    last_p: f64,
-    sum_theta2: f64,
-    sum_p: f64,
-    before: (usize, f64),
-    after: (usize, f64, f64),
-    effort: f64,
-    max_torque: f64,
+    pub(crate) sums: MetricSums<f64>,
 }
 
 impl MetricsAccumulator {
     /// `change_step` is k_c of a mass change, if any.
     pub(crate) fn new(dt: f64, change_step: Option<usize>) -> Self {
+        Self::from_sums(dt, change_step, 0, MetricSums::zero())
+    }
+
+    /// The sums of `count` rows 0 … count−1, accumulated elsewhere (a lane).
+    pub(crate) fn from_sums(
+        dt: f64,
+        change_step: Option<usize>,
+        count: usize,
+        sums: MetricSums<f64>,
+    ) -> Self {
         Self {
             dt,
             change_step,
-            count: 0,
-            sum_p2: 0.0,
-            max_p: 0.0,
-            last_p: 0.0,
-            sum_theta2: 0.0,
-            sum_p: 0.0,
-            before: (0, 0.0),
-            after: (0, 0.0, 0.0),
-            effort: 0.0,
-            max_torque: 0.0,
+            count,
+            sums,
         }
     }
 
@@ -180,45 +272,17 @@ impl MetricsAccumulator {
         tau_r: f64,
         tau_l: f64,
     ) {
-        let p2 = e_x * e_x + e_y * e_y;
-        let p = p2.sqrt();
+        let (p2, p) = position_error(e_x, e_y);
         self.count += 1;
-        self.sum_p2 += p2;
-        self.max_p = self.max_p.max(p);
-        self.last_p = p;
-        self.sum_theta2 += e_theta * e_theta;
-        self.sum_p += p;
-        if let Some(kc) = self.change_step {
-            if k < kc {
-                self.before.0 += 1;
-                self.before.1 += p2;
-            } else {
-                self.after.0 += 1;
-                self.after.1 += p2;
-                self.after.2 = self.after.2.max(p);
-            }
-        }
-        self.effort += tau_r * tau_r + tau_l * tau_l;
-        self.max_torque = self.max_torque.max(tau_r.abs()).max(tau_l.abs());
+        let before = self.change_step.is_none_or(|kc| k < kc);
+        self.sums.add(p2, p, e_theta, [tau_r, tau_l], before);
     }
 
-    /// Whether every metric of the rows added so far is finite (SPEC §11,
-    /// extended: a run whose torque or a metric sum overflows or turns NaN
-    /// diverges at that step). The window sums are bounded by `sum_p2`
-    /// (sums of non-negative terms, rounded monotonically), the maxima by the
-    /// sums (a non-finite |τ| makes `effort` non-finite, a NaN one too, which
-    /// `f64::max` would skip), so four checks cover every field of
-    /// [`Self::finish`]; the sums scaled by Δt are checked as `finish` forms
-    /// them.
+    /// Whether every metric of the rows added so far is finite
+    /// ([`MetricSums::finite`]).
     #[inline]
     pub(crate) fn finite(&self) -> bool {
-        all_finite(
-            self.sum_p2,
-            self.sum_theta2,
-            self.sum_p,
-            self.effort,
-            self.dt,
-        )
+        self.sums.finite(self.dt)
     }
 
     /// The metrics over every row added (all `None` when none was).
@@ -226,39 +290,30 @@ impl MetricsAccumulator {
         if self.count == 0 {
             return Metrics::default();
         }
+        let s = &self.sums;
         let n = self.count as f64;
         let rms = |count: usize, sum: f64| (count > 0).then(|| (sum / count as f64).sqrt());
+        // Rows are 0 … count−1: k_c of them come before the change.
+        let before = self.change_step.map_or(self.count, |kc| kc.min(self.count));
+        let after = self.count - before;
         let has_change = self.change_step.is_some();
         Metrics {
-            rms_position_error: Some((self.sum_p2 / n).sqrt()),
-            max_position_error: Some(self.max_p),
-            final_position_error: Some(self.last_p),
-            rms_heading_error: Some((self.sum_theta2 / n).sqrt()),
-            iae_position: Some(self.sum_p * self.dt),
+            rms_position_error: Some((s.sum_p2 / n).sqrt()),
+            max_position_error: Some(s.max_p),
+            final_position_error: Some(s.last_p),
+            rms_heading_error: Some((s.sum_theta2 / n).sqrt()),
+            iae_position: Some(s.sum_p * self.dt),
             rms_position_error_before_change: has_change
-                .then(|| rms(self.before.0, self.before.1))
+                .then(|| rms(before, s.before_p2))
                 .flatten(),
-            rms_position_error_after_change: has_change
-                .then(|| rms(self.after.0, self.after.1))
-                .flatten(),
-            max_position_error_after_change: (has_change && self.after.0 > 0)
-                .then_some(self.after.2),
-            control_effort: Some(self.effort * self.dt),
-            max_abs_torque: Some(self.max_torque),
+            rms_position_error_after_change: has_change.then(|| rms(after, s.after_p2)).flatten(),
+            max_position_error_after_change: (has_change && after > 0).then_some(s.after_max_p),
+            control_effort: Some(s.effort * self.dt),
+            max_abs_torque: Some(s.max_torque),
             nn_train_rmse: None,
             nn_validation_rmse: None,
         }
     }
-}
-
-/// The check of [`MetricsAccumulator::finite`] on the raw sums, shared with
-/// the lane kernel so that both paths decide alike.
-#[inline(always)]
-pub(crate) fn all_finite(sum_p2: f64, sum_theta2: f64, sum_p: f64, effort: f64, dt: f64) -> bool {
-    sum_p2.is_finite()
-        && sum_theta2.is_finite()
-        && (sum_p * dt).is_finite()
-        && (effort * dt).is_finite()
 }
 
 #[cfg(test)]
@@ -367,7 +422,7 @@ mod tests {
         // Finite sums whose product with Δt overflows: Σ τ² Δt with Δt = 10.
         let mut scaled = MetricsAccumulator::new(10.0, None);
         scaled.add(0, 0.0, 0.0, 0.0, 1.0e154, 0.0);
-        assert!(scaled.effort.is_finite() && !scaled.finite());
+        assert!(scaled.sums.effort.is_finite() && !scaled.finite());
         // A position error whose square overflows.
         let mut p = MetricsAccumulator::new(0.1, None);
         p.add(0, 1e200, 0.0, 0.0, 0.0, 0.0);

@@ -37,6 +37,7 @@ mod build;
 mod outcome;
 mod run;
 mod window;
+pub(crate) use run::{completed, diverged_at, diverged_law, error_rate_law, tracking_error_law};
 pub(crate) use window::ReferenceWindow;
 
 use std::sync::Arc;

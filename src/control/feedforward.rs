@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
+use super::master::Nominal;
 use super::{Compensator, StepContext, Torque};
 
 /// A learned inverse of the master model: (now, previous) velocities → torque
@@ -31,8 +32,12 @@ pub(crate) struct ModelFeedforward;
 impl Compensator for ModelFeedforward {
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
-        let acceleration = (step.velocity_now - step.velocity_previous) / step.dt;
-        step.master.inverse(&acceleration)
+        let (now, previous) = (step.velocity_now, step.velocity_previous);
+        Torque::from(Nominal::of(step.master).feedforward(
+            [now[0], now[1]],
+            [previous[0], previous[1]],
+            step.dt,
+        ))
     }
 }
 

@@ -34,11 +34,19 @@
 //! antecedents can cause, the output is zero and nothing is learned on that
 //! step. SPEC §10 does not cover this case.
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Vector2, Vector3};
 
 use super::{Compensator, MasterModel, StepContext, Torque};
-use crate::config::{FuzzyConfig, FuzzyInput, FuzzyOutput};
+#[cfg(test)]
+use crate::config::FuzzyOutput;
+use crate::config::{FuzzyConfig, FuzzyInput};
 use crate::math;
+use crate::math::real::Portable;
+
+mod grid;
+
+pub(crate) use grid::FixedFuzzy;
+use grid::outer_product;
 
 /// ln 0.5, the constant of Eq. 11 (a membership is 0.5 at one "width" away).
 const LN_HALF: f64 = -std::f64::consts::LN_2;
@@ -48,7 +56,7 @@ pub(crate) const MIN_WIDTH: f64 = 1e-6;
 
 /// Inputs are distinct names out of eight, so n ≤ 8 and per-step input
 /// vectors live on the stack.
-const MAX_INPUTS: usize = FuzzyInput::NAMES.len();
+pub(crate) const MAX_INPUTS: usize = FuzzyInput::NAMES.len();
 
 /// Centres and widths as per-rule parameters (used only when they learn).
 #[derive(Debug, Clone)]
@@ -63,42 +71,24 @@ struct RuleAntecedents {
 ///
 /// Built once per run by `FuzzyCompensator::new`; [`Compensator::torque`]
 /// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (SPEC §11 step 3).
-/// (`pub` only so that `bench_support` can re-export it.)
+/// The fixed-antecedent path is [`FixedFuzzy`] at `f64`, the code the lane
+/// kernel runs at its lane width; learned antecedents add per-rule centres
+/// and widths here. (`pub` only so that `bench_support` can re-export it.)
 #[derive(Debug, Clone)]
 pub struct FuzzyCompensator {
-    /// Selected inputs, the first `n` entries are used.
-    inputs: [FuzzyInput; MAX_INPUTS],
-    /// n.
-    n: usize,
-    /// ℓ, labels per input.
-    labels: usize,
-    /// E_j, clipping range per input.
-    range: [f64; MAX_INPUTS],
-    output: FuzzyOutput,
-    /// η, η_c, η_wd.
-    eta: f64,
+    /// The term's numbers, consequents and grid memberships.
+    core: FixedFuzzy<f64>,
+    /// η_c, η_wd.
     eta_center: f64,
     eta_width: f64,
-    /// Δt² of the output Jacobian (Eq. 23) [s²].
-    dt2: f64,
-    /// ρR̂ = m̂R̂/Î, third row of the output Jacobian (Eq. 23) [1/m].
-    rho_half_tread: f64,
-    /// T_I (Fig. 7), nominal.
-    torque_transform: Matrix2<f64>,
     /// Initial centres per (input, label), n×ℓ row-major (SPEC §10).
     grid_centers: Vec<f64>,
     /// Initial widths per (input, label), n×ℓ row-major (SPEC §10).
     grid_widths: Vec<f64>,
-    /// μ per (input, label) of the last step, n×ℓ (fixed-antecedent path).
-    label_memberships: Vec<f64>,
-    /// Firing strengths over the first n − 1 inputs, r/ℓ (fixed-antecedent path).
-    partial_firing: Vec<f64>,
     /// Per-rule antecedents, present when η_c > 0 or η_wd > 0.
     antecedents: Option<RuleAntecedents>,
     /// h_i of the last step, r.
     firing: Vec<f64>,
-    /// w_il, r×2 row-major [N m for torque output, m/s² and rad/s² for acceleration].
-    consequents: Vec<f64>,
 }
 
 impl FuzzyCompensator {
@@ -115,21 +105,14 @@ impl FuzzyCompensator {
     /// As [`FuzzyCompensator::new`]; `per_rule` forces per-rule antecedents
     /// even when they do not learn (tests compare the two paths).
     fn build(config: &FuzzyConfig, master: &MasterModel, dt: f64, per_rule: bool) -> Self {
-        let rho = master.mass / master.inertia;
-        let n = config.inputs.len();
-        let labels = config.labels;
-        // Validation bounded the count by MAX_RULES, so this cannot overflow.
-        let rules = labels.pow(n as u32);
-        let mut inputs = [FuzzyInput::EX; MAX_INPUTS];
-        inputs[..n].copy_from_slice(&config.inputs);
-        let mut range = [0.0; MAX_INPUTS];
-        range[..n].copy_from_slice(&config.ranges());
-
+        let core = FixedFuzzy::<f64>::new(&[(config, master, dt)]);
+        let (n, labels) = (core.n, core.labels);
+        let rules = core.rules();
         // Centres evenly spaced on [−E_j, E_j], widths (ℓ−1)/E_j so that
         // neighbours cross at 0.5; one label: centre 0, width 1/E_j (SPEC §10).
         let mut grid_centers = Vec::with_capacity(n * labels);
         let mut grid_widths = Vec::with_capacity(n * labels);
-        for &e in &range[..n] {
+        for &e in &core.range[..n] {
             for a in 0..labels {
                 if labels == 1 {
                     grid_centers.push(0.0);
@@ -143,24 +126,13 @@ impl FuzzyCompensator {
         }
 
         let mut this = Self {
-            inputs,
-            n,
-            labels,
-            range,
-            output: config.output,
-            eta: config.eta,
+            core,
             eta_center: config.eta_center,
             eta_width: config.eta_width,
-            dt2: dt * dt,
-            rho_half_tread: rho * master.half_tread,
-            torque_transform: master.torque_transform,
-            label_memberships: vec![0.0; n * labels],
-            partial_firing: vec![0.0; rules / labels],
             grid_centers,
             grid_widths,
             antecedents: None,
             firing: vec![0.0; rules],
-            consequents: vec![0.0; 2 * rules],
         };
         if per_rule || config.eta_center > 0.0 || config.eta_width > 0.0 {
             let mut centers = vec![0.0; rules * n];
@@ -185,16 +157,16 @@ impl FuzzyCompensator {
 
     /// The label a_j of input j in rule i (the mixed-radix digit, see the module docs).
     pub(crate) fn label_of(&self, rule: usize, input: usize) -> usize {
-        let below = self.labels.pow((self.n - 1 - input) as u32);
-        (rule / below) % self.labels
+        let below = self.core.labels.pow((self.core.n - 1 - input) as u32);
+        (rule / below) % self.core.labels
     }
 
     /// c_ij, the centre of input j in rule i [input units].
     #[cfg(test)]
     pub(crate) fn center(&self, rule: usize, input: usize) -> f64 {
         match &self.antecedents {
-            Some(ant) => ant.centers[rule * self.n + input],
-            None => self.grid_centers[input * self.labels + self.label_of(rule, input)],
+            Some(ant) => ant.centers[rule * self.core.n + input],
+            None => self.grid_centers[input * self.core.labels + self.label_of(rule, input)],
         }
     }
 
@@ -202,8 +174,8 @@ impl FuzzyCompensator {
     #[cfg(test)]
     pub(crate) fn width(&self, rule: usize, input: usize) -> f64 {
         match &self.antecedents {
-            Some(ant) => ant.widths[rule * self.n + input],
-            None => self.grid_widths[input * self.labels + self.label_of(rule, input)],
+            Some(ant) => ant.widths[rule * self.core.n + input],
+            None => self.grid_widths[input * self.core.labels + self.label_of(rule, input)],
         }
     }
 
@@ -224,25 +196,8 @@ impl FuzzyCompensator {
     /// The input vector x(k), each component clipped to [−E_j, E_j] (SPEC §10).
     #[inline]
     fn inputs(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> [f64; MAX_INPUTS] {
-        let e = &step.error;
-        let de = &step.error_rate;
-        let mut x = [0.0; MAX_INPUTS];
-        let n = self.n;
-        for ((slot, input), &e_max) in x.iter_mut().zip(&self.inputs[..n]).zip(&self.range[..n]) {
-            let raw = match input {
-                FuzzyInput::EX => e[0],
-                FuzzyInput::EY => e[1],
-                FuzzyInput::ETheta => e[2],
-                // The error in the robot frame, θ measured (SPEC §10).
-                FuzzyInput::ELong => cos * e[0] + sin * e[1],
-                FuzzyInput::ELat => -sin * e[0] + cos * e[1],
-                FuzzyInput::DeX => de[0],
-                FuzzyInput::DeY => de[1],
-                FuzzyInput::DeTheta => de[2],
-            };
-            *slot = raw.clamp(-e_max, e_max);
-        }
-        x
+        self.core
+            .inputs(&v3(&step.error), &v3(&step.error_rate), sin, cos)
     }
 
     /// Fill `firing` for the clipped inputs and return (u, S) (Eqs. 10–12).
@@ -250,12 +205,12 @@ impl FuzzyCompensator {
     /// which only learned antecedents can cause).
     #[inline]
     fn evaluate(&mut self, x: &[f64; MAX_INPUTS]) -> (Vector2<f64>, f64) {
-        let n = self.n;
+        let n = self.core.n;
         match &self.antecedents {
             None => {
-                self.label_memberships_for(x);
-                let l = self.labels;
-                outer_product(&self.label_memberships, l, n, &mut self.firing);
+                self.core.memberships_for::<Portable>(x);
+                let l = self.core.labels;
+                outer_product(&self.core.memberships, l, n, &mut self.firing);
             }
             Some(ant) => {
                 // h_i = Π_j exp(ln 0.5 d_ij² w_dij²) = exp(ln 0.5 Σ_j d_ij² w_dij²).
@@ -274,7 +229,7 @@ impl FuzzyCompensator {
                 }
             }
         }
-        let (s, u0, u1) = weighted_sums(&self.firing, &self.consequents);
+        let (s, u0, u1) = weighted_sums(&self.firing, &self.core.consequents);
         if s > 0.0 && s.is_finite() {
             (Vector2::new(u0 / s, u1 / s), s)
         } else {
@@ -282,110 +237,18 @@ impl FuzzyCompensator {
         }
     }
 
-    /// μ_j(a) per (input, label) from the fixed grid (Eq. 11), into
-    /// `label_memberships`. Returns S = Σ_i h_i = Π_j Σ_a μ_j(a), which holds
-    /// because the rules are every label tuple (Eq. 10).
-    ///
-    /// Two exponentials per input instead of ℓ: on the grid, spacing times
-    /// width is exactly 2, so with z = w_d (x − c_0) the memberships are
-    /// μ(a) = 0.5^((z − 2a)²). From the nearest label a*, with δ = z − 2a* ∈
-    /// [−1, 1], the ratio of neighbours going up is 0.5^(4 − 4δ + 8m) and going
-    /// down 0.5^(4 + 4δ + 8m) (m steps out), each ratio 1/256 of the one before
-    /// (an exact scaling). Far labels underflow to 0 as exp would.
-    #[inline]
+    /// μ_j(a) per (input, label) from the fixed grid (Eq. 11), into the
+    /// core's memberships; returns S ([`FixedFuzzy::memberships_for`]).
+    #[cfg(test)]
     fn label_memberships_for(&mut self, x: &[f64; MAX_INPUTS]) -> f64 {
-        let l = self.labels;
-        let mut s = 1.0;
-        let rows = self
-            .label_memberships
-            .chunks_exact_mut(l)
-            .zip(self.grid_centers.chunks_exact(l))
-            .zip(self.grid_widths.chunks_exact(l));
-        for (((mu, centers), widths), &xj) in rows.zip(&x[..self.n]) {
-            if l == 1 {
-                let d = xj - centers[0];
-                let w = widths[0];
-                mu[0] = math::exp(LN_HALF * d * d * w * w);
-                s *= mu[0];
-                continue;
-            }
-            let z = widths[0] * (xj - centers[0]);
-            // x is clipped, so z ∈ [0, 2(ℓ − 1)]; the clamp guards rounding.
-            // (`as` truncates and saturates: floor(z/2 + 1/2) for z ≥ 0, 0 below.)
-            let nearest = ((0.5 * z + 0.5) as usize).min(l - 1);
-            let delta = z - 2.0 * nearest as f64;
-            mu[nearest] = math::exp(LN_HALF * delta * delta);
-            let e4 = math::exp(4.0 * LN_HALF * delta); // 0.5^(4δ)
-            let mut sum = mu[nearest];
-            let mut ratio = 0.0625 / e4;
-            for a in nearest + 1..l {
-                mu[a] = mu[a - 1] * ratio;
-                sum += mu[a];
-                ratio *= 1.0 / 256.0;
-            }
-            let mut ratio = 0.0625 * e4;
-            for a in (0..nearest).rev() {
-                mu[a] = mu[a + 1] * ratio;
-                sum += mu[a];
-                ratio *= 1.0 / 256.0;
-            }
-            s *= sum;
-        }
-        s
-    }
-
-    /// Output and consequent update in one pass over the rules, for fixed
-    /// antecedents (Eqs. 10–12, then 20/27 with g of Eq. 23). Same result as
-    /// [`Self::evaluate`] followed by [`Self::learn`], up to rounding: the
-    /// last input's labels are the innermost loop, so h_i = p·μ_n(a) with p
-    /// the firing over the other inputs, and Σ_i h_i w_il = Σ_p p Σ_a μ_n(a) w_il.
-    #[inline]
-    fn step_fixed(&mut self, x: &[f64; MAX_INPUTS], g: &Vector2<f64>) -> Vector2<f64> {
-        let s = self.label_memberships_for(x);
-        if !(s > 0.0 && s.is_finite()) {
-            return Vector2::zeros();
-        }
-        let (n, l) = (self.n, self.labels);
-        outer_product(&self.label_memberships, l, n - 1, &mut self.partial_firing);
-        let last = &self.label_memberships[(n - 1) * l..n * l];
-        // w_il ← w_il + η g_l h_i / S (Eqs. 20, 27), from w before the step.
-        let k0 = self.eta * g[0] / s;
-        let k1 = self.eta * g[1] / s;
-        let (mut u0, mut u1) = (0.0, 0.0);
-        for ((&p, h), w) in self
-            .partial_firing
-            .iter()
-            .zip(self.firing.chunks_exact_mut(l))
-            .zip(self.consequents.chunks_exact_mut(2 * l))
-        {
-            let (mut t0, mut t1) = (0.0, 0.0);
-            for ((h, &mu), w) in h.iter_mut().zip(last).zip(w.chunks_exact_mut(2)) {
-                let hi = p * mu;
-                *h = hi;
-                t0 += mu * w[0];
-                t1 += mu * w[1];
-                w[0] += k0 * hi;
-                w[1] += k1 * hi;
-            }
-            u0 += p * t0;
-            u1 += p * t1;
-        }
-        Vector2::new(u0 / s, u1 / s)
+        self.core.memberships_for::<Portable>(x)
     }
 
     /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
     /// for acceleration output (SPEC §10).
     #[inline]
     fn error_signal(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> Vector2<f64> {
-        let e = &step.error;
-        let planar = cos * e[0] + sin * e[1];
-        let turn = self.rho_half_tread * e[2];
-        let g = self.dt2 * Vector2::new(planar + turn, planar - turn);
-        match self.output {
-            FuzzyOutput::Torque => g,
-            // eᵀ G T_I = (T_Iᵀ Gᵀ e)ᵀ.
-            FuzzyOutput::Acceleration => self.torque_transform.transpose() * g,
-        }
+        Vector2::from(self.core.error_signal(&v3(&step.error), sin, cos))
     }
 
     /// One gradient step on every learned parameter (Eqs. 20/27, 39, 48 with
@@ -397,15 +260,15 @@ impl FuzzyCompensator {
         }
         let inv_s = 1.0 / s;
         // w_il ← w_il + η g_l h_i / S (Eqs. 20, 27).
-        let k0 = self.eta * g[0] * inv_s;
-        let k1 = self.eta * g[1] * inv_s;
-        let n = self.n;
+        let k0 = self.core.eta * g[0] * inv_s;
+        let k1 = self.core.eta * g[1] * inv_s;
+        let n = self.core.n;
         match &mut self.antecedents {
             None => {
-                if self.eta == 0.0 {
+                if self.core.eta == 0.0 {
                     return;
                 }
-                for (h, w) in self.firing.iter().zip(self.consequents.chunks_exact_mut(2)) {
+                for (h, w) in self.firing.iter().zip(self.core.consequents.chunks_exact_mut(2)) {
                     w[0] += k0 * h;
                     w[1] += k1 * h;
                 }
@@ -415,7 +278,7 @@ impl FuzzyCompensator {
                 for (((&h, w), c), wd) in self
                     .firing
                     .iter()
-                    .zip(self.consequents.chunks_exact_mut(2))
+                    .zip(self.core.consequents.chunks_exact_mut(2))
                     .zip(ant.centers.chunks_exact_mut(n))
                     .zip(ant.widths.chunks_exact_mut(n))
                 {
@@ -444,26 +307,10 @@ impl FuzzyCompensator {
     }
 }
 
-/// h = μ_1 ⊗ μ_2 ⊗ … ⊗ μ_inputs (Eq. 10) over the first `inputs` rows of
-/// `memberships` (ℓ = `labels` per row), into `out[..ℓ^inputs]`, in the
-/// mixed-radix rule order. Built in place: level j widens `len` entries to
-/// len·ℓ, walking backwards so that each parent is read before its slot is
-/// overwritten.
-#[inline]
-fn outer_product(memberships: &[f64], labels: usize, inputs: usize, out: &mut [f64]) {
-    out[0] = 1.0;
-    let mut len = 1;
-    for j in 0..inputs {
-        let mu = &memberships[j * labels..(j + 1) * labels];
-        for parent in (0..len).rev() {
-            let p = out[parent];
-            let children = &mut out[parent * labels..(parent + 1) * labels];
-            for (child, &m) in children.iter_mut().zip(mu) {
-                *child = p * m;
-            }
-        }
-        len *= labels;
-    }
+/// The components of a 3-vector.
+#[inline(always)]
+fn v3(v: &Vector3<f64>) -> [f64; 3] {
+    [v[0], v[1], v[2]]
 }
 
 /// Lanes of [`weighted_sums`]: independent accumulators hide the latency of
@@ -506,16 +353,13 @@ impl Compensator for FuzzyCompensator {
         // update still uses the parameters from before the step.
         let g = self.error_signal(step, sin, cos);
         let u = if self.antecedents.is_none() {
-            self.step_fixed(&x, &g)
+            Vector2::from(self.core.step::<Portable>(&x, [g[0], g[1]], Some(&mut self.firing)))
         } else {
             let (u, s) = self.evaluate(&x);
             self.learn(&x, &u, s, &g);
             u
         };
-        match self.output {
-            FuzzyOutput::Torque => u,
-            FuzzyOutput::Acceleration => self.torque_transform * u,
-        }
+        Torque::from(self.core.output_torque([u[0], u[1]]))
     }
 }
 

@@ -5,6 +5,7 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::config::ValidRunConfig;
 use crate::control::Torque;
+use crate::math::real::{Real, gather, gather_matrix, mat_vec};
 
 /// D ν̇ + τ_d = B̄ τ with D = diag(m, I − m d²), B̄ = (1/r)[[1, 1], [R, −R]].
 /// (`pub` only so that `bench_support` can re-export it.)
@@ -87,10 +88,10 @@ impl MasterModel {
         }
     }
 
-    /// g_M(ν̇) = B̄⁻¹(D ν̇ + τ_d) = T_I ν̇ + B̄⁻¹τ_d (Eq. 8).
-    #[inline]
+    /// g_M(ν̇) = B̄⁻¹(D ν̇ + τ_d) = T_I ν̇ + B̄⁻¹τ_d (Eq. 8) ([`Nominal::inverse`]).
+    #[cfg(test)]
     pub(crate) fn inverse(&self, acceleration: &Vector2<f64>) -> Torque {
-        self.input_inverse * (self.inertia_matrix * acceleration + self.known_friction)
+        Torque::from(Nominal::<f64>::of(self).inverse([acceleration[0], acceleration[1]]))
     }
 
     /// f_M(τ) = D⁻¹(B̄ τ − τ_d): the steering model of Eq. 49 solved for ν̇.
@@ -105,6 +106,66 @@ impl MasterModel {
             force[0] / self.inertia_matrix[(0, 0)],
             force[1] / self.inertia_matrix[(1, 1)],
         )
+    }
+}
+
+/// Row-major entries of a 2×2 matrix.
+fn entries(m: &Matrix2<f64>) -> [f64; 4] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
+}
+
+/// The numbers of a [`MasterModel`] the laws read, at any width (one model
+/// per lane); matrices row-major.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Nominal<R> {
+    /// D = diag(m, I − m d²).
+    pub inertia_matrix: [R; 4],
+    /// B̄⁻¹.
+    pub input_inverse: [R; 4],
+    /// τ_d [N, N m].
+    pub known_friction: [R; 2],
+    /// T_I = B̄⁻¹ D.
+    pub torque_transform: [R; 4],
+    /// d [m].
+    pub offset: R,
+}
+
+impl<R: Real> Nominal<R> {
+    /// Lane i from `master(i)`.
+    #[inline(always)]
+    pub(crate) fn gather<'a>(master: impl Fn(usize) -> &'a MasterModel) -> Self {
+        Self {
+            inertia_matrix: gather_matrix(|i| entries(&master(i).inertia_matrix)),
+            input_inverse: gather_matrix(|i| entries(&master(i).input_inverse)),
+            known_friction: [
+                gather(|i| master(i).known_friction[0]),
+                gather(|i| master(i).known_friction[1]),
+            ],
+            torque_transform: gather_matrix(|i| entries(&master(i).torque_transform)),
+            offset: gather(|i| master(i).offset),
+        }
+    }
+
+    /// g_M(a) = B̄⁻¹(D a + τ_d) (Eq. 8), in nalgebra's order of operations.
+    #[inline(always)]
+    pub(crate) fn inverse(&self, a: [R; 2]) -> [R; 2] {
+        let d_a = mat_vec(&self.inertia_matrix, a);
+        let z = [d_a[0] + self.known_friction[0], d_a[1] + self.known_friction[1]];
+        mat_vec(&self.input_inverse, z)
+    }
+
+    /// τ_FF = g_M((now − previous)/Δt), the model feedforward (Eqs. 4, 8).
+    #[inline(always)]
+    pub(crate) fn feedforward(&self, now: [R; 2], previous: [R; 2], dt: R) -> [R; 2] {
+        self.inverse([(now[0] - previous[0]) / dt, (now[1] - previous[1]) / dt])
+    }
+}
+
+impl Nominal<f64> {
+    /// The numbers of one model.
+    #[inline(always)]
+    pub(crate) fn of(master: &MasterModel) -> Self {
+        Self::gather(|_| master)
     }
 }
 

@@ -24,9 +24,10 @@ pub(crate) mod term;
 use nalgebra::Vector2;
 
 pub use feedforward::InverseModel;
-pub(crate) use master::MasterModel;
+pub(crate) use fuzzy::FixedFuzzy;
+pub(crate) use master::{MasterModel, Nominal};
 pub use stack::BuildError;
-pub(crate) use stack::{ControllerStack, TorqueParts};
+pub(crate) use stack::{ControllerStack, TorqueParts, clamp_law};
 pub(crate) use term::{Compensator, StepContext};
 
 /// Wheel torques [τ_r, τ_l] [N m].

@@ -3,9 +3,11 @@
 
 use nalgebra::Vector3;
 
+use super::master::Nominal;
 use super::{Compensator, StepContext, Torque};
 use crate::config::PdConfig;
-use crate::robot::pseudoinverse;
+use crate::math::real::{Real, mat_vec};
+use crate::robot::pseudoinverse_apply;
 
 /// Diagonal PD gains per coordinate [x, y, θ].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,12 +26,42 @@ impl PdCompensator {
     }
 }
 
+/// τ_PD = T_I J⁺(θ) (K_p e + K_d ė) (SPEC §9, Fig. 4) at any width, with
+/// (sin θ, cos θ) of the measured heading, in nalgebra's order of operations.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pd_law<R: Real>(
+    kp: &[R; 3],
+    kd: &[R; 3],
+    e: &[R; 3],
+    de: &[R; 3],
+    sin: R,
+    cos: R,
+    nominal: &Nominal<R>,
+) -> [R; 2] {
+    let a = [
+        kp[0] * e[0] + kd[0] * de[0],
+        kp[1] * e[1] + kd[1] * de[1],
+        kp[2] * e[2] + kd[2] * de[2],
+    ];
+    let accel = pseudoinverse_apply(sin, cos, nominal.offset, a);
+    mat_vec(&nominal.torque_transform, accel)
+}
+
 impl Compensator for PdCompensator {
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
-        let a = self.kp.component_mul(&step.error) + self.kd.component_mul(&step.error_rate);
-        let accel = pseudoinverse(step.q[2], step.master.offset) * a;
-        step.master.torque_transform * accel
+        let (sin, cos) = crate::math::sin_cos(step.q[2]);
+        let v3 = |v: &Vector3<f64>| [v[0], v[1], v[2]];
+        Torque::from(pd_law(
+            &v3(&self.kp),
+            &v3(&self.kd),
+            &v3(&step.error),
+            &v3(&step.error_rate),
+            sin,
+            cos,
+            &Nominal::of(step.master),
+        ))
     }
 }
 

@@ -8,6 +8,7 @@ use super::fuzzy::FuzzyCompensator;
 use super::pd::PdCompensator;
 use super::{Compensator, MasterModel, StepContext, Torque};
 use crate::config::{FeedforwardKind, ValidRunConfig};
+use crate::math::real::Real;
 
 /// Why a controller stack could not be built from a valid configuration.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -34,6 +35,15 @@ impl TorqueParts {
     pub(crate) fn total(&self) -> Torque {
         self.feedforward + self.pd + self.fuzzy
     }
+}
+
+/// A wheel torque clamped to [−limit, limit] (the per-wheel saturation,
+/// limit > 0 validated), at any width: `f64::clamp`'s comparisons without
+/// its assert.
+#[inline(always)]
+pub(crate) fn clamp_law<R: Real>(t: R, limit: R) -> R {
+    let t = R::select(t.lt(-limit), -limit, t);
+    R::select(t.gt(limit), limit, t)
 }
 
 /// The terms of one run, in the order they are evaluated: feedforward, PD,

@@ -2,16 +2,44 @@
 //! run per SIMD lane (structure of arrays), with results bit-identical to
 //! [`crate::sim::simulate`] run by run.
 //!
+//! # One engine
+//!
+//! Every law of a step is written once, generic over the number type
+//! [`Real`](crate::math::real::Real): the tracking error and its rate
+//! (`sim::run`), the divergence check, the model feedforward
+//! (`control::master::Nominal`), PD (`control::pd::pd_law`), the fuzzy term
+//! with fixed antecedents (`control::fuzzy::FixedFuzzy`), the torque clamp
+//! (`control::clamp_law`), both plants and the Euler step
+//! (`robot::euler_step`), and the metric sums (`metrics::MetricSums`). The
+//! scalar loop ([`crate::sim::simulate`]) calls them at `f64`; the kernel
+//! here calls them at [`Lanes<L>`](crate::math::real::Lanes), one run per
+//! lane. (The NN feedforward is one network call per reference stream, the
+//! same call on both paths; learned antecedents and trajectories are the
+//! scalar path's alone.)
+//!
+//! Why a number trait rather than laws written over a lane width with the
+//! scalar loop as width 1: the scalar loop keeps what only it does (a
+//! trajectory row per step with each term's torque, learned antecedents,
+//! the `Compensator` terms of `control::stack`) in plain `f64` code, and a
+//! law reads the same at both widths: `kp[j] * e[j] + kd[j] * de[j]` is one
+//! multiply-add per lane or one per run. Lane operations are
+//! `#[inline(always)]` loops over `[f64; L]`, so a law inlined into the
+//! kernel compiles to the vector code the hand-written lane loops gave
+//! (measured: `cargo bench --bench lanes` and `scripts/bench_runner.sh`,
+//! in the commit that introduced it).
+//!
 //! # Why the bits are the same
 //!
 //! Each lane performs the scalar loop's IEEE operations in the scalar
-//! order (no FMA: Rust never contracts, also under `target_feature`), and
-//! the elementary functions are the portable ones of [`crate::math`], which
-//! give the same bits per lane as per scalar call. Lanes never mix, so a
-//! run's bits do not depend on its batch, its lane, the batch's other runs,
-//! their durations or the thread that runs the batch. A lane whose run
-//! ends (its N steps, or divergence) is masked: its outcome is taken at
-//! that step and nothing it computes afterwards is read.
+//! order, since both run the same law (no FMA: Rust never contracts, also
+//! under `target_feature`), and the elementary functions are the portable
+//! ones of [`crate::math`], which give the same bits per lane as per scalar
+//! call. Where the scalar code branches on a per-run value the law selects
+//! per lane ([`Real::select`](crate::math::real::Real::select)). Lanes never
+//! mix, so a run's bits do not depend on its batch, its lane, the batch's
+//! other runs, their durations or the thread that runs the batch. A lane
+//! whose run ends (its N steps, or divergence) is masked: its outcome is
+//! taken at that step and nothing it computes afterwards is read.
 //!
 //! # Dispatch
 //!
@@ -48,7 +76,6 @@
 // which lane an operation reads.
 #![allow(clippy::needless_range_loop)]
 
-mod fuzzy;
 mod kernel;
 mod plan;
 mod reference;
@@ -58,6 +85,9 @@ use std::sync::Arc;
 
 pub use plan::{WorkItem, work_items};
 pub use shape::{FuzzyShape, LaneShape};
+
+/// The elementary functions a batch runs with ([`Portable`]: the scalar bits in every lane).
+pub use crate::math::real::{Math, Portable};
 
 use crate::config::{FeedforwardKind, ValidRunConfig};
 use crate::control::InverseModel;
@@ -72,34 +102,6 @@ const HALF_LANES: usize = LANES / 2;
 
 /// Kernel width for a batch of at most 8 runs (one AVX-512 vector).
 const NARROW_LANES: usize = LANES / 4;
-
-/// The elementary functions the kernel calls, per lane.
-pub trait Math {
-    /// (sin, cos) of every lane.
-    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]);
-    /// exp of every lane.
-    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L];
-    /// tanh of every lane.
-    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L];
-}
-
-/// The portable functions of [`crate::math`] (vectorisable).
-pub struct Portable;
-
-impl Math for Portable {
-    #[inline(always)]
-    fn sin_cos_lanes<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
-        crate::math::lanes::sin_cos(x)
-    }
-    #[inline(always)]
-    fn exp_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
-        crate::math::lanes::exp(x)
-    }
-    #[inline(always)]
-    fn tanh_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
-        crate::math::lanes::tanh(x)
-    }
-}
 
 /// Instruction set of a kernel call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

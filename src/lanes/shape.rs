@@ -1,6 +1,10 @@
 //! The shape of a run: what must be equal for runs to share a lane batch.
 
-use crate::config::{FeedforwardKind, FuzzyInput, FuzzyOutput, PlantModel, RunConfig};
+use crate::config::{
+    ControllerConfig, DisturbanceConfig, FeedforwardKind, FuzzyConfig, FuzzyInput, FuzzyOutput,
+    InitialConfig, MassChange, NnConfig, NominalConfig, PdConfig, PlantModel, ReferenceConfig,
+    RobotConfig, RunConfig, SimConfig, TrainingConfig,
+};
 
 /// Which terms are on, the fuzzy structure and the plant equations. Runs of
 /// one shape execute the same instructions step by step, whatever their
@@ -43,22 +47,115 @@ impl LaneShape {
     /// antecedents (η_c > 0 or η_wd > 0; per-rule parameters). Whether
     /// trajectories are recorded is the caller's decision (the lanes record
     /// metrics only).
+    ///
+    /// Every field of every section is named here, with where the lanes
+    /// take it from: a field added to a configuration struct does not
+    /// compile until it is placed (a number each lane gathers in
+    /// `Kernel::new`, part of the shape, or a reason for the scalar path).
     pub fn of(config: &RunConfig) -> Option<Self> {
-        let c = &config.controller;
-        let fuzzy = match &c.fuzzy {
+        let RunConfig {
+            robot,
+            sim,
+            reference,
+            initial,
+            disturbance,
+            controller,
+        } = config;
+        // The plant: its equations are the shape; its numbers per lane.
+        let RobotConfig {
+            model,
+            mass: _,
+            inertia: _,
+            half_tread: _,
+            wheel_radius: _,
+            offset: _,
+            coulomb_friction: _,
+            viscous_friction: _,
+        } = robot;
+        // Per lane: Δt, N and the threshold.
+        let SimConfig {
+            dt: _,
+            duration: _,
+            divergence_threshold: _,
+        } = sim;
+        // Any reference: each distinct stream is sampled by the scalar
+        // loop's own window (`RefGroups`) and handed to its lanes.
+        let _: &ReferenceConfig = reference;
+        let InitialConfig {
+            offset: _,
+            velocity: _,
+        } = initial;
+        // k_c, the changed mass and inertia, per lane.
+        let DisturbanceConfig { mass_change } = disturbance;
+        if let Some(MassChange {
+            at: _,
+            factor: _,
+            inertia_factor: _,
+        }) = mass_change
+        {}
+        let ControllerConfig {
+            nominal,
+            known_friction: _,
+            feedforward,
+            // Part of the reference stream's key.
+            feedforward_timing: _,
+            pd,
+            torque_limit,
+            nn,
+            fuzzy,
+        } = controller;
+        // The nominal model per lane (`MasterModel::nominal`).
+        let NominalConfig {
+            mass: _,
+            inertia: _,
+            half_tread: _,
+            wheel_radius: _,
+        } = nominal;
+        // Gains per lane.
+        if let Some(PdConfig { kp: _, kd: _ }) = pd {}
+        // Training only: each lane is handed its trained network.
+        let NnConfig {
+            hidden: _,
+            features: _,
+            epochs: _,
+            learning_rate: _,
+            target_mse: _,
+            init_range: _,
+            seed: _,
+            training:
+                TrainingConfig {
+                    duration: _,
+                    right: _,
+                    left: _,
+                },
+        } = nn;
+        let fuzzy = match fuzzy {
             None => None,
-            Some(f) if f.eta_center > 0.0 || f.eta_width > 0.0 => return None,
-            Some(f) => Some(FuzzyShape {
-                inputs: f.inputs.clone(),
-                labels: f.labels,
-                output: f.output,
-            }),
+            Some(FuzzyConfig {
+                inputs,
+                labels,
+                // Per lane: E_j, η.
+                range: _,
+                output,
+                eta: _,
+                eta_center,
+                eta_width,
+            }) => {
+                if *eta_center > 0.0 || *eta_width > 0.0 {
+                    return None;
+                }
+                Some(FuzzyShape {
+                    inputs: inputs.clone(),
+                    labels: *labels,
+                    output: *output,
+                })
+            }
         };
         Some(Self {
-            plant: config.robot.model,
-            feedforward: c.feedforward,
-            pd: c.pd.is_some(),
-            torque_limit: c.torque_limit.is_some(),
+            plant: *model,
+            feedforward: *feedforward,
+            pd: pd.is_some(),
+            torque_limit: torque_limit.is_some(),
             fuzzy,
         })
     }

@@ -304,3 +304,120 @@ fn runs_the_lanes_cannot_take_are_simulated_alone() {
     assert!(out[2].is_err(), "nn without a network");
     assert_eq!(LaneShape::of(&learning), None);
 }
+
+/// The reference kinds, one lane each in the enumerated batches below.
+const REFERENCES: [&str; 4] = ["line", "circle", "eight", "sine"];
+
+/// Every option of every term against the scalar loop, by enumeration:
+/// feedforward none / model / nn × its timing × PD on or off × the fuzzy
+/// term off or on with torque or acceleration output × both plants × a
+/// torque limit or none × a mass change or none × both initial velocities.
+/// Each batch holds one lane per reference kind, and numbers that differ
+/// from lane to lane (mass, offset, gains, η, initial offset).
+#[test]
+fn every_combination_of_options_matches_the_scalar_loop() {
+    let nn = "  nn: {hidden: [4], epochs: 20, training: {duration: 4.0}}\n";
+    let trained = config(&format!("controller:\n  feedforward: nn\n{nn}"));
+    let network: Arc<dyn InverseModel> =
+        Arc::new(crate::control::nn::train(&valid(trained)).expect("small network trains"));
+    let mut cases = 0;
+    for feedforward in ["none", "model", "nn"] {
+        for timing in ["backward", "lookahead"] {
+            for pd in [false, true] {
+                for fuzzy in [None, Some("torque"), Some("acceleration")] {
+                    for plant in ["fierro_lewis", "consistent"] {
+                        for limit in [false, true] {
+                            for change in [false, true] {
+                                for velocity in ["reference", "zero"] {
+                                    let mut yaml = format!(
+                                        "sim: {{duration: 1.0}}\nrobot: {{model: {plant}}}\n\
+                                         initial: {{velocity: {velocity}}}\ncontroller:\n  \
+                                         feedforward: {feedforward}\n  feedforward_timing: {timing}\n{nn}"
+                                    );
+                                    if pd {
+                                        yaml += "  pd: {kp: [2, 1, 3]}\n";
+                                    }
+                                    if let Some(output) = fuzzy {
+                                        yaml += &format!(
+                                            "  fuzzy: {{output: {output}, inputs: [e_long, e_lat, de_theta]}}\n"
+                                        );
+                                    }
+                                    if limit {
+                                        yaml += "  torque_limit: 0.05\n";
+                                    }
+                                    if change {
+                                        yaml += "disturbance: {mass_change: {at: 0.5, factor: 1.8}}\n";
+                                    }
+                                    let runs: Vec<RunConfig> = REFERENCES
+                                        .iter()
+                                        .enumerate()
+                                        .map(|(n, kind)| {
+                                            let mut c = config(&format!(
+                                                "{yaml}reference: {{kind: {kind}}}\n"
+                                            ));
+                                            let x = n as f64;
+                                            c.robot.mass = 10.0 + 0.7 * x;
+                                            c.robot.offset = 0.1 + 0.02 * x;
+                                            c.initial.offset = [0.02 * x, -0.01 * x, 0.05];
+                                            if let Some(p) = c.controller.pd.as_mut() {
+                                                p.kd = [1.0 + 0.3 * x; 3];
+                                            }
+                                            if let Some(f) = c.controller.fuzzy.as_mut() {
+                                                f.eta = 40.0 * (x + 1.0);
+                                            }
+                                            c
+                                        })
+                                        .collect();
+                                    assert_same_as_scalar(&runs, Some(network.clone()));
+                                    cases += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 3 * 2 * 2 * 3 * 2 * 2 * 2 * 2);
+}
+
+/// Every fuzzy input alone, every label count of the vectorised recurrence
+/// and one past it, both outputs; then every input at once.
+#[test]
+fn every_fuzzy_input_label_count_and_output_matches_the_scalar_loop() {
+    let base = "sim: {duration: 1.0}\ndisturbance: {mass_change: {at: 0.4, factor: 2.0}}\n";
+    let batch = |fuzzy: &str| -> Vec<RunConfig> {
+        REFERENCES
+            .iter()
+            .enumerate()
+            .map(|(n, kind)| {
+                let mut c = config(&format!(
+                    "{base}reference: {{kind: {kind}}}\ncontroller: {{pd: {{}}, fuzzy: {fuzzy}}}\n"
+                ));
+                let x = n as f64;
+                c.controller.fuzzy.as_mut().unwrap().eta = 100.0 * (x + 0.5);
+                c.initial.offset = [0.03 * x, -0.02 * x, 0.1 * x];
+                c
+            })
+            .collect()
+    };
+    for input in crate::config::FuzzyInput::NAMES {
+        for labels in 1..=17 {
+            for output in ["torque", "acceleration"] {
+                assert_same_as_scalar(
+                    &batch(&format!(
+                        "{{inputs: [{input}], labels: {labels}, output: {output}, range: [0.08]}}"
+                    )),
+                    None,
+                );
+            }
+        }
+    }
+    let all = crate::config::FuzzyInput::NAMES.join(", ");
+    for output in ["torque", "acceleration"] {
+        assert_same_as_scalar(
+            &batch(&format!("{{inputs: [{all}], labels: 2, output: {output}}}")),
+            None,
+        );
+    }
+}

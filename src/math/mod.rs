@@ -19,6 +19,7 @@
 mod atan;
 mod exp;
 pub mod lanes;
+pub mod real;
 mod trig;
 
 pub use atan::{atan, atan2};

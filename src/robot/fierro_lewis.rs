@@ -3,16 +3,31 @@
 //! SᵀMS = diag(m, I − m d²) and the Coriolis term vanishes, so
 //! m v̇ = (τ_r + τ_l)/r − f_v and (I − m d²) ω̇ = R(τ_r − τ_l)/r − f_ω.
 
+#[cfg(test)]
 use nalgebra::Vector2;
 
+use super::Body;
+#[cfg(test)]
 use super::params::RobotParams;
+use crate::math::real::Real;
 
 /// ν̇ for torques τ at velocity ν.
-#[inline]
+#[cfg(test)]
 pub(crate) fn acceleration(p: &RobotParams, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
-    let force = p.wheel_forces(tau) - p.friction(nu);
+    let law = super::acceleration_law::<crate::math::real::Portable, f64>(
+        crate::config::PlantModel::FierroLewis,
+        &p.body(),
+        [nu[0], nu[1]],
+        [tau[0], tau[1]],
+    );
+    Vector2::from(law)
+}
+
+/// ν̇ from the generalised force B̄τ − f(ν) at any width.
+#[inline(always)]
+pub(crate) fn acceleration_law<R: Real>(p: &Body<R>, force: [R; 2]) -> [R; 2] {
     let reduced_inertia = p.inertia - p.mass * p.offset * p.offset;
-    Vector2::new(force[0] / p.mass, force[1] / reduced_inertia)
+    [force[0] / p.mass, force[1] / reduced_inertia]
 }
 
 #[cfg(test)]

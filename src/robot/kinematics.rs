@@ -1,7 +1,11 @@
 //! Kinematics of the two-wheeled robot (SPEC §1, paper Eqs. 5–7).
 
-use nalgebra::{Matrix2x3, Vector2, Vector3};
+use nalgebra::Matrix2x3;
+#[cfg(test)]
+use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
+
+use crate::math::real::{Mask, Real};
 
 /// J(θ) of Eq. 5: q̇ = J(θ) ν, with d the offset of the centre of mass.
 /// (The loop uses [`configuration_rate_sc`]; tests check both against it.)
@@ -12,7 +16,7 @@ pub(crate) fn jacobian(theta: f64, d: f64) -> nalgebra::Matrix3x2<f64> {
 }
 
 /// J⁺(θ) = (JᵀJ)⁻¹Jᵀ of Eqs. 6–7, in closed form since JᵀJ = diag(1, 1 + d²).
-#[inline]
+#[cfg(test)]
 pub(crate) fn pseudoinverse(theta: f64, d: f64) -> Matrix2x3<f64> {
     let (s, c) = crate::math::sin_cos(theta);
     pseudoinverse_sc(s, c, d)
@@ -33,10 +37,43 @@ pub(crate) fn configuration_rate(theta: f64, d: f64, nu: &Vector2<f64>) -> Vecto
 }
 
 /// q̇ = J(θ) ν with (sin θ, cos θ) already known.
-#[inline]
+#[cfg(test)]
 pub(crate) fn configuration_rate_sc(s: f64, c: f64, d: f64, nu: &Vector2<f64>) -> Vector3<f64> {
+    Vector3::from(configuration_rate_law(s, c, d, [nu[0], nu[1]]))
+}
+
+/// q̇ = J(θ) ν (Eq. 5) at any width, with (sin θ, cos θ) known.
+#[inline(always)]
+pub(crate) fn configuration_rate_law<R: Real>(s: R, c: R, d: R, nu: [R; 2]) -> [R; 3] {
     let (v, w) = (nu[0], nu[1]);
-    Vector3::new(c * v - d * s * w, s * v + d * c * w, w)
+    [c * v - d * s * w, s * v + d * c * w, w]
+}
+
+/// J⁺(θ) a (Eqs. 6–7) at any width, with (sin θ, cos θ) known: the product
+/// of [`pseudoinverse_sc`]'s matrix with `a`, in nalgebra's order
+/// ((m₀₀a₀ + m₀₁a₁) + m₀₂a₂ per row).
+#[inline(always)]
+pub(crate) fn pseudoinverse_apply<R: Real>(s: R, c: R, d: R, a: [R; 3]) -> [R; 2] {
+    let k = R::splat(1.0) / (R::splat(1.0) + d * d);
+    [
+        (c * a[0] + s * a[1]) + R::splat(0.0) * a[2],
+        (-d * s * k * a[0] + d * c * k * a[1]) + k * a[2],
+    ]
+}
+
+/// Wrap each lane's angle to (−π, π] ([`wrap`] per lane; no division when
+/// every lane is inside already).
+#[inline(always)]
+pub(crate) fn wrap_law<R: Real>(angle: R) -> R {
+    let inside = angle.gt(R::splat(-PI)) & angle.le(R::splat(PI));
+    if inside.all() {
+        return angle;
+    }
+    let mut out = angle;
+    for i in 0..R::WIDTH {
+        out.set_lane(i, wrap(angle.lane(i)));
+    }
+    out
 }
 
 /// Wrap an angle to (−π, π].

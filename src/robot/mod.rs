@@ -9,11 +9,14 @@ pub(crate) mod params;
 use nalgebra::{Vector2, Vector3};
 
 #[cfg(test)]
-pub(crate) use kinematics::configuration_rate;
-pub(crate) use kinematics::{configuration_rate_sc, pseudoinverse, pseudoinverse_sc, wrap};
+pub(crate) use kinematics::{configuration_rate, pseudoinverse};
+pub(crate) use kinematics::{pseudoinverse_apply, pseudoinverse_sc, wrap, wrap_law};
 pub(crate) use params::RobotParams;
 
+use kinematics::configuration_rate_law;
+
 use crate::config::PlantModel;
+use crate::math::real::{Math, Portable, Real};
 
 /// State of the slave robot: configuration q = [x, y, θ] (θ continuous) and
 /// velocity ν = [v, ω].
@@ -23,13 +26,6 @@ pub(crate) struct RobotState {
     pub q: Vector3<f64>,
     /// ν = [v, ω] [m/s, rad/s].
     pub nu: Vector2<f64>,
-}
-
-impl RobotState {
-    /// Whether every component is finite.
-    pub(crate) fn is_finite(&self) -> bool {
-        self.q.iter().chain(self.nu.iter()).all(|v| v.is_finite())
-    }
 }
 
 /// The plant: parameters and equations, integrated by explicit Euler.
@@ -42,27 +38,86 @@ pub(crate) struct Plant {
 }
 
 impl Plant {
-    /// ν̇ for torques τ at velocity ν.
-    #[inline]
-    pub(crate) fn acceleration(&self, nu: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
-        match self.model {
-            PlantModel::FierroLewis => fierro_lewis::acceleration(&self.params, nu, tau),
-            PlantModel::Consistent => consistent::acceleration(&self.params, nu, tau),
-        }
-    }
-
     /// One explicit Euler step (SPEC §3):
     /// q(k+1) = q(k) + Δt J(θ(k)) ν(k), ν(k+1) = ν(k) + Δt ν̇(k).
     #[inline]
     pub(crate) fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
         let (s, c) = crate::math::sin_cos(state.q[2]);
-        let q_dot = configuration_rate_sc(s, c, self.params.offset, &state.nu);
-        let nu_dot = self.acceleration(&state.nu, tau);
+        let q = [state.q[0], state.q[1], state.q[2]];
+        let (q, nu) = euler_step::<Portable, f64>(
+            self.model,
+            &self.params.body(),
+            q,
+            [state.nu[0], state.nu[1]],
+            s,
+            c,
+            [tau[0], tau[1]],
+            dt,
+        );
         RobotState {
-            q: state.q + dt * q_dot,
-            nu: state.nu + dt * nu_dot,
+            q: Vector3::from(q),
+            nu: Vector2::from(nu),
         }
     }
+}
+
+/// The plant's parameters at any width (one robot per lane; SPEC §2–3).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Body<R> {
+    /// m [kg].
+    pub mass: R,
+    /// I [kg m²].
+    pub inertia: R,
+    /// R [m], half the tread.
+    pub half_tread: R,
+    /// r [m].
+    pub wheel_radius: R,
+    /// d [m].
+    pub offset: R,
+    /// f_c on [v, ω].
+    pub coulomb_friction: [R; 2],
+    /// f_b on [v, ω].
+    pub viscous_friction: [R; 2],
+}
+
+/// ν̇ of the plant's equations for torques τ at velocity ν (SPEC §3): the
+/// generalised force B̄τ − f(ν), then Fierro–Lewis or the consistent model.
+#[inline(always)]
+pub(crate) fn acceleration_law<M: Math, R: Real>(
+    model: PlantModel,
+    p: &Body<R>,
+    nu: [R; 2],
+    tau: [R; 2],
+) -> [R; 2] {
+    let wheel = params::wheel_forces_law(p.wheel_radius, p.half_tread, tau);
+    let friction = params::friction_law::<M, R>(&p.coulomb_friction, &p.viscous_friction, nu);
+    let force = [wheel[0] - friction[0], wheel[1] - friction[1]];
+    match model {
+        PlantModel::FierroLewis => fierro_lewis::acceleration_law(p, force),
+        PlantModel::Consistent => consistent::acceleration_law(p, nu, force),
+    }
+}
+
+/// One explicit Euler step of the plant at any width (SPEC §3), with
+/// (sin θ, cos θ) of the current heading: the new (q, ν).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn euler_step<M: Math, R: Real>(
+    model: PlantModel,
+    p: &Body<R>,
+    q: [R; 3],
+    nu: [R; 2],
+    sin: R,
+    cos: R,
+    tau: [R; 2],
+    dt: R,
+) -> ([R; 3], [R; 2]) {
+    let q_dot = configuration_rate_law(sin, cos, p.offset, nu);
+    let nu_dot = acceleration_law::<M, R>(model, p, nu, tau);
+    (
+        [q[0] + dt * q_dot[0], q[1] + dt * q_dot[1], q[2] + dt * q_dot[2]],
+        [nu[0] + dt * nu_dot[0], nu[1] + dt * nu_dot[1]],
+    )
 }
 
 #[cfg(test)]

@@ -2,7 +2,12 @@
 
 use nalgebra::Vector2;
 
+use super::Body;
 use crate::config::RobotConfig;
+use crate::math::real::Real;
+#[cfg(test)]
+use crate::math::real::Portable;
+use crate::math::real::Math;
 
 /// Width ε of the smooth Coulomb friction, tanh(ν/ε) (SPEC §3).
 pub(crate) const FRICTION_SMOOTHING: f64 = 1e-3;
@@ -40,25 +45,55 @@ impl RobotParams {
         }
     }
 
+    /// The same numbers as the laws read them.
+    #[inline(always)]
+    pub(crate) fn body(&self) -> Body<f64> {
+        Body {
+            mass: self.mass,
+            inertia: self.inertia,
+            half_tread: self.half_tread,
+            wheel_radius: self.wheel_radius,
+            offset: self.offset,
+            coulomb_friction: [self.coulomb_friction[0], self.coulomb_friction[1]],
+            viscous_friction: [self.viscous_friction[0], self.viscous_friction[1]],
+        }
+    }
+
     /// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (SPEC §3).
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(
-            self.coulomb_friction[0] * crate::math::tanh_scalar(nu[0] / FRICTION_SMOOTHING)
-                + self.viscous_friction[0] * nu[0],
-            self.coulomb_friction[1] * crate::math::tanh_scalar(nu[1] / FRICTION_SMOOTHING)
-                + self.viscous_friction[1] * nu[1],
-        )
+        let b = self.body();
+        Vector2::from(friction_law::<Portable, _>(&b.coulomb_friction, &b.viscous_friction, [nu[0], nu[1]]))
     }
 
     /// B̄ τ = (1/r)[τ_r + τ_l, R(τ_r − τ_l)]: generalised force and moment [N, N m].
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn wheel_forces(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(
-            (tau[0] + tau[1]) / self.wheel_radius,
-            self.half_tread * (tau[0] - tau[1]) / self.wheel_radius,
-        )
+        Vector2::from(wheel_forces_law(self.wheel_radius, self.half_tread, [tau[0], tau[1]]))
     }
+}
+
+/// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (SPEC §3) at any width.
+#[inline(always)]
+pub(crate) fn friction_law<M: Math, R: Real>(
+    coulomb: &[R; 2],
+    viscous: &[R; 2],
+    nu: [R; 2],
+) -> [R; 2] {
+    let eps = R::splat(FRICTION_SMOOTHING);
+    [
+        coulomb[0] * M::tanh(nu[0] / eps) + viscous[0] * nu[0],
+        coulomb[1] * M::tanh(nu[1] / eps) + viscous[1] * nu[1],
+    ]
+}
+
+/// B̄ τ = (1/r)[τ_r + τ_l, R(τ_r − τ_l)] at any width [N, N m].
+#[inline(always)]
+pub(crate) fn wheel_forces_law<R: Real>(wheel_radius: R, half_tread: R, tau: [R; 2]) -> [R; 2] {
+    [
+        (tau[0] + tau[1]) / wheel_radius,
+        half_tread * (tau[0] - tau[1]) / wheel_radius,
+    ]
 }
 
 #[cfg(test)]

@@ -3,12 +3,13 @@
 
 use nalgebra::Vector3;
 
-use super::build::{MassStep, Settings, Simulation};
+use super::build::{MassStep, Simulation};
 use super::{RunOutcome, RunStatus};
-use crate::control::{StepContext, Torque, TorqueParts};
-use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::control::{StepContext, Torque, TorqueParts, clamp_law};
+use crate::math::real::Real;
+use crate::metrics::{Metrics, MetricsAccumulator, position_error};
 use crate::reference::ReferenceSample;
-use crate::robot::{Plant, RobotState, wrap};
+use crate::robot::{Plant, RobotState, wrap_law};
 use crate::trajectory::{Recorder, StepRow};
 
 impl Simulation {
@@ -45,11 +46,12 @@ impl Simulation {
             if diverged(&state, &error, settings.divergence_threshold) {
                 return diverged_at(k, dt);
             }
-            let error_rate = if k == 0 {
-                Vector3::zeros()
-            } else {
-                (error - previous_error) / dt
-            };
+            let error_rate = Vector3::from(error_rate_law(
+                k,
+                &[error[0], error[1], error[2]],
+                &[previous_error[0], previous_error[1], previous_error[2]],
+                dt,
+            ));
             // 3. τ = τ_FF + τ_PD + τ_FZ.
             let (velocity_now, velocity_previous) =
                 reference.feedforward_velocities(settings.lookahead);
@@ -78,7 +80,7 @@ impl Simulation {
             previous_error = error;
             reference.advance();
         }
-        completed(&settings, &metrics, nn_rmse)
+        completed(settings.steps, &metrics, nn_rmse)
     }
 }
 
@@ -96,26 +98,61 @@ fn apply_mass_change(plant: &mut Plant, change: Option<MassStep>, k: usize) {
 /// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (SPEC §8).
 #[inline]
 fn tracking_error(reference: &ReferenceSample, state: &RobotState) -> Vector3<f64> {
-    let mut error = reference.q - state.q;
-    error[2] = wrap(error[2]);
-    error
+    let r = &reference.q;
+    let q = &state.q;
+    Vector3::from(tracking_error_law([r[0], r[1], r[2]], [q[0], q[1], q[2]]))
+}
+
+/// e = q_r − q with e_θ wrapped to (−π, π] (SPEC §8), at any width.
+#[inline(always)]
+pub(crate) fn tracking_error_law<R: Real>(reference: [R; 3], q: [R; 3]) -> [R; 3] {
+    [
+        reference[0] - q[0],
+        reference[1] - q[1],
+        wrap_law(reference[2] - q[2]),
+    ]
+}
+
+/// ė(k) = (e(k) − e(k−1))/Δt, and ė(0) = 0 (SPEC §8), at any width.
+#[inline(always)]
+pub(crate) fn error_rate_law<R: Real>(k: usize, error: &[R; 3], previous: &[R; 3], dt: R) -> [R; 3] {
+    if k == 0 {
+        [R::splat(0.0); 3]
+    } else {
+        [
+            (error[0] - previous[0]) / dt,
+            (error[1] - previous[1]) / dt,
+            (error[2] - previous[2]) / dt,
+        ]
+    }
+}
+
+/// The state is not finite or the position error p [m] exceeds `threshold`
+/// [m] (SPEC §11), at any width. The negated comparison also catches NaN.
+#[inline(always)]
+pub(crate) fn diverged_law<R: Real>(q: &[R; 3], nu: &[R; 2], p: R, threshold: R) -> R::Mask {
+    let finite = q[0].is_finite()
+        & q[1].is_finite()
+        & q[2].is_finite()
+        & nu[0].is_finite()
+        & nu[1].is_finite();
+    !finite | !p.le(threshold)
 }
 
 /// The state is not finite or the position error √(e_x² + e_y²) exceeds
-/// `threshold` [m] (SPEC §11). The negated comparison also catches NaN.
+/// `threshold` [m] (SPEC §11).
 #[inline]
 fn diverged(state: &RobotState, error: &Vector3<f64>, threshold: f64) -> bool {
-    let position_error = (error[0] * error[0] + error[1] * error[1]).sqrt();
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    let within_threshold = position_error <= threshold;
-    !state.is_finite() || !within_threshold
+    let (_, p) = position_error(error[0], error[1]);
+    let (q, nu) = (&state.q, &state.nu);
+    diverged_law(&[q[0], q[1], q[2]], &[nu[0], nu[1]], p, threshold)
 }
 
 /// Each wheel's torque clamped to [−limit, limit].
 #[inline]
 fn saturate(tau: Torque, limit: Option<f64>) -> Torque {
     match limit {
-        Some(limit) => tau.map(|t| t.clamp(-limit, limit)),
+        Some(limit) => tau.map(|t| clamp_law(t, limit)),
         None => tau,
     }
 }
@@ -163,7 +200,7 @@ fn row(
 }
 
 /// A run stopped at step k: rows 0 … k−1 were recorded, metrics are null.
-fn diverged_at(k: usize, dt: f64) -> RunOutcome {
+pub(crate) fn diverged_at(k: usize, dt: f64) -> RunOutcome {
     RunOutcome {
         status: RunStatus::Diverged,
         diverged_at: Some(k as f64 * dt),
@@ -172,9 +209,10 @@ fn diverged_at(k: usize, dt: f64) -> RunOutcome {
     }
 }
 
-/// Every step ran: the metrics, with the network's errors when it had one.
-fn completed(
-    settings: &Settings,
+/// Every step ran: the metrics of its `steps` rows, with the network's
+/// errors when it had one.
+pub(crate) fn completed(
+    steps: usize,
     metrics: &MetricsAccumulator,
     nn_rmse: Option<(f64, f64)>,
 ) -> RunOutcome {
@@ -186,7 +224,7 @@ fn completed(
     RunOutcome {
         status: RunStatus::Ok,
         diverged_at: None,
-        steps: settings.steps,
+        steps,
         metrics: final_metrics,
     }
 }

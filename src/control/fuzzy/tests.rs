@@ -40,7 +40,7 @@ const XYT: [FuzzyInput; 3] = [FuzzyInput::EX, FuzzyInput::EY, FuzzyInput::ETheta
 
 /// Deterministic, varied consequents so that δ_i ≠ 0.
 fn spread_consequents(fz: &mut FuzzyCompensator) {
-    for (i, w) in fz.consequents.iter_mut().enumerate() {
+    for (i, w) in fz.core.consequents.iter_mut().enumerate() {
         *w = (1.7 * i as f64 + 0.3).sin();
     }
 }
@@ -72,9 +72,9 @@ fn two_inputs_two_labels_by_hand() {
     // Rules in mixed radix, e_x the most significant digit:
     // (0,0) → 1.44 + 0.36, (0,1) → 1.44 + 1.96, (1,0) → 0.64 + 0.36, (1,1) → 0.64 + 1.96.
     let h = [half.powf(1.80), half.powf(3.40), 0.5, half.powf(2.60)];
-    fz.consequents
+    fz.core.consequents
         .copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
-    fz.eta = 0.0;
+    fz.core.eta = 0.0;
     let tau = fz.torque(&step(&m, 0.0, [x, y, 0.0], [0.0; 3]));
     for (got, want) in fz.firing().iter().zip(h) {
         assert_relative_eq!(*got, want, epsilon = 1e-15);
@@ -131,8 +131,8 @@ fn one_label_gives_one_rule_that_always_answers_its_consequent() {
     assert_eq!(fz.rule_count(), 1);
     assert_eq!(fz.center(0, 2), 0.0);
     assert_eq!(fz.width(0, 2), 2.0); // 1/E
-    fz.consequents.copy_from_slice(&[0.25, -0.5]);
-    fz.eta = 0.0;
+    fz.core.consequents.copy_from_slice(&[0.25, -0.5]);
+    fz.core.eta = 0.0;
     let tau = fz.torque(&step(&m, 0.4, [0.3, -0.1, 0.2], [0.0; 3]));
     assert_eq!(tau, Vector2::new(0.25, -0.5));
 }
@@ -215,15 +215,15 @@ fn check_updates_against_finite_differences(output: FuzzyOutput, eta_center: f64
     let before = fz.clone();
     fz.torque(&st);
 
-    let n = before.n;
+    let n = before.core.n;
     let mut checked = 0;
     for i in 0..before.rule_count() {
         for l in 0..2 {
-            let w0 = before.consequents[2 * i + l];
-            let du = finite_difference(&before, &x, |f, v| f.consequents[2 * i + l] = v, w0);
+            let w0 = before.core.consequents[2 * i + l];
+            let du = finite_difference(&before, &x, |f, v| f.core.consequents[2 * i + l] = v, w0);
             let want = cfg.eta * g.dot(&du);
             assert_relative_eq!(
-                fz.consequents[2 * i + l] - w0,
+                fz.core.consequents[2 * i + l] - w0,
                 want,
                 epsilon = 1e-9,
                 max_relative = 1e-5
@@ -273,9 +273,9 @@ fn check_updates_against_finite_differences(output: FuzzyOutput, eta_center: f64
     assert!(checked >= 54);
     // The steps are not all zero: the check could fail.
     let moved = fz
-        .consequents
+        .core.consequents
         .iter()
-        .zip(&before.consequents)
+        .zip(&before.core.consequents)
         .filter(|(a, b)| (*a - *b).abs() > 1e-6)
         .count();
     assert!(moved > 10);
@@ -333,7 +333,7 @@ fn zero_learning_rates_leave_every_parameter_unchanged() {
                 [0.1, 0.0, -0.2],
             ));
         }
-        assert_eq!(fz.consequents, before.consequents);
+        assert_eq!(fz.core.consequents, before.core.consequents);
         for i in 0..fz.rule_count() {
             for j in 0..3 {
                 assert_eq!(fz.center(i, j), before.center(i, j));
@@ -368,10 +368,10 @@ fn fixed_and_per_rule_antecedent_paths_agree() {
         let b = general.torque(&st);
         assert_relative_eq!(a, b, epsilon = 1e-13, max_relative = 1e-10);
     }
-    for (a, b) in fast.consequents.iter().zip(&general.consequents) {
+    for (a, b) in fast.core.consequents.iter().zip(&general.core.consequents) {
         assert_relative_eq!(*a, *b, epsilon = 1e-13, max_relative = 1e-10);
     }
-    assert!(fast.consequents.iter().any(|w| w.abs() > 1e-6));
+    assert!(fast.core.consequents.iter().any(|w| w.abs() > 1e-6));
 }
 
 #[test]
@@ -387,7 +387,7 @@ fn silent_rules_give_zero_output_and_no_update() {
     let before = fz.clone();
     let tau = fz.torque(&step(&m, 0.0, [0.1, 0.1, 0.1], [0.0; 3]));
     assert_eq!(tau, Vector2::zeros());
-    assert_eq!(fz.consequents, before.consequents);
+    assert_eq!(fz.core.consequents, before.core.consequents);
 }
 
 #[test]
@@ -397,7 +397,7 @@ fn width_update_stops_at_the_floor() {
     cfg.eta = 0.0;
     cfg.eta_width = 1e12;
     let mut fz = FuzzyCompensator::new(&cfg, &m, 1.0);
-    fz.consequents.copy_from_slice(&[1.0, 1.0, -1.0, -1.0]);
+    fz.core.consequents.copy_from_slice(&[1.0, 1.0, -1.0, -1.0]);
     // Try both error signs: one of them pushes some width down hard.
     for e in [0.3, -0.3] {
         fz.torque(&step(&m, 0.0, [e, 0.0, 0.0], [0.0; 3]));
@@ -436,10 +436,10 @@ fn fused_fixed_step_matches_evaluate_then_learn() {
                 assert_relative_eq!(*p, *q, epsilon = 1e-15, max_relative = 1e-12);
             }
         }
-        for (p, q) in fused.consequents.iter().zip(&reference.consequents) {
+        for (p, q) in fused.core.consequents.iter().zip(&reference.core.consequents) {
             assert_relative_eq!(*p, *q, epsilon = 1e-14, max_relative = 1e-10);
         }
-        assert!(fused.consequents.iter().any(|w| w.abs() > 1e-4));
+        assert!(fused.core.consequents.iter().any(|w| w.abs() > 1e-4));
     }
 }
 
@@ -461,7 +461,7 @@ fn grid_memberships_match_eq_11_for_every_label_count() {
                 for a in 0..labels {
                     let rule = a * if j == 0 { labels } else { 1 };
                     let want = fz.membership(rule, j, x[j]);
-                    let got = fz.label_memberships[j * labels + a];
+                    let got = fz.core.memberships[j * labels + a];
                     // Far labels: exp of an argument ~300 is itself only good to ~1e-13.
                     assert_relative_eq!(got, want, epsilon = 1e-15, max_relative = 1e-12);
                     sums[j] += want;

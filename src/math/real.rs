@@ -12,6 +12,12 @@
 //! compiler turns into vector instructions inside code compiled for AVX-512F
 //! or AVX2 (`crate::lanes` dispatches at run time).
 
+// Lane loops index several per-lane arrays by the lane (or label) number:
+// the form that the compiler vectorises and that mirrors the scalar code;
+// zipped iterators over three or four arrays would hide which lane an
+// operation reads.
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub};
 
 /// A per-lane truth value: `bool` for `f64`, [`LaneMask`] for [`Lanes`].
@@ -521,7 +527,7 @@ mod tests {
         assert!(!lt.all() && lt.any());
         assert!(LaneMask::<8>::splat(true).all() && !LaneMask::<8>::splat(false).any());
         assert_eq!((!lt).lane(0), !lt.lane(0));
-        assert_eq!((lt & gt).any(), false);
-        assert_eq!((lt | !lt).all(), true);
+        assert!(!(lt & gt).any());
+        assert!((lt | !lt).all());
     }
 }

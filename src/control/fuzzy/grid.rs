@@ -7,6 +7,12 @@
 //! (x + 0 = x for the non-negative sums here, so the bits are the scalar
 //! ones); at `f64` the recurrence runs as written.
 
+// Lane loops index several per-lane arrays by the lane (or label) number:
+// the form that the compiler vectorises and that mirrors the scalar code;
+// zipped iterators over three or four arrays would hide which lane an
+// operation reads.
+#![allow(clippy::needless_range_loop)]
+
 use super::{LN_HALF, MAX_INPUTS};
 use crate::config::{FuzzyConfig, FuzzyInput, FuzzyOutput};
 use crate::control::MasterModel;

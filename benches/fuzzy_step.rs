@@ -1,6 +1,6 @@
-//! Steps per second of the full simulation loop (SPEC §11): model
+//! Steps per second of the full simulation loop (docs/model.md §11): model
 //! feedforward + PD, with and without the adaptive fuzzy compensator
-//! (SPEC §10) at r = 27, 125, 343 rules (3 inputs, ℓ = 3, 5, 7), on a 60 s
+//! (docs/model.md §10) at r = 27, 125, 343 rules (3 inputs, ℓ = 3, 5, 7), on a 60 s
 //! figure eight (3000 steps of Δt = 0.02 s). Criterion reports the
 //! throughput in elements/s, one element being one step.
 //!

@@ -1,4 +1,4 @@
-//! Training the default network of SPEC §7: 3000 full-batch Adam epochs on
+//! Training the default network of docs/model.md §7: 3000 full-batch Adam epochs on
 //! 6000 samples (120 s at Δt = 0.02 s), 4 → 20 tanh → 2. Target: under 2 s
 //! on one core (issue 3). Training is single-threaded by design (fixed-order
 //! sums, so weights are bit-identical everywhere).

@@ -1,5 +1,5 @@
 //! Summarising 100,000 runs: a synthetic `runs.parquet` frame of 1,000
-//! groups (10 variants × 100 mass factors) × 100 replicates, every SPEC §12
+//! groups (10 variants × 100 mass factors) × 100 replicates, every docs/model.md §12
 //! metric, 1 % of the runs diverged (null metrics), grouped by variant and
 //! factor ([`neurointerface::output::summary::summarize`]). Target: < 1 s.
 //!

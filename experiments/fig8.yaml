@@ -1,4 +1,4 @@
-# The paper's Fig. 8 (§V.A): the neurointerface (NN feedforward, SPEC §7)
+# The paper's Fig. 8 (§V.A): the neurointerface (NN feedforward, docs/model.md §7)
 # alone and with the PD compensator (k_p = 1, k_d = 2), on the figure eight —
 # a reference the network was never trained on (it learns the master model's
 # inverse from sinusoidal torques). The network is trained once before the

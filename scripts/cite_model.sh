@@ -27,11 +27,13 @@ kinds=(--include='*.rs' --include='*.snap' --include='*.yaml' --include='README.
 # A citation: `SPEC §`, `SPEC.md §`, a path ending in `shared/SPEC.md`, `(SPEC defaults)`.
 pattern='(\.\./)*shared/SPEC\.md|SPEC(\.md)? §|\(SPEC defaults\)'
 
-mapfile -t files < <(grep -rlE "${kinds[@]}" "$pattern" "${dirs[@]}" || true)
+# tests/docs_model.rs names the old forms on purpose (it parses them, and
+# compares docs/model.md with the contract beside the checkout): left alone.
+mapfile -t files < <(grep -rlE "${kinds[@]}" --exclude=docs_model.rs "$pattern" "${dirs[@]}" || true)
 
 if [[ "${1:-}" == "--check" ]]; then
     if ((${#files[@]})); then
-        grep -rnE "${kinds[@]}" "$pattern" "${dirs[@]}"
+        grep -rnE "${kinds[@]}" --exclude=docs_model.rs "$pattern" "${dirs[@]}"
         echo "${#files[@]} file(s) still cite the contract by its old name; run scripts/cite_model.sh" >&2
         exit 1
     fi

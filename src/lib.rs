@@ -11,7 +11,7 @@
 //! imports one above it in that chain. The results directory's format (its
 //! paths, records and checksums) is [`results`]', below both.
 //!
-//! Equation numbers (Eq. N) cite the source paper; `SPEC §N` cites the
+//! Equation numbers (Eq. N) cite the source paper; `docs/model.md §N` cites the
 //! project's mathematical contract.
 //!
 //! # Example: an experiment, from plan to results
@@ -21,9 +21,7 @@
 //! [`RunObserver`](runner::RunObserver), here `()`, which ignores it.
 //!
 //! ```
-//! use neurointerface::experiment::Plan;
-//! use neurointerface::output::report::{ExperimentResults, write_report};
-//! use neurointerface::runner::{RunOptions, run_plan};
+//! use neurointerface::prelude::*;
 //!
 //! let plan = Plan::from_text(
 //!     "name: tiny
@@ -80,6 +78,22 @@ pub mod runner;
 pub mod sim;
 pub mod stats;
 pub mod trajectory;
+
+/// What a user of the library needs to plan, run, read and analyse an
+/// experiment, in one `use neurointerface::prelude::*;` (as rapier's
+/// prelude): the plan, the runner and its options, the results read back
+/// and reported, one run simulated alone, its metrics, and the statistics.
+pub mod prelude {
+    pub use crate::MODEL_VERSION;
+    pub use crate::config::{ConfigError, RunConfig, ValidRunConfig};
+    pub use crate::experiment::Plan;
+    pub use crate::metrics::Metrics;
+    pub use crate::output::report::{ExperimentResults, RunSummary, write_report};
+    pub use crate::results::{ExperimentSnapshot, Layout, RunRecord};
+    pub use crate::runner::{BatchReport, RunObserver, RunOptions, run_plan};
+    pub use crate::sim::{RunOutcome, RunStatus, simulate};
+    pub use crate::stats::{Direction, Summary, compare_paired, describe};
+}
 
 /// Bumped whenever the simulation's numbers change for the same
 /// configuration, so that cached run results are not reused across it.

@@ -1,4 +1,4 @@
-//! Tracking-error metrics of one run (SPEC §12), accumulated step by step so
+//! Tracking-error metrics of one run (docs/model.md §12), accumulated step by step so
 //! that no trajectory needs to be kept.
 //!
 //! Public: [`Metrics`] (the values) and [`Metrics::TABLE`] (each metric's
@@ -7,7 +7,7 @@
 //!
 //! # Adding a metric
 //!
-//! 1. a field of [`Metrics`] (doc: formula, unit, SPEC section);
+//! 1. a field of [`Metrics`] (doc: formula, unit, docs/model.md section);
 //! 2. its row in [`Metrics::TABLE`] (name, unit, label, which way is
 //!    better, whether the regression gate judges it or only shows it,
 //!    whether the summary shows it by default, its report column), and
@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::math::real::Real;
 pub use crate::stats::Direction;
 
-/// Every SPEC §12 metric; `None` where it does not apply.
+/// Every docs/model.md §12 metric; `None` where it does not apply.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Metrics {
     /// √(mean p²) [m], p = √(e_x² + e_y²).
@@ -55,7 +55,7 @@ pub struct Metrics {
     pub nn_validation_rmse: Option<f64>,
 }
 
-/// One SPEC §12 metric: everything the crate knows of it besides how it is
+/// One docs/model.md §12 metric: everything the crate knows of it besides how it is
 /// accumulated. The tables (`runs.parquet`, `summary.parquet`), the JSON
 /// records, the regression rules, the analysis defaults, the report and its
 /// plots all read it from [`Metrics::TABLE`]; adding a metric is a field of
@@ -63,7 +63,7 @@ pub struct Metrics {
 /// that computes it.
 #[derive(Debug, Clone, Copy)]
 pub struct Metric {
-    /// The SPEC §12 name: the `runs.parquet` column, the JSON key and the
+    /// The docs/model.md §12 name: the `runs.parquet` column, the JSON key and the
     /// name a regression rule or an `analysis:` section uses.
     pub name: &'static str,
     /// SI unit, as printed in text (`m`, `rad`, `m s`, `N^2 m^2 s`, `N m`);
@@ -109,7 +109,7 @@ impl Metric {
 const COUNT: usize = 12;
 
 impl Metrics {
-    /// Every metric, in the order of the tables (SPEC §12): the one place
+    /// Every metric, in the order of the tables (docs/model.md §12): the one place
     /// that pairs a name with its unit, label, direction, defaults and field.
     pub const TABLE: [Metric; COUNT] = [
         Metric {
@@ -257,7 +257,7 @@ impl Metrics {
 }
 
 /// The running sums of [`MetricsAccumulator`] at any width (one run per
-/// lane): the accumulation law of SPEC §12, written once for the scalar loop
+/// lane): the accumulation law of docs/model.md §12, written once for the scalar loop
 /// and the lane kernel.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct MetricSums<R> {
@@ -312,7 +312,7 @@ impl<R: Real> MetricSums<R> {
         self.max_torque = self.max_torque.max(tau[0].abs()).max(tau[1].abs());
     }
 
-    /// Whether every metric of the rows added so far is finite (SPEC §11,
+    /// Whether every metric of the rows added so far is finite (docs/model.md §11,
     /// extended: a run whose torque or a metric sum overflows or turns NaN
     /// diverges at that step). The window sums are bounded by `sum_p2`
     /// (sums of non-negative terms, rounded monotonically), the maxima by the
@@ -345,7 +345,7 @@ impl<R: Real> MetricSums<R> {
     }
 }
 
-/// p² = e_x² + e_y² and the position error p = √p² [m] (SPEC §11, §12).
+/// p² = e_x² + e_y² and the position error p = √p² [m] (docs/model.md §11, §12).
 #[inline(always)]
 pub(crate) fn position_error<R: Real>(e_x: R, e_y: R) -> (R, R) {
     let p2 = e_x * e_x + e_y * e_y;

@@ -1,4 +1,4 @@
-//! Reference trajectories (SPEC §5): the path p_o(t) of a virtual robot's
+//! Reference trajectories (docs/model.md §5): the path p_o(t) of a virtual robot's
 //! axle midpoint, in closed form with its first two derivatives, and the
 //! centre-of-mass reference q_r, ν_r derived from it.
 
@@ -129,7 +129,7 @@ pub(crate) struct ReferenceSample {
     pub nu: Vector2<f64>,
 }
 
-/// q_r, ν_r at a point, given the heading to unwrap against (SPEC §5).
+/// q_r, ν_r at a point, given the heading to unwrap against (docs/model.md §5).
 pub(crate) fn sample_at(
     point: &PathPoint,
     d: f64,

@@ -1,4 +1,4 @@
-//! One run (SPEC §11): a [`ValidRunConfig`] and, for `feedforward: nn`, a
+//! One run (docs/model.md §11): a [`ValidRunConfig`] and, for `feedforward: nn`, a
 //! trained network → a [`RunOutcome`], sending each step's row to a
 //! [`Recorder`]. Pure and deterministic: the same configuration gives
 //! bit-identical results.
@@ -15,7 +15,7 @@
 //!   Euler step). It allocates nothing.
 //!
 //! [`simulate`] does both. `window` holds the reference samples and the
-//! estimated velocities the feedforward reads (SPEC §6); `outcome` the
+//! estimated velocities the feedforward reads (docs/model.md §6); `outcome` the
 //! result types.
 //!
 //! ```

@@ -1,4 +1,4 @@
-//! Per-step rows of a run and where they go (SPEC §11 step 5): [`StepRow`],
+//! Per-step rows of a run and where they go (docs/model.md §11 step 5): [`StepRow`],
 //! its column table [`StepRow::COLUMNS`], and the [`Recorder`] the loop
 //! sends each row to (`()` records nothing, `Vec<StepRow>` everything).
 

@@ -1,5 +1,5 @@
-//! The adaptive fuzzy compensator (SPEC §10) inside the simulation loop
-//! (SPEC §11): a sudden mass change on the figure eight, with model
+//! The adaptive fuzzy compensator (docs/model.md §10) inside the simulation loop
+//! (docs/model.md §11): a sudden mass change on the figure eight, with model
 //! feedforward + PD.
 
 use neurointerface::config::RunConfig;
@@ -69,7 +69,7 @@ fn learning_fuzzy_term_lowers_the_error_after_a_mass_change() {
 
 #[test]
 fn paper_learning_rate_barely_moves_this_plant() {
-    // η = 0.1 (paper §V.B) with the SPEC §10 defaults: the Δt² of Eq. 23
+    // η = 0.1 (paper §V.B) with the docs/model.md §10 defaults: the Δt² of Eq. 23
     // makes each step ~1e-6 N m, so the run stays within 1 % of PD alone.
     let (pd, _) = run(None);
     let (fz, _) = run(Some(""));

@@ -1,5 +1,5 @@
 //! The NN feedforward allocates nothing per step: the network's forward pass
-//! uses the caller's scratch (SPEC §7; issue 3 "allocation-free forward pass").
+//! uses the caller's scratch (docs/model.md §7; issue 3 "allocation-free forward pass").
 
 mod common;
 

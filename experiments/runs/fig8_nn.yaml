@@ -1,4 +1,4 @@
-# Fig. 8 of the paper: the neurointerface (NN feedforward, SPEC §7) with the
+# Fig. 8 of the paper: the neurointerface (NN feedforward, docs/model.md §7) with the
 # PD compensator (k_p = 1, k_d = 2, paper §V.A) on the figure eight, a
 # reference the network was never trained on (it learns from sinusoidal
 # torques on the master model). The first run trains the network (a few

@@ -240,7 +240,7 @@ pub struct RunCost {
     pub recorded_rows: u64,
 }
 
-/// Input and output widths of the feedforward network (SPEC §7: two
+/// Input and output widths of the feedforward network (docs/model.md §7: two
 /// velocity taps of two components in, two wheel torques out).
 const NN_INPUTS: usize = 4;
 const NN_OUTPUTS: usize = 2;

@@ -27,7 +27,7 @@ pub fn outcome_json(outcome: &RunOutcome) -> serde_json::Value {
     serde_json::Value::Object(object)
 }
 
-/// One line saying where the network came from (SPEC §7, issue 3).
+/// One line saying where the network came from (docs/model.md §7, issue 3).
 fn network_line(loaded: &LoadedNetwork) -> String {
     let distrusted = match &loaded.distrusted {
         Some(why) => format!("cache file not trusted: {why}; "),
@@ -77,7 +77,7 @@ fn print_table(
 pub fn run(args: &SimulateArgs) -> Result<ExitCode, CommandError> {
     let config = RunConfig::load(&args.config)?;
     // The neural feedforward needs its network first: trained once, then
-    // read from `<cache>/nn/<key>.json` (SPEC §7).
+    // read from `<cache>/nn/<key>.json` (docs/model.md §7).
     let (network, network_note) = if config.controller.feedforward == FeedforwardKind::Nn {
         let loaded = load_or_train(&config, &args.cache).with_context(|| {
             format!(

@@ -1,4 +1,4 @@
-//! `controller:` — what the controller believes and which terms it adds (SPEC §4, §6, §9).
+//! `controller:` — what the controller believes and which terms it adds (docs/model.md §4, §6, §9).
 
 use serde::{Deserialize, Serialize};
 
@@ -7,20 +7,20 @@ use super::fuzzy::FuzzyConfig;
 use super::nn::NnConfig;
 use super::robot::RobotConfig;
 
-/// The feedforward term (SPEC §6).
+/// The feedforward term (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FeedforwardKind {
     /// The nominal master model's inverse g_M (Fig. 2, Eq. 8); default.
     #[default]
     Model,
-    /// The neural inverse model (Fig. 3, SPEC §7).
+    /// The neural inverse model (Fig. 3, docs/model.md §7).
     Nn,
     /// No feedforward.
     None,
 }
 
-/// Which pair of reference velocities the feedforward uses (SPEC §6).
+/// Which pair of reference velocities the feedforward uses (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FeedforwardTiming {
@@ -71,7 +71,7 @@ impl NominalConfig {
     }
 }
 
-/// `controller.pd`: PD gains per coordinate [x, y, θ] (SPEC §9, paper §V.A).
+/// `controller.pd`: PD gains per coordinate [x, y, θ] (docs/model.md §9, paper §V.A).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PdConfig {

@@ -1,4 +1,4 @@
-//! `controller.fuzzy:` — the adaptive fuzzy compensator (SPEC §10).
+//! `controller.fuzzy:` — the adaptive fuzzy compensator (docs/model.md §10).
 
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +11,7 @@ use super::check::Checker;
 /// surely a typo in `labels` or `inputs`.
 pub(crate) const MAX_RULES: usize = 100_000;
 
-/// A fuzzy input variable (SPEC §10).
+/// A fuzzy input variable (docs/model.md §10).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FuzzyInput {
@@ -40,7 +40,7 @@ impl FuzzyInput {
     ];
 }
 
-/// What the fuzzy output means (SPEC §10).
+/// What the fuzzy output means (docs/model.md §10).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FuzzyOutput {
@@ -51,7 +51,7 @@ pub enum FuzzyOutput {
     Acceleration,
 }
 
-/// `controller.fuzzy:` section. Defaults are SPEC §10's and the paper's §V.B.
+/// `controller.fuzzy:` section. Defaults are docs/model.md §10's and the paper's §V.B.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FuzzyConfig {

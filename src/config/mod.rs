@@ -67,17 +67,17 @@ pub(crate) use source_map::{SourceMap, join_key};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunConfig {
-    /// The true robot (SPEC §2).
+    /// The true robot (docs/model.md §2).
     pub robot: RobotConfig,
-    /// Time grid (SPEC §1).
+    /// Time grid (docs/model.md §1).
     pub sim: SimConfig,
-    /// Trajectory to track (SPEC §5).
+    /// Trajectory to track (docs/model.md §5).
     pub reference: ReferenceConfig,
-    /// Initial state (SPEC §11).
+    /// Initial state (docs/model.md §11).
     pub initial: InitialConfig,
-    /// Disturbances (SPEC §11).
+    /// Disturbances (docs/model.md §11).
     pub disturbance: DisturbanceConfig,
-    /// Controller stack (SPEC §4, §6, §7, §9, §10).
+    /// Controller stack (docs/model.md §4, §6, §7, §9, §10).
     pub controller: ControllerConfig,
 }
 

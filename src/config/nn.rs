@@ -1,4 +1,4 @@
-//! `controller.nn:` — the neural inverse model and its training (SPEC §7).
+//! `controller.nn:` — the neural inverse model and its training (docs/model.md §7).
 
 use serde::{Deserialize, Serialize};
 
@@ -8,7 +8,7 @@ use super::check::Checker;
 /// model needs, small enough that a typo cannot exhaust memory.
 pub(crate) const MAX_HIDDEN_UNITS: usize = 4096;
 
-/// What the network is given as inputs (SPEC §7).
+/// What the network is given as inputs (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum NnFeatures {
@@ -86,7 +86,7 @@ impl Default for TrainingConfig {
     }
 }
 
-/// `controller.nn:` section. Defaults are SPEC §7's.
+/// `controller.nn:` section. Defaults are docs/model.md §7's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NnConfig {

@@ -1,10 +1,10 @@
-//! `reference:` — the trajectory to track (SPEC §5).
+//! `reference:` — the trajectory to track (docs/model.md §5).
 
 use serde::{Deserialize, Serialize};
 
 use super::check::Checker;
 
-/// `reference:` section, selected by `kind`. Defaults are SPEC §5's.
+/// `reference:` section, selected by `kind`. Defaults are docs/model.md §5's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ReferenceConfig {

@@ -1,10 +1,10 @@
-//! `robot:` — the true physical parameters of the slave robot (SPEC §2–3).
+//! `robot:` — the true physical parameters of the slave robot (docs/model.md §2–3).
 
 use serde::{Deserialize, Serialize};
 
 use super::check::Checker;
 
-/// Which plant equations integrate the slave robot (SPEC §3).
+/// Which plant equations integrate the slave robot (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum PlantModel {
@@ -15,7 +15,7 @@ pub enum PlantModel {
     Consistent,
 }
 
-/// `robot:` section. Defaults are SPEC §2's.
+/// `robot:` section. Defaults are docs/model.md §2's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {

@@ -1,4 +1,4 @@
-//! `initial:` and `disturbance:` — how a run starts and what hits it (SPEC §11).
+//! `initial:` and `disturbance:` — how a run starts and what hits it (docs/model.md §11).
 
 use serde::{Deserialize, Serialize};
 
@@ -51,7 +51,7 @@ impl MassChange {
         self.inertia_factor.unwrap_or(self.factor)
     }
 
-    /// k_c = ⌈at/Δt − 10⁻⁹⌉ (SPEC §11).
+    /// k_c = ⌈at/Δt − 10⁻⁹⌉ (docs/model.md §11).
     pub fn step(&self, dt: f64) -> usize {
         (self.at / dt - 1e-9).ceil().max(0.0) as usize
     }

@@ -1,4 +1,4 @@
-//! `sim:` — time grid and divergence detection (SPEC §1, §11).
+//! `sim:` — time grid and divergence detection (docs/model.md §1, §11).
 
 use serde::{Deserialize, Serialize};
 
@@ -31,7 +31,7 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// N = round(duration / Δt) (SPEC §1).
+    /// N = round(duration / Δt) (docs/model.md §1).
     pub fn steps(&self) -> usize {
         (self.duration / self.dt).round() as usize
     }

@@ -1,4 +1,4 @@
-//! Feedforward terms (SPEC §6): the nominal master model's inverse (Fig. 2,
+//! Feedforward terms (docs/model.md §6): the nominal master model's inverse (Fig. 2,
 //! Eq. 8) and a learned inverse model (Fig. 3), with the interface such a
 //! learned model offers.
 
@@ -19,9 +19,9 @@ pub trait InverseModel: Send + Sync + fmt::Debug {
     fn torque(&self, now: &Vector2<f64>, previous: &Vector2<f64>, scratch: &mut [f64]) -> Torque;
     /// Length of the scratch buffer `torque` needs.
     fn scratch_len(&self) -> usize;
-    /// Training RMSE [N m], de-standardised (SPEC §7).
+    /// Training RMSE [N m], de-standardised (docs/model.md §7).
     fn train_rmse(&self) -> f64;
-    /// Validation RMSE [N m], de-standardised (SPEC §7).
+    /// Validation RMSE [N m], de-standardised (docs/model.md §7).
     fn validation_rmse(&self) -> f64;
 }
 

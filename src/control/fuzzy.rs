@@ -1,4 +1,4 @@
-//! Adaptive fuzzy compensator (Figs. 5–7, paper §III–IV, SPEC §10):
+//! Adaptive fuzzy compensator (Figs. 5–7, paper §III–IV, docs/model.md §10):
 //! simplified fuzzy reasoning — Gaussian memberships (Eq. 11), product firing
 //! (Eq. 10), weighted mean of singleton consequents (Eq. 12) — whose
 //! consequents, and optionally centres and widths, learn online by gradient
@@ -25,14 +25,14 @@
 //! single exp(ln 0.5 Σ_j (x_j − c_ij)² w_dij²) (Eqs. 10–11 combined), r
 //! exponentials per step. Either way a step costs O(r·n) and allocates nothing.
 //!
-//! # Order of operations (SPEC §10, §11 step 3)
+//! # Order of operations (docs/model.md §10, §11 step 3)
 //!
 //! `torque` clips the inputs, forms the output from the current parameters,
 //! then takes one gradient step on every learned parameter. All of these steps
 //! use the parameters and memberships from before the update (simultaneous
 //! update). When S is not a positive finite number, which only learned
 //! antecedents can cause, the output is zero and nothing is learned on that
-//! step. SPEC §10 does not cover this case.
+//! step. docs/model.md §10 does not cover this case.
 
 use nalgebra::{Vector2, Vector3};
 
@@ -51,7 +51,7 @@ use grid::outer_product;
 /// ln 0.5, the constant of Eq. 11 (a membership is 0.5 at one "width" away).
 const LN_HALF: f64 = -std::f64::consts::LN_2;
 
-/// Smallest width w_d kept by the width update (SPEC §10).
+/// Smallest width w_d kept by the width update (docs/model.md §10).
 pub(crate) const MIN_WIDTH: f64 = 1e-6;
 
 /// Inputs are distinct names out of eight, so n ≤ 8 and per-step input
@@ -67,10 +67,10 @@ struct RuleAntecedents {
     widths: Vec<f64>,
 }
 
-/// Simplified fuzzy reasoning with online-learned consequents (SPEC §10).
+/// Simplified fuzzy reasoning with online-learned consequents (docs/model.md §10).
 ///
 /// Built once per run by `FuzzyCompensator::new`; [`Compensator::torque`]
-/// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (SPEC §11 step 3).
+/// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (docs/model.md §11 step 3).
 /// The fixed-antecedent path is [`FixedFuzzy`] at `f64`, the code the lane
 /// kernel runs at its lane width; learned antecedents add per-rule centres
 /// and widths here. (`pub` only so that `bench_support` can re-export it.)
@@ -81,9 +81,9 @@ pub struct FuzzyCompensator {
     /// η_c, η_wd.
     eta_center: f64,
     eta_width: f64,
-    /// Initial centres per (input, label), n×ℓ row-major (SPEC §10).
+    /// Initial centres per (input, label), n×ℓ row-major (docs/model.md §10).
     grid_centers: Vec<f64>,
-    /// Initial widths per (input, label), n×ℓ row-major (SPEC §10).
+    /// Initial widths per (input, label), n×ℓ row-major (docs/model.md §10).
     grid_widths: Vec<f64>,
     /// Per-rule antecedents, present when η_c > 0 or η_wd > 0.
     antecedents: Option<RuleAntecedents>,
@@ -109,7 +109,7 @@ impl FuzzyCompensator {
         let (n, labels) = (core.n, core.labels);
         let rules = core.rules();
         // Centres evenly spaced on [−E_j, E_j], widths (ℓ−1)/E_j so that
-        // neighbours cross at 0.5; one label: centre 0, width 1/E_j (SPEC §10).
+        // neighbours cross at 0.5; one label: centre 0, width 1/E_j (docs/model.md §10).
         let mut grid_centers = Vec::with_capacity(n * labels);
         let mut grid_widths = Vec::with_capacity(n * labels);
         for &e in &core.range[..n] {
@@ -193,7 +193,7 @@ impl FuzzyCompensator {
         &self.firing
     }
 
-    /// The input vector x(k), each component clipped to [−E_j, E_j] (SPEC §10).
+    /// The input vector x(k), each component clipped to [−E_j, E_j] (docs/model.md §10).
     #[inline]
     fn inputs(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> [f64; MAX_INPUTS] {
         self.core
@@ -245,14 +245,14 @@ impl FuzzyCompensator {
     }
 
     /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
-    /// for acceleration output (SPEC §10).
+    /// for acceleration output (docs/model.md §10).
     #[inline]
     fn error_signal(&self, step: &StepContext<'_>, sin: f64, cos: f64) -> Vector2<f64> {
         Vector2::from(self.core.error_signal(&v3(&step.error), sin, cos))
     }
 
     /// One gradient step on every learned parameter (Eqs. 20/27, 39, 48 with
-    /// the chain rule of SPEC §10), all from the values before the step.
+    /// the chain rule of docs/model.md §10), all from the values before the step.
     #[inline]
     fn learn(&mut self, x: &[f64; MAX_INPUTS], u: &Vector2<f64>, s: f64, g: &Vector2<f64>) {
         if !(s > 0.0 && s.is_finite()) {
@@ -344,7 +344,7 @@ fn weighted_sums(firing: &[f64], consequents: &[f64]) -> (f64, f64, f64) {
 
 impl Compensator for FuzzyCompensator {
     /// τ_FZ(k) = u (torque output) or T_I u (acceleration output, Fig. 7),
-    /// then one learning step from e(k) (SPEC §10, §11 step 3).
+    /// then one learning step from e(k) (docs/model.md §10, §11 step 3).
     #[inline]
     fn torque(&mut self, step: &StepContext<'_>) -> Torque {
         let (sin, cos) = math::sin_cos(step.q[2]);

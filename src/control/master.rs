@@ -1,5 +1,5 @@
 //! The virtual master robot (steering model, Eq. 49) and its inverse g_M
-//! (Eqs. 3, 8), with the torque transformation T_I of Fig. 7 (SPEC §4).
+//! (Eqs. 3, 8), with the torque transformation T_I of Fig. 7 (docs/model.md §4).
 
 use nalgebra::{Matrix2, Vector2};
 
@@ -48,7 +48,7 @@ impl MasterModel {
     }
 
     /// The master model with the robot's true, initial parameters and the
-    /// known friction: the source of the network's training data (SPEC §7;
+    /// known friction: the source of the network's training data (docs/model.md §7;
     /// the controller does not know these, and a later mass change is not seen).
     pub(crate) fn true_robot(config: &ValidRunConfig) -> Self {
         let r = &config.robot;

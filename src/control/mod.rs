@@ -1,13 +1,13 @@
 //! The controller stack: τ = τ_FF + τ_PD + τ_FZ, each an additive
-//! `Compensator` term (SPEC §6, §9, §10, §11 step 3).
+//! `Compensator` term (docs/model.md §6, §9, §10, §11 step 3).
 //!
 //! - `term`: what every term is and what it may read (`StepContext`);
-//! - `master`: the nominal master model g_M and T_I (SPEC §4);
-//! - `feedforward`: τ_FF from g_M or from a learned [`InverseModel`] (SPEC §6);
-//! - `pd`: τ_PD (SPEC §9); `fuzzy`: τ_FZ (SPEC §10);
+//! - `master`: the nominal master model g_M and T_I (docs/model.md §4);
+//! - `feedforward`: τ_FF from g_M or from a learned [`InverseModel`] (docs/model.md §6);
+//! - `pd`: τ_PD (docs/model.md §9); `fuzzy`: τ_FZ (docs/model.md §10);
 //! - `stack`: the terms of one run, built in one step from a
 //!   [`ValidRunConfig`](crate::config::ValidRunConfig);
-//! - [`nn`]: training and caching the network behind `feedforward: nn` (SPEC §7).
+//! - [`nn`]: training and caching the network behind `feedforward: nn` (docs/model.md §7).
 //!
 //! Public: [`InverseModel`] (what [`crate::sim::simulate`] takes for
 //! `feedforward: nn`), [`Torque`], [`BuildError`] and [`nn`]. The terms are

@@ -1,4 +1,4 @@
-//! PD feedback compensator (Fig. 4, SPEC §9):
+//! PD feedback compensator (Fig. 4, docs/model.md §9):
 //! a = K_p e + K_d ė (a Cartesian acceleration correction), τ_PD = T_I J⁺(θ) a.
 
 use nalgebra::Vector3;
@@ -17,7 +17,7 @@ pub(crate) struct PdCompensator {
 }
 
 impl PdCompensator {
-    /// From validated gains (≥ 0, SPEC §9).
+    /// From validated gains (≥ 0, docs/model.md §9).
     pub(crate) fn new(config: &PdConfig) -> Self {
         Self {
             kp: Vector3::from(config.kp),
@@ -26,7 +26,7 @@ impl PdCompensator {
     }
 }
 
-/// τ_PD = T_I J⁺(θ) (K_p e + K_d ė) (SPEC §9, Fig. 4) at any width, with
+/// τ_PD = T_I J⁺(θ) (K_p e + K_d ė) (docs/model.md §9, Fig. 4) at any width, with
 /// (sin θ, cos θ) of the measured heading, in nalgebra's order of operations.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]

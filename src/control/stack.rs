@@ -47,7 +47,7 @@ pub(crate) fn clamp_law<R: Real>(t: R, limit: R) -> R {
 }
 
 /// The terms of one run, in the order they are evaluated: feedforward, PD,
-/// fuzzy (the fuzzy term learns after forming its output, SPEC §11 step 3).
+/// fuzzy (the fuzzy term learns after forming its output, docs/model.md §11 step 3).
 pub(crate) struct ControllerStack {
     feedforward: Option<Box<dyn Compensator>>,
     pd: Option<Box<dyn Compensator>>,

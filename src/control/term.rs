@@ -1,5 +1,5 @@
 //! What a term of the controller stack is: an additive torque, and what it
-//! may read at step k (SPEC §11 step 3).
+//! may read at step k (docs/model.md §11 step 3).
 //!
 //! Both are `pub` only so that `bench_support` can re-export them; the
 //! module is internal.
@@ -17,9 +17,9 @@ pub struct StepContext<'a> {
     pub dt: f64,
     /// Measured configuration q(k) = [x, y, θ].
     pub q: Vector3<f64>,
-    /// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (SPEC §8).
+    /// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (docs/model.md §8).
     pub error: Vector3<f64>,
-    /// ė(k) = (e(k) − e(k−1))/Δt, ė(0) = 0 (SPEC §8).
+    /// ė(k) = (e(k) − e(k−1))/Δt, ė(0) = 0 (docs/model.md §8).
     pub error_rate: Vector3<f64>,
     /// The feedforward's "now" reference velocity: v̂_r(k) (backward) or v̂_r(k+1) (lookahead).
     pub velocity_now: Vector2<f64>,

@@ -14,7 +14,7 @@ use serde_yaml_ng::Value;
 use crate::config::{ConfigError, ConfigIssue};
 use crate::metrics::{Direction, Metrics};
 
-/// The quantities a rule can name: every SPEC §12 metric of
+/// The quantities a rule can name: every docs/model.md §12 metric of
 /// [`Metrics::TABLE`], in its order, then `diverged_at` (compared when both
 /// runs diverged).
 pub const QUANTITIES: [&str; Metrics::NAMES.len() + 1] = {

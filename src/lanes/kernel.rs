@@ -1,5 +1,5 @@
 //! The lane kernel: `L` runs of one shape in structure-of-arrays form,
-//! advanced together step by step (SPEC §11). Each lane does exactly the
+//! advanced together step by step (docs/model.md §11). Each lane does exactly the
 //! scalar loop's operations (`sim::simulate`), in the same order, so a run
 //! gets the same bits in a lane as alone; the loops over lanes compile to
 //! vector instructions.
@@ -282,7 +282,7 @@ impl<const L: usize> Kernel<L> {
         (q_ref, now, prev)
     }
 
-    /// Step k of every lane (SPEC §11), the scalar loop's laws at the lane
+    /// Step k of every lane (docs/model.md §11), the scalar loop's laws at the lane
     /// width. Returns false once no lane is active.
     #[inline(always)]
     fn step<M: Math>(&mut self, k: usize) -> bool {
@@ -295,7 +295,7 @@ impl<const L: usize> Kernel<L> {
         }
         self.body.mass = Lanes::select(due, self.mass_after, self.body.mass);
         self.body.inertia = Lanes::select(due, self.inertia_after, self.body.inertia);
-        // 2. Error (SPEC §8) and divergence.
+        // 2. Error (docs/model.md §8) and divergence.
         let (q_ref, now, prev) = self.reference();
         let e = tracking_error_law(q_ref, self.q);
         let (p2, p) = position_error(e[0], e[1]);
@@ -346,7 +346,7 @@ impl<const L: usize> Kernel<L> {
         if !finite.all() {
             self.end_non_finite_lanes(k, finite);
         }
-        // 6. Euler step of the slave (SPEC §3).
+        // 6. Euler step of the slave (docs/model.md §3).
         (self.q, self.nu) = euler_step::<M, _>(
             self.shape.plant,
             &self.body,

@@ -13,7 +13,7 @@ use crate::sim::ReferenceWindow;
 /// the feedforward timing.
 type StreamKey = (ReferenceConfig, u64, u64, FeedforwardTiming);
 
-/// One reference stream and its window of velocity estimates (SPEC §6, §11).
+/// One reference stream and its window of velocity estimates (docs/model.md §6, §11).
 #[derive(Debug, Clone)]
 pub(super) struct RefGroup {
     key: StreamKey,

@@ -12,15 +12,15 @@ use crate::config::{
 /// duration, Δt, initial offset, reference kind and parameters, torque limit).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LaneShape {
-    /// Plant equations (SPEC §3).
+    /// Plant equations (docs/model.md §3).
     pub plant: PlantModel,
-    /// Feedforward term (SPEC §6); the timing is a number of the reference stream.
+    /// Feedforward term (docs/model.md §6); the timing is a number of the reference stream.
     pub feedforward: FeedforwardKind,
-    /// PD on (SPEC §9).
+    /// PD on (docs/model.md §9).
     pub pd: bool,
     /// Per-wheel saturation on.
     pub torque_limit: bool,
-    /// The fuzzy term with fixed antecedents, if on (SPEC §10).
+    /// The fuzzy term with fixed antecedents, if on (docs/model.md §10).
     pub fuzzy: Option<FuzzyShape>,
 }
 

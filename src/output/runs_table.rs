@@ -55,7 +55,7 @@ pub(crate) struct RunRow<'a> {
     pub(crate) error: Option<&'a str>,
     /// Divergence time [s] of a diverged run.
     pub(crate) diverged_at: Option<f64>,
-    /// The SPEC §12 metrics, in [`Metrics::NAMES`] order.
+    /// The docs/model.md §12 metrics, in [`Metrics::NAMES`] order.
     pub(crate) metrics: [Option<f64>; Metrics::NAMES.len()],
     /// Wall-clock time of the run [ms].
     pub(crate) wall_ms: f64,
@@ -194,7 +194,7 @@ pub struct RunSummary {
     pub error: Option<String>,
     /// Divergence time, in s.
     pub diverged_at: Option<f64>,
-    /// Every SPEC §12 metric, by name.
+    /// Every docs/model.md §12 metric, by name.
     pub metrics: Vec<(String, Option<f64>)>,
 }
 

@@ -36,7 +36,7 @@ pub struct RunRecord {
     pub diverged_at: Option<f64>,
     /// Steps simulated.
     pub steps: usize,
-    /// SPEC §12 metrics (null where they do not apply).
+    /// docs/model.md §12 metrics (null where they do not apply).
     pub metrics: Metrics,
     /// Wall time of the whole run, trajectory writing included, in ms.
     pub wall_ms: f64,

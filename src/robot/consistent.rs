@@ -1,4 +1,4 @@
-//! Physically consistent dynamics (SPEC §3; Dhaouadi & Hatab 2013), I about
+//! Physically consistent dynamics (docs/model.md §3; Dhaouadi & Hatab 2013), I about
 //! the centre of mass:
 //! m (v̇ − d ω²) = (τ_r + τ_l)/r − f_v and (I + m d²) ω̇ + m d v ω = R(τ_r − τ_l)/r − f_ω.
 

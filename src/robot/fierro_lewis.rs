@@ -1,4 +1,4 @@
-//! Reduced Fierro–Lewis dynamics, the paper's plant (SPEC §3, paper refs [2], [7]).
+//! Reduced Fierro–Lewis dynamics, the paper's plant (docs/model.md §3, paper refs [2], [7]).
 //!
 //! SᵀMS = diag(m, I − m d²) and the Coriolis term vanishes, so
 //! m v̇ = (τ_r + τ_l)/r − f_v and (I − m d²) ω̇ = R(τ_r − τ_l)/r − f_ω.

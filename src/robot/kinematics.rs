@@ -1,4 +1,4 @@
-//! Kinematics of the two-wheeled robot (SPEC §1, paper Eqs. 5–7).
+//! Kinematics of the two-wheeled robot (docs/model.md §1, paper Eqs. 5–7).
 
 use nalgebra::Matrix2x3;
 #[cfg(test)]

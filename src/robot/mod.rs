@@ -1,5 +1,5 @@
 //! The slave robot: kinematics, parameters, plant models and their Euler
-//! integration (SPEC §1–3).
+//! integration (docs/model.md §1–3).
 
 pub(crate) mod consistent;
 pub(crate) mod fierro_lewis;
@@ -38,7 +38,7 @@ pub(crate) struct Plant {
 }
 
 impl Plant {
-    /// One explicit Euler step (SPEC §3):
+    /// One explicit Euler step (docs/model.md §3):
     /// q(k+1) = q(k) + Δt J(θ(k)) ν(k), ν(k+1) = ν(k) + Δt ν̇(k).
     #[inline]
     pub(crate) fn step(&self, state: &RobotState, tau: &Vector2<f64>, dt: f64) -> RobotState {
@@ -61,7 +61,7 @@ impl Plant {
     }
 }
 
-/// The plant's parameters at any width (one robot per lane; SPEC §2–3).
+/// The plant's parameters at any width (one robot per lane; docs/model.md §2–3).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Body<R> {
     /// m [kg].
@@ -80,7 +80,7 @@ pub(crate) struct Body<R> {
     pub viscous_friction: [R; 2],
 }
 
-/// ν̇ of the plant's equations for torques τ at velocity ν (SPEC §3): the
+/// ν̇ of the plant's equations for torques τ at velocity ν (docs/model.md §3): the
 /// generalised force B̄τ − f(ν), then Fierro–Lewis or the consistent model.
 #[inline(always)]
 pub(crate) fn acceleration_law<M: Math, R: Real>(
@@ -98,7 +98,7 @@ pub(crate) fn acceleration_law<M: Math, R: Real>(
     }
 }
 
-/// One explicit Euler step of the plant at any width (SPEC §3), with
+/// One explicit Euler step of the plant at any width (docs/model.md §3), with
 /// (sin θ, cos θ) of the current heading: the new (q, ν).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]

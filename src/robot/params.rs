@@ -1,4 +1,4 @@
-//! Physical parameters of the robot as the plant uses them (SPEC §2–3).
+//! Physical parameters of the robot as the plant uses them (docs/model.md §2–3).
 
 use nalgebra::Vector2;
 
@@ -9,7 +9,7 @@ use crate::math::real::Real;
 use crate::math::real::Portable;
 use crate::math::real::Math;
 
-/// Width ε of the smooth Coulomb friction, tanh(ν/ε) (SPEC §3).
+/// Width ε of the smooth Coulomb friction, tanh(ν/ε) (docs/model.md §3).
 pub(crate) const FRICTION_SMOOTHING: f64 = 1e-3;
 
 /// The plant's true parameters; mass and inertia may change during a run.
@@ -59,7 +59,7 @@ impl RobotParams {
         }
     }
 
-    /// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (SPEC §3).
+    /// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (docs/model.md §3).
     #[cfg(test)]
     pub(crate) fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
         let b = self.body();
@@ -73,7 +73,7 @@ impl RobotParams {
     }
 }
 
-/// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (SPEC §3) at any width.
+/// f(ν) = f_c ⊙ tanh(ν/ε) + f_b ⊙ ν (docs/model.md §3) at any width.
 #[inline(always)]
 pub(crate) fn friction_law<M: Math, R: Real>(
     coulomb: &[R; 2],

@@ -28,7 +28,7 @@ pub(super) struct Settings {
 }
 
 /// A mass change as the plant applies it: from step k_c on, the true mass
-/// and inertia are these (SPEC §11).
+/// and inertia are these (docs/model.md §11).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct MassStep {
     /// k_c = ⌈at/Δt − 10⁻⁹⌉.
@@ -42,7 +42,7 @@ pub(super) struct MassStep {
 /// One run, built and ready: [`Simulation::run`] is its loop.
 pub struct Simulation {
     pub(super) settings: Settings,
-    /// What the controller believes (nominal parameters, SPEC §4).
+    /// What the controller believes (nominal parameters, docs/model.md §4).
     pub(super) master: MasterModel,
     pub(super) stack: ControllerStack,
     /// The true robot.

@@ -37,7 +37,7 @@ pub struct RunOutcome {
     pub diverged_at: Option<f64>,
     /// Rows recorded (N, or k for a run that diverged at step k).
     pub steps: usize,
-    /// SPEC §12 metrics; all `None` for a diverged run.
+    /// docs/model.md §12 metrics; all `None` for a diverged run.
     pub metrics: Metrics,
 }
 

@@ -1,4 +1,4 @@
-//! The loop of a built run (SPEC §11), one function per job of a step.
+//! The loop of a built run (docs/model.md §11), one function per job of a step.
 //! Nothing here allocates or checks a configuration value.
 
 use nalgebra::Vector3;
@@ -39,7 +39,7 @@ impl Simulation {
         for k in 0..settings.steps {
             // 1. Disturbances due now; the controller is not told.
             apply_mass_change(&mut plant, mass_change, k);
-            // 2. Error from the measured state (SPEC §8), checked before
+            // 2. Error from the measured state (docs/model.md §8), checked before
             // anything of step k is recorded.
             let current = reference.current();
             let error = tracking_error(current, &state);
@@ -69,7 +69,7 @@ impl Simulation {
             let tau = saturate(parts.total(), settings.torque_limit);
             // 5. Record row k, unless its torque or a metric sum is not
             // finite: then the run diverges here, as for a non-finite state
-            // (SPEC §11, extended to the metrics), and row k is not kept.
+            // (docs/model.md §11, extended to the metrics), and row k is not kept.
             metrics.add(k, error[0], error[1], error[2], tau[0], tau[1]);
             if !metrics.finite() {
                 return diverged_at(k, dt);
@@ -84,7 +84,7 @@ impl Simulation {
     }
 }
 
-/// From step k_c on the plant has the changed mass and inertia (SPEC §11).
+/// From step k_c on the plant has the changed mass and inertia (docs/model.md §11).
 #[inline]
 fn apply_mass_change(plant: &mut Plant, change: Option<MassStep>, k: usize) {
     if let Some(mc) = change
@@ -95,7 +95,7 @@ fn apply_mass_change(plant: &mut Plant, change: Option<MassStep>, k: usize) {
     }
 }
 
-/// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (SPEC §8).
+/// e(k) = q_r(k) − q(k), e_θ wrapped to (−π, π] (docs/model.md §8).
 #[inline]
 fn tracking_error(reference: &ReferenceSample, state: &RobotState) -> Vector3<f64> {
     let r = &reference.q;
@@ -103,7 +103,7 @@ fn tracking_error(reference: &ReferenceSample, state: &RobotState) -> Vector3<f6
     Vector3::from(tracking_error_law([r[0], r[1], r[2]], [q[0], q[1], q[2]]))
 }
 
-/// e = q_r − q with e_θ wrapped to (−π, π] (SPEC §8), at any width.
+/// e = q_r − q with e_θ wrapped to (−π, π] (docs/model.md §8), at any width.
 #[inline(always)]
 pub(crate) fn tracking_error_law<R: Real>(reference: [R; 3], q: [R; 3]) -> [R; 3] {
     [
@@ -113,7 +113,7 @@ pub(crate) fn tracking_error_law<R: Real>(reference: [R; 3], q: [R; 3]) -> [R; 3
     ]
 }
 
-/// ė(k) = (e(k) − e(k−1))/Δt, and ė(0) = 0 (SPEC §8), at any width.
+/// ė(k) = (e(k) − e(k−1))/Δt, and ė(0) = 0 (docs/model.md §8), at any width.
 #[inline(always)]
 pub(crate) fn error_rate_law<R: Real>(k: usize, error: &[R; 3], previous: &[R; 3], dt: R) -> [R; 3] {
     if k == 0 {
@@ -128,7 +128,7 @@ pub(crate) fn error_rate_law<R: Real>(k: usize, error: &[R; 3], previous: &[R; 3
 }
 
 /// The state is not finite or the position error p [m] exceeds `threshold`
-/// [m] (SPEC §11), at any width. The negated comparison also catches NaN.
+/// [m] (docs/model.md §11), at any width. The negated comparison also catches NaN.
 #[inline(always)]
 pub(crate) fn diverged_law<R: Real>(q: &[R; 3], nu: &[R; 2], p: R, threshold: R) -> R::Mask {
     let finite = q[0].is_finite()
@@ -140,7 +140,7 @@ pub(crate) fn diverged_law<R: Real>(q: &[R; 3], nu: &[R; 2], p: R, threshold: R)
 }
 
 /// The state is not finite or the position error √(e_x² + e_y²) exceeds
-/// `threshold` [m] (SPEC §11).
+/// `threshold` [m] (docs/model.md §11).
 #[inline]
 fn diverged(state: &RobotState, error: &Vector3<f64>, threshold: f64) -> bool {
     let (_, p) = position_error(error[0], error[1]);

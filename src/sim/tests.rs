@@ -1,4 +1,4 @@
-//! Whole-run behaviour of the loop (SPEC §11): exactness of the lookahead
+//! Whole-run behaviour of the loop (docs/model.md §11): exactness of the lookahead
 //! feedforward, drift on the consistent plant, what PD and a mass change do,
 //! divergence, determinism.
 
@@ -68,7 +68,7 @@ fn lookahead_feedforward_tracks_a_circle_within_one_step_of_travel_when_d_is_zer
     // With d = 0, J⁺ recovers ω exactly from the sampled q_r, so the heading is
     // exact; the position then lags by the explicit-Euler left sum of a
     // backward-difference velocity: at most one step of travel, v Δt = 1 cm.
-    // (The issue hoped for "a few millimetres"; SPEC §3/§6 as written give
+    // (The issue hoped for "a few millimetres"; docs/model.md §3/§6 as written give
     // this bound, see the note on the issue.)
     let mut config = frictionless_circle();
     config.robot.offset = 0.0;

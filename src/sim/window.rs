@@ -1,5 +1,5 @@
 //! The reference as the loop sees it: samples k and k+1, and the estimated
-//! velocities v̂_r(k−1), v̂_r(k), v̂_r(k+1) the feedforward reads (SPEC §6).
+//! velocities v̂_r(k−1), v̂_r(k), v̂_r(k+1) the feedforward reads (docs/model.md §6).
 
 use nalgebra::Vector2;
 
@@ -47,7 +47,7 @@ impl ReferenceWindow {
             stream,
             offset,
             dt,
-            // v̂_r(k) = ν_r(0) for k ≤ 0 (SPEC §6).
+            // v̂_r(k) = ν_r(0) for k ≤ 0 (docs/model.md §6).
             v_hat_previous: current.nu,
             v_hat_current: current.nu,
             v_hat_next: estimated_velocity(&current, &next, offset, dt),
@@ -63,7 +63,7 @@ impl ReferenceWindow {
     }
 
     /// The feedforward's (now, previous) pair: (v̂_r(k+1), v̂_r(k)) with
-    /// `lookahead`, else (v̂_r(k), v̂_r(k−1)) (SPEC §6, Eq. 4).
+    /// `lookahead`, else (v̂_r(k), v̂_r(k−1)) (docs/model.md §6, Eq. 4).
     #[inline(always)]
     pub(crate) fn feedforward_velocities(&self, lookahead: bool) -> (Vector2<f64>, Vector2<f64>) {
         if lookahead {

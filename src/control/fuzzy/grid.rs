@@ -1,4 +1,4 @@
-//! The fuzzy term with fixed antecedents at any width (SPEC §10): one run
+//! The fuzzy term with fixed antecedents at any width (docs/model.md §10): one run
 //! at `f64` ([`super::FuzzyCompensator`]) or one run per lane at
 //! [`Lanes`](crate::math::real::Lanes) (`crate::lanes`), the same code.
 //! Where the scalar recurrence branches on a per-run value (the nearest
@@ -93,7 +93,7 @@ impl<R: Real> FixedFuzzy<R> {
             output: first.output,
             range: per_input(&|e| e),
             // Centres evenly spaced on [−E, E], widths (ℓ−1)/E so that
-            // neighbours cross at 0.5; one label: centre 0, width 1/E (SPEC §10).
+            // neighbours cross at 0.5; one label: centre 0, width 1/E (docs/model.md §10).
             center0: per_input(&|e| {
                 if l == 1 {
                     0.0
@@ -127,7 +127,7 @@ impl<R: Real> FixedFuzzy<R> {
         self.consequents.len() / 2
     }
 
-    /// The input vector x(k), each component clipped to [−E_j, E_j] (SPEC §10).
+    /// The input vector x(k), each component clipped to [−E_j, E_j] (docs/model.md §10).
     #[inline(always)]
     pub(crate) fn inputs(&self, e: &[R; 3], de: &[R; 3], sin: R, cos: R) -> [R; MAX_INPUTS] {
         let mut x = [R::splat(0.0); MAX_INPUTS];
@@ -136,7 +136,7 @@ impl<R: Real> FixedFuzzy<R> {
                 FuzzyInput::EX => e[0],
                 FuzzyInput::EY => e[1],
                 FuzzyInput::ETheta => e[2],
-                // The error in the robot frame, θ measured (SPEC §10).
+                // The error in the robot frame, θ measured (docs/model.md §10).
                 FuzzyInput::ELong => cos * e[0] + sin * e[1],
                 FuzzyInput::ELat => -sin * e[0] + cos * e[1],
                 FuzzyInput::DeX => de[0],
@@ -152,7 +152,7 @@ impl<R: Real> FixedFuzzy<R> {
     }
 
     /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
-    /// for acceleration output (SPEC §10).
+    /// for acceleration output (docs/model.md §10).
     #[inline(always)]
     pub(crate) fn error_signal(&self, e: &[R; 3], sin: R, cos: R) -> [R; 2] {
         let planar = cos * e[0] + sin * e[1];
@@ -176,7 +176,7 @@ impl<R: Real> FixedFuzzy<R> {
     }
 
     /// τ_FZ(k) from e(k), ė(k) and (sin θ, cos θ), then one learning step
-    /// from e(k) (SPEC §10, §11 step 3).
+    /// from e(k) (docs/model.md §10, §11 step 3).
     #[inline(always)]
     pub(crate) fn torque<M: Math>(&mut self, e: &[R; 3], de: &[R; 3], sin: R, cos: R) -> [R; 2] {
         let x = self.inputs(e, de, sin, cos);

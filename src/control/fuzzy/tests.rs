@@ -1,5 +1,5 @@
 //! Tests of the fuzzy compensator against hand-computed values and against
-//! finite-difference derivatives of its own output (SPEC §10).
+//! finite-difference derivatives of its own output (docs/model.md §10).
 
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3x2, Vector2, Vector3};
@@ -152,7 +152,7 @@ fn acceleration_output_goes_through_the_torque_transform() {
     assert_relative_eq!(tau, m.torque_transform * u, epsilon = 1e-15);
 }
 
-/// g = G_uᵀ e with G of Eq. 23 written out as a matrix (SPEC §10).
+/// g = G_uᵀ e with G of Eq. 23 written out as a matrix (docs/model.md §10).
 fn expected_error_signal(
     m: &MasterModel,
     dt: f64,

@@ -152,7 +152,7 @@ fn read_cached(path: &Path, key: &str) -> Result<Result<TrainedNetwork, Miss>, N
 }
 
 /// The network `config` needs: read from `<cache_dir>/nn/<key>.json` when
-/// present and sound, else trained (SPEC §7) and written there atomically.
+/// present and sound, else trained (docs/model.md §7) and written there atomically.
 /// A corrupt or stale file, or one whose network does not match its
 /// checksum, is retrained and overwritten ([`LoadedNetwork::distrusted`] says why). Safe to call from
 /// many threads: callers needing the same key wait for one training.

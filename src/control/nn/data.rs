@@ -1,4 +1,4 @@
-//! Training data for the neural inverse model (SPEC §7): the master robot
+//! Training data for the neural inverse model (docs/model.md §7): the master robot
 //! (Eq. 49) with the robot's true parameters, integrated by Euler from rest
 //! and driven by a sum of sinusoids per wheel.
 
@@ -8,12 +8,12 @@ use crate::config::{NnFeatures, TrainingConfig, WheelSignal};
 use crate::control::MasterModel;
 use crate::math;
 
-/// Number of network inputs: both features are 2 velocity pairs (SPEC §7).
+/// Number of network inputs: both features are 2 velocity pairs (docs/model.md §7).
 pub(crate) const INPUTS: usize = 4;
 /// Number of network outputs: [τ_r, τ_l].
 pub(crate) const OUTPUTS: usize = 2;
 
-/// The network's input vector for a velocity pair (SPEC §7, `nn.features`):
+/// The network's input vector for a velocity pair (docs/model.md §7, `nn.features`):
 /// `taps` = [now, previous], `taps_and_difference` = [now, (now − previous)/Δt].
 #[inline]
 pub(crate) fn features(
@@ -64,14 +64,14 @@ fn sinusoids(signal: &WheelSignal, t: f64, shift: f64) -> f64 {
         .sum()
 }
 
-/// Number of samples K = round(duration/Δt) (SPEC §7: k = 0 … duration/Δt − 1).
+/// Number of samples K = round(duration/Δt) (docs/model.md §7: k = 0 … duration/Δt − 1).
 pub(crate) fn sample_count(training: &TrainingConfig, dt: f64) -> usize {
     (training.duration / dt).round() as usize
 }
 
 /// Simulate the master model `truth` with Euler from ν = 0 under
 /// τ_j(t_k) = (B̄⁻¹τ_d)_j + Σ_s A_js sin(2π t_k/T_js + φ_js + shift), t_k = kΔt,
-/// and pair "now" = ν(k+1), "previous" = ν(k) with the target τ(k) (SPEC §7,
+/// and pair "now" = ν(k+1), "previous" = ν(k) with the target τ(k) (docs/model.md §7,
 /// Eq. 4's backward difference). `shift` is 0 for the training set and π/2
 /// for the validation set.
 pub(crate) fn generate(
@@ -93,7 +93,7 @@ pub(crate) fn generate(
             bias[0] + sinusoids(&training.right, t, shift),
             bias[1] + sinusoids(&training.left, t, shift),
         );
-        // Eq. 49 solved for ν̇, one Euler step (SPEC §7).
+        // Eq. 49 solved for ν̇, one Euler step (docs/model.md §7).
         let next = nu + truth.forward(&tau) * dt;
         let x = features(kind, &next, &nu, dt);
         for (j, value) in x.iter().enumerate() {

@@ -1,4 +1,4 @@
-//! The multilayer perceptron of SPEC §7: tanh hidden layers, a linear output
+//! The multilayer perceptron of docs/model.md §7: tanh hidden layers, a linear output
 //! layer, uniform initialisation from a seed; batched forward and backward
 //! passes for training and an allocation-free forward pass for the control loop.
 //!
@@ -48,7 +48,7 @@ pub(crate) fn parameter_count(widths: &[usize]) -> usize {
 }
 
 impl Mlp {
-    /// Every weight and bias uniform in [−a, a] (SPEC §7, paper §V "uniform
+    /// Every weight and bias uniform in [−a, a] (docs/model.md §7, paper §V "uniform
     /// random numbers"), drawn in parameter order from ChaCha8 seeded by
     /// `seed`: u = (next_u64 >> 11) · 2⁻⁵³ ∈ [0, 1), p = a (2u − 1).
     /// The mapping is written out here so that it never depends on a
@@ -634,7 +634,7 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(24))]
 
         /// Backpropagation against central finite differences of the loss,
-        /// for random shapes, weights and data (SPEC §7; issue 3).
+        /// for random shapes, weights and data (docs/model.md §7; issue 3).
         #[test]
         fn backprop_gradient_matches_central_differences(
             seed in 0u64..1000,

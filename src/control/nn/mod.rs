@@ -1,5 +1,5 @@
 //! Neural inverse model of the master robot: the neurointerface's
-//! feedforward (Fig. 3, SPEC §7).
+//! feedforward (Fig. 3, docs/model.md §7).
 //!
 //! Public: [`train`] a network for a validated run configuration, or
 //! [`load_or_train`] it through the cache; either gives a

@@ -1,4 +1,4 @@
-//! A trained inverse model (SPEC §7): the network with its standardisation,
+//! A trained inverse model (docs/model.md §7): the network with its standardisation,
 //! the facts of its training, and the [`InverseModel`] the controller calls.
 
 use nalgebra::Vector2;
@@ -15,7 +15,7 @@ use crate::control::{InverseModel, Torque};
 /// of the cache key, so stale cache files are never reused.
 pub(crate) const FORMAT_VERSION: u32 = 1;
 
-/// Per-column affine map x_s = (x − mean)/std (SPEC §7: training-set mean and std).
+/// Per-column affine map x_s = (x − mean)/std (docs/model.md §7: training-set mean and std).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Standardiser {
     /// Column means.
@@ -215,7 +215,7 @@ impl TrainedNetwork {
 }
 
 impl InverseModel for TrainedNetwork {
-    /// τ = de-standardise(MLP(standardise(features(now, previous)))) (Fig. 3, SPEC §7).
+    /// τ = de-standardise(MLP(standardise(features(now, previous)))) (Fig. 3, docs/model.md §7).
     fn torque(&self, now: &Vector2<f64>, previous: &Vector2<f64>, scratch: &mut [f64]) -> Torque {
         let mut x = features(self.features, now, previous, self.dt);
         for (j, v) in x.iter_mut().enumerate() {

@@ -1,4 +1,4 @@
-//! Whole-model tests of the neural inverse model (SPEC §7, issue 3): what the
+//! Whole-model tests of the neural inverse model (docs/model.md §7, issue 3): what the
 //! default network learns, determinism, the cache, and the config errors.
 //! (Fig. 8, the network inside the simulation loop, is in `sim::tests`.)
 
@@ -21,7 +21,7 @@ fn config(yaml: &str) -> ValidRunConfig {
 const SMALL: &str =
     "controller:\n  feedforward: nn\n  nn: {epochs: 300, training: {duration: 20.0}}\n";
 
-/// The default network (SPEC §7 defaults), trained once for every test of
+/// The default network (docs/model.md §7 defaults), trained once for every test of
 /// this crate that needs it (`sim::tests` runs Fig. 8 with it).
 pub(crate) fn default_network() -> &'static Arc<TrainedNetwork> {
     static NETWORK: OnceLock<Arc<TrainedNetwork>> = OnceLock::new();
@@ -39,7 +39,7 @@ fn bits(network: &TrainedNetwork) -> Vec<u64> {
 fn default_network_reproduces_g_m_on_held_out_points() {
     // Held-out points: (a) the validation signal (phases shifted by π/2,
     // never trained on); (b) the (v̂_r(k), v̂_r(k−1)) pairs of the default
-    // figure eight (SPEC §6), a reference the network never saw, against
+    // figure eight (docs/model.md §6), a reference the network never saw, against
     // g_M with the true parameters.
     //
     // Bound: 0.01 N m RMS. The training torques swing ±0.375 N m around
@@ -324,7 +324,7 @@ fn cache_key_changes_with_everything_that_shapes_the_network() {
 fn cache_key_ignores_what_does_not_shape_the_network() {
     // PD gains, the reference, the duration, the plant model and its
     // friction, the nominal parameters, disturbances, the fuzzy term, the
-    // timing and the torque limit do not enter the training (SPEC §7).
+    // timing and the torque limit do not enter the training (docs/model.md §7).
     let base = config(SMALL);
     let key = cache_key(&base).unwrap();
     let same = [

@@ -1,4 +1,4 @@
-//! Training of the inverse model (SPEC §7): standardise the data, then
+//! Training of the inverse model (docs/model.md §7): standardise the data, then
 //! full-batch Adam on the mean squared error until `nn.epochs` or
 //! `nn.target_mse`.
 
@@ -11,11 +11,11 @@ use super::network::{Standardiser, TrainedNetwork};
 use crate::config::{FeedforwardKind, NnConfig, ValidRunConfig};
 use crate::control::MasterModel;
 
-/// Adam's β₁ (SPEC §7).
+/// Adam's β₁ (docs/model.md §7).
 pub(crate) const BETA1: f64 = 0.9;
-/// Adam's β₂ (SPEC §7).
+/// Adam's β₂ (docs/model.md §7).
 pub(crate) const BETA2: f64 = 0.999;
-/// Adam's ε (SPEC §7).
+/// Adam's ε (docs/model.md §7).
 pub(crate) const EPSILON: f64 = 1e-8;
 
 impl Standardiser {
@@ -52,7 +52,7 @@ impl Standardiser {
 
 /// Train the network `config.controller.nn` describes for this robot and Δt
 /// (no cache; see [`super::load_or_train`]), on data of the master model
-/// with the robot's true parameters (SPEC §7). The configuration must have
+/// with the robot's true parameters (docs/model.md §7). The configuration must have
 /// `feedforward: nn`, else [`NnError::NotNn`].
 pub fn train(config: &ValidRunConfig) -> Result<TrainedNetwork, NnError> {
     if config.controller.feedforward != FeedforwardKind::Nn {
@@ -87,7 +87,7 @@ fn rmse(
     (sum / (targets.len() as f64)).sqrt()
 }
 
-/// Train on the data of `truth` (SPEC §7) with the settings of `nn`
+/// Train on the data of `truth` (docs/model.md §7) with the settings of `nn`
 /// (validated, as part of a [`ValidRunConfig`]).
 pub(crate) fn train_on(
     nn: &NnConfig,
@@ -132,7 +132,7 @@ pub(crate) fn train_on(
             });
         }
         train_mse = loss;
-        // Paper: "a finite output error ends training" (SPEC §7).
+        // Paper: "a finite output error ends training" (docs/model.md §7).
         if loss < nn.target_mse {
             stopped_early = true;
             break;

@@ -141,7 +141,7 @@ pub(crate) fn render_markdown(
     }
     let _ = writeln!(
         md,
-        "\nEvery metric of every run is in `runs.parquet` (SPEC §12 names)."
+        "\nEvery metric of every run is in `runs.parquet` (docs/model.md §12 names)."
     );
     for plot in plots {
         let _ = writeln!(

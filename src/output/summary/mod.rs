@@ -76,7 +76,7 @@ pub fn metric_column(metric: &str, stat: &str) -> String {
 
 pub use super::runs_table::axis_columns;
 
-/// The metric columns of a `runs.parquet` frame, in SPEC §12 order.
+/// The metric columns of a `runs.parquet` frame, in docs/model.md §12 order.
 pub fn metric_columns(runs: &DataFrame) -> Vec<&'static str> {
     Metrics::NAMES
         .into_iter()
@@ -91,7 +91,7 @@ const ALL: &str = "__all__";
 /// by the columns `group_by`, in the order the groups first appear (run
 /// order). Columns: the grouping axes (names and types as in `runs`), then
 /// [`N_RUNS`], [`N_OK`], [`N_DIVERGED`], [`N_FAILED`] (UInt32), then for
-/// every metric column of `runs` (SPEC §12 order) the [`STATISTICS`]
+/// every metric column of `runs` (docs/model.md §12 order) the [`STATISTICS`]
 /// columns. With no grouping axis every run is one group.
 ///
 /// The grouping and the counts are polars' eager group-by (stable: groups

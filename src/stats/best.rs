@@ -107,16 +107,9 @@ pub fn best_vs_runner_up(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::test_support::indexed;
     use crate::stats::paired::ALPHA;
     use crate::stats::{RelativeSet, Verdict};
-
-    fn indexed(values: &[f64]) -> Vec<(u32, f64)> {
-        values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (i as u32, v))
-            .collect()
-    }
 
     #[test]
     fn a_clear_winner_by_hand() {

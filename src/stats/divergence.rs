@@ -256,15 +256,8 @@ fn binomial_half_cdf(k: usize, m: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::test_support::indexed;
     use Outcome::{Diverged, Failed, Ok as Fine};
-
-    fn indexed(outcomes: &[Outcome]) -> Vec<(u32, Outcome)> {
-        outcomes
-            .iter()
-            .enumerate()
-            .map(|(i, &o)| (i as u32, o))
-            .collect()
-    }
 
     #[test]
     fn three_of_eight_against_none() {

@@ -183,17 +183,10 @@ pub fn compare_paired(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::test_support::indexed;
     use crate::stats::test_support::normal_pair;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    fn indexed(values: &[f64]) -> Vec<(u32, f64)> {
-        values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (i as u32, v))
-            .collect()
-    }
 
     #[test]
     fn hand_computed_comparison() {

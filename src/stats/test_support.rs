@@ -27,3 +27,13 @@ pub fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
         "{what}: got {got:.17e}, want {want:.17e}, rel. error {err:e}"
     );
 }
+
+/// Values keyed by their replicate index 0, 1, 2, … (the pairing key of
+/// `compare_paired` and `best_vs_runner_up`).
+pub fn indexed<T: Copy>(values: &[T]) -> Vec<(u32, T)> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| (i as u32, v))
+        .collect()
+}

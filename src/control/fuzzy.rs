@@ -268,7 +268,11 @@ impl FuzzyCompensator {
                 if self.core.eta == 0.0 {
                     return;
                 }
-                for (h, w) in self.firing.iter().zip(self.core.consequents.chunks_exact_mut(2)) {
+                for (h, w) in self
+                    .firing
+                    .iter()
+                    .zip(self.core.consequents.chunks_exact_mut(2))
+                {
                     w[0] += k0 * h;
                     w[1] += k1 * h;
                 }
@@ -353,7 +357,10 @@ impl Compensator for FuzzyCompensator {
         // update still uses the parameters from before the step.
         let g = self.error_signal(step, sin, cos);
         let u = if self.antecedents.is_none() {
-            Vector2::from(self.core.step::<Portable>(&x, [g[0], g[1]], Some(&mut self.firing)))
+            Vector2::from(
+                self.core
+                    .step::<Portable>(&x, [g[0], g[1]], Some(&mut self.firing)),
+            )
         } else {
             let (u, s) = self.evaluate(&x);
             self.learn(&x, &u, s, &g);

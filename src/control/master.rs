@@ -150,7 +150,10 @@ impl<R: Real> Nominal<R> {
     #[inline(always)]
     pub(crate) fn inverse(&self, a: [R; 2]) -> [R; 2] {
         let d_a = mat_vec(&self.inertia_matrix, a);
-        let z = [d_a[0] + self.known_friction[0], d_a[1] + self.known_friction[1]];
+        let z = [
+            d_a[0] + self.known_friction[0],
+            d_a[1] + self.known_friction[1],
+        ];
         mat_vec(&self.input_inverse, z)
     }
 

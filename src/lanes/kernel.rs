@@ -78,7 +78,9 @@ impl<const L: usize> Kernel<L> {
         let lane = |i: usize| &inputs[if i < used { i } else { 0 }];
         let config = |i: usize| -> &RunConfig { lane(i).config };
         let per_lane = |f: &dyn Fn(&RunConfig) -> f64| -> Lanes<L> { gather(|i| f(config(i))) };
-        let masters: Vec<MasterModel> = (0..L).map(|i| MasterModel::nominal(lane(i).config)).collect();
+        let masters: Vec<MasterModel> = (0..L)
+            .map(|i| MasterModel::nominal(lane(i).config))
+            .collect();
         let refs = RefGroups::new((0..L).map(|i| &**lane(i).config));
         let mut nn: Vec<NnSource> = Vec::new();
         let mut nn_of_lane = [0; L];

@@ -346,7 +346,8 @@ fn every_combination_of_options_matches_the_scalar_loop() {
                                         yaml += "  torque_limit: 0.05\n";
                                     }
                                     if change {
-                                        yaml += "disturbance: {mass_change: {at: 0.5, factor: 1.8}}\n";
+                                        yaml +=
+                                            "disturbance: {mass_change: {at: 0.5, factor: 1.8}}\n";
                                     }
                                     let runs: Vec<RunConfig> = REFERENCES
                                         .iter()

@@ -21,9 +21,7 @@
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub};
 
 /// A per-lane truth value: `bool` for `f64`, [`LaneMask`] for [`Lanes`].
-pub trait Mask:
-    Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
-{
+pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// The same value in every lane.
     fn splat(b: bool) -> Self;
     /// Whether every lane is true.
@@ -518,7 +516,9 @@ mod tests {
             assert_eq!(eq.lane(i), a[i] == b[i]);
             assert_eq!(finite.lane(i), a[i].is_finite());
         }
-        same(Lanes::select(lt, x, y), |i| if a[i] < b[i] { a[i] } else { b[i] });
+        same(Lanes::select(lt, x, y), |i| {
+            if a[i] < b[i] { a[i] } else { b[i] }
+        });
         let mut acc = x;
         acc += y;
         acc *= y;

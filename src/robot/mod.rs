@@ -115,7 +115,11 @@ pub(crate) fn euler_step<M: Math, R: Real>(
     let q_dot = configuration_rate_law(sin, cos, p.offset, nu);
     let nu_dot = acceleration_law::<M, R>(model, p, nu, tau);
     (
-        [q[0] + dt * q_dot[0], q[1] + dt * q_dot[1], q[2] + dt * q_dot[2]],
+        [
+            q[0] + dt * q_dot[0],
+            q[1] + dt * q_dot[1],
+            q[2] + dt * q_dot[2],
+        ],
         [nu[0] + dt * nu_dot[0], nu[1] + dt * nu_dot[1]],
     )
 }

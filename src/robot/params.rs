@@ -4,10 +4,10 @@ use nalgebra::Vector2;
 
 use super::Body;
 use crate::config::RobotConfig;
-use crate::math::real::Real;
+use crate::math::real::Math;
 #[cfg(test)]
 use crate::math::real::Portable;
-use crate::math::real::Math;
+use crate::math::real::Real;
 
 /// Width ε of the smooth Coulomb friction, tanh(ν/ε) (docs/model.md §3).
 pub(crate) const FRICTION_SMOOTHING: f64 = 1e-3;
@@ -63,13 +63,21 @@ impl RobotParams {
     #[cfg(test)]
     pub(crate) fn friction(&self, nu: &Vector2<f64>) -> Vector2<f64> {
         let b = self.body();
-        Vector2::from(friction_law::<Portable, _>(&b.coulomb_friction, &b.viscous_friction, [nu[0], nu[1]]))
+        Vector2::from(friction_law::<Portable, _>(
+            &b.coulomb_friction,
+            &b.viscous_friction,
+            [nu[0], nu[1]],
+        ))
     }
 
     /// B̄ τ = (1/r)[τ_r + τ_l, R(τ_r − τ_l)]: generalised force and moment [N, N m].
     #[cfg(test)]
     pub(crate) fn wheel_forces(&self, tau: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::from(wheel_forces_law(self.wheel_radius, self.half_tread, [tau[0], tau[1]]))
+        Vector2::from(wheel_forces_law(
+            self.wheel_radius,
+            self.half_tread,
+            [tau[0], tau[1]],
+        ))
     }
 }
 

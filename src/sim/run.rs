@@ -115,7 +115,12 @@ pub(crate) fn tracking_error_law<R: Real>(reference: [R; 3], q: [R; 3]) -> [R; 3
 
 /// ė(k) = (e(k) − e(k−1))/Δt, and ė(0) = 0 (docs/model.md §8), at any width.
 #[inline(always)]
-pub(crate) fn error_rate_law<R: Real>(k: usize, error: &[R; 3], previous: &[R; 3], dt: R) -> [R; 3] {
+pub(crate) fn error_rate_law<R: Real>(
+    k: usize,
+    error: &[R; 3],
+    previous: &[R; 3],
+    dt: R,
+) -> [R; 3] {
     if k == 0 {
         [R::splat(0.0); 3]
     } else {

@@ -107,8 +107,8 @@ pub fn best_vs_runner_up(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stats::test_support::indexed;
     use crate::stats::paired::ALPHA;
+    use crate::stats::test_support::indexed;
     use crate::stats::{RelativeSet, Verdict};
 
     #[test]

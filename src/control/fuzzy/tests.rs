@@ -72,7 +72,8 @@ fn two_inputs_two_labels_by_hand() {
     // Rules in mixed radix, e_x the most significant digit:
     // (0,0) → 1.44 + 0.36, (0,1) → 1.44 + 1.96, (1,0) → 0.64 + 0.36, (1,1) → 0.64 + 1.96.
     let h = [half.powf(1.80), half.powf(3.40), 0.5, half.powf(2.60)];
-    fz.core.consequents
+    fz.core
+        .consequents
         .copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
     fz.core.eta = 0.0;
     let tau = fz.torque(&step(&m, 0.0, [x, y, 0.0], [0.0; 3]));
@@ -273,7 +274,8 @@ fn check_updates_against_finite_differences(output: FuzzyOutput, eta_center: f64
     assert!(checked >= 54);
     // The steps are not all zero: the check could fail.
     let moved = fz
-        .core.consequents
+        .core
+        .consequents
         .iter()
         .zip(&before.core.consequents)
         .filter(|(a, b)| (*a - *b).abs() > 1e-6)
@@ -436,7 +438,12 @@ fn fused_fixed_step_matches_evaluate_then_learn() {
                 assert_relative_eq!(*p, *q, epsilon = 1e-15, max_relative = 1e-12);
             }
         }
-        for (p, q) in fused.core.consequents.iter().zip(&reference.core.consequents) {
+        for (p, q) in fused
+            .core
+            .consequents
+            .iter()
+            .zip(&reference.core.consequents)
+        {
             assert_relative_eq!(*p, *q, epsilon = 1e-14, max_relative = 1e-10);
         }
         assert!(fused.core.consequents.iter().any(|w| w.abs() > 1e-4));

@@ -23,6 +23,7 @@ use polars::prelude::*;
 use super::parquet::read_parquet;
 use super::report::RunSummary;
 use super::runs_table::{MODEL_VERSION, RUN_ID, STATUS, run_summaries};
+use crate::results::runs_table_in;
 use rules::QUANTITIES;
 
 /// Statuses a run can have, best first.
@@ -67,20 +68,14 @@ pub fn replace_baseline(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
     crate::atomic::write_bytes_replacing(target, bytes)
 }
 
-/// The `runs.parquet` a results path names: the path itself when it is a
-/// file, `runs.parquet` inside it when it is a directory.
-pub fn runs_table_path(path: &Path) -> PathBuf {
-    crate::results::runs_table_in(path)
-}
-
 /// Read a `runs.parquet`, given it or the directory holding it.
 pub fn read_runs_table(path: &Path) -> PolarsResult<DataFrame> {
-    read_parquet(&runs_table_path(path))
+    read_parquet(&runs_table_in(path))
 }
 
 /// Read and check a runs table (see the module docs for what is refused).
 pub fn load_runs_table(path: &Path) -> Result<RunsTable, TableError> {
-    let path = runs_table_path(path);
+    let path = runs_table_in(path);
     let frame = read_parquet(&path).map_err(|e| TableError::Unreadable {
         path: path.clone(),
         message: e.to_string(),

@@ -776,7 +776,7 @@ fn shipped_experiments_plan_and_run() {
         .unwrap();
     assert_success(&out);
     assert!(
-        stdout(&out).contains("216 cells, 0 excluded, 96 merged as duplicates, 120 distinct runs"),
+        stdout(&out).contains("540 cells, 0 excluded, 240 merged as duplicates, 300 distinct runs"),
         "{}",
         stdout(&out)
     );

@@ -89,9 +89,21 @@ pub fn table(plan: &Plan) -> String {
     out
 }
 
+/// A warning on standard error for each variant whose runs are all
+/// another's (it is analysed under its own name, but compares nothing new).
+pub fn warn_identical_variants(plan: &Plan) {
+    for (b, a) in plan.identical_variants() {
+        errln!(
+            "warning: variant `{b}` has the same runs as `{a}`: its settings resolve to the \
+             same configurations in every cell"
+        );
+    }
+}
+
 /// Run the command.
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
     let plan = Plan::load(&args.experiment, &args.set)?;
+    warn_identical_variants(&plan);
     outln!("{}: {}", plan.name(), counts(&plan));
     outln!();
     outln!("{}", table(&plan));

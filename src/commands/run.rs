@@ -92,6 +92,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     };
     keep_to_threads(jobs)?;
     let plan = Plan::load(&args.experiment, &args.set)?;
+    super::plan::warn_identical_variants(&plan);
     let options = RunOptions {
         jobs,
         force: args.force,

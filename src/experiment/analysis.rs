@@ -11,6 +11,8 @@
 //!   pivot: {rows: disturbance.mass_change.factor, columns: variant, metric: rms_position_error}
 //!   best: {metric: rms_position_error_after_change, over: controller.fuzzy.eta, per: [disturbance.mass_change.factor]}
 //!   plots: {lines: true, heatmap: auto}                   # heatmap: auto | none | [x_axis, y_axis]
+//!   correction: holm                                       # holm (default) | bh | none
+//!   margin: {rms_position_error_after_change: 0.05}        # relative margins; default: none
 //! ```
 //!
 //! Checked like every other section: unknown keys, wrong types, and names
@@ -22,6 +24,7 @@ use serde_yaml_ng::Value;
 use super::hint::{did_you_mean, show};
 use crate::config::ConfigIssue;
 use crate::metrics::Metrics;
+use crate::stats::Correction;
 
 /// The `analysis:` section of an experiment file. Every field is optional;
 /// `None` takes the default documented on it.
@@ -41,6 +44,14 @@ pub struct Analysis {
     pub best: Option<BestSpec>,
     /// The grid plots.
     pub plots: PlotsSpec,
+    /// How the p-values of the paired comparisons are adjusted for their
+    /// number (the family: every group × variant × metric of the
+    /// comparisons); default Holm.
+    pub correction: Correction,
+    /// Relative margins δ by metric (0.05 is ±5 % of the reference mean):
+    /// with one, a comparison of that metric can conclude "equivalent within
+    /// ±δ" or "better/worse by more than δ"; default: none.
+    pub margin: Vec<(String, f64)>,
     /// The keys of `replicates.draw` (they vary by replicate, so they are
     /// never grouping axes by default). Filled from the experiment file.
     pub drawn: Vec<String>,
@@ -103,7 +114,17 @@ pub enum HeatmapSpec {
 }
 
 /// Keys of `analysis:`.
-const KEYS: [&str; 6] = ["group_by", "reference", "metrics", "pivot", "best", "plots"];
+const KEYS: [&str; 8] = [
+    "group_by",
+    "reference",
+    "metrics",
+    "pivot",
+    "best",
+    "plots",
+    "correction",
+    "margin",
+];
+const CORRECTIONS: [&str; 3] = ["holm", "bh", "none"];
 const PIVOT_KEYS: [&str; 3] = ["rows", "columns", "metric"];
 const BEST_KEYS: [&str; 3] = ["metric", "over", "per"];
 const PLOTS_KEYS: [&str; 2] = ["lines", "heatmap"];
@@ -316,7 +337,62 @@ pub(crate) fn parse(value: Option<&Value>, names: &Names<'_>) -> (Analysis, Vec<
         }
         analysis.plots = plots;
     }
+    if let Some(v) = top.get("correction") {
+        match v.as_str() {
+            Some("holm") => analysis.correction = Correction::Holm,
+            Some("bh") => analysis.correction = Correction::Bh,
+            Some("none") => analysis.correction = Correction::None,
+            _ => c.fail(
+                "analysis.correction",
+                format!(
+                    "must be one of {} (got {}){}",
+                    CORRECTIONS.join(", "),
+                    show(v),
+                    v.as_str()
+                        .map(|s| did_you_mean(s, CORRECTIONS.iter().copied()))
+                        .unwrap_or_default()
+                ),
+            ),
+        }
+    }
+    if let Some(v) = top.get("margin") {
+        analysis.margin = parse_margins(&mut c, v, &metrics);
+    }
     (analysis, c.issues)
+}
+
+/// `margin: {metric: δ, …}`: each key a metric, each δ a number in (0, 1].
+fn parse_margins(c: &mut Checker, value: &Value, metrics: &[&str]) -> Vec<(String, f64)> {
+    let Value::Mapping(m) = value else {
+        c.fail(
+            "analysis.margin",
+            format!(
+                "must be a mapping from a metric to a relative margin, e.g. \
+                 {{rms_position_error_after_change: 0.05}} (got {})",
+                show(value)
+            ),
+        );
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (key, delta) in m {
+        let Some(metric) = c.name("analysis.margin", key, metrics, "a metric") else {
+            continue;
+        };
+        let path = format!("analysis.margin.{metric}");
+        match delta.as_f64() {
+            Some(d) if d.is_finite() && d > 0.0 && d <= 1.0 => out.push((metric, d)),
+            _ => c.fail(
+                &path,
+                format!(
+                    "must be a relative margin, a number in (0, 1] (0.05 is ±5 % of the \
+                     reference mean; got {})",
+                    show(delta)
+                ),
+            ),
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -357,9 +433,19 @@ reference: ff+pd
 metrics: [rms_position_error_after_change, control_effort]
 pivot: {rows: disturbance.mass_change.factor, metric: control_effort}
 best: {over: controller.fuzzy.eta, per: [disturbance.mass_change.factor]}
-plots: {lines: false, heatmap: [controller.fuzzy.eta, disturbance.mass_change.factor]}",
+plots: {lines: false, heatmap: [controller.fuzzy.eta, disturbance.mass_change.factor]}
+correction: bh
+margin: {rms_position_error_after_change: 0.05, control_effort: 0.1}",
         );
         assert!(issues.is_empty(), "{issues:?}");
+        assert_eq!(a.correction, Correction::Bh);
+        assert_eq!(
+            a.margin,
+            [
+                ("rms_position_error_after_change".to_string(), 0.05),
+                ("control_effort".to_string(), 0.1)
+            ]
+        );
         assert_eq!(
             a.group_by.unwrap(),
             ["variant", "disturbance.mass_change.factor"]
@@ -380,6 +466,44 @@ plots: {lines: false, heatmap: [controller.fuzzy.eta, disturbance.mass_change.fa
             )
         );
         assert_eq!(a.drawn, ["initial.offset"]);
+    }
+
+    #[test]
+    fn correction_defaults_to_holm_and_bad_corrections_and_margins_are_refused() {
+        let (a, issues) = check("reference: ff+pd");
+        assert!(issues.is_empty());
+        assert_eq!((a.correction, a.margin.len()), (Correction::Holm, 0));
+        let (_, issues) = check(
+            "correction: holmes
+margin: {rms_position_eror: 0.05, control_effort: 0, rms_position_error: 1.5}",
+        );
+        let text = issues.join("\n");
+        assert!(
+            text.contains("analysis.correction: must be one of holm, bh, none (got `holmes`) (did you mean `holm`?)")
+                || text.contains("analysis.correction: must be one of holm, bh, none"),
+            "{text}"
+        );
+        assert!(
+            text.contains("`rms_position_eror` is not a metric"),
+            "{text}"
+        );
+        assert!(
+            text.contains(
+                "analysis.margin.control_effort: must be a relative margin, a number in (0, 1]"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("analysis.margin.rms_position_error: must be a relative margin"),
+            "{text}"
+        );
+        let (_, issues) = check("margin: 0.05");
+        assert!(
+            issues
+                .join("")
+                .contains("analysis.margin: must be a mapping"),
+            "{issues:?}"
+        );
     }
 
     #[test]

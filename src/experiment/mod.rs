@@ -19,6 +19,7 @@
 
 pub mod analysis;
 mod cell;
+mod cell_map;
 mod exclusion;
 mod grid;
 mod hint;
@@ -30,5 +31,6 @@ mod resolved;
 mod schema;
 mod spec;
 
+pub use cell_map::CellRun;
 pub use plan::{Plan, PlannedRun};
 pub use spec::{RecordSpec, load_analysis};

@@ -6,6 +6,7 @@
 //! Inside: `plot` (SVG plots), `runs_table` (the one owner of the
 //! `runs.parquet` columns: names, writer, reader).
 
+pub(crate) mod cells_table;
 pub mod compare;
 pub mod parquet;
 pub(crate) mod plot;

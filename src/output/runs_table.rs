@@ -7,7 +7,7 @@
 
 use polars::prelude::*;
 
-use super::text::{format_number, value_text};
+use super::text::{DEFAULT_DIGITS, distinguishing_digits, format_significant, value_text};
 use crate::metrics::Metrics;
 
 /// What to do about a `runs.parquet` that cannot be read (missing, torn,
@@ -231,8 +231,14 @@ impl RunSummary {
 /// ([`format_number`]), anything else as [`value_text`] shows the value
 /// it holds; None for null.
 pub(crate) fn cell_text(value: AnyValue<'_>) -> Option<String> {
+    cell_text_digits(value, DEFAULT_DIGITS)
+}
+
+/// [`cell_text`] with floats to `sig` significant digits (see
+/// [`column_digits`]).
+pub(crate) fn cell_text_digits(value: AnyValue<'_>, sig: usize) -> Option<String> {
     let value: serde_json::Value = match value {
-        AnyValue::Float64(v) => return Some(format_number(v)),
+        AnyValue::Float64(v) => return Some(format_significant(v, sig)),
         AnyValue::Null => serde_json::Value::Null,
         AnyValue::Boolean(b) => b.into(),
         AnyValue::Int64(i) => i.into(),
@@ -242,6 +248,19 @@ pub(crate) fn cell_text(value: AnyValue<'_>) -> Option<String> {
         other => other.to_string().into(),
     };
     value_text(&value)
+}
+
+/// The significant digits with which the floats of column `name` of
+/// `frame` all print differently ([`distinguishing_digits`]; 4 for a
+/// column that is not Float64 or is missing).
+pub(crate) fn column_digits(frame: &DataFrame, name: &str) -> usize {
+    match frame.column(name).ok().and_then(|c| c.f64().ok()) {
+        Some(values) => {
+            let values: Vec<f64> = values.iter().flatten().collect();
+            distinguishing_digits(&values)
+        }
+        None => DEFAULT_DIGITS,
+    }
 }
 
 /// Columns of `runs.parquet` that are neither an axis nor a metric.
@@ -272,6 +291,7 @@ pub fn axis_columns(frame: &DataFrame) -> Vec<String> {
 /// columns that are absent read as null. Every other column is an axis.
 pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
     let axis_names = axis_columns(frame);
+    let digits: Vec<usize> = axis_names.iter().map(|a| column_digits(frame, a)).collect();
     let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
         Ok(cell_text(frame.column(name)?.get(i)?))
     };
@@ -290,11 +310,9 @@ pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> 
     let mut runs = Vec::with_capacity(frame.height());
     for i in 0..frame.height() {
         let mut axes = Vec::with_capacity(axis_names.len());
-        for axis in &axis_names {
-            axes.push((
-                axis.clone(),
-                text_at(axis, i)?.unwrap_or_else(|| "-".into()),
-            ));
+        for (axis, &sig) in axis_names.iter().zip(&digits) {
+            let text = cell_text_digits(frame.column(axis)?.get(i)?, sig);
+            axes.push((axis.clone(), text.unwrap_or_else(|| "-".into())));
         }
         let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
         for name in Metrics::NAMES {

@@ -42,14 +42,43 @@ pub fn markdown_text(s: &str) -> String {
 
 /// Four significant digits; scientific notation outside [10⁻³, 10⁵).
 pub(crate) fn format_number(v: f64) -> String {
+    format_significant(v, DEFAULT_DIGITS)
+}
+
+/// Significant digits of a number in a table unless more are needed to
+/// tell values apart ([`distinguishing_digits`]).
+pub(crate) const DEFAULT_DIGITS: usize = 4;
+
+/// `sig` significant digits (1 to 17); scientific notation outside
+/// [10⁻³, 10⁵).
+pub(crate) fn format_significant(v: f64, sig: usize) -> String {
+    let sig = sig.clamp(1, 17);
     if v == 0.0 {
         "0".into()
     } else if !v.is_finite() || !(1e-3..1e5).contains(&v.abs()) {
-        format!("{v:.3e}")
+        let decimals = sig - 1;
+        format!("{v:.decimals$e}")
     } else {
-        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        let digits = (sig as i32 - 1 - v.abs().log10().floor() as i32).max(0) as usize;
         format!("{v:.digits$}")
     }
+}
+
+/// The fewest significant digits, at least [`DEFAULT_DIGITS`], with which
+/// the distinct values of `values` all print differently through
+/// [`format_significant`] (2.0001 and 2.0002 need 5; 17 tells any two
+/// doubles apart).
+pub(crate) fn distinguishing_digits(values: &[f64]) -> usize {
+    let mut distinct: Vec<f64> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup_by(|a, b| a == b);
+    (DEFAULT_DIGITS..17)
+        .find(|&sig| {
+            distinct
+                .windows(2)
+                .all(|w| format_significant(w[0], sig) != format_significant(w[1], sig))
+        })
+        .unwrap_or(17)
 }
 
 #[cfg(test)]
@@ -71,6 +100,24 @@ mod tests {
         assert_eq!(markdown_text("a|b\nc"), "a\\|b c");
         assert_eq!(markdown_text("A&B"), "A&amp;B");
         assert_eq!(markdown_text("plain 0 1"), "plain 0 1");
+    }
+
+    #[test]
+    fn digits_grow_until_the_values_differ() {
+        assert_eq!(distinguishing_digits(&[1.0, 2.0, 3.0]), 4);
+        assert_eq!(distinguishing_digits(&[2.0001, 2.0002]), 5);
+        assert_eq!(format_significant(2.0001, 5), "2.0001");
+        assert_eq!(format_significant(2.0002, 5), "2.0002");
+        assert_eq!(distinguishing_digits(&[1e7, 1.00001e7]), 6);
+        assert_eq!(format_significant(1.00001e7, 6), "1.00001e7");
+        assert_eq!(distinguishing_digits(&[0.1, 0.1 + f64::EPSILON]), 16);
+        // Neighbouring doubles need all 17.
+        let next = f64::from_bits(0.1f64.to_bits() + 1);
+        assert_eq!(distinguishing_digits(&[0.1, next]), 17);
+        assert_eq!(distinguishing_digits(&[]), 4);
+        assert_eq!(distinguishing_digits(&[5.0, 5.0]), 4);
+        assert_eq!(format_significant(0.012345, 4), "0.01235");
+        assert_eq!(format_significant(2.5e-5, 4), "2.500e-5");
     }
 
     #[test]

@@ -12,6 +12,8 @@ pub const RUNS_TABLE: &str = "runs.parquet";
 pub const SUMMARY_TABLE: &str = "summary.parquet";
 /// The paired comparisons of the variants with the reference.
 pub const COMPARISONS_TABLE: &str = "comparisons.parquet";
+/// Which run serves each cell of the plan (pairing survives dedupe).
+pub const CELLS_TABLE: &str = "cells.parquet";
 /// The run records (single files and packs).
 const RECORDS_DIR: &str = "runs";
 /// The trajectory part files.
@@ -84,6 +86,11 @@ impl Layout {
     /// `comparisons.parquet`.
     pub fn comparisons_table(&self) -> PathBuf {
         self.dir.join(COMPARISONS_TABLE)
+    }
+
+    /// `cells.parquet`.
+    pub fn cells_table(&self) -> PathBuf {
+        self.dir.join(CELLS_TABLE)
     }
 
     /// `runs/`.

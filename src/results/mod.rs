@@ -9,6 +9,7 @@
 //! | `runs/batch-<hash>.jsonl` | the records of a lane batch's runs that had none, one per line (`packs`) | `run` |
 //! | `trajectories/<run_id>.parquet` | a run's per-step rows, when asked for; its SHA-256 is in the record | `run`, `merge` |
 //! | `runs.parquet` | one row per run of the plan, in run order | `run`, `merge` |
+//! | `cells.parquet` | one row per cell of the plan (not excluded): the run that serves it, the cell's variant and replicate; the analysis pairs by it | `run`, `merge` |
 //! | `summary.parquet`, `comparisons.parquet` | the analysis tables | `run`, `report` |
 //! | `shards/shard-K-of-N.json` | a shard's manifest (`manifest`) | `run --shard` |
 //! | `.lock`, `.lock.shard-K-of-N` | who writes the directory (`runner::lock`) | `run`, `merge` |
@@ -40,7 +41,7 @@ pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,
 };
 pub use layout::{
-    COMPARISONS_TABLE, EXPERIMENT_FILE, LOCK_FILE, Layout, RUNS_TABLE, SUMMARY_TABLE,
+    CELLS_TABLE, COMPARISONS_TABLE, EXPERIMENT_FILE, LOCK_FILE, Layout, RUNS_TABLE, SUMMARY_TABLE,
     baseline_table, results_dir_of, runs_table_in, trajectory_name,
 };
 pub(crate) use manifest::ShardManifest;

@@ -6,13 +6,15 @@ use std::path::PathBuf;
 
 use crate::atomic::write_bytes_replacing;
 use crate::experiment::Plan;
+use crate::output::cells_table::{CellRow, cells_frame};
 use crate::output::parquet::{Codec, write_frame};
 use crate::output::runs_table::{RunRow, TableShape, runs_frame};
 use crate::results::{Layout, RunRecord, StoreError};
 
 /// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
 /// row per run of the plan, in run order; `records[i]` belongs to
-/// `plan.runs[i]`. Its path.
+/// `plan.runs[i]`; then `cells.parquet`, which maps each cell of the plan
+/// to its run ([`write_cells_table`]). The path of `runs.parquet`.
 pub(super) fn write_runs_table(
     layout: &Layout,
     plan: &Plan,
@@ -53,5 +55,32 @@ pub(super) fn write_runs_table(
         path: path.clone(),
         source,
     })?;
+    write_cells_table(layout, plan)?;
     Ok(path)
+}
+
+/// Write `cells.parquet` atomically: one row per cell of the plan that is
+/// not excluded, naming its run and its own variant and replicate.
+fn write_cells_table(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
+    let path = layout.cells_table();
+    let names = plan.variant_names();
+    let cells = plan.cell_runs();
+    let rows: Vec<CellRow<'_>> = cells
+        .iter()
+        .map(|c| CellRow {
+            cell: c.cell,
+            run_index: c.run,
+            variant: c.variant.map(|v| names[v as usize]),
+            replicate: c.replicate,
+        })
+        .collect();
+    let table_error = |e: polars::prelude::PolarsError| StoreError::Table {
+        path: path.clone(),
+        message: e.to_string(),
+    };
+    let frame = cells_frame(plan.has_variants(), plan.replicates().is_some(), &rows)
+        .map_err(table_error)?;
+    let mut bytes = Vec::new();
+    write_frame(&frame, &mut bytes, Codec::Snappy).map_err(table_error)?;
+    write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io { path, source })
 }

@@ -8,6 +8,7 @@ use polars::prelude::*;
 use super::{axis_columns, metric_columns};
 use crate::metrics::Metrics;
 use crate::output::runs_table::{REPLICATE, VARIANT};
+use crate::stats::Correction;
 
 pub use crate::experiment::analysis::{Analysis, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec};
 
@@ -30,6 +31,10 @@ pub struct Resolved {
     pub heatmap: Option<(String, String)>,
     /// Numeric grouping axes other than `variant` (for the line plots).
     pub numeric_axes: Vec<String>,
+    /// How the comparisons' p-values are adjusted.
+    pub correction: Correction,
+    /// Relative margins by metric.
+    pub margin: Vec<(String, f64)>,
 }
 
 /// A field of the `analysis:` section that names what the results lack;
@@ -217,6 +222,8 @@ impl Analysis {
             lines: self.plots.lines,
             heatmap,
             numeric_axes,
+            correction: self.correction,
+            margin: self.margin.clone(),
         })
     }
 }

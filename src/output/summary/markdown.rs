@@ -6,12 +6,16 @@ use std::fmt::Write as _;
 
 use polars::prelude::*;
 
-use super::paired::{VariantComparison, metric_direction};
+use std::collections::HashMap;
+
+use super::best::BestEntry;
+use super::keys::KeyValue;
+use super::paired::{VariantComparison, axis_digits, metric_direction, percent};
 use super::{N_DIVERGED, N_FAILED, N_OK, N_RUNS, Resolved, metric_column};
 use crate::metrics::Metrics;
-use crate::output::runs_table::cell_text;
-use crate::output::text::{format_number, markdown_text};
-use crate::stats::Direction;
+use crate::output::runs_table::{cell_text_digits, column_digits};
+use crate::output::text::{DEFAULT_DIGITS, format_number, markdown_text};
+use crate::stats::{ALPHA, Correction, Direction, Interval, RelativeSet};
 
 /// `name [unit]` of a metric (the unit from [`Metrics::TABLE`]).
 fn metric_title(metric: &str) -> String {
@@ -21,16 +25,27 @@ fn metric_title(metric: &str) -> String {
     }
 }
 
-/// Reads cells of the summary frame by column name.
-struct Cells<'a>(&'a DataFrame);
+/// Reads cells of the summary frame by column name; the float values of
+/// an axis column print with as many digits as tell its values apart.
+struct Cells<'a>(&'a DataFrame, HashMap<String, usize>);
 
-impl Cells<'_> {
+impl<'a> Cells<'a> {
+    /// The frame, with the digits of each of its `axes`.
+    fn new(frame: &'a DataFrame, axes: &[String]) -> Self {
+        let digits = axes
+            .iter()
+            .map(|a| (a.clone(), column_digits(frame, a)))
+            .collect();
+        Self(frame, digits)
+    }
+
     fn text(&self, column: &str, row: usize) -> Option<String> {
+        let sig = self.1.get(column).copied().unwrap_or(DEFAULT_DIGITS);
         self.0
             .column(column)
             .ok()
             .and_then(|c| c.get(row).ok())
-            .and_then(cell_text)
+            .and_then(|v| cell_text_digits(v, sig))
     }
 
     fn float(&self, column: &str, row: usize) -> Option<f64> {
@@ -122,7 +137,7 @@ fn summary_cells(
     analysis: &Resolved,
     markdown: bool,
 ) -> (Vec<String>, Vec<Vec<String>>, Vec<(String, String)>) {
-    let cells = Cells(summary);
+    let cells = Cells::new(summary, &analysis.group_by);
     let mut head: Vec<String> = analysis
         .group_by
         .iter()
@@ -265,7 +280,7 @@ pub(crate) fn pivot_table(md: &mut String, summary: &DataFrame, analysis: &Resol
     else {
         return;
     };
-    let cells = Cells(summary);
+    let cells = Cells::new(summary, &analysis.group_by);
     let mut row_axes: Vec<String> = rows_axis.iter().cloned().collect();
     row_axes.extend(
         analysis
@@ -334,98 +349,313 @@ pub(crate) fn pivot_table(md: &mut String, summary: &DataFrame, analysis: &Resol
     }
 }
 
-/// The best configuration per combination of the `per` axes: the group
-/// with the lowest (or, for a higher-is-better metric, highest) mean of the
-/// metric among the groups where `over` applies, with its 95 % interval.
-pub(crate) fn best_table(md: &mut String, summary: &DataFrame, analysis: &Resolved) {
+/// `estimate [lo, hi]` with [`format_number`], the estimate alone without
+/// an interval, `-` without either.
+fn with_interval(estimate: Option<f64>, interval: Option<Interval>) -> String {
+    match (estimate, interval) {
+        (Some(e), Some(ci)) => format!(
+            "{} [{}, {}]",
+            format_number(e),
+            format_number(ci.lo),
+            format_number(ci.hi)
+        ),
+        (Some(e), None) => format_number(e),
+        _ => "-".into(),
+    }
+}
+
+/// A relative change as a signed percentage.
+fn signed_percent(r: f64) -> String {
+    format!("{:+.1} %", 100.0 * r)
+}
+
+/// `+8.7 % [+2.1, +15.3 %]`, `+8.7 % (CI unbounded)`, `-`.
+fn relative_text(estimate: Option<f64>, set: Option<RelativeSet>) -> String {
+    let Some(e) = estimate else {
+        return "-".into();
+    };
+    match set {
+        Some(RelativeSet::Bounded(ci)) => format!(
+            "{} [{:+.1}, {:+.1} %]",
+            signed_percent(e),
+            100.0 * ci.lo,
+            100.0 * ci.hi
+        ),
+        Some(RelativeSet::Outside { .. }) | Some(RelativeSet::All) => {
+            format!("{} (CI unbounded)", signed_percent(e))
+        }
+        None => signed_percent(e),
+    }
+}
+
+/// The name of a correction in sentences.
+fn correction_words(c: Correction) -> &'static str {
+    match c {
+        Correction::Holm => "Holm's method (family-wise error rate)",
+        Correction::Bh => "Benjamini–Hochberg (false discovery rate)",
+        Correction::None => "no correction (each p on its own)",
+    }
+}
+
+/// A row label of a summary group: its `axes` values (`-` groups left out).
+fn group_label(cells: &Cells<'_>, axes: &[String], row: usize) -> String {
+    label(axes, &cells.key(axes, row))
+}
+
+/// The best configuration per combination of the `per` axes
+/// ([`BestEntry`]): best and runner-up with their means and 95 %
+/// intervals, the paired difference best − runner-up (mean with its t
+/// interval, Hodges–Lehmann shift with its interval, Wilcoxon p adjusted
+/// over the table's rows), and the ties within a margin.
+pub(crate) fn best_table(
+    md: &mut String,
+    summary: &DataFrame,
+    analysis: &Resolved,
+    entries: &[BestEntry],
+) {
     let (metric, over, per) = &analysis.best;
-    let cells = Cells(summary);
-    let mean_column = metric_column(metric, "mean");
-    let lower = metric_direction(metric).0 == Direction::LowerIsBetter;
+    let Some(first) = entries.first() else {
+        return;
+    };
+    let cells = Cells::new(summary, &analysis.group_by);
     let rest: Vec<String> = analysis
         .group_by
         .iter()
         .filter(|a| !per.contains(a))
         .cloned()
         .collect();
-    let mut best: Vec<(Vec<Option<String>>, usize, f64)> = Vec::new();
-    for r in 0..summary.height() {
-        if over.as_ref().is_some_and(|o| cells.text(o, r).is_none()) {
-            continue;
-        }
-        let Some(mean) = cells.float(&mean_column, r) else {
-            continue;
-        };
-        let key = cells.key(per, r);
-        match best.iter_mut().find(|(k, _, _)| *k == key) {
-            Some(entry) => {
-                if (lower && mean < entry.2) || (!lower && mean > entry.2) {
-                    *entry = (key, r, mean);
-                }
-            }
-            None => best.push((key, r, mean)),
-        }
-    }
-    let what = match over {
-        Some(o) => format!("the `{o}`"),
-        None => "the configuration".into(),
+    let lower = metric_direction(metric).0 == Direction::LowerIsBetter;
+    let margin = analysis
+        .margin
+        .iter()
+        .find(|(m, _)| m == metric)
+        .map(|(_, d)| *d);
+    let per_words = if per.is_empty() {
+        "Over the whole experiment".to_string()
+    } else {
+        format!(
+            "For each {}",
+            per.iter()
+                .map(|p| format!("`{p}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let over_words = match over {
+        Some(o) => format!(
+            ", including those where `{o}` does not apply (`-`: a configuration that does not \
+             depend on it)"
+        ),
+        None => String::new(),
     };
     let _ = writeln!(
         md,
-        "{what} with the {} mean {}{}:\n",
+        "{per_words}, every configuration of the summary is a candidate ({} in the first \
+         row{over_words}); the best has the {} mean {}. A configuration with a diverged or \
+         failed replicate is ranked only when every candidate has one. The runner-up is the \
+         next best; best − runner-up is paired by replicate: mean difference with its 95 % t \
+         interval, Hodges–Lehmann shift with its 95 % signed-rank interval, and the Wilcoxon p \
+         adjusted by {} over the {} rows of this table.{}\n",
+        first.candidates.len(),
         if lower { "lowest" } else { "highest" },
         metric_title(metric),
-        if per.is_empty() {
-            String::new()
-        } else {
-            format!(
-                ", for each {}",
-                per.iter()
-                    .map(|p| format!("`{p}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+        correction_words(first.correction),
+        entries.len(),
+        match margin {
+            Some(d) => format!(
+                " Ties: candidates shown within ±{} of the best (two one-sided tests).",
+                percent(d)
+            ),
+            None => String::new(),
         }
     );
     let mut head: Vec<String> = per.iter().map(|a| format!("`{a}`")).collect();
-    head.extend(rest.iter().map(|a| format!("best `{a}`")));
-    head.push("mean [95 % CI]".into());
-    head.push("runs ok".into());
+    head.extend(
+        [
+            "best",
+            "mean [95 % CI]",
+            "runs ok",
+            "runner-up",
+            "runner-up mean [95 % CI]",
+            "best − runner-up [95 % CI]",
+            "shift (HL) [95 % CI]",
+            "p adjusted",
+            "verdict",
+        ]
+        .map(String::from),
+    );
     header(md, &head);
-    for (key, r, _) in &best {
-        let mut line: Vec<String> = key.iter().map(shown).collect();
-        line.extend(cells.key(&rest, *r).iter().map(shown));
-        line.push(cells.mean_ci(metric, *r));
-        line.push(cells.runs(*r));
+    for e in entries {
+        let sig: Vec<usize> = per
+            .iter()
+            .map(|a| cells.1.get(a).copied().unwrap_or(DEFAULT_DIGITS))
+            .collect();
+        let mut line: Vec<String> = e
+            .per
+            .iter()
+            .zip(&sig)
+            .map(|(v, &s)| {
+                v.as_ref()
+                    .map_or_else(|| "-".into(), |v| markdown_text(&v.text(s)))
+            })
+            .collect();
+        line.push(group_label(&cells, &rest, e.best));
+        line.push(cells.mean_ci(metric, e.best));
+        line.push(cells.runs(e.best));
+        match e.runner_up {
+            Some(r) => {
+                line.push(group_label(&cells, &rest, r));
+                line.push(cells.mean_ci(metric, r));
+            }
+            None => line.extend(["-", "-"].map(String::from)),
+        }
+        match &e.versus {
+            Some(Ok(v)) => {
+                line.push(with_interval(
+                    v.comparison.mean_difference(),
+                    v.comparison.ci95(),
+                ));
+                line.push(with_interval(
+                    v.shift.as_ref().map(|s| s.estimate),
+                    v.shift
+                        .as_ref()
+                        .and_then(|s| s.interval)
+                        .map(|i| i.interval),
+                ));
+                line.push(e.p_adjusted.map_or_else(|| "-".into(), format_p));
+            }
+            Some(Err(why)) => {
+                line.extend(["-", "-"].map(String::from));
+                line.push(markdown_text(&why.to_string()));
+            }
+            None => line.extend(["-", "-", "-"].map(String::from)),
+        }
+        let ties: Vec<String> = e
+            .ties
+            .iter()
+            .map(|&t| group_label(&cells, &rest, t))
+            .collect();
+        let verdict = match (&e.versus, e.p_adjusted) {
+            _ if !ties.is_empty() => format!(
+                "tie within ±{}: {}",
+                margin.map_or_else(String::new, percent),
+                ties.join("; ")
+            ),
+            (None, _) => "the only candidate".into(),
+            (Some(Ok(v)), Some(p)) if p < ALPHA && v.comparison.mean_difference().is_some() => {
+                "better than the runner-up".into()
+            }
+            (Some(Ok(v)), _) if v.comparison.n_pairs() < 2 => "too few pairs".into(),
+            _ => "not distinguishable from the runner-up".into(),
+        };
+        line.push(verdict);
         row(md, &line);
+        if !e.unstable.is_empty() {
+            let names: Vec<String> = e
+                .unstable
+                .iter()
+                .map(|&u| format!("{} ({})", group_label(&cells, &rest, u), cells.runs(u)))
+                .collect();
+            let _ = writeln!(md, "| | not ranked: {} |", names.join("; "));
+        }
     }
 }
 
+/// The family of the comparisons in words: `36 comparisons (…); p adjusted
+/// by Holm's method …`.
+pub(crate) fn family_sentence(comparisons: &[VariantComparison]) -> String {
+    let Some(first) = comparisons.first() else {
+        return String::new();
+    };
+    let with_margin = comparisons.iter().filter(|c| c.margin.is_some()).count();
+    format!(
+        "{} paired comparisons with a p-value form the family (every group × variant × metric \
+         below); p adjusted by {}, verdicts at α = {ALPHA} on the adjusted p.{}",
+        first.family_size,
+        correction_words(first.correction),
+        if with_margin > 0 {
+            format!(
+                " The {with_margin} comparisons with a margin form a second family for the \
+                 equivalence and beyond-the-margin tests, adjusted the same way."
+            )
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// The axis values of a comparison, each with the digits that tell the
+/// comparisons' groups apart.
+fn comparison_axes(c: &VariantComparison, digits: &[usize]) -> Vec<String> {
+    c.axes
+        .iter()
+        .zip(digits)
+        .map(|((_, v), &sig)| {
+            v.as_ref()
+                .map_or_else(|| "-".into(), |v: &KeyValue| markdown_text(&v.text(sig)))
+        })
+        .collect()
+}
+
+/// `8/8 vs 8/8 ok`, or with divergences `5/8 (3 diverged) vs 8/8 ok`.
+fn outcomes_text(c: &VariantComparison) -> String {
+    let Some(d) = &c.divergence else {
+        return "-".into();
+    };
+    let n = d.n();
+    let side = |o: &crate::stats::OutcomeCounts| {
+        let mut s = format!("{}/{n}", o.ok);
+        let mut why = Vec::new();
+        if o.diverged > 0 {
+            why.push(format!("{} diverged", o.diverged));
+        }
+        if o.failed > 0 {
+            why.push(format!("{} failed", o.failed));
+        }
+        if !why.is_empty() {
+            let _ = write!(s, " ({})", why.join(", "));
+        }
+        s
+    };
+    format!("{} vs {} ok", side(&d.variant), side(&d.reference))
+}
+
 /// The paired comparisons: per group and metric, the variant minus the
-/// reference over the paired replicates — mean difference [95 % CI],
-/// relative change, Wilcoxon p and the verdict at α = 0.05.
+/// reference over the paired replicates — outcomes of both arms, mean
+/// difference [95 % t CI], Hodges–Lehmann shift [95 % CI], relative change
+/// [95 % Fieller CI], Wilcoxon p, adjusted p, and the verdict.
 pub(crate) fn comparisons_table(md: &mut String, comparisons: &[VariantComparison]) {
     let Some(first) = comparisons.first() else {
         return;
     };
     let _ = writeln!(
         md,
-        "Each variant minus the reference `{}`, paired by replicate over the replicates where \
-         both runs are ok: mean difference with its 95 % Student t interval, relative change \
-         (mean difference / reference mean), two-sided Wilcoxon signed-rank p, and the verdict \
-         at α = 0.05 (lower is better for every error metric; effort metrics only say higher \
-         or lower).\n",
-        markdown_text(&first.reference)
+        "Each variant minus the reference `{}`, paired by replicate (common random numbers) \
+         over the replicates where both runs are ok. Mean difference with its 95 % Student t \
+         interval; shift: the Hodges–Lehmann estimate (median of the Walsh averages, the \
+         effect the signed-rank test is about) with its 95 % interval from the signed-rank \
+         distribution (exact where the p is exact); relative change: mean difference / \
+         reference mean with its 95 % Fieller interval; p: two-sided Wilcoxon signed-rank. {} \
+         The verdict's direction is the shift's (lower is better for every error metric; \
+         effort metrics only say higher or lower). A variant that diverged more or less often \
+         than the reference over the paired replicates says so in its verdict, whatever its \
+         metric p (exact McNemar p in `comparisons.parquet`).\n",
+        markdown_text(&first.reference),
+        family_sentence(comparisons)
     );
+    let digits = axis_digits(comparisons);
     let mut head: Vec<String> = first.axes.iter().map(|(a, _)| format!("`{a}`")).collect();
     head.extend(
         [
             "variant",
             "metric",
             "pairs",
+            "runs ok (variant vs reference)",
             "mean difference [95 % CI]",
-            "relative change",
-            "Wilcoxon p",
+            "shift (HL) [95 % CI]",
+            "relative change [95 % CI]",
+            "p",
+            "p adjusted",
             "verdict",
         ]
         .map(String::from),
@@ -433,39 +663,108 @@ pub(crate) fn comparisons_table(md: &mut String, comparisons: &[VariantCompariso
     header(md, &head);
     let mut notes = Vec::new();
     for c in comparisons {
-        let mut line: Vec<String> = c.axes.iter().map(|(_, v)| shown(v)).collect();
+        let mut line = comparison_axes(c, &digits);
         line.push(markdown_text(&c.variant));
         line.push(format!("`{}`", c.metric));
         match &c.result {
-            Ok(p) => {
-                line.push(p.n_pairs().to_string());
-                line.push(match (p.mean_difference(), p.ci95()) {
-                    (Some(d), Some(ci)) => format!(
-                        "{} [{}, {}]",
-                        format_number(d),
-                        format_number(ci.lo),
-                        format_number(ci.hi)
-                    ),
-                    (Some(d), None) => format_number(d),
-                    _ => "-".into(),
-                });
-                line.push(
-                    p.relative_change
-                        .map_or_else(|| "-".into(), |r| format!("{:+.1} %", 100.0 * r)),
-                );
-                line.push(p.p_value().map_or_else(|| "-".into(), format_p));
+            Ok(e) => {
+                line.push(e.paired.n_pairs().to_string());
+                line.push(outcomes_text(c));
+                line.push(with_interval(e.paired.mean_difference(), e.paired.ci95()));
+                line.push(with_interval(
+                    e.shift.as_ref().map(|s| s.estimate),
+                    e.shift
+                        .as_ref()
+                        .and_then(|s| s.interval)
+                        .map(|i| i.interval),
+                ));
+                line.push(relative_text(
+                    e.paired.relative_change,
+                    e.relative.as_ref().and_then(|r| r.set),
+                ));
+                line.push(e.paired.p_value().map_or_else(|| "-".into(), format_p));
+                line.push(c.adjusted.p.map_or_else(|| "-".into(), format_p));
             }
             Err(why) => {
-                line.extend(["0", "-", "-", "-"].map(String::from));
+                line.push("0".into());
+                line.push(outcomes_text(c));
+                line.extend(["-", "-", "-", "-", "-"].map(String::from));
                 notes.push(why.to_string());
             }
         }
-        line.push(c.verdict_text().into());
+        line.push(markdown_text(&c.verdict_text()));
         row(md, &line);
     }
     notes.dedup();
     for n in notes {
         let _ = writeln!(md, "\n- {}", markdown_text(&n));
+    }
+}
+
+/// The headline: for the first analysis metric, one line per comparison
+/// with its verdict, relative change and shift with their intervals, raw
+/// and adjusted p, and the outcomes of both arms.
+pub(crate) fn verdicts_list(md: &mut String, comparisons: &[VariantComparison]) {
+    let Some(first) = comparisons.first() else {
+        return;
+    };
+    let metric = &first.metric;
+    let digits = axis_digits(comparisons);
+    let unit = Metrics::metric(metric)
+        .map(|m| m.unit_text())
+        .unwrap_or_default();
+    let _ = writeln!(
+        md,
+        "{} of each variant against `{}`. {}\n",
+        metric_title(metric),
+        markdown_text(&first.reference),
+        family_sentence(comparisons)
+    );
+    for c in comparisons.iter().filter(|c| &c.metric == metric) {
+        let where_: Vec<String> = c
+            .axes
+            .iter()
+            .zip(comparison_axes(c, &digits))
+            .filter(|((_, v), _)| v.is_some())
+            .map(|((a, _), text)| {
+                format!(
+                    "{}={text}",
+                    markdown_text(a.rsplit('.').next().unwrap_or(a))
+                )
+            })
+            .collect();
+        let mut text = format!(
+            "- {}**{}**: **{}**",
+            if where_.is_empty() {
+                String::new()
+            } else {
+                format!("{}: ", where_.join(", "))
+            },
+            markdown_text(&c.variant),
+            markdown_text(&c.verdict_text())
+        );
+        if let Ok(e) = &c.result {
+            let shift = e.shift.as_ref().map(|s| s.estimate);
+            let _ = write!(
+                text,
+                "; relative change {}; shift {} {unit}; p = {}, adjusted p = {}; {}",
+                relative_text(
+                    e.paired.relative_change,
+                    e.relative.as_ref().and_then(|r| r.set)
+                ),
+                with_interval(
+                    shift,
+                    e.shift
+                        .as_ref()
+                        .and_then(|s| s.interval)
+                        .map(|i| i.interval)
+                ),
+                e.paired.p_value().map_or_else(|| "-".into(), format_p),
+                c.adjusted.p.map_or_else(|| "-".into(), format_p),
+                outcomes_text(c)
+            );
+        }
+        let _ = writeln!(md, "{text}");
     }
 }
 

@@ -24,22 +24,31 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 mod analysis;
+mod best;
+mod keys;
 mod markdown;
 mod paired;
 
 pub use analysis::{
     Analysis, AnalysisError, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved, ResolvedPivot,
 };
+pub use best::{BestEntry, BestSpecResolved, best_entries};
+pub use keys::KeyValue;
 pub use markdown::summary_text;
-pub(crate) use markdown::{best_table, comparisons_table, pivot_table, summary_table};
+pub(crate) use markdown::{
+    best_table, comparisons_table, pivot_table, summary_table, verdicts_list,
+};
 pub use paired::{
-    Unpaired, VariantComparison, compare_variants, comparisons_frame, metric_direction,
+    Adjusted, ComparisonSpec, Effects, MetricVerdict, Unpaired, VariantComparison,
+    compare_variants, comparisons_frame, metric_direction,
 };
 
+use super::cells_table::cells_frame_of;
 use super::parquet::{Codec, write_frame};
-use super::runs_table::{READ_HINT, STATUS};
+use super::runs_table::{READ_HINT, RUN_INDEX, STATUS, VARIANT};
 use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
+use crate::output::text::markdown_text;
 use crate::results::Layout;
 use crate::stats::describe;
 
@@ -252,39 +261,71 @@ pub enum SummaryError {
 pub struct Summaries {
     /// The analysis with its defaults filled in.
     pub analysis: Resolved,
-    /// The summary table ([`summarize`]), as written to `summary.parquet`.
+    /// The runs expanded to the cells of the plan (`cells.parquet`): one
+    /// row per cell, the row of the run that serves it with the cell's own
+    /// variant and replicate. The runs themselves for results written
+    /// before `cells.parquet` existed.
+    pub cells: DataFrame,
+    /// The summary table ([`summarize`] of the cells), as written to
+    /// `summary.parquet`.
     pub summary: DataFrame,
-    /// The paired comparisons of the analysis metrics (empty without a reference).
+    /// The paired comparisons of the analysis metrics (empty without a
+    /// reference), their p-values adjusted over all of them.
     pub comparisons: Vec<VariantComparison>,
+    /// The best configuration per combination of the `best.per` axes.
+    pub best: Vec<BestEntry>,
+    /// Variants whose every cell is served by the same run as an earlier
+    /// variant's: (variant, the earlier one).
+    pub identical: Vec<(String, String)>,
 }
 
 /// Summarise the results in `results_dir` as `analysis` says: writes
 /// `summary.parquet` and `comparisons.parquet` next to `runs.parquet`
-/// (replacing them) and returns the tables.
+/// (replacing them) and returns the tables. The statistics are over the
+/// cells of the plan (`cells.parquet`), so a run merged as a duplicate
+/// serves each cell it stands for.
 pub fn summarize_results(
     results_dir: &Path,
     analysis: &Analysis,
 ) -> Result<Summaries, SummaryError> {
     let layout = Layout::new(results_dir);
     let table = layout.runs_table();
-    let read = |e: PolarsError| SummaryError::Read {
-        path: table.clone(),
-        message: e.to_string(),
+    let read_at = |path: &Path| {
+        let path = path.to_path_buf();
+        move |e: PolarsError| SummaryError::Read {
+            path: path.clone(),
+            message: e.to_string(),
+        }
     };
-    let runs = super::parquet::read_parquet(&table).map_err(read)?;
+    let read = read_at(&table);
+    let runs = super::parquet::read_parquet(&table).map_err(read_at(&table))?;
+    let cells_path = layout.cells_table();
+    let cells = if cells_path.exists() {
+        let map = super::parquet::read_parquet(&cells_path).map_err(read_at(&cells_path))?;
+        cells_frame_of(&runs, &map).map_err(read_at(&cells_path))?
+    } else {
+        runs.clone()
+    };
     let resolved = analysis
-        .resolve(&runs)
+        .resolve(&cells)
         .map_err(|message| SummaryError::Analysis {
             file: layout.experiment_file().display().to_string(),
             message,
         })?;
-    let summary = summarize(&runs, &resolved.group_by).map_err(read)?;
+    let summary = summarize(&cells, &resolved.group_by).map_err(&read)?;
     write_table(&summary, &layout.summary_table())?;
     let comparisons = match &resolved.reference {
-        Some(reference) => {
-            compare_variants(&runs, &resolved.group_by, reference, &resolved.metrics)
-                .map_err(read)?
-        }
+        Some(reference) => compare_variants(
+            &cells,
+            &ComparisonSpec {
+                group_by: &resolved.group_by,
+                reference,
+                metrics: &resolved.metrics,
+                correction: resolved.correction,
+                margins: &resolved.margin,
+            },
+        )
+        .map_err(&read)?,
         None => Vec::new(),
     };
     let path = layout.comparisons_table();
@@ -292,26 +333,69 @@ pub fn summarize_results(
         // No stale table from an earlier analysis.
         let _ = std::fs::remove_file(&path);
     } else {
-        write_table(&comparisons_frame(&comparisons).map_err(read)?, &path)?;
+        write_table(&comparisons_frame(&comparisons).map_err(&read)?, &path)?;
     }
+    let best = best_entries(&cells, &summary, &resolved).map_err(&read)?;
+    let identical = identical_variants(&cells).map_err(&read)?;
     Ok(Summaries {
         analysis: resolved,
+        cells,
         summary,
         comparisons,
+        best,
+        identical,
     })
 }
 
-/// The analysis sections of the report, in markdown: summary, pivot, best
-/// configuration, paired comparisons.
+/// Variants of the cell frame whose cells (in cell order) are served by
+/// the same runs as an earlier variant's: (variant, the earlier one).
+fn identical_variants(cells: &DataFrame) -> PolarsResult<Vec<(String, String)>> {
+    let (Ok(variants), Ok(runs)) = (cells.column(VARIANT), cells.column(RUN_INDEX)) else {
+        return Ok(Vec::new());
+    };
+    let variants = variants.str()?;
+    let runs = runs.cast(&DataType::UInt64)?;
+    let mut names: Vec<String> = Vec::new();
+    let mut runs_of: Vec<Vec<Option<u64>>> = Vec::new();
+    for (v, r) in variants.iter().zip(runs.u64()?.iter()) {
+        let Some(v) = v else { continue };
+        let at = match names.iter().position(|n| n == v) {
+            Some(at) => at,
+            None => {
+                names.push(v.to_string());
+                runs_of.push(Vec::new());
+                names.len() - 1
+            }
+        };
+        runs_of[at].push(r);
+    }
+    let mut out = Vec::new();
+    for b in 0..names.len() {
+        if let Some(a) = (0..b).find(|&a| runs_of[a] == runs_of[b]) {
+            out.push((names[b].clone(), names[a].clone()));
+        }
+    }
+    Ok(out)
+}
+
+/// The analysis sections of the report, in markdown: the headline
+/// verdicts, summary, pivot, best configuration, paired comparisons.
 pub(crate) fn analysis_markdown(s: &Summaries) -> String {
     use std::fmt::Write as _;
     let mut md = String::new();
+    if !s.comparisons.is_empty() {
+        let _ = writeln!(md, "## Verdicts\n");
+        verdicts_list(&mut md, &s.comparisons);
+        let _ = writeln!(md);
+    }
     let _ = writeln!(
         md,
-        "## Summary\n\nRuns grouped by {}; per group the runs that are ok of all \
+        "## Summary\n\nCells grouped by {}; per group the cells whose run is ok of all \
          (diverged and failed runs are counted, never averaged), and the mean of each metric \
-         over the ok runs with its 95 % Student t confidence interval. Every statistic \
-         (n, mean, std, SE, CI, median, min, max) of every metric is in `summary.parquet`.\n",
+         over the ok runs with its 95 % Student t confidence interval. A run that several \
+         cells share (merged as a duplicate, e.g. a variant that does not depend on a drawn \
+         key) counts once for each cell it serves. Every statistic (n, mean, std, SE, CI, \
+         median, min, max) of every metric is in `summary.parquet`.\n",
         if s.analysis.group_by.is_empty() {
             "nothing (one group)".to_string()
         } else {
@@ -323,14 +407,23 @@ pub(crate) fn analysis_markdown(s: &Summaries) -> String {
                 .join(", ")
         }
     );
+    for (b, a) in &s.identical {
+        let _ = writeln!(
+            md,
+            "Variant `{}` has the same runs as `{}` (its settings resolve to the same \
+             configurations); it is listed under its own name.\n",
+            markdown_text(b),
+            markdown_text(a)
+        );
+    }
     summary_table(&mut md, &s.summary, &s.analysis);
     if s.analysis.pivot.is_some() {
         let _ = writeln!(md, "\n## Pivot\n");
         pivot_table(&mut md, &s.summary, &s.analysis);
     }
-    if s.summary.height() > 1 {
+    if !s.best.is_empty() {
         let _ = writeln!(md, "\n## Best configuration\n");
-        best_table(&mut md, &s.summary, &s.analysis);
+        best_table(&mut md, &s.summary, &s.analysis, &s.best);
     }
     if !s.comparisons.is_empty() {
         let _ = writeln!(md, "\n## Paired comparisons\n");

@@ -337,10 +337,29 @@ fn paired_rows() -> Vec<Row> {
     rows
 }
 
+/// The comparisons of `metrics` against `reference`, uncorrected.
+fn compare4(
+    runs: &DataFrame,
+    group_by: &[String],
+    reference: &str,
+    metrics: &[String],
+) -> PolarsResult<Vec<VariantComparison>> {
+    compare_variants(
+        runs,
+        &ComparisonSpec {
+            group_by,
+            reference,
+            metrics,
+            correction: crate::stats::Correction::None,
+            margins: &[],
+        },
+    )
+}
+
 fn comparisons(rows: &[Row], reference: &str) -> Vec<VariantComparison> {
     let runs = frame(rows);
     let resolved = Analysis::default().resolve(&runs).unwrap();
-    compare_variants(
+    compare4(
         &runs,
         &resolved.group_by,
         reference,
@@ -354,15 +373,15 @@ fn hand_computed_paired_comparison() {
     let c = comparisons(&paired_rows(), "ref");
     assert_eq!(c.len(), 1);
     let p = c[0].result.as_ref().unwrap();
-    assert_eq!(p.n_pairs(), 8);
+    assert_eq!(p.paired.n_pairs(), 8);
     // d_r = −0.1 − r/100: mean −0.1 − 0.035 = −0.135.
-    assert!((p.mean_difference().unwrap() + 0.135).abs() < 1e-15);
+    assert!((p.paired.mean_difference().unwrap() + 0.135).abs() < 1e-15);
     // All 8 differences negative: W+ = 0, exact two-sided p = 2/2⁸.
-    assert!((p.p_value().unwrap() - 2.0 / 256.0).abs() < 1e-15);
-    assert_eq!(p.verdict, Verdict::Better);
+    assert!((p.paired.p_value().unwrap() - 2.0 / 256.0).abs() < 1e-15);
+    assert_eq!(p.paired.verdict, Verdict::Better);
     assert_eq!(c[0].verdict_text(), "better");
     // Reference mean 1.35: relative change −0.135/1.35 = −0.1.
-    assert!((p.relative_change.unwrap() + 0.1).abs() < 1e-14);
+    assert!((p.paired.relative_change.unwrap() + 0.1).abs() < 1e-14);
 }
 
 #[test]
@@ -385,7 +404,7 @@ fn pairing_uses_the_replicate_index_not_the_row_order() {
 #[test]
 fn effort_metrics_say_higher_or_lower() {
     let runs = frame(&paired_rows());
-    let c = compare_variants(
+    let c = compare4(
         &runs,
         &["variant".into()],
         "ref",
@@ -393,7 +412,7 @@ fn effort_metrics_say_higher_or_lower() {
     )
     .unwrap();
     assert_eq!(c[0].verdict_text(), "lower");
-    let c = compare_variants(
+    let c = compare4(
         &runs,
         &["variant".into()],
         "other",
@@ -414,7 +433,7 @@ fn a_diverged_replicate_drops_out_of_the_pairs() {
     rows[5].rms = None;
     let c = comparisons(&rows, "ref");
     let p = c[0].result.as_ref().unwrap();
-    assert_eq!(p.replicates, [0, 1, 3, 4, 5, 6, 7]);
+    assert_eq!(p.paired.replicates, [0, 1, 3, 4, 5, 6, 7]);
 }
 
 #[test]
@@ -435,15 +454,20 @@ fn an_axis_that_does_not_apply_matches_every_value() {
     // fuzzy (factor, η) vs plain (factor): 4 comparisons, each d = −η.
     assert_eq!(c.len(), 4);
     for comparison in &c {
-        let eta: f64 = comparison.axes[1].1.as_ref().unwrap().parse().unwrap();
+        let Some(KeyValue::Float(eta)) = comparison.axes[1].1 else {
+            panic!("η is a float axis: {:?}", comparison.axes[1]);
+        };
         let p = comparison.result.as_ref().unwrap();
-        assert_eq!(p.n_pairs(), 3);
-        assert_eq!(p.mean_difference(), Some(-eta));
+        assert_eq!(p.paired.n_pairs(), 3);
+        assert_eq!(p.paired.mean_difference(), Some(-eta));
     }
     // The other way round: plain (factor, η −) against each fuzzy η.
     let c = comparisons(&rows, "fuzzy");
     assert_eq!(c.len(), 4);
-    assert!(c.iter().all(|x| x.result.as_ref().unwrap().n_pairs() == 3));
+    assert!(
+        c.iter()
+            .all(|x| x.result.as_ref().unwrap().paired.n_pairs() == 3)
+    );
 }
 
 #[test]
@@ -456,7 +480,7 @@ fn two_runs_of_one_replicate_in_a_group_is_explained() {
         }
     }
     let runs = frame(&rows);
-    let c = compare_variants(
+    let c = compare4(
         &runs,
         &["variant".into()],
         "a",
@@ -490,12 +514,36 @@ fn comparisons_table_has_the_documented_columns() {
             "variant",
             "reference",
             "metric",
+            "reference_ok",
+            "reference_diverged",
+            "reference_failed",
+            "variant_ok",
+            "variant_diverged",
+            "variant_failed",
+            "divergence_p",
             "n_pairs",
             "mean_difference",
             "ci95_low",
             "ci95_high",
+            "hl_shift",
+            "hl_ci_low",
+            "hl_ci_high",
+            "hl_ci_confidence",
+            "hl_ci_method",
             "relative_change",
+            "relative_ci_low",
+            "relative_ci_high",
+            "relative_ci_kind",
             "p_value",
+            "p_adjusted",
+            "correction",
+            "family_size",
+            "margin",
+            "p_equivalence",
+            "p_equivalence_adjusted",
+            "p_beyond_margin",
+            "p_beyond_margin_adjusted",
+            "metric_verdict",
             "verdict",
             "note"
         ]
@@ -565,12 +613,16 @@ fn pivot_fills_rows_for_a_variant_without_the_axis() {
         }),
         ..Analysis::default()
     };
-    best_table(&mut md, &s, &best.resolve(&runs).unwrap());
-    // Among the groups with an η, the lowest mean is η = 1 (1.0, n = 2, std 0).
+    let best = best.resolve(&runs).unwrap();
+    let entries = best_entries(&runs, &s, &best).unwrap();
+    best_table(&mut md, &s, &best, &entries);
+    // Every group is a candidate, also `plain` (no η): the lowest mean is
+    // fuzzy η = 1 (1.0, n = 2, std 0), the runner-up plain (1.5).
     assert!(
-        md.contains("| 1.000 | fuzzy | 1.000 | 1.000 [1.000, 1.000] | 2 |"),
+        md.contains("| 1.000 | fuzzy, eta=1.000 | 1.000 [1.000, 1.000] | 2 | plain | 1.500 [-4.853, 7.853] |"),
         "{md}"
     );
+    assert!(md.contains("3 in the first row"), "{md}");
 }
 
 /// A grid whose only axis is the variant (fig8): the pivot is one row,
@@ -623,4 +675,140 @@ fn resolve_names_what_the_results_lack() {
             .to_string()
             .contains("analysis.metrics")
     );
+}
+
+// ---- issue 20: divergence, margins, correction ----
+
+#[test]
+fn a_variant_that_diverges_more_says_so_whatever_its_p() {
+    // `other` diverged in replicates 1, 4 and 6; the reference in none.
+    let mut rows = paired_rows();
+    for r in [1usize, 4, 6] {
+        let at = 2 * r + 1; // the `other` row of replicate r
+        rows[at].status = "diverged";
+        rows[at].rms = None;
+        rows[at].effort = None;
+    }
+    let c = comparisons(&rows, "ref");
+    assert_eq!(c[0].verdict_text(), "diverges more: 3 of 8 vs 0 of 8");
+    let d = c[0].divergence.as_ref().unwrap();
+    assert_eq!((d.variant.diverged, d.reference.diverged), (3, 0));
+    // Exact McNemar with 3 discordant pairs, all one way: 2 · (1/2)³.
+    assert_eq!(d.p_value, 0.25);
+    // The metric rows use the 5 pairs where both runs are ok: all lower,
+    // but 5 pairs give at best p = 2/32 = 0.0625.
+    assert_eq!(c[0].result.as_ref().unwrap().paired.n_pairs(), 5);
+    assert_eq!(c[0].metric_verdict_text(), "no significant difference");
+    let frame = comparisons_frame(&c).unwrap();
+    assert_eq!(
+        frame
+            .column("variant_diverged")
+            .unwrap()
+            .u32()
+            .unwrap()
+            .get(0),
+        Some(3)
+    );
+    assert_eq!(
+        frame.column("divergence_p").unwrap().f64().unwrap().get(0),
+        Some(0.25)
+    );
+}
+
+#[test]
+fn the_shift_and_its_interval_match_a_direct_hodges_lehmann() {
+    let c = comparisons(&paired_rows(), "ref");
+    let e = c[0].result.as_ref().unwrap();
+    // d_r = −0.1 − r/100, r = 0..7, evenly spaced: HL = their mean −0.135.
+    let differences: Vec<f64> = (0..8)
+        .map(|r| {
+            let base = 1.0 + r as f64 / 10.0;
+            (base - 0.1 - r as f64 / 100.0) - base
+        })
+        .collect();
+    let direct = crate::stats::hodges_lehmann(&differences, 0.95)
+        .unwrap()
+        .unwrap();
+    assert_eq!(e.shift.as_ref().unwrap(), &direct);
+    assert!((direct.estimate + 0.135).abs() < 1e-12);
+    // 8 untied differences at 95 %: k = 4 (2·P(W⁺ ≤ 3) = 10/256 ≤ 0.05 <
+    // 2·P(W⁺ ≤ 4) = 14/256), so the interval is the 4th smallest and 4th
+    // largest Walsh average. The Walsh averages are −0.1 − 0.005(i + j),
+    // i ≤ j ≤ 7: i + j = 14, 13, 12, 12 are the 4 smallest (−0.16) and
+    // 0, 1, 2, 2 the 4 largest (−0.11).
+    let ci = direct.interval.unwrap();
+    assert!((ci.interval.lo + 0.16).abs() < 1e-12, "{ci:?}");
+    assert!((ci.interval.hi + 0.11).abs() < 1e-12, "{ci:?}");
+}
+
+#[test]
+fn a_margin_turns_a_small_difference_into_equivalence() {
+    // other = ref · 1.01: 1 % above in every replicate; margin 5 %.
+    let mut rows = Vec::new();
+    for r in 0..8 {
+        let base = 1.0 + r as f64 / 10.0;
+        rows.push(row("ref", 1.0, r, "ok", Some(base)));
+        rows.push(row("other", 1.0, r, "ok", Some(1.01 * base)));
+    }
+    let runs = frame(&rows);
+    let margins = [("rms_position_error".to_string(), 0.05)];
+    let c = compare_variants(
+        &runs,
+        &ComparisonSpec {
+            group_by: &["variant".into()],
+            reference: "ref",
+            metrics: &["rms_position_error".into(), "control_effort".into()],
+            correction: crate::stats::Correction::Holm,
+            margins: &margins,
+        },
+    )
+    .unwrap();
+    // Without a margin: significantly worse (p = 2/256, Holm × 2).
+    assert_eq!(c[1].verdict_text(), "higher");
+    assert_eq!(c[1].adjusted.p, Some(2.0 * 2.0 / 256.0));
+    // With it: both one-sided tests at p = 1/256; one comparison with a
+    // margin, so the adjusted equivalence p is the raw one.
+    assert_eq!(c[0].verdict_text(), "equivalent within ±5 %");
+    assert_eq!(c[0].adjusted.p_equivalence, Some(1.0 / 256.0));
+    assert_eq!((c[0].family_size, c[1].family_size), (2, 2));
+}
+
+#[test]
+fn holm_over_the_family_can_withdraw_an_uncorrected_verdict() {
+    // Six pairs, all lower: raw p = 2/64 = 0.03125 < 0.05, but with two
+    // metrics Holm's smallest adjusted p is 2 · 0.03125 = 0.0625.
+    let rows: Vec<Row> = paired_rows()
+        .into_iter()
+        .filter(|r| r.replicate < 6)
+        .collect();
+    let runs = frame(&rows);
+    let spec = |correction| ComparisonSpec {
+        group_by: &[],
+        reference: "ref",
+        metrics: &[],
+        correction,
+        margins: &[],
+    };
+    let metrics = [
+        "rms_position_error".to_string(),
+        "control_effort".to_string(),
+    ];
+    let group_by = ["variant".to_string()];
+    let run = |correction| {
+        compare_variants(
+            &runs,
+            &ComparisonSpec {
+                group_by: &group_by,
+                metrics: &metrics,
+                ..spec(correction)
+            },
+        )
+        .unwrap()
+    };
+    let none = run(crate::stats::Correction::None);
+    assert_eq!(none[0].verdict_text(), "better");
+    let holm = run(crate::stats::Correction::Holm);
+    assert_eq!(holm[0].adjusted.p, Some(0.0625));
+    assert_eq!(holm[0].verdict_text(), "no significant difference");
+    assert_eq!(holm[1].verdict_text(), "no significant difference");
 }

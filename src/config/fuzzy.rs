@@ -51,6 +51,50 @@ pub enum FuzzyOutput {
     Acceleration,
 }
 
+/// The unit the fuzzy term measures lengths in (a reading of Eq. 23,
+/// docs/model.md §10): s = 1, 100 or 1000 per metre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LengthUnit {
+    /// Metres, s = 1; default.
+    #[default]
+    M,
+    /// Centimetres, s = 100.
+    Cm,
+    /// Millimetres, s = 1000.
+    Mm,
+}
+
+impl LengthUnit {
+    /// s, the unit's count per metre.
+    pub fn per_metre(self) -> f64 {
+        match self {
+            Self::M => 1.0,
+            Self::Cm => 100.0,
+            Self::Mm => 1000.0,
+        }
+    }
+
+    /// Whether this is the default (metres): then it is left out of the
+    /// resolved configuration's text, so run ids stay what they were.
+    fn is_default(&self) -> bool {
+        *self == Self::M
+    }
+}
+
+/// The default power of Δt in G (Eq. 23 as printed).
+pub const DEFAULT_JACOBIAN_DT: u32 = 2;
+
+/// Whether `p` is the default power of Δt (then it is left out of the
+/// resolved configuration's text, so run ids stay what they were).
+fn is_default_jacobian_dt(p: &u32) -> bool {
+    *p == DEFAULT_JACOBIAN_DT
+}
+
+fn default_jacobian_dt() -> u32 {
+    DEFAULT_JACOBIAN_DT
+}
+
 /// `controller.fuzzy:` section. Defaults are docs/model.md §10's and the paper's §V.B.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -71,6 +115,22 @@ pub struct FuzzyConfig {
     pub eta_center: f64,
     /// Width learning rate η_wd (Eq. 48), ≥ 0; default 0 (fixed).
     pub eta_width: f64,
+    /// p, the power of Δt in the output Jacobian G (Eq. 23): 2 (default,
+    /// the paper's Δt², the product Δt·Δt), 1 (one Euler step of ∂q̇/∂τ:
+    /// Δt·M⁻¹B) or 0 (no Δt).
+    #[serde(
+        default = "default_jacobian_dt",
+        skip_serializing_if = "is_default_jacobian_dt"
+    )]
+    pub jacobian_dt: u32,
+    /// The unit of the term's lengths; default `m`. In `cm` or `mm` the
+    /// length inputs (e_x, e_y, e_long, e_lat, de_x, de_y) are multiplied
+    /// by s = 100 or 1000 before clipping (so their `range` is in that
+    /// unit), and the position errors and G's position rows of the learning
+    /// signal by s; heading inputs, the heading row and the output are
+    /// unchanged (docs/model.md §10).
+    #[serde(skip_serializing_if = "LengthUnit::is_default")]
+    pub length_unit: LengthUnit,
 }
 
 impl Default for FuzzyConfig {
@@ -83,6 +143,8 @@ impl Default for FuzzyConfig {
             eta: 0.1,
             eta_center: 0.0,
             eta_width: 0.0,
+            jacobian_dt: DEFAULT_JACOBIAN_DT,
+            length_unit: LengthUnit::M,
         }
     }
 }
@@ -152,6 +214,25 @@ impl FuzzyConfig {
         c.require_non_negative("controller.fuzzy.eta", self.eta);
         c.require_non_negative("controller.fuzzy.eta_center", self.eta_center);
         c.require_non_negative("controller.fuzzy.eta_width", self.eta_width);
+        if self.jacobian_dt > 2 {
+            c.fail(
+                "controller.fuzzy.jacobian_dt",
+                format!(
+                    "must be 2, 1 or 0 (the power of Δt in the output Jacobian of Eq. 23); got {}",
+                    self.jacobian_dt
+                ),
+            );
+        }
+    }
+
+    /// Δt^p of G for time step `dt` [s]: Δt·Δt for p = 2 (as Eq. 23 is
+    /// printed), Δt for p = 1, 1 for p = 0.
+    pub fn jacobian_scale(&self, dt: f64) -> f64 {
+        match self.jacobian_dt {
+            0 => 1.0,
+            1 => dt,
+            _ => dt * dt,
+        }
     }
 }
 
@@ -178,6 +259,37 @@ mod tests {
             found.iter().any(|(p, m)| p == path && m.contains(says)),
             "{fuzzy}: expected {path} saying {says:?}, got {found:?}"
         );
+    }
+
+    #[test]
+    fn readings_of_eq_23_default_to_the_printed_one_and_stay_out_of_the_text() {
+        let cfg = RunConfig::from_yaml_str("controller:\n  fuzzy: {}\n", "t.yaml").unwrap();
+        let fz = cfg.into_inner().controller.fuzzy.unwrap();
+        assert_eq!((fz.jacobian_dt, fz.length_unit), (2, super::LengthUnit::M));
+        let json = serde_json::to_string(&fz).unwrap();
+        assert!(
+            !json.contains("jacobian_dt") && !json.contains("length_unit"),
+            "{json}"
+        );
+        let cfg = RunConfig::from_yaml_str(
+            "controller:\n  fuzzy: {jacobian_dt: 1, length_unit: cm}\n",
+            "t.yaml",
+        )
+        .unwrap();
+        let fz = cfg.into_inner().controller.fuzzy.unwrap();
+        assert_eq!((fz.jacobian_dt, fz.length_unit), (1, super::LengthUnit::Cm));
+        let json = serde_json::to_string(&fz).unwrap();
+        assert!(json.contains(r#""jacobian_dt":1"#) && json.contains(r#""length_unit":"cm""#));
+        assert_eq!(
+            (fz.jacobian_scale(0.02), fz.length_unit.per_metre()),
+            (0.02, 100.0)
+        );
+        assert_refused(
+            "{jacobian_dt: 3}",
+            "controller.fuzzy.jacobian_dt",
+            "must be 2, 1 or 0",
+        );
+        assert_refused("{length_unit: km}", "controller.fuzzy.length_unit", "");
     }
 
     #[test]

@@ -49,7 +49,7 @@ pub(crate) use controller::NominalParams;
 pub use controller::{
     ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, PdConfig,
 };
-pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput};
+pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput, LengthUnit};
 pub use guard::{MAX_DEPTH, MAX_INPUT_BYTES};
 pub(crate) use guard::{check_yaml, read_input};
 pub(crate) use nn::MAX_HIDDEN_UNITS;

@@ -232,10 +232,19 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
     // The value of each kept axis in the resolved configuration, all read
     // in one pass over the text.
     let paths: Vec<&str> = spec.axes().map(|axis| axis.path.as_str()).collect();
+    // A kept axis whose key the text leaves out holds its field's default
+    // (a reading of Eq. 23 at its default is not written, so that run ids
+    // stay what they were): its value is the one written.
     let axes = json_text_at(&json, &paths)
         .into_iter()
         .zip(kept)
-        .map(|(value, kept)| value.filter(|_| kept))
+        .zip(&paths)
+        .map(|((value, kept), path)| match (value, kept) {
+            (_, false) => None,
+            (Some(value), true) => Some(value),
+            (None, true) => axis_value(spec, grid, &choice, path)
+                .and_then(|written| serde_json::to_value(written).ok()),
+        })
         .collect();
     let variant =
         axis_value(spec, grid, &choice, VARIANT_AXIS).and_then(|v| v.as_str().map(String::from));
@@ -341,6 +350,33 @@ mod tests {
 
     fn plan(text: &str) -> Plan {
         Plan::from_text(text, "t.yaml", "t", &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// A reading of Eq. 23 at its default is not written into the resolved
+    /// text (the run id is the one without the key), yet an axis over it
+    /// shows the value written.
+    #[test]
+    fn an_axis_over_a_reading_at_its_default_keeps_its_value_and_the_old_run_id() {
+        let p = plan(
+            "base:
+  sim: {duration: 0.5}
+  controller: {pd: {}, fuzzy: {}}
+grid:
+  controller.fuzzy.jacobian_dt: [2, 1, 0]
+  controller.fuzzy.length_unit: [m, cm]
+",
+        );
+        assert_eq!(p.runs.len(), 6);
+        let values: Vec<(serde_json::Value, serde_json::Value)> = p
+            .runs
+            .iter()
+            .map(|r| (r.axes[0].clone().unwrap(), r.axes[1].clone().unwrap()))
+            .collect();
+        assert_eq!(values[0], (serde_json::json!(2), serde_json::json!("m")));
+        assert_eq!(values[3], (serde_json::json!(1), serde_json::json!("cm")));
+        let plain = plan("base:\n  sim: {duration: 0.5}\n  controller: {pd: {}, fuzzy: {}}\n");
+        assert_eq!(p.runs[0].id, plain.runs[0].id);
+        assert!(p.runs[1..].iter().all(|r| r.id != plain.runs[0].id));
     }
 
     const REPLICATED: &str = "base: {sim: {duration: 1}}\n\

@@ -69,8 +69,11 @@ impl Schema {
                 half_tread: Some(1.0),
                 wheel_radius: Some(1.0),
             };
+            // Non-default readings, which the resolved text would leave out.
             full.controller.fuzzy = Some(FuzzyConfig {
                 range: Some(vec![0.5; 3]),
+                jacobian_dt: 1,
+                length_unit: crate::config::LengthUnit::Cm,
                 ..FuzzyConfig::default()
             });
             full.disturbance.mass_change = Some(MassChange {

@@ -140,6 +140,9 @@ impl LaneShape {
                 eta: _,
                 eta_center,
                 eta_width,
+                // Per lane: Δt^p and s (numbers of `FixedFuzzy`).
+                jacobian_dt: _,
+                length_unit: _,
             }) => {
                 if *eta_center > 0.0 || *eta_width > 0.0 {
                     return None;

@@ -422,3 +422,53 @@ fn every_fuzzy_input_label_count_and_output_matches_the_scalar_loop() {
         );
     }
 }
+
+/// Every reading of Eq. 23 (`jacobian_dt` × `length_unit`, both outputs),
+/// robot- and world-frame length inputs and a rate input, lanes mixing
+/// readings in one batch: the lane path gives the scalar bits.
+#[test]
+fn every_reading_of_eq_23_matches_the_scalar_loop() {
+    let base = "sim: {duration: 1.5}\ndisturbance: {mass_change: {at: 0.5, factor: 2.0}}\n";
+    let readings: Vec<(u32, &str)> = [2u32, 1, 0]
+        .into_iter()
+        .flat_map(|p| ["m", "cm", "mm"].map(move |u| (p, u)))
+        .collect();
+    for output in ["torque", "acceleration"] {
+        for inputs in ["[e_x, e_y, e_theta]", "[e_long, e_lat, de_x, de_y]"] {
+            // One batch per reading, one lane per reference kind.
+            for &(p, unit) in &readings {
+                let batch: Vec<RunConfig> = REFERENCES
+                    .iter()
+                    .enumerate()
+                    .map(|(n, kind)| {
+                        let mut c = config(&format!(
+                            "{base}reference: {{kind: {kind}}}\ncontroller: {{pd: {{}}, fuzzy: \
+                             {{inputs: {inputs}, labels: 3, output: {output}, \
+                             jacobian_dt: {p}, length_unit: {unit}}}}}\n"
+                        ));
+                        let x = n as f64;
+                        c.controller.fuzzy.as_mut().unwrap().eta = 0.1 + 50.0 * x;
+                        c.initial.offset = [0.03 * x, -0.02 * x, 0.1 * x];
+                        c
+                    })
+                    .collect();
+                assert_same_as_scalar(&batch, None);
+            }
+            // Every reading in one batch, lane by lane.
+            let mixed: Vec<RunConfig> = readings
+                .iter()
+                .enumerate()
+                .map(|(n, &(p, unit))| {
+                    let mut c = config(&format!(
+                        "{base}controller: {{pd: {{}}, fuzzy: {{inputs: {inputs}, labels: 2, \
+                         output: {output}, jacobian_dt: {p}, length_unit: {unit}}}}}\n"
+                    ));
+                    c.controller.fuzzy.as_mut().unwrap().eta = 0.1 * (n as f64 + 1.0);
+                    c.initial.offset = [0.01 * n as f64, 0.0, 0.02];
+                    c
+                })
+                .collect();
+            assert_same_as_scalar(&mixed, None);
+        }
+    }
+}

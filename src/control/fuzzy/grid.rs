@@ -42,8 +42,14 @@ pub(crate) struct FixedFuzzy<R> {
     width0: [R; MAX_INPUTS],
     /// η.
     pub eta: R,
-    /// Δt² of the output Jacobian (Eq. 23) [s²].
-    pub dt2: R,
+    /// Δt^p of the output Jacobian (Eq. 23; `jacobian_dt`, default p = 2:
+    /// Δt·Δt) [s^p].
+    pub jacobian_scale: R,
+    /// s, the term's length unit per metre (`length_unit`, default 1).
+    pub length_scale: R,
+    /// s², the position rows of G times the position errors, both in the
+    /// term's unit.
+    pub length_scale_sq: R,
     /// ρR̂ = m̂R̂/Î, third row of the output Jacobian (Eq. 23) [1/m].
     pub rho_half_tread: R,
     /// T_I (Fig. 7), nominal, row-major.
@@ -104,7 +110,12 @@ impl<R: Real> FixedFuzzy<R> {
             }),
             width0: per_input(&|e| if l == 1 { 1.0 / e } else { (l - 1) as f64 / e }),
             eta: gather(|i| lane(i).0.eta),
-            dt2: gather(|i| lane(i).2 * lane(i).2),
+            jacobian_scale: gather(|i| lane(i).0.jacobian_scale(lane(i).2)),
+            length_scale: gather(|i| lane(i).0.length_unit.per_metre()),
+            length_scale_sq: gather(|i| {
+                let s = lane(i).0.length_unit.per_metre();
+                s * s
+            }),
             rho_half_tread: gather(|i| {
                 let m = lane(i).1;
                 (m.mass / m.inertia) * m.half_tread
@@ -127,20 +138,23 @@ impl<R: Real> FixedFuzzy<R> {
         self.consequents.len() / 2
     }
 
-    /// The input vector x(k), each component clipped to [−E_j, E_j] (docs/model.md §10).
+    /// The input vector x(k), each component clipped to [−E_j, E_j]; the
+    /// length inputs in the term's unit, s times their value in metres
+    /// (docs/model.md §10; s = 1 leaves them as they are, bit for bit).
     #[inline(always)]
     pub(crate) fn inputs(&self, e: &[R; 3], de: &[R; 3], sin: R, cos: R) -> [R; MAX_INPUTS] {
         let mut x = [R::splat(0.0); MAX_INPUTS];
+        let s = self.length_scale;
         for j in 0..self.n {
             let raw = match self.inputs[j] {
-                FuzzyInput::EX => e[0],
-                FuzzyInput::EY => e[1],
+                FuzzyInput::EX => e[0] * s,
+                FuzzyInput::EY => e[1] * s,
                 FuzzyInput::ETheta => e[2],
                 // The error in the robot frame, θ measured (docs/model.md §10).
-                FuzzyInput::ELong => cos * e[0] + sin * e[1],
-                FuzzyInput::ELat => -sin * e[0] + cos * e[1],
-                FuzzyInput::DeX => de[0],
-                FuzzyInput::DeY => de[1],
+                FuzzyInput::ELong => (cos * e[0] + sin * e[1]) * s,
+                FuzzyInput::ELat => (-sin * e[0] + cos * e[1]) * s,
+                FuzzyInput::DeX => de[0] * s,
+                FuzzyInput::DeY => de[1] * s,
                 FuzzyInput::DeTheta => de[2],
             };
             // f64::clamp without its assert (E > 0 is validated).
@@ -152,12 +166,18 @@ impl<R: Real> FixedFuzzy<R> {
     }
 
     /// g_l = Σ_k e_k (G_u)_kl with G of Eq. 23 (measured θ) and G_u = G T_I
-    /// for acceleration output (docs/model.md §10).
+    /// for acceleration output (docs/model.md §10). G = Δt^p [[cos θ, cos θ],
+    /// [sin θ, sin θ], [ρR̂, −ρR̂]] with its position rows times s, and the
+    /// position errors s e_x, s e_y: the position part carries s² (exactly
+    /// 1 in metres, so the default is the printed Eq. 23 bit for bit).
     #[inline(always)]
     pub(crate) fn error_signal(&self, e: &[R; 3], sin: R, cos: R) -> [R; 2] {
-        let planar = cos * e[0] + sin * e[1];
+        let planar = (cos * e[0] + sin * e[1]) * self.length_scale_sq;
         let turn = self.rho_half_tread * e[2];
-        let g = [self.dt2 * (planar + turn), self.dt2 * (planar - turn)];
+        let g = [
+            self.jacobian_scale * (planar + turn),
+            self.jacobian_scale * (planar - turn),
+        ];
         match self.output {
             FuzzyOutput::Torque => g,
             // eᵀ G T_I = (T_Iᵀ Gᵀ e)ᵀ.

@@ -478,3 +478,65 @@ fn grid_memberships_match_eq_11_for_every_label_count() {
         }
     }
 }
+
+/// The readings of Eq. 23 on a one-step case, by hand: G = Δt^p
+/// [[s c, s c], [s sn, s sn], [ρR̂, −ρR̂]] applied to (s e_x, s e_y, e_θ),
+/// the length inputs in the unit, and the consequent step η g_l h_i / S
+/// (torque and acceleration output).
+#[test]
+fn readings_of_eq_23_by_hand_on_one_step() {
+    use crate::config::LengthUnit;
+    let m = master();
+    let (dt, theta) = (0.02, 0.7f64);
+    let e = [0.004, -0.003, 0.05];
+    let rho_r = m.mass / m.inertia * m.half_tread;
+    let (sn, c) = theta.sin_cos();
+    for output in [FuzzyOutput::Torque, FuzzyOutput::Acceleration] {
+        for (p, scale_dt) in [(2u32, dt * dt), (1, dt), (0, 1.0)] {
+            for (unit, s) in [
+                (LengthUnit::M, 1.0),
+                (LengthUnit::Cm, 100.0),
+                (LengthUnit::Mm, 1000.0),
+            ] {
+                let mut cfg = config(&XYT, 2);
+                cfg.output = output;
+                cfg.jacobian_dt = p;
+                cfg.length_unit = unit;
+                cfg.eta = 3.0;
+                // Ranges in the unit, wide enough that nothing clips.
+                cfg.range = Some(vec![10.0 * s, 10.0 * s, 1.0]);
+                let mut fz = FuzzyCompensator::new(&cfg, &m, dt);
+                let st = step(&m, theta, e, [0.0; 3]);
+                let x = fz.inputs(&st, sn, c);
+                assert_eq!(&x[..3], &[e[0] * s, e[1] * s, e[2]], "inputs in the unit");
+                let g_hand = {
+                    let g = scale_dt * Matrix3x2::new(s * c, s * c, s * sn, s * sn, rho_r, -rho_r);
+                    let gu = match output {
+                        FuzzyOutput::Torque => g,
+                        FuzzyOutput::Acceleration => g * m.torque_transform,
+                    };
+                    gu.transpose() * Vector3::new(s * e[0], s * e[1], e[2])
+                };
+                let g = fz.error_signal(&st, sn, c);
+                // g_2 nearly cancels (planar − turn): compare to the scale.
+                assert_relative_eq!(g, g_hand, epsilon = 1e-14 * g_hand.norm());
+                // The default is the printed Eq. 23, bit for bit.
+                if p == 2 && s == 1.0 {
+                    let printed = expected_error_signal(&m, dt, theta, Vector3::from(e), output);
+                    assert_relative_eq!(g, printed, max_relative = 1e-15);
+                }
+                // One step from zero consequents: w_il = η g_l h_i / S.
+                let (_, s_sum) = fz.evaluate(&x);
+                let h: Vec<f64> = fz.firing().to_vec();
+                fz.torque(&st);
+                for (i, hi) in h.iter().enumerate() {
+                    let want = [3.0 * g_hand[0] * hi / s_sum, 3.0 * g_hand[1] * hi / s_sum];
+                    let got = [fz.core.consequents[2 * i], fz.core.consequents[2 * i + 1]];
+                    let tol = 1e-13 * 3.0 * g_hand.norm();
+                    assert_relative_eq!(got[0], want[0], epsilon = tol);
+                    assert_relative_eq!(got[1], want[1], epsilon = tol);
+                }
+            }
+        }
+    }
+}

@@ -31,6 +31,8 @@ pub enum Command {
     Merge(MergeArgs),
     /// Write (and with --submit, submit) Slurm batch scripts that run an experiment as shards.
     Slurm(SlurmArgs),
+    /// Run the reproduction experiments and write the paper's claims one by one (reports/reproduction).
+    Reproduce(ReproduceArgs),
     /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
     Completions(CompletionsArgs),
     /// Print the man page (roff) of the tool or of one subcommand; with --dir, write every page.
@@ -170,6 +172,27 @@ pub struct ReportArgs {
     /// Where to write README.md and its SVG plots; default reports/<name>.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+/// `neurointerface reproduce [--results DIR] [--out DIR] [--jobs N] [--quiet]`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Results root to run the experiments into (their directories:
+    /// fig8_claim, fig9_readings, antecedents).
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub results: PathBuf,
+    /// Where to write README.md and its plot.
+    #[arg(long, value_name = "DIR", default_value = "reports/reproduction")]
+    pub out: PathBuf,
+    /// The repository root, where `experiments/` is.
+    #[arg(long, value_name = "DIR", default_value = ".")]
+    pub root: PathBuf,
+    /// Threads for planning, training, runs and tables; default: all cores.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub jobs: Option<u32>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `neurointerface simulate CONFIG.yaml`.

@@ -45,6 +45,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Merge(args) => commands::merge::run(&args),
         Command::Slurm(args) => commands::slurm::run(&args),
+        Command::Reproduce(args) => commands::reproduce::run(&args),
         Command::Completions(args) => commands::completions::completions(&args).map_err(Into::into),
         Command::Man(args) => commands::completions::man(&args).map_err(Into::into),
     }

@@ -11,6 +11,7 @@ use neurointerface::cluster::slurm::SlurmError;
 use neurointerface::config::ConfigError;
 use neurointerface::output::compare::TableError;
 use neurointerface::output::report::ReportError;
+use neurointerface::output::reproduction::ReproductionError;
 use neurointerface::output::summary::SummaryError;
 use neurointerface::runner::{MergeError, RunnerError};
 
@@ -140,6 +141,15 @@ impl Classify for ReportError {
             Self::Read { .. } => Kind::BadInput,
             Self::Write { .. } => Kind::Failure,
             Self::Summary(e) => e.kind(),
+        }
+    }
+}
+
+impl Classify for ReproductionError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Summary { source, .. } => source.kind(),
+            Self::Missing { .. } | Self::Write { .. } => Kind::Failure,
         }
     }
 }

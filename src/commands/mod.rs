@@ -11,6 +11,7 @@ pub mod merge;
 pub mod plan;
 pub mod progress;
 pub mod report;
+pub mod reproduce;
 pub mod run;
 pub mod simulate;
 pub mod slurm;

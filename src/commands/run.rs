@@ -142,7 +142,7 @@ const POLARS_THREADS_VAR: &str = "POLARS_MAX_THREADS";
 /// So `--jobs 1` keeps the whole command on one core at a time.
 ///
 /// Must be called before any other thread exists (first thing in `run`).
-fn keep_to_threads(jobs: usize) -> anyhow::Result<()> {
+pub(super) fn keep_to_threads(jobs: usize) -> anyhow::Result<()> {
     if std::env::var_os(POLARS_THREADS_VAR).is_none() {
         // SAFETY: `run` is called from `main` after argument parsing and
         // calls this before anything starts a thread (no pool, progress bar

@@ -66,8 +66,11 @@ pub(crate) fn cells_frame(
 /// The runs of `runs` (a `runs.parquet` frame) expanded to the cells of
 /// `cells` (a `cells.parquet` frame): one row per cell, in cell order, the
 /// row of the run that serves it with the cell's own `variant` and
-/// `replicate`. Same columns as `runs`. An error names a `run_index` of the
-/// cells that no run has, or a missing column.
+/// `replicate`. Cells with the same variant, replicate and run (they differ
+/// only in an axis that does not apply to the run, e.g. a Jacobian reading
+/// of a variant without the fuzzy term) are one row: one observation.
+/// Same columns as `runs`. An error names a `run_index` of the cells that
+/// no run has, or a missing column.
 pub(crate) fn cells_frame_of(runs: &DataFrame, cells: &DataFrame) -> PolarsResult<DataFrame> {
     let run_index: Vec<Option<u64>> = runs
         .column(RUN_INDEX)?
@@ -82,7 +85,26 @@ pub(crate) fn cells_frame_of(runs: &DataFrame, cells: &DataFrame) -> PolarsResul
         }
     }
     let wanted = cells.column(RUN_INDEX)?.cast(&DataType::UInt64)?;
+    // The cells' own variant and replicate, where runs.parquet has them.
+    let own_column = |name: &str| -> PolarsResult<Option<Column>> {
+        if runs.column(name).is_err() {
+            return Ok(None);
+        }
+        let own = cells.column(name).map_err(|_| {
+            polars_err!(ColumnNotFound: "cells.parquet has no `{name}` column, runs.parquet has")
+        })?;
+        Ok(Some(own.cast(runs.column(name)?.dtype())?))
+    };
+    let (variant, replicate) = (own_column(VARIANT)?, own_column(REPLICATE)?);
+    let text_of = |c: &Option<Column>, i: usize| -> PolarsResult<String> {
+        Ok(match c {
+            Some(c) => c.get(i)?.to_string(),
+            None => String::new(),
+        })
+    };
     let mut rows = Vec::with_capacity(cells.height());
+    let mut kept = Vec::with_capacity(cells.height());
+    let mut seen = std::collections::HashSet::with_capacity(cells.height());
     for (i, index) in wanted.u64()?.iter().enumerate() {
         let row = index.and_then(|x| row_of.get(&x)).ok_or_else(|| {
             polars_err!(ComputeError:
@@ -90,16 +112,20 @@ pub(crate) fn cells_frame_of(runs: &DataFrame, cells: &DataFrame) -> PolarsResul
                  (the two tables are from different runs of the experiment)",
                 index.map_or_else(|| "null".to_string(), |x| x.to_string()))
         })?;
-        rows.push(*row);
+        // Cells of one variant and replicate that one run serves (they
+        // differ only in an axis that does not apply to it) are one
+        // observation, not several.
+        if seen.insert((text_of(&variant, i)?, text_of(&replicate, i)?, *row)) {
+            rows.push(*row);
+            kept.push(i as IdxSize);
+        }
     }
     let indices = IdxCa::from_vec("rows".into(), rows);
+    let kept = IdxCa::from_vec("cells".into(), kept);
     let mut expanded = runs.take(&indices)?;
-    for name in [VARIANT, REPLICATE] {
-        if expanded.column(name).is_ok() {
-            let own = cells.column(name).map_err(|_| {
-                polars_err!(ColumnNotFound: "cells.parquet has no `{name}` column, runs.parquet has")
-            })?;
-            let own = own.cast(expanded.column(name)?.dtype())?;
+    for (name, own) in [(VARIANT, variant), (REPLICATE, replicate)] {
+        if let Some(own) = own {
+            let own = own.take(&kept)?;
             expanded.with_column(own.with_name(name.into()))?;
         }
     }
@@ -174,6 +200,37 @@ mod tests {
         assert_eq!(reps, [Some(0), Some(1), Some(0), Some(1)]);
         let m: Vec<Option<f64>> = out.column("m").unwrap().f64().unwrap().iter().collect();
         assert_eq!(m, [Some(1.5), Some(1.5), Some(1.5), Some(2.5)]);
+    }
+
+    #[test]
+    fn cells_one_run_serves_for_one_variant_and_replicate_are_one_row() {
+        let runs = DataFrame::new(
+            1,
+            vec![
+                Column::new(RUN_INDEX.into(), [0u64]),
+                Column::new(VARIANT.into(), ["ref"]),
+                Column::new(REPLICATE.into(), [0i64]),
+            ],
+        )
+        .unwrap();
+        // Three readings × two replicates of a reference without the term.
+        let rows: Vec<CellRow<'_>> = (0..6)
+            .map(|c| CellRow {
+                cell: c,
+                run_index: 0,
+                variant: Some("ref"),
+                replicate: Some((c % 2) as u32),
+            })
+            .collect();
+        let out = cells_frame_of(&runs, &cells_frame(true, true, &rows).unwrap()).unwrap();
+        let reps: Vec<Option<i64>> = out
+            .column(REPLICATE)
+            .unwrap()
+            .i64()
+            .unwrap()
+            .iter()
+            .collect();
+        assert_eq!(reps, [Some(0), Some(1)]);
     }
 
     #[test]

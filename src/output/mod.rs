@@ -11,6 +11,7 @@ pub mod compare;
 pub mod parquet;
 pub(crate) mod plot;
 pub mod report;
+pub mod reproduction;
 pub(crate) mod runs_table;
 pub mod summary;
 mod text;

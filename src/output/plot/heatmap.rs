@@ -1,15 +1,21 @@
-//! A heatmap: a metric over two axes, one cell per pair of axis values
-//! (drawn as equal cells, so uneven values such as η = 30, 150, 600 stay
-//! readable), each cell coloured on a viridis scale and labelled with its
-//! value, a colour bar with tick values and the metric's name and unit,
-//! and cells without a value drawn light grey with a cross and named in a
-//! legend.
+//! A heatmap: a metric over two axes, one cell per pair of axis values,
+//! each cell coloured on a viridis scale and labelled with its value, a
+//! colour bar with tick values and the metric's name and unit, and cells
+//! without a value drawn light grey with a cross and named in a legend;
+//! the colour bar and that legend sit right of the cells.
+//!
+//! An axis is drawn as equal cells, one per value, except a numeric axis
+//! on a log scale (positive values spanning ≥ 10×, [`super::axis_scale`]):
+//! there each cell is centred on log₁₀ of its value and reaches halfway
+//! (in log₁₀) to its neighbours, so η = 30, 150, 600 sit where a log axis
+//! puts them, and the axis label says "log scale".
 
-use plotters::coord::ranged1d::SegmentValue;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::PlotError;
+use super::line::axis_description;
+use super::scale::TickedRange;
+use super::{PlotError, Scale, compact, wrap_label};
 
 /// The colour of a cell without a value.
 pub(crate) const MISSING: RGBColor = RGBColor(224, 224, 224);
@@ -53,6 +59,56 @@ pub(crate) struct Heatmap {
     pub(crate) value_label: String,
     /// What a cell without a value means (e.g. "no ok run"), in the legend.
     pub(crate) missing_label: String,
+    /// The values of the columns, when the x axis is numeric (one per
+    /// tick; else empty).
+    pub(crate) x_numbers: Vec<f64>,
+    /// The values of the rows, when the y axis is numeric.
+    pub(crate) y_numbers: Vec<f64>,
+    /// Scale of the x axis: [`Scale::Log`] places the columns at log₁₀ of
+    /// `x_numbers` (when there is one positive number per column).
+    pub(crate) x_scale: Scale,
+    /// Scale of the y axis.
+    pub(crate) y_scale: Scale,
+}
+
+/// Where the cells of an axis lie: each cell's centre, its edges
+/// (`edges[k]`, `edges[k + 1]`), in axis coordinates, and the scale used. Equal cells at 0, 1,
+/// … unless `scale` is log and every one of the `count` cells has a
+/// positive number: then centres at log₁₀ of the numbers (ascending),
+/// edges halfway between neighbours and, at the ends, as far out as the
+/// half gap to the one neighbour.
+pub(crate) fn cell_layout(
+    count: usize,
+    numbers: &[f64],
+    scale: Scale,
+) -> (Vec<f64>, Vec<f64>, Scale) {
+    let logs: Vec<f64> = numbers.iter().map(|&v| scale.to_axis(v)).collect();
+    let usable = scale == Scale::Log
+        && count >= 2
+        && logs.len() == count
+        && logs.iter().all(|v| v.is_finite())
+        && logs.windows(2).all(|w| w[0] < w[1]);
+    let centres: Vec<f64> = if usable {
+        logs
+    } else {
+        (0..count).map(|k| k as f64).collect()
+    };
+    let mut edges = Vec::with_capacity(count + 1);
+    for k in 0..=count {
+        edges.push(
+            match (k.checked_sub(1).map(|i| centres[i]), centres.get(k)) {
+                (Some(a), Some(&b)) => f64::midpoint(a, b),
+                (None, Some(&b)) => b - centres.get(1).map_or(0.5, |&n| (n - b) / 2.0),
+                (Some(a), None) => a + k.checked_sub(2).map_or(0.5, |i| (a - centres[i]) / 2.0),
+                (None, None) => 0.0,
+            },
+        );
+    }
+    (
+        centres,
+        edges,
+        if usable { Scale::Log } else { Scale::Linear },
+    )
 }
 
 impl Heatmap {
@@ -121,41 +177,41 @@ impl Heatmap {
             let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
             root.fill(&WHITE).map_err(err)?;
             let (main, side) = root.split_horizontally(width.saturating_sub(200));
-            let x_ticks = self.x_ticks.clone();
-            let y_ticks = self.y_ticks.clone();
+            let (x_centres, x_edges, x_scale) = cell_layout(nx, &self.x_numbers, self.x_scale);
+            let (y_centres, y_edges, y_scale) = cell_layout(ny, &self.y_numbers, self.y_scale);
+            let tick = |centres: &[f64], ticks: &[String], v: f64| {
+                centres
+                    .iter()
+                    .position(|&c| (c - v).abs() < 1e-9)
+                    .and_then(|k| ticks.get(k).cloned())
+                    .unwrap_or_default()
+            };
             let mut chart = ChartBuilder::on(&main)
                 .caption(&self.title, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(70)
                 .build_cartesian_2d(
-                    (0..nx as i32 - 1).into_segmented(),
-                    (0..ny as i32 - 1).into_segmented(),
+                    TickedRange::at((x_edges[0], x_edges[nx]), &x_centres),
+                    TickedRange::at((y_edges[0], y_edges[ny]), &y_centres),
                 )
                 .map_err(err)?;
-            let tick = |ticks: &[String], v: &SegmentValue<i32>| match v {
-                SegmentValue::CenterOf(i) => ticks.get(*i as usize).cloned().unwrap_or_default(),
-                _ => String::new(),
-            };
             chart
                 .configure_mesh()
                 .disable_mesh()
-                .x_desc(&self.x_label)
-                .y_desc(&self.y_label)
-                .x_labels(nx + 1)
-                .y_labels(ny + 1)
-                .x_label_formatter(&|v| tick(&x_ticks, v))
-                .y_label_formatter(&|v| tick(&y_ticks, v))
+                .x_desc(axis_description(&self.x_label, x_scale))
+                .y_desc(axis_description(&self.y_label, y_scale))
+                .x_label_formatter(&|v| tick(&x_centres, &self.x_ticks, *v))
+                .y_label_formatter(&|v| tick(&y_centres, &self.y_ticks, *v))
                 .draw()
                 .map_err(err)?;
             for (iy, row) in self.values.iter().enumerate() {
                 for (ix, v) in row.iter().enumerate() {
-                    let (ix, iy) = (ix as i32, iy as i32);
                     let corners = [
-                        (SegmentValue::Exact(ix), SegmentValue::Exact(iy + 1)),
-                        (SegmentValue::Exact(ix + 1), SegmentValue::Exact(iy)),
+                        (x_edges[ix], y_edges[iy + 1]),
+                        (x_edges[ix + 1], y_edges[iy]),
                     ];
-                    let centre = (SegmentValue::CenterOf(ix), SegmentValue::CenterOf(iy));
+                    let centre = (x_centres[ix], y_centres[iy]);
                     match v.filter(|v| v.is_finite()) {
                         Some(v) => {
                             let fill = self.colour_of(v);
@@ -169,7 +225,7 @@ impl Heatmap {
                                 .map_err(err)?;
                             chart
                                 .draw_series(std::iter::once(Text::new(
-                                    crate::output::text::format_number(v),
+                                    compact(v),
                                     centre,
                                     ("sans-serif", 13)
                                         .into_font()
@@ -233,7 +289,7 @@ impl Heatmap {
                 ))
                 .map_err(err)?;
                 side.draw(&Text::new(
-                    crate::output::text::format_number(value),
+                    compact(value),
                     (bar_x + bar_w + 8, y),
                     ("sans-serif", 12)
                         .into_font()
@@ -274,45 +330,6 @@ impl Heatmap {
 /// Characters of 13 px text that fit the 200 px side panel beside the margin.
 const LABEL_CHARS: usize = 24;
 
-/// `label` in lines of at most `width` characters: broken at spaces, and a
-/// word longer than a line after its `_` or `.` (or, failing those, cut).
-fn wrap_label(label: &str, width: usize) -> Vec<String> {
-    let mut pieces = Vec::new();
-    for word in label.split_whitespace() {
-        let mut rest = word;
-        while rest.chars().count() > width {
-            let head: String = rest.chars().take(width).collect();
-            let cut = head
-                .rfind(['_', '.'])
-                .map(|i| i + 1)
-                .filter(|&i| i > 1)
-                .unwrap_or(head.len());
-            pieces.push(rest[..cut].to_string());
-            rest = &rest[cut..];
-        }
-        if !rest.is_empty() {
-            pieces.push(rest.to_string());
-        }
-    }
-    let mut lines: Vec<String> = Vec::new();
-    for piece in pieces {
-        match lines.last_mut() {
-            Some(last)
-                if !last.ends_with(['_', '.'])
-                    && last.chars().count() + 1 + piece.chars().count() <= width =>
-            {
-                last.push(' ');
-                last.push_str(&piece);
-            }
-            _ => lines.push(piece),
-        }
-    }
-    if lines.is_empty() {
-        lines.push(String::new());
-    }
-    lines
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,6 +352,7 @@ mod tests {
             ],
             value_label: "RMS after change [m]".into(),
             missing_label: "no ok run".into(),
+            ..Heatmap::default()
         }
     }
 
@@ -379,8 +397,8 @@ mod tests {
             "no ok run",
             "150",
             "600",
-            "0.05000",
-            "0.01000",
+            "0.05",
+            "0.01",
         ] {
             assert!(has_text(&svg, text), "{text} missing");
         }
@@ -400,7 +418,7 @@ mod tests {
                 (0.05, 1.0)
             ]
         );
-        assert!(has_text(&svg, "0.03000"), "{svg}");
+        assert!(has_text(&svg, "0.03"), "{svg}");
         // One column per x value: the tick texts appear once each.
         assert_eq!(svg_texts(&svg).iter().filter(|t| *t == "150").count(), 1);
     }
@@ -412,6 +430,47 @@ mod tests {
         let svg = h.to_svg(900, 650).unwrap();
         assert!(!has_text(&svg, "no ok run"));
         assert!(!svg.contains(&hex(MISSING)));
+    }
+
+    #[test]
+    fn a_log_axis_centres_the_cells_on_the_log_of_their_values() {
+        // η = 30, 150, 600: log₁₀ = 1.4771, 2.1761, 2.7782; edges halfway
+        // between, the ends as far out as the half gap inside.
+        let (centres, edges, scale) = cell_layout(3, &[30.0, 150.0, 600.0], Scale::Log);
+        assert_eq!(scale, Scale::Log);
+        assert_eq!(centres, vec![30f64.log10(), 150f64.log10(), 600f64.log10()]);
+        let (l30, l150, l600) = (centres[0], centres[1], centres[2]);
+        let want = [
+            l30 - (l150 - l30) / 2.0,
+            (l30 + l150) / 2.0,
+            (l150 + l600) / 2.0,
+            l600 + (l600 - l150) / 2.0,
+        ];
+        for (e, w) in edges.iter().zip(want) {
+            assert!((e - w).abs() < 1e-15, "{edges:?}");
+        }
+        // Linear, text, or a value ≤ 0: equal cells at 0, 1, 2.
+        let equal = (
+            vec![0.0, 1.0, 2.0],
+            vec![-0.5, 0.5, 1.5, 2.5],
+            Scale::Linear,
+        );
+        assert_eq!(cell_layout(3, &[1.0, 2.0, 3.0], Scale::Linear), equal);
+        assert_eq!(cell_layout(3, &[], Scale::Log), equal);
+        assert_eq!(cell_layout(3, &[0.0, 10.0, 100.0], Scale::Log), equal);
+        assert_eq!(
+            cell_layout(1, &[5.0], Scale::Log),
+            (vec![0.0], vec![-0.5, 0.5], Scale::Linear)
+        );
+        // The SVG says so, and the ticks keep the values' text.
+        let h = Heatmap {
+            x_numbers: vec![30.0, 150.0, 600.0],
+            x_scale: Scale::Log,
+            ..sample()
+        };
+        let svg = h.to_svg(900, 650).unwrap();
+        assert!(has_text(&svg, "eta [-] (log scale)"), "{svg}");
+        assert!(has_text(&svg, "150") && !has_text(&svg, "mass factor [-] (log scale)"));
     }
 
     #[test]
@@ -434,6 +493,6 @@ mod tests {
         };
         assert_eq!(one.colour_ticks(), vec![(0.5, 0.5)]);
         let svg = one.to_svg(900, 650).unwrap();
-        assert_eq!(svg_texts(&svg).iter().filter(|t| *t == "0.5000").count(), 2);
+        assert_eq!(svg_texts(&svg).iter().filter(|t| *t == "0.5").count(), 2);
     }
 }

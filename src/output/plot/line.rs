@@ -1,10 +1,16 @@
 //! Line plots: lines (optionally with per-point error bars or a shaded
-//! band), crosses, vertical markers with a label, and an optional frame
-//! (fixed axis ranges) that clips the lines and marks where they leave it.
+//! band), points with crosses of error bars, vertical markers with a label,
+//! and an optional frame (fixed axis ranges) that clips the lines and marks
+//! where they leave it. Either axis may be logarithmic
+//! ([`Scale`](super::Scale)); the legend sits in a panel right of the
+//! plotting area, never over the data.
 
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use super::legend::{self, Entry, Glyph, Marker};
+use super::scale::{Scale, Tick, TickedRange, round_ticks, ticks_at};
 use super::{PALETTE, PlotError, padded};
 
 /// A vertical error bar at `x` from `low` to `high` (e.g. the 95 %
@@ -36,8 +42,17 @@ pub(crate) struct Series {
     /// Per-point error bars, in the line's colour.
     pub(crate) error_bars: Vec<ErrorBar>,
     /// A shaded band (x, low, high) under the line, in a light shade of its
-    /// colour (e.g. mean ± 1 std over replicates).
+    /// colour (e.g. the 95 % CI of the mean over replicates).
     pub(crate) band: Vec<ErrorBar>,
+    /// Horizontal error bars, at height `x` (the field) from `low` to
+    /// `high` along the horizontal axis (with `error_bars`: CI crosses).
+    pub(crate) x_error_bars: Vec<ErrorBar>,
+    /// A marker at every point.
+    pub(crate) marker: Marker,
+    /// Points only: no line through them.
+    pub(crate) no_line: bool,
+    /// A small text next to each point (same order as `points`; empty: none).
+    pub(crate) point_labels: Vec<String>,
 }
 
 impl Series {
@@ -61,7 +76,8 @@ pub(crate) struct VerticalMarker {
 }
 
 /// Fixed data ranges of a plot ((x_min, x_max), (y_min, y_max)), before the
-/// 5 % padding; what lies outside is clipped.
+/// 5 % padding; what lies outside is clipped. (After
+/// [`LinePlot::ranges`]: in axis coordinates, i.e. log₁₀ on a log axis.)
 pub(crate) type Frame = ((f64, f64), (f64, f64));
 
 /// A plot: title, axis labels, lines and markers.
@@ -87,6 +103,13 @@ pub(crate) struct LinePlot {
     pub(crate) exit_label: Option<String>,
     /// Extra legend lines without a glyph (e.g. "error bars: 95 % CI of the mean").
     pub(crate) legend_notes: Vec<String>,
+    /// Scale of the horizontal axis (a log axis says so in its label).
+    pub(crate) x_scale: Scale,
+    /// Scale of the vertical axis.
+    pub(crate) y_scale: Scale,
+    /// Ticks of the horizontal axis at these values (e.g. the grid's
+    /// values of the axis); empty: round values (1, 2, 5 × 10ᵏ).
+    pub(crate) x_ticks: Vec<f64>,
 }
 
 /// Keep at most `max` points, evenly spaced, always including the last.
@@ -119,6 +142,10 @@ fn bounds(plot: &LinePlot) -> Option<Frame> {
         for e in s.error_bars.iter().chain(&s.band) {
             add(&mut b, e.x, e.low);
             add(&mut b, e.x, e.high);
+        }
+        for e in &s.x_error_bars {
+            add(&mut b, e.low, e.x);
+            add(&mut b, e.high, e.x);
         }
     }
     if let Some((_, (y0, _))) = b {
@@ -214,114 +241,187 @@ pub(crate) fn clip_polyline(points: &[(f64, f64)], frame: Frame) -> (Vec<Polylin
     (pieces, exits)
 }
 
-/// The corners a legend can go to, in the order they are preferred.
-const CORNERS: [SeriesLabelPosition; 4] = [
-    SeriesLabelPosition::UpperRight,
-    SeriesLabelPosition::UpperLeft,
-    SeriesLabelPosition::LowerRight,
-    SeriesLabelPosition::LowerLeft,
-];
+/// The label of the tick nearest `v` (the formatter of an axis whose key
+/// points are exactly its ticks).
+fn tick_label(ticks: &[Tick], v: f64) -> String {
+    ticks
+        .iter()
+        .min_by(|a, b| (a.position - v).abs().total_cmp(&(b.position - v).abs()))
+        .map(|t| t.label.clone())
+        .unwrap_or_default()
+}
+
+/// An axis label, saying so when the axis is logarithmic.
+pub(crate) fn axis_description(label: &str, scale: Scale) -> String {
+    match scale {
+        Scale::Linear => label.to_string(),
+        Scale::Log if label.is_empty() => "log scale".into(),
+        Scale::Log => format!("{label} (log scale)"),
+    }
+}
+
+/// The lower end of an error bar or band on an axis: on a log axis a value
+/// ≤ 0 is −∞ (drawn to the axis' lower edge).
+fn lower_end(scale: Scale, v: f64) -> f64 {
+    if scale == Scale::Log && v <= 0.0 {
+        f64::NEG_INFINITY
+    } else {
+        scale.to_axis(v)
+    }
+}
 
 impl LinePlot {
-    /// Number of legend lines.
-    fn legend_entries(&self) -> usize {
-        let exits = usize::from(self.exit_label.is_some());
-        self.series.len() + self.vertical_markers.len() + exits + self.legend_notes.len()
+    /// The colour of each series: black for a reference, its palette
+    /// colour, or the next palette colour in order.
+    fn colours(&self) -> Vec<RGBColor> {
+        let mut next = 0;
+        self.series
+            .iter()
+            .map(|s| {
+                if s.is_reference {
+                    BLACK
+                } else if let Some(k) = s.colour {
+                    PALETTE[k % PALETTE.len()]
+                } else {
+                    next += 1;
+                    PALETTE[(next - 1) % PALETTE.len()]
+                }
+            })
+            .collect()
     }
 
-    /// The corner of the plot (an index into [`CORNERS`]) where the legend
-    /// covers the fewest drawn points: its box is estimated from the
-    /// longest legend line (7 px per character + 40 px) and the number of
-    /// lines (18 px each + 10 px), as a fraction of the plot area
-    /// (`width` − 80 by `height` − 90 px); points along each line are
-    /// sampled every 1/200 of the ranges. Ties go to the earlier corner.
-    pub(crate) fn legend_corner(&self, frame: Frame, width: u32, height: u32) -> usize {
-        let ((x0, x1), (y0, y1)) = frame;
-        let labels = self
+    /// The legend: one entry per series, per marker line for which
+    /// `marker_shown` holds, the exit crosses when `exits`, then the notes.
+    fn legend_entries(
+        &self,
+        marker_shown: impl Fn(&VerticalMarker) -> bool,
+        exits: bool,
+    ) -> Vec<Entry> {
+        let mut entries: Vec<Entry> = self
             .series
             .iter()
-            .map(|s| s.label.chars().count())
-            .chain(
-                self.vertical_markers
-                    .iter()
-                    .map(|m| m.label.chars().count()),
-            )
-            .chain(self.exit_label.iter().map(|l| l.chars().count()))
-            .chain(self.legend_notes.iter().map(|l| l.chars().count()))
-            .max()
-            .unwrap_or(0);
-        let w = ((7 * labels + 40) as f64 / f64::from(width.saturating_sub(80).max(1))).min(1.0);
-        let h = ((18 * self.legend_entries() + 10) as f64
-            / f64::from(height.saturating_sub(90).max(1)))
-        .min(1.0);
-        let mut counts = [0usize; 4];
-        let mut count = |x: f64, y: f64| {
-            let (fx, fy) = ((x - x0) / (x1 - x0), (y - y0) / (y1 - y0));
-            if !(0.0..=1.0).contains(&fx) || !(0.0..=1.0).contains(&fy) {
-                return;
-            }
-            let (right, left, top, bottom) = (fx >= 1.0 - w, fx <= w, fy >= 1.0 - h, fy <= h);
-            for (k, inside) in [right && top, left && top, right && bottom, left && bottom]
-                .into_iter()
-                .enumerate()
-            {
-                counts[k] += usize::from(inside);
-            }
-        };
-        let (sx, sy) = ((x1 - x0) / 200.0, (y1 - y0) / 200.0);
-        for s in &self.series {
-            for seg in s.points.windows(2) {
-                let (a, b) = (seg[0], seg[1]);
-                let steps = ((b.0 - a.0).abs() / sx).max((b.1 - a.1).abs() / sy);
-                let steps = if steps.is_finite() {
-                    steps.ceil().clamp(1.0, 400.0) as usize
-                } else {
-                    1
-                };
-                for k in 0..steps {
-                    let t = k as f64 / steps as f64;
-                    count(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-                }
-            }
-            for &(x, y) in s.points.last().into_iter() {
-                count(x, y);
-            }
-            for e in s.error_bars.iter().chain(&s.band) {
-                for k in 0..=10 {
-                    count(e.x, e.low + f64::from(k) / 10.0 * (e.high - e.low));
-                }
-            }
+            .zip(self.colours())
+            .map(|(s, colour)| Entry {
+                glyph: Some(Glyph {
+                    dashed: s.dashed,
+                    band: !s.band.is_empty(),
+                    bar: !s.error_bars.is_empty(),
+                    marker: s.marker,
+                    ..Glyph::line(
+                        colour,
+                        match (s.no_line, s.is_reference) {
+                            (true, _) => 0,
+                            (false, true) => 1,
+                            (false, false) => 2,
+                        },
+                    )
+                }),
+                text: s.label.clone(),
+            })
+            .collect();
+        for m in self.vertical_markers.iter().filter(|m| marker_shown(m)) {
+            entries.push(Entry {
+                glyph: Some(Glyph {
+                    dashed: true,
+                    ..Glyph::line(MARKER_GREY, 1)
+                }),
+                text: m.label.clone(),
+            });
         }
-        // A marker line, and its label at the top (never covered: that
-        // would hide what the line means).
-        for m in &self.vertical_markers {
-            for k in 0..=200 {
-                count(m.x, y0 + f64::from(k) / 200.0 * (y1 - y0));
-            }
+        if let Some(label) = self.exit_label.as_ref().filter(|_| exits) {
+            entries.push(Entry {
+                glyph: Some(Glyph {
+                    cross: true,
+                    ..Glyph::line(BLACK, 0)
+                }),
+                text: label.clone(),
+            });
         }
-        for m in &self.vertical_markers {
-            let fx = (m.x - x0) / (x1 - x0);
-            if (0.0..=1.0).contains(&fx) {
-                counts[0] += usize::from(fx >= 1.0 - w) << 30;
-                counts[1] += usize::from(fx <= w) << 30;
-            }
-        }
-        (0..4).min_by_key(|&k| counts[k]).unwrap_or(0)
+        entries.extend(self.legend_notes.iter().map(|n| Entry {
+            glyph: None,
+            text: n.clone(),
+        }));
+        entries
     }
 
-    /// The axis ranges the plot is drawn with at `width`×`height` pixels:
-    /// the frame or the bounds of everything drawn, padded by 5 % of the
-    /// span on each side, and with `equal_aspect` the narrower range
-    /// widened about its centre so one unit is as long on both axes.
+    /// The width of the legend panel right of the plotting area at a plot
+    /// width of `width` px (room for every entry the legend may have).
+    pub(crate) fn legend_width(&self, width: u32) -> u32 {
+        legend::panel_width(&self.legend_entries(|_| true, true), width)
+    }
+
+    /// This plot in axis coordinates: each value through its axis' scale
+    /// (log₁₀ on a log axis, where a point ≤ 0 becomes NaN, which breaks
+    /// the line, and the lower end of an error bar or band ≤ 0 becomes −∞:
+    /// it is drawn to the lower edge). A frame that a log axis cannot hold
+    /// is dropped.
+    fn in_axis_coordinates(&self) -> LinePlot {
+        let (sx, sy) = (self.x_scale, self.y_scale);
+        let bar = |e: &ErrorBar| ErrorBar {
+            x: sx.to_axis(e.x),
+            low: lower_end(sy, e.low),
+            high: sy.to_axis(e.high),
+        };
+        let x_bar = |e: &ErrorBar| ErrorBar {
+            x: sy.to_axis(e.x),
+            low: lower_end(sx, e.low),
+            high: sx.to_axis(e.high),
+        };
+        let frame = self
+            .frame
+            .map(|((x0, x1), (y0, y1))| {
+                (
+                    (sx.to_axis(x0), sx.to_axis(x1)),
+                    (sy.to_axis(y0), sy.to_axis(y1)),
+                )
+            })
+            .filter(|((a, b), (c, d))| [a, b, c, d].iter().all(|v| v.is_finite()));
+        LinePlot {
+            series: self
+                .series
+                .iter()
+                .map(|s| Series {
+                    points: s
+                        .points
+                        .iter()
+                        .map(|&(x, y)| (sx.to_axis(x), sy.to_axis(y)))
+                        .collect(),
+                    error_bars: s.error_bars.iter().map(bar).collect(),
+                    band: s.band.iter().map(bar).collect(),
+                    x_error_bars: s.x_error_bars.iter().map(x_bar).collect(),
+                    ..s.clone()
+                })
+                .collect(),
+            vertical_markers: self
+                .vertical_markers
+                .iter()
+                .map(|m| VerticalMarker {
+                    x: sx.to_axis(m.x),
+                    label: m.label.clone(),
+                })
+                .collect(),
+            frame,
+            ..self.clone()
+        }
+    }
+
+    /// The axis ranges the plot is drawn with at `width`×`height` pixels,
+    /// in axis coordinates (log₁₀ of the value on a log axis): the frame
+    /// or the bounds of everything drawn, padded by 5 % of the span on each
+    /// side, and with `equal_aspect` the narrower range widened about its
+    /// centre so one unit is as long on both axes (the plotting area is
+    /// estimated as `width` − legend − 80 by `height` − 90 px).
     pub(crate) fn ranges(&self, width: u32, height: u32) -> Result<Frame, PlotError> {
-        let ((x0, x1), (y0, y1)) = match self.frame {
+        let plot = self.in_axis_coordinates();
+        let ((x0, x1), (y0, y1)) = match plot.frame {
             Some(f) => f,
-            None => bounds(self).ok_or(PlotError::NothingFinite)?,
+            None => bounds(&plot).ok_or(PlotError::NothingFinite)?,
         };
         let (mut x0, mut x1) = padded(x0, x1);
         let (mut y0, mut y1) = padded(y0, y1);
         if self.equal_aspect {
-            let plot_ratio = f64::from(width.saturating_sub(80).max(1))
+            let main = width.saturating_sub(self.legend_width(width));
+            let plot_ratio = f64::from(main.saturating_sub(80).max(1))
                 / f64::from(height.saturating_sub(90).max(1));
             let (w, h) = (x1 - x0, y1 - y0);
             if w / h < plot_ratio {
@@ -335,54 +435,72 @@ impl LinePlot {
         Ok(((x0, x1), (y0, y1)))
     }
 
+    /// The ticks of both axes over `frame` (axis coordinates).
+    fn ticks(&self, frame: Frame) -> (Vec<Tick>, Vec<Tick>) {
+        let ((x0, x1), (y0, y1)) = frame;
+        let at_values = ticks_at(&self.x_ticks, self.x_scale, (x0, x1));
+        let x_ticks = if at_values.is_empty() {
+            round_ticks(self.x_scale, (x0, x1))
+        } else {
+            at_values
+        };
+        (x_ticks, round_ticks(self.y_scale, (y0, y1)))
+    }
+
     /// Render to an SVG document of `width`×`height` pixels.
     pub(crate) fn to_svg(&self, width: u32, height: u32) -> Result<String, PlotError> {
         let frame = self.ranges(width, height)?;
+        let plot = self.in_axis_coordinates();
         let ((x0, x1), (y0, y1)) = frame;
+        let (x_ticks, y_ticks) = self.ticks(frame);
+        let colours = self.colours();
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
             let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
             root.fill(&WHITE).map_err(err)?;
-            let mut chart = ChartBuilder::on(&root)
+            let legend_width = self.legend_width(width);
+            let (main, side) = root.split_horizontally(width.saturating_sub(legend_width));
+            let mut chart = ChartBuilder::on(&main)
                 .caption(&self.title, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
-                .build_cartesian_2d(x0..x1, y0..y1)
+                .build_cartesian_2d(
+                    TickedRange::new((x0, x1), &x_ticks),
+                    TickedRange::new((y0, y1), &y_ticks),
+                )
                 .map_err(err)?;
             chart
                 .configure_mesh()
-                .x_desc(&self.x_label)
-                .y_desc(&self.y_label)
-                .light_line_style(WHITE.mix(0.0))
+                .x_desc(axis_description(&self.x_label, self.x_scale))
+                .y_desc(axis_description(&self.y_label, self.y_scale))
+                .x_label_formatter(&|v| tick_label(&x_ticks, *v))
+                .y_label_formatter(&|v| tick_label(&y_ticks, *v))
+                .bold_line_style(BLACK.mix(0.08))
                 .draw()
                 .map_err(err)?;
-            let mut colour = 0;
             let mut any_exit = false;
-            for s in &self.series {
-                let c = if s.is_reference {
-                    BLACK
-                } else if let Some(k) = s.colour {
-                    PALETTE[k % PALETTE.len()]
-                } else {
-                    colour += 1;
-                    PALETTE[(colour - 1) % PALETTE.len()]
-                };
+            let inside = |&(x, y): &(f64, f64)| (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
+            for (s, &c) in plot.series.iter().zip(&colours) {
                 let style = ShapeStyle::from(&c).stroke_width(if s.is_reference { 1 } else { 2 });
-                let clipped = |p: &ErrorBar| ErrorBar {
-                    x: p.x,
-                    low: p.low.clamp(y0, y1),
-                    high: p.high.clamp(y0, y1),
-                };
-                let visible = |p: &&ErrorBar| {
+                let visible = |p: &&ErrorBar, (lo, hi): (f64, f64)| {
                     p.x.is_finite()
-                        && p.low.is_finite()
                         && p.high.is_finite()
-                        && (x0..=x1).contains(&p.x)
+                        && !p.low.is_nan()
+                        && (lo..=hi).contains(&p.x)
                 };
                 // The band first, so the line is drawn over it.
-                let band: Vec<ErrorBar> = s.band.iter().filter(visible).map(clipped).collect();
+                let band: Vec<ErrorBar> = s
+                    .band
+                    .iter()
+                    .filter(|p| visible(p, (x0, x1)))
+                    .map(|p| ErrorBar {
+                        x: p.x,
+                        low: p.low.clamp(y0, y1),
+                        high: p.high.clamp(y0, y1),
+                    })
+                    .collect();
                 if band.len() >= 2 {
                     let outline: Vec<(f64, f64)> = band
                         .iter()
@@ -393,76 +511,114 @@ impl LinePlot {
                         .draw_series(std::iter::once(Polygon::new(outline, c.mix(0.2).filled())))
                         .map_err(err)?;
                 }
-                let (pieces, exits) = clip_polyline(&s.points, frame);
-                for piece in &pieces {
-                    if s.dashed {
+                if !s.no_line {
+                    let (pieces, exits) = clip_polyline(&s.points, frame);
+                    for piece in &pieces {
+                        if s.dashed {
+                            chart
+                                .draw_series(std::iter::once(DashedPathElement::new(
+                                    piece.clone(),
+                                    8,
+                                    5,
+                                    style,
+                                )))
+                                .map_err(err)?;
+                        } else {
+                            chart
+                                .draw_series(std::iter::once(PathElement::new(
+                                    piece.clone(),
+                                    style,
+                                )))
+                                .map_err(err)?;
+                        }
+                    }
+                    if self.exit_label.is_some() && !exits.is_empty() {
+                        any_exit = true;
                         chart
-                            .draw_series(std::iter::once(DashedPathElement::new(
-                                piece.clone(),
-                                8,
-                                5,
-                                style,
-                            )))
-                            .map_err(err)?;
-                    } else {
-                        chart
-                            .draw_series(std::iter::once(PathElement::new(piece.clone(), style)))
+                            .draw_series(exits.iter().map(|&p| Cross::new(p, 6, style)))
                             .map_err(err)?;
                     }
                 }
-                for e in s.error_bars.iter().filter(visible).map(clipped) {
-                    let cap = 0.006 * (x1 - x0);
-                    chart
-                        .draw_series([
-                            PathElement::new(vec![(e.x, e.low), (e.x, e.high)], style),
-                            PathElement::new(vec![(e.x - cap, e.low), (e.x + cap, e.low)], style),
-                            PathElement::new(vec![(e.x - cap, e.high), (e.x + cap, e.high)], style),
-                        ])
-                        .map_err(err)?;
+                // Vertical error bars; an end cut at the frame gets no cap.
+                let cap = 0.006 * (x1 - x0);
+                for e in s.error_bars.iter().filter(|p| visible(p, (x0, x1))) {
+                    let (low, high) = (e.low.clamp(y0, y1), e.high.clamp(y0, y1));
+                    let mut strokes = vec![PathElement::new(vec![(e.x, low), (e.x, high)], style)];
+                    if e.low >= y0 {
+                        strokes.push(PathElement::new(
+                            vec![(e.x - cap, low), (e.x + cap, low)],
+                            style,
+                        ));
+                    }
+                    if e.high <= y1 {
+                        strokes.push(PathElement::new(
+                            vec![(e.x - cap, high), (e.x + cap, high)],
+                            style,
+                        ));
+                    }
+                    chart.draw_series(strokes).map_err(err)?;
                 }
-                if self.exit_label.is_some() && !exits.is_empty() {
-                    any_exit = true;
-                    chart
-                        .draw_series(exits.iter().map(|&p| Cross::new(p, 6, style)))
-                        .map_err(err)?;
+                // Horizontal error bars (x is their height).
+                let cap = 0.009 * (y1 - y0);
+                for e in s.x_error_bars.iter().filter(|p| visible(p, (y0, y1))) {
+                    let (low, high) = (e.low.clamp(x0, x1), e.high.clamp(x0, x1));
+                    let mut strokes = vec![PathElement::new(vec![(low, e.x), (high, e.x)], style)];
+                    if e.low >= x0 {
+                        strokes.push(PathElement::new(
+                            vec![(low, e.x - cap), (low, e.x + cap)],
+                            style,
+                        ));
+                    }
+                    if e.high <= x1 {
+                        strokes.push(PathElement::new(
+                            vec![(high, e.x - cap), (high, e.x + cap)],
+                            style,
+                        ));
+                    }
+                    chart.draw_series(strokes).map_err(err)?;
                 }
-                // One legend entry per series: an empty series carries it.
-                let has_bars = !s.error_bars.is_empty();
-                let has_band = !s.band.is_empty();
-                let dashed = s.dashed;
-                chart
-                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                    .map_err(err)?
-                    .label(s.label.clone())
-                    .legend(move |(x, y)| {
-                        let line = if dashed {
-                            vec![(0, 0), (6, 0), (12, 0), (18, 0)]
-                        } else {
-                            vec![(0, 0), (18, 0)]
-                        };
-                        let bar = if has_bars {
-                            style
-                        } else {
-                            ShapeStyle::from(&WHITE.mix(0.0))
-                        };
-                        EmptyElement::at((x, y))
-                            + Rectangle::new(
-                                [(0, -5), (18, 5)],
-                                if has_band {
-                                    c.mix(0.2).filled()
-                                } else {
-                                    WHITE.mix(0.0).filled()
-                                },
+                let shown: Vec<(f64, f64)> = s.points.iter().copied().filter(inside).collect();
+                match s.marker {
+                    Marker::None => {}
+                    Marker::Dot => {
+                        chart
+                            .draw_series(shown.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                            .map_err(err)?;
+                    }
+                    Marker::Ring => {
+                        chart
+                            .draw_series(
+                                shown.iter().map(|&p| {
+                                    Circle::new(p, 7, ShapeStyle::from(&c).stroke_width(2))
+                                }),
                             )
-                            + PathElement::new(line, style)
-                            + PathElement::new(vec![(9, -6), (9, 6)], bar)
-                    });
-            }
-            for m in &self.vertical_markers {
-                if !(x0..=x1).contains(&m.x) {
-                    continue;
+                            .map_err(err)?;
+                    }
                 }
-                let style = ShapeStyle::from(&RGBColor(90, 90, 90)).stroke_width(1);
+                for (&p, label) in s.points.iter().zip(&s.point_labels) {
+                    if inside(&p) && !label.is_empty() {
+                        chart
+                            .draw_series(std::iter::once(
+                                EmptyElement::at(p)
+                                    + Text::new(
+                                        label.clone(),
+                                        (7, -4),
+                                        ("sans-serif", 11)
+                                            .into_font()
+                                            .color(&c)
+                                            .pos(Pos::new(HPos::Left, VPos::Bottom)),
+                                    ),
+                            ))
+                            .map_err(err)?;
+                    }
+                }
+            }
+            for m in plot
+                .vertical_markers
+                .iter()
+                .filter(|m| (x0..=x1).contains(&m.x))
+            {
+                let style = ShapeStyle::from(&MARKER_GREY).stroke_width(1);
                 chart
                     .draw_series(std::iter::once(DashedPathElement::new(
                         vec![(m.x, y0), (m.x, y1)],
@@ -470,47 +626,25 @@ impl LinePlot {
                         4,
                         style,
                     )))
-                    .map_err(err)?
-                    .label(m.label.clone())
-                    .legend(move |(x, y)| {
-                        DashedPathElement::new(vec![(x, y), (x + 18, y)], 6, 4, style)
-                    });
+                    .map_err(err)?;
                 chart
                     .draw_series(std::iter::once(Text::new(
                         m.label.clone(),
                         (m.x, y1),
-                        ("sans-serif", 12).into_font().color(&RGBColor(90, 90, 90)),
+                        ("sans-serif", 12).into_font().color(&MARKER_GREY),
                     )))
                     .map_err(err)?;
             }
-            if let Some(label) = self.exit_label.as_ref().filter(|_| any_exit) {
-                chart
-                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                    .map_err(err)?
-                    .label(label.clone())
-                    .legend(|(x, y)| {
-                        Cross::new((x + 9, y), 6, ShapeStyle::from(&BLACK).stroke_width(2))
-                    });
-            }
-            for note in &self.legend_notes {
-                chart
-                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                    .map_err(err)?
-                    .label(note.clone());
-            }
-            let corner = CORNERS[self.legend_corner(frame, width, height)].clone();
-            chart
-                .configure_series_labels()
-                .position(corner)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            let marker_shown = |m: &VerticalMarker| (x0..=x1).contains(&self.x_scale.to_axis(m.x));
+            legend::draw(&side, &self.legend_entries(marker_shown, any_exit))?;
             root.present().map_err(err)?;
         }
         Ok(svg)
     }
 }
+
+/// The colour of marker lines and their labels.
+const MARKER_GREY: RGBColor = RGBColor(90, 90, 90);
 
 #[cfg(test)]
 mod tests {
@@ -592,35 +726,53 @@ mod tests {
 
     #[test]
     fn equal_aspect_widens_the_narrower_range() {
-        // Square data [0,1]² padded to [-0.05, 1.05]; at 900×650 the plot
-        // area ratio is 820/560, so x widens to 1.1·820/560 about 0.5.
+        // Square data [0,1]² padded to [-0.05, 1.05]; at 900×650 with a
+        // legend panel of 150 px the plot area ratio is 670/560, so x
+        // widens to 1.1·670/560 about 0.5.
         let ((x0, x1), (y0, y1)) = paths().ranges(900, 650).unwrap();
-        let want = 1.1 * 820.0 / 560.0;
+        let want = 1.1 * 670.0 / 560.0;
         assert!(((x1 - x0) - want).abs() < 1e-12, "{x0} {x1}");
         assert!(((x0 + x1) / 2.0 - 0.5).abs() < 1e-12);
         assert!((y0 + 0.05).abs() < 1e-12 && (y1 - 1.05).abs() < 1e-12);
     }
 
+    /// The x of each text element reading exactly `text`.
+    fn text_xs(svg: &str, text: &str) -> Vec<f64> {
+        svg.split("<text")
+            .skip(1)
+            .filter(|s| {
+                s.find('>')
+                    .zip(s.find("</text>"))
+                    .is_some_and(|(a, b)| s[a + 1..b].trim() == text)
+            })
+            .filter_map(|s| {
+                let rest = &s[s.find("x=\"")? + 3..];
+                rest[..rest.find('"')?].parse().ok()
+            })
+            .collect()
+    }
+
     #[test]
-    fn the_legend_goes_to_the_emptiest_corner() {
-        let frame = ((0.0, 1.0), (0.0, 1.0));
-        let rising = LinePlot {
-            series: vec![Series::line("a", vec![(0.0, 0.0), (1.0, 1.0)])],
-            ..LinePlot::default()
+    fn the_legend_sits_right_of_the_data() {
+        let plot = LinePlot {
+            x_label: "t [s]".into(),
+            legend_notes: vec!["a note that is long enough to be wrapped over lines".into()],
+            ..paths()
         };
-        // The diagonal passes through the upper right and lower left: upper left.
-        assert_eq!(rising.legend_corner(frame, 900, 650), 1);
-        let falling = LinePlot {
-            series: vec![Series::line("a", vec![(0.0, 1.0), (1.0, 0.0)])],
-            ..LinePlot::default()
-        };
-        assert_eq!(falling.legend_corner(frame, 900, 650), 0);
-        let high = LinePlot {
-            series: vec![Series::line("a", vec![(0.0, 0.97), (1.0, 0.97)])],
-            ..LinePlot::default()
-        };
-        // The box is 28/560 = 0.05 high: a line at 0.97 is under both top corners.
-        assert_eq!(high.legend_corner(frame, 900, 650), 2);
+        // "a note …" is 51 characters: the widest panel, 270 px.
+        assert_eq!(plot.legend_width(900), 270);
+        let svg = plot.to_svg(900, 650).unwrap();
+        let panel = 900.0 - 270.0;
+        for label in ["reference", "run a"] {
+            let xs = text_xs(&svg, label);
+            assert_eq!(xs.len(), 1, "{label}: {svg}");
+            assert!(xs[0] > panel, "{label} at {xs:?}");
+        }
+        // The note is wrapped to the panel: (270 − 50)/7 = 31 characters a line.
+        assert!(has_text(&svg, "a note that is long enough to"));
+        assert!(has_text(&svg, "be wrapped over lines"));
+        // The axis label is centred under the plotting area, left of it.
+        assert!(text_xs(&svg, "t [s]")[0] < panel);
     }
 
     #[test]
@@ -729,14 +881,14 @@ mod tests {
             exit_label: Some("diverged, leaves the frame".into()),
             ..LinePlot::default()
         };
-        let svg = plot.to_svg(600, 500).unwrap();
+        let svg = plot.to_svg(900, 500).unwrap();
         assert!(has_text(&svg, "diverged, leaves the frame"));
         let red = "#D62728";
         let without_exits = LinePlot {
             exit_label: None,
             ..plot.clone()
         }
-        .to_svg(600, 500)
+        .to_svg(900, 500)
         .unwrap();
         assert!(!has_text(&without_exits, "diverged, leaves the frame"));
         // The cross at the exit: two more strokes in the line's colour.
@@ -751,7 +903,7 @@ mod tests {
             ..plot.clone()
         };
         assert!(!has_text(
-            &only_ok.to_svg(600, 500).unwrap(),
+            &only_ok.to_svg(900, 500).unwrap(),
             "diverged, leaves the frame"
         ));
     }

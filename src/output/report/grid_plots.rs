@@ -25,11 +25,18 @@ use std::cmp::Ordering;
 
 use polars::prelude::*;
 
-use crate::output::plot::{ErrorBar, Heatmap, LinePlot, Plot, Series};
+use crate::output::plot::scale::compact_digits;
+use crate::output::plot::{
+    ErrorBar, Heatmap, LinePlot, Marker, Plot, Scale, Series, axis_scale, metric_scale,
+    pareto_front,
+};
 
 /// The most plots per numeric axis (one per value of the other axes), and
 /// the most heatmaps in all.
 pub(crate) const MAX_PANELS: usize = 6;
+
+/// With at most this many values, an axis has a tick at each one.
+const MAX_TICKS: usize = 10;
 
 /// A cell of an axis column: its text (None for null) and its value when
 /// it is a number or the text of one.
@@ -40,8 +47,9 @@ struct Cell {
 }
 
 fn number_text(v: f64) -> String {
-    // Rust's shortest round-trip text: 1, 0.5, 150, 1e-7.
-    format!("{v}")
+    // The shortest text that reads back as v (so two groups never share
+    // one), compact: 1, 0.5, 150, 2.0001, 1e7, 2.5e-4.
+    compact_digits(v, 17)
 }
 
 fn cell(value: AnyValue<'_>) -> Cell {
@@ -427,11 +435,28 @@ fn line_panel(
             if no_value == 1 { "" } else { "s" }
         ));
     }
+    // The grid's values of the axis are its ticks (when they are few).
+    let mut ticks: Vec<f64> = x_values.clone();
+    ticks.sort_by(f64::total_cmp);
+    ticks.dedup();
+    if ticks.len() > MAX_TICKS {
+        ticks.clear();
+    }
+    let y_scale = metric_scale(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    if y_scale == Scale::Log {
+        notes.push(format!(
+            "log scale: the means span more than {}×",
+            crate::output::plot::scale::METRIC_LOG_RATIO
+        ));
+    }
     let plot = LinePlot {
         x_label: axis_label(axis),
         y_label: metric_label.to_string(),
         series,
         legend_notes: notes,
+        x_scale: axis_scale(x_values.iter().copied()),
+        y_scale,
+        x_ticks: ticks,
         ..LinePlot::default()
     };
     let drawable = !plot.series.is_empty();
@@ -489,9 +514,22 @@ fn heatmap_panel(
             .map(|c| c.text.clone().unwrap_or_default())
             .collect()
     };
+    let numbers = |cells: &[Cell]| -> Vec<f64> {
+        let numbers: Vec<f64> = cells.iter().filter_map(|c| c.number).collect();
+        if numbers.len() == cells.len() {
+            numbers
+        } else {
+            Vec::new()
+        }
+    };
+    let (x_numbers, y_numbers) = (numbers(&x_values), numbers(&y_values));
     Ok(Some(Heatmap {
         x_label: axis_label(x_axis),
         y_label: axis_label(y_axis),
+        x_scale: axis_scale(x_numbers.iter().copied()),
+        y_scale: axis_scale(y_numbers.iter().copied()),
+        x_numbers,
+        y_numbers,
         x_ticks: texts(&x_values),
         y_ticks: texts(&y_values),
         values,
@@ -622,10 +660,202 @@ pub(crate) fn grid_plots(
     Ok(out)
 }
 
+/// The metric of effort the Pareto plot trades against.
+pub(crate) const EFFORT: &str = "control_effort";
+
+/// The error metric of the Pareto plot: the first of `metrics` that
+/// measures a tracking error (its name has `error`, or it is
+/// `iae_position`); None when there is none.
+pub(crate) fn pareto_error_metric(metrics: &[String]) -> Option<&str> {
+    metrics
+        .iter()
+        .map(String::as_str)
+        .find(|m| m.contains("error") || *m == "iae_position")
+}
+
+/// A metric's mean and 95 % CI columns, None when the summary lacks one.
+fn metric_stats(
+    summary: &DataFrame,
+    metric: &str,
+) -> Result<Option<[Vec<Option<f64>>; 3]>, GridPlotError> {
+    let mut out = Vec::new();
+    for stat in ["mean", "ci95_low", "ci95_high"] {
+        let name = format!("{metric}_{stat}");
+        if summary.column(&name).is_err() {
+            return Ok(None);
+        }
+        out.push(number_column(summary, &name)?);
+    }
+    Ok(out.try_into().ok())
+}
+
+/// The Pareto plots of the summary: `error` (y, label `error_label`)
+/// against [`EFFORT`] (x, label `effort_label`), one point per group
+/// (configuration) with 95 % CI crosses where the summary has the
+/// intervals, coloured by the series axis (one legend entry per variant),
+/// and the non-dominated front ([`pareto_front`]: no other group has lower
+/// or equal error and effort, one of them lower) joined by a black line
+/// through rings. Groups are compared under the same conditions: one plot
+/// per combination of the varying grouping axes that are not controller
+/// settings (`controller.*`, e.g. one per mass factor); a group where
+/// such an axis does not apply is in every plot. None without both
+/// metrics in the summary, and a plot only where ≥ 2 groups have both
+/// means. Each plot with its file name (`pareto.svg`, or `pareto_K.svg`
+/// for several) and heading.
+pub(crate) fn pareto_plots(
+    name: &str,
+    summary: &DataFrame,
+    error: &str,
+    (error_label, effort_label): (&str, &str),
+    series_axis: &str,
+    group_by: &[String],
+) -> Result<Vec<(Plot, String, String)>, GridPlotError> {
+    let (Some(err), Some(eff)) = (
+        metric_stats(summary, error)?,
+        metric_stats(summary, EFFORT)?,
+    ) else {
+        return Ok(Vec::new());
+    };
+    let axes: Vec<&str> = group_by
+        .iter()
+        .map(String::as_str)
+        .filter(|a| *a != series_axis)
+        .collect();
+    let data = read_rows(summary, error, series_axis, &axes)?;
+    let conditions = data.varying(
+        group_by
+            .iter()
+            .filter(|a| *a != series_axis && !a.starts_with("controller.")),
+    );
+    let settings = data.varying(
+        group_by
+            .iter()
+            .filter(|a| *a != series_axis && a.starts_with("controller.")),
+    );
+    let panels = data.panels(&conditions);
+    let mut plots = Vec::new();
+    for (combo, rows) in &panels {
+        let rows: Vec<usize> = rows
+            .iter()
+            .copied()
+            .filter(|&i| {
+                err[0][i].is_some_and(f64::is_finite) && eff[0][i].is_some_and(f64::is_finite)
+            })
+            .collect();
+        if rows.len() < 2 {
+            continue;
+        }
+        let point = |i: usize| (eff[0][i].unwrap_or(f64::NAN), err[0][i].unwrap_or(f64::NAN));
+        let bar =
+            |stats: &[Vec<Option<f64>>; 3], at: f64, i: usize| match (stats[1][i], stats[2][i]) {
+                (Some(low), Some(high)) if low.is_finite() && high.is_finite() => {
+                    Some(ErrorBar { x: at, low, high })
+                }
+                _ => None,
+            };
+        let mut series = Vec::new();
+        for (k, variant) in data.series_order.iter().enumerate() {
+            let mine: Vec<usize> = rows
+                .iter()
+                .copied()
+                .filter(|&i| data.series[i] == *variant)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            // Several configurations of one variant: each point says which.
+            let point_labels = if mine.len() > 1 {
+                mine.iter()
+                    .map(|&i| {
+                        settings
+                            .iter()
+                            .filter_map(|a| {
+                                let text = data.axis(a)[i].text.as_ref()?;
+                                Some(format!("{}={text}", short(a)))
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            series.push(Series {
+                colour: Some(k),
+                marker: Marker::Dot,
+                no_line: true,
+                error_bars: mine
+                    .iter()
+                    .filter_map(|&i| bar(&err, point(i).0, i))
+                    .collect(),
+                x_error_bars: mine
+                    .iter()
+                    .filter_map(|&i| bar(&eff, point(i).1, i))
+                    .collect(),
+                point_labels,
+                ..Series::line(variant.clone(), mine.iter().map(|&i| point(i)).collect())
+            });
+        }
+        let points: Vec<(f64, f64)> = rows.iter().map(|&i| point(i)).collect();
+        let front = pareto_front(&points);
+        series.push(Series {
+            is_reference: true,
+            marker: Marker::Ring,
+            ..Series::line(
+                format!(
+                    "non-dominated front ({} of {} configurations)",
+                    front.len(),
+                    points.len()
+                ),
+                front.iter().map(|&k| points[k]).collect(),
+            )
+        });
+        let suffix = panel_suffix(combo);
+        let title = if suffix.is_empty() {
+            format!("{name}: {error} vs {EFFORT}")
+        } else {
+            format!("{name}: {error} vs {EFFORT} ({suffix})")
+        };
+        let mut heading = format!(
+            "Pareto: {error} against {EFFORT}, one point per configuration, the non-dominated front marked"
+        );
+        if !suffix.is_empty() {
+            heading.push_str(&format!(", {suffix}"));
+        }
+        let plot = LinePlot {
+            title,
+            x_label: effort_label.to_string(),
+            y_label: error_label.to_string(),
+            x_scale: metric_scale(points.iter().map(|p| p.0)),
+            y_scale: metric_scale(points.iter().map(|p| p.1)),
+            legend_notes: vec![
+                "lower is better on both axes".into(),
+                "crosses: 95 % CI of the mean of each metric".into(),
+            ],
+            series,
+            ..LinePlot::default()
+        };
+        plots.push((Plot::Line(plot), heading));
+    }
+    let several = plots.len() > 1;
+    Ok(plots
+        .into_iter()
+        .enumerate()
+        .map(|(k, (plot, heading))| {
+            let file = if several {
+                format!("pareto_{}.svg", k + 1)
+            } else {
+                "pareto.svg".to_string()
+            };
+            (plot, file, heading)
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::plot::has_text;
+    use crate::output::plot::{has_text, has_words};
 
     const FACTOR: &str = "disturbance.mass_change.factor";
     const ETA: &str = "controller.fuzzy.eta";
@@ -812,10 +1042,13 @@ mod tests {
             "ff",
             "ff+pd",
             "ff+pd+fuzzy",
-            "error bars: 95 % CI of the mean (n = 1–5 ok runs)",
         ] {
             assert!(has_text(&svg, t), "{t}");
         }
+        assert!(has_words(
+            &svg,
+            "error bars: 95 % CI of the mean (n = 1–5 ok runs)"
+        ));
     }
 
     #[test]
@@ -898,6 +1131,197 @@ mod tests {
         .unwrap();
         let plots = grid_plots("a", &s, "m", "RMS [m]", "variant", &axes(), None).unwrap();
         assert!(lines(&plots).iter().all(|l| !l.1.contains("eta")));
+    }
+
+    /// ff, ff+pd and ff+pd+fuzzy at η = 30, 150, 600 (ff and ff+pd without
+    /// η), one mass factor; rms: ff's 1.1 m against ≈ 0.003 m; effort.
+    fn eta_summary() -> DataFrame {
+        let variant = ["ff", "ff+pd", "ff+pd+fuzzy", "ff+pd+fuzzy", "ff+pd+fuzzy"];
+        let eta = [None, None, Some(30.0), Some(150.0), Some(600.0)];
+        let rms = [1.1, 0.0034, 0.0031, 0.0030, 0.0032];
+        let rms_low = [1.0, 0.0030, 0.0028, 0.0027, 0.0029];
+        let rms_high = [1.2, 0.0038, 0.0034, 0.0033, 0.0035];
+        // Effort: ff cheapest (and worst); each step to more effort lowers
+        // the error up to η 150, the lowest; η 600 costs more for more error.
+        let effort = [1.0, 2.0, 2.5, 3.0, 6.0];
+        let effort_low = [0.9, 1.9, 2.4, 2.9, 5.5];
+        let effort_high = [1.1, 2.1, 2.6, 3.1, 6.5];
+        DataFrame::new(
+            5,
+            vec![
+                Column::new("variant".into(), variant),
+                Column::new(ETA.into(), eta),
+                Column::new("rms_mean".into(), rms),
+                Column::new("rms_ci95_low".into(), rms_low),
+                Column::new("rms_ci95_high".into(), rms_high),
+                Column::new("rms_n".into(), [8u32; 5]),
+                Column::new("control_effort_mean".into(), effort),
+                Column::new("control_effort_ci95_low".into(), effort_low),
+                Column::new("control_effort_ci95_high".into(), effort_high),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn eta_spanning_ten_times_is_a_log_axis_and_one_far_variant_makes_y_log() {
+        let plots = grid_plots(
+            "ablation",
+            &eta_summary(),
+            "rms",
+            "RMS [m]",
+            "variant",
+            &[ETA.to_string()],
+            None,
+        )
+        .unwrap();
+        let (plot, file) = lines(&plots)[0];
+        assert_eq!(file, "rms_vs_controller_fuzzy_eta.svg");
+        assert_eq!(plot.x_scale, Scale::Log);
+        assert_eq!(plot.x_ticks, vec![30.0, 150.0, 600.0]);
+        // 1.1 / 0.003 = 367 > 100: log.
+        assert_eq!(plot.y_scale, Scale::Log);
+        let svg = Plot::Line(plot.clone()).to_svg(1000, 650).unwrap();
+        for t in [
+            "30",
+            "150",
+            "600",
+            "controller.fuzzy.eta (learning rate η) [-] (log scale)",
+        ] {
+            assert!(has_text(&svg, t), "{t} missing");
+        }
+        assert!(has_text(&svg, "RMS [m] (log scale)"));
+        // Without ff the means span 0.0030 … 0.0034: linear.
+        let without_ff = eta_summary().slice(1, 4);
+        let plots = grid_plots(
+            "a",
+            &without_ff,
+            "rms",
+            "RMS [m]",
+            "variant",
+            &[ETA.to_string()],
+            None,
+        )
+        .unwrap();
+        assert_eq!(lines(&plots)[0].0.y_scale, Scale::Linear);
+        // η = 30, 150 (5×): linear, as in `summary()`.
+        let plots = grid_plots("a", &summary(), "m", "RMS [m]", "variant", &axes(), None).unwrap();
+        assert_eq!(lines(&plots)[2].0.x_scale, Scale::Linear);
+    }
+
+    #[test]
+    fn pareto_plot_has_a_point_per_configuration_crosses_and_the_front() {
+        assert_eq!(
+            pareto_error_metric(&[
+                "control_effort".into(),
+                "rms_position_error_after_change".into()
+            ]),
+            Some("rms_position_error_after_change")
+        );
+        assert_eq!(pareto_error_metric(&["control_effort".into()]), None);
+        let plots = pareto_plots(
+            "ablation",
+            &eta_summary(),
+            "rms",
+            ("RMS [m]", "effort [N² m² s]"),
+            "variant",
+            &["variant".into(), ETA.into()],
+        )
+        .unwrap();
+        assert_eq!(plots.len(), 1);
+        let (Plot::Line(plot), file, heading) = &plots[0] else {
+            panic!("a line plot")
+        };
+        assert_eq!(file, "pareto.svg");
+        assert!(
+            heading.starts_with("Pareto: rms against control_effort"),
+            "{heading}"
+        );
+        assert_eq!(
+            (plot.x_label.as_str(), plot.y_label.as_str()),
+            ("effort [N² m² s]", "RMS [m]")
+        );
+        // One series per variant, points only, with both bars.
+        let fuzzy = series(plot, "ff+pd+fuzzy");
+        assert!(fuzzy.no_line && fuzzy.marker == Marker::Dot);
+        assert_eq!(
+            fuzzy.points,
+            vec![(2.5, 0.0031), (3.0, 0.0030), (6.0, 0.0032)]
+        );
+        assert_eq!(fuzzy.point_labels, ["eta=30", "eta=150", "eta=600"]);
+        assert_eq!(
+            fuzzy.error_bars[0],
+            ErrorBar {
+                x: 2.5,
+                low: 0.0028,
+                high: 0.0034
+            }
+        );
+        assert_eq!(
+            fuzzy.x_error_bars[2],
+            ErrorBar {
+                x: 0.0032,
+                low: 5.5,
+                high: 6.5
+            }
+        );
+        assert!(series(plot, "ff").point_labels.is_empty());
+        // Front: ff (least effort), ff+pd, η 30 and η 150 (the least
+        // error) each trade effort for error; η 600 is dominated by η 150
+        // (6 > 3 and 0.0032 > 0.0030).
+        let front = series(plot, "non-dominated front (4 of 5 configurations)");
+        assert_eq!(
+            front.points,
+            vec![(1.0, 1.1), (2.0, 0.0034), (2.5, 0.0031), (3.0, 0.0030)]
+        );
+        assert_eq!(front.marker, Marker::Ring);
+        // The errors span 367×: log; effort 1 … 6: linear.
+        assert_eq!((plot.x_scale, plot.y_scale), (Scale::Linear, Scale::Log));
+        let svg = Plot::Line(plot.clone()).to_svg(1000, 650).unwrap();
+        for t in ["ff", "ff+pd", "ff+pd+fuzzy", "eta=600"] {
+            assert!(has_text(&svg, t), "{t} missing");
+        }
+        assert!(has_words(
+            &svg,
+            "non-dominated front (4 of 5 configurations)"
+        ));
+        // Without control_effort, or with one group: no plot.
+        let no_effort = eta_summary().drop("control_effort_mean").unwrap();
+        let groups = ["variant".to_string(), ETA.to_string()];
+        assert!(
+            pareto_plots("a", &no_effort, "rms", ("", ""), "variant", &groups)
+                .unwrap()
+                .is_empty()
+        );
+        let one = eta_summary().slice(0, 1);
+        assert!(
+            pareto_plots("a", &one, "rms", ("", ""), "variant", &groups)
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn pareto_plots_compare_configurations_under_one_condition_at_a_time() {
+        // `summary()` has two mass factors: one Pareto plot per factor;
+        // ff and ff+pd (no η) are in both.
+        let mut s = summary();
+        for stat in ["mean", "ci95_low", "ci95_high"] {
+            let c = s.column(&format!("m_{stat}")).unwrap().clone();
+            s.with_column(c.with_name(format!("control_effort_{stat}").into()))
+                .unwrap();
+        }
+        let groups = ["variant".to_string(), FACTOR.to_string(), ETA.to_string()];
+        let plots = pareto_plots("a", &s, "m", ("", ""), "variant", &groups).unwrap();
+        let files: Vec<&str> = plots.iter().map(|p| p.1.as_str()).collect();
+        assert_eq!(files, ["pareto_1.svg", "pareto_2.svg"]);
+        assert!(plots[1].2.ends_with(", factor=2"), "{}", plots[1].2);
+        let Plot::Line(second) = &plots[1].0 else {
+            panic!()
+        };
+        // Factor 2: ff (3, 3), ff+pd (0.9, 0.9), fuzzy η 30 (0.3, 0.3); η 150 has no mean.
+        assert_eq!(series(second, "ff").points, vec![(3.0, 3.0)]);
+        assert_eq!(series(second, "ff+pd+fuzzy").points, vec![(0.3, 0.3)]);
     }
 
     #[test]

@@ -20,6 +20,8 @@ mod trajectories;
 
 use trajectories::{plot_note, plots, read_trajectories};
 
+use crate::output::plot::Plot;
+
 use super::parquet::read_parquet;
 pub use super::runs_table::RunSummary;
 use super::runs_table::{READ_HINT, run_summaries};
@@ -92,6 +94,11 @@ impl ExperimentResults {
     }
 }
 
+/// The size of every plot of a report, in pixels (the legend takes up to
+/// 270 px at the right of the width).
+const PLOT_WIDTH: u32 = 1000;
+const PLOT_HEIGHT: u32 = 650;
+
 /// A plot file the report links to.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct PlotLink {
@@ -99,6 +106,8 @@ pub(crate) struct PlotLink {
     pub(crate) heading: String,
     /// File name relative to the report.
     pub(crate) file: String,
+    /// A line under the plot (what it shows), markdown; None: none.
+    pub(crate) caption: Option<String>,
 }
 
 /// The markdown text of a report.
@@ -149,6 +158,9 @@ pub(crate) fn render_markdown(
             "\n## {}\n\n![{}]({})",
             plot.heading, plot.heading, plot.file
         );
+        if let Some(caption) = &plot.caption {
+            let _ = writeln!(md, "\n{caption}");
+        }
     }
     if let Some(note) = note {
         let _ = writeln!(md, "\n{note}");
@@ -202,7 +214,7 @@ fn grid_plot_files(
     name: &str,
     summaries: &Summaries,
     md: &mut String,
-) -> Vec<(crate::output::plot::Plot, String, String)> {
+) -> Vec<(Plot, String, String)> {
     let a = &summaries.analysis;
     if !a.group_by.iter().any(|g| g == "variant") {
         return Vec::new();
@@ -243,6 +255,54 @@ fn grid_plot_files(
             let _ = writeln!(
                 md,
                 "No grid plots: {}.",
+                markdown_text(&message.to_string())
+            );
+            Vec::new()
+        }
+    }
+}
+
+/// The Pareto plots of the analysis: its first error metric
+/// ([`grid_plots::pareto_error_metric`]) against `control_effort`, one
+/// point per group of the summary; a section heading goes into `md` first,
+/// and a note instead of plots when they cannot be drawn. None without
+/// both metrics in the summary or with fewer than 2 groups.
+fn pareto_plot_files(
+    name: &str,
+    summaries: &Summaries,
+    md: &mut String,
+) -> Vec<(Plot, String, String)> {
+    let a = &summaries.analysis;
+    let Some(error) = grid_plots::pareto_error_metric(&a.metrics) else {
+        return Vec::new();
+    };
+    let label = |metric: &str| match crate::metrics::Metrics::metric(metric) {
+        Some(m) => format!("{metric} [{}]", m.unit_text()),
+        None => metric.to_string(),
+    };
+    match grid_plots::pareto_plots(
+        name,
+        &summaries.summary,
+        error,
+        (&label(error), &label(grid_plots::EFFORT)),
+        "variant",
+        &a.group_by,
+    ) {
+        Ok(plots) => {
+            if !plots.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n## Trade-off: {} against {}\n\nOne point per configuration (group of the summary) at the means of both metrics, with crosses of their 95 % confidence intervals; the non-dominated front (no other configuration has both lower error and lower effort) is joined by a black line through rings.",
+                    markdown_text(error),
+                    markdown_text(grid_plots::EFFORT)
+                );
+            }
+            plots
+        }
+        Err(message) => {
+            let _ = writeln!(
+                md,
+                "\nNo Pareto plot: {}.",
                 markdown_text(&message.to_string())
             );
             Vec::new()
@@ -307,28 +367,41 @@ fn report_of(
         })
     };
     let mut links = Vec::new();
-    for (plot, file, heading) in plots(&results.name, &trajectories) {
-        let svg = plot.to_svg(900, 650).map_err(|e| ReportError::Write {
-            path: out_dir.join(file),
-            message: e.to_string(),
-        })?;
-        write(file, &svg)?;
+    for t in plots(&results.name, &trajectories) {
+        let svg = t
+            .plot
+            .to_svg(PLOT_WIDTH, PLOT_HEIGHT)
+            .map_err(|e| ReportError::Write {
+                path: out_dir.join(t.file),
+                message: e.to_string(),
+            })?;
+        write(t.file, &svg)?;
         links.push(PlotLink {
-            heading: heading.into(),
-            file: file.into(),
+            heading: t.heading,
+            file: t.file.into(),
+            caption: Some(t.caption),
         });
     }
     let mut analysis_md = analysis_markdown(&summaries);
-    for (plot, file, heading) in grid_plot_files(&results.name, &summaries, &mut analysis_md) {
-        let svg = plot.to_svg(900, 650).map_err(|e| ReportError::Write {
-            path: out_dir.join(&file),
-            message: e.to_string(),
-        })?;
-        write(&file, &svg)?;
-        // Plain text: the axis names lose their code quotes.
-        let heading = markdown_text(&heading.replace('`', ""));
-        let _ = writeln!(analysis_md, "\n### {heading}\n\n![{heading}]({file})");
-    }
+    let summary_plots = |md: &mut String, plots: Vec<(Plot, String, String)>| {
+        for (plot, file, heading) in plots {
+            let svg = plot
+                .to_svg(PLOT_WIDTH, PLOT_HEIGHT)
+                .map_err(|e| ReportError::Write {
+                    path: out_dir.join(&file),
+                    message: e.to_string(),
+                })?;
+            write(&file, &svg)?;
+            // Plain text: the axis names lose their code quotes.
+            let heading = markdown_text(&heading.replace('`', ""));
+            let _ = writeln!(md, "\n### {heading}\n\n![{heading}]({file})");
+        }
+        Ok::<(), ReportError>(())
+    };
+    let grid = grid_plot_files(&results.name, &summaries, &mut analysis_md);
+    summary_plots(&mut analysis_md, grid)?;
+    let pareto = pareto_plot_files(&results.name, &summaries, &mut analysis_md);
+    summary_plots(&mut analysis_md, pareto)?;
     let md = render_markdown(
         results,
         Some(&analysis_md),
@@ -413,6 +486,7 @@ mod tests {
         let plots = [PlotLink {
             heading: "Paths".into(),
             file: "paths.svg".into(),
+            caption: None,
         }];
         let md = render_markdown(&sample(), None, &plots, None);
         assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));

@@ -3,21 +3,27 @@
 //! run's record (`runs/<run_id>.json`: runs that record trajectories run
 //! one by one, so their records are never in a lane batch's pack) before
 //! it is used, and the plots drawn from them: the paths against the
-//! reference, the position error over time (with a marker at the mass
-//! change), and with replicates the mean position error over the replicates
-//! of each group with a ±1 std band.
+//! reference and the position error over time (with a marker at the mass
+//! change) of one run per variant (replicate 0, or the variant's first
+//! run), and with replicates the mean position error over the replicates
+//! of that run's cell with a band of the 95 % confidence interval of the
+//! mean, cut at 0.
 
 use std::path::Path;
 
 use super::{ExperimentResults, RunSummary};
 use crate::output::parquet::read_parquet;
 use crate::output::plot::{ErrorBar, LinePlot, Series, VerticalMarker, decimate};
+use crate::output::text::markdown_text;
 use crate::results::{Distrust, RecordError, RunRecord, Store, trajectory_name};
 use crate::stats::describe;
 
-/// At most this many runs (or replicate groups) are drawn in one plot (one
-/// palette colour each).
+/// At most this many runs (one per variant) or replicate groups are drawn
+/// in one plot (one palette colour each).
 const MAX_PLOTTED_RUNS: usize = 8;
+
+/// The axis that names the variant of a run (see `runs_table`).
+const VARIANT: &str = "variant";
 
 /// Points kept per plotted line.
 const MAX_POINTS: usize = 1500;
@@ -43,12 +49,20 @@ pub(super) struct RunTrajectory {
 
 /// The recorded trajectories of an experiment, as far as they can be trusted.
 pub(super) struct Trajectories {
-    /// The runs drawn one by one: the first [`MAX_PLOTTED_RUNS`] with a
-    /// sound part file.
+    /// The runs drawn one by one: one per variant (per cell without a
+    /// `variant` axis), the first [`MAX_PLOTTED_RUNS`] variants in run
+    /// order, each its replicate 0 (or, without one, its first run) among
+    /// the runs with a sound part file.
     runs: Vec<RunTrajectory>,
-    /// With replicates: the ok runs of the first [`MAX_PLOTTED_RUNS`]
-    /// groups that have a sound part file, by group.
+    /// With replicates: for each drawn run, the ok runs of its cell (every
+    /// axis but the replicate and the drawn keys) with a sound part file.
     groups: Vec<(String, Vec<RunTrajectory>)>,
+    /// Whether the runs have replicates (a `replicate` axis).
+    replicates: bool,
+    /// Whether the runs have a `variant` axis.
+    variants: bool,
+    /// The variants (cells without a variant axis) with a sound part file.
+    shown_of: usize,
     /// Runs with a sound part file.
     recorded: usize,
     /// Runs whose record says a part file was written but that have none.
@@ -115,15 +129,81 @@ fn record_problem(error: &RecordError) -> String {
     }
 }
 
+/// What a drawn run stands for: its variant, or without a `variant` axis
+/// its cell (the label without the replicate axes).
+fn plot_key(run: &RunSummary, replicate_axes: &[String]) -> String {
+    match run.axes.iter().find(|(n, _)| n == VARIANT) {
+        Some((_, v)) => v.clone(),
+        None => group_label(run, replicate_axes),
+    }
+}
+
+/// The legend text of a drawn run: its cell's label (without the replicate
+/// and the drawn keys, which the legend's note covers), and its replicate
+/// when that is not 0.
+fn drawn_label(run: &RunSummary, replicate_axes: &[String]) -> String {
+    let cell = group_label(run, replicate_axes);
+    match run.axes.iter().find(|(n, _)| n == REPLICATE) {
+        Some((_, r)) if r != "0" => format!("{cell} (replicate {r})"),
+        _ => cell,
+    }
+}
+
+/// Whether a run is replicate 0 (true without replicates).
+fn is_first_replicate(run: &RunSummary) -> bool {
+    run.axes
+        .iter()
+        .find(|(n, _)| n == REPLICATE)
+        .is_none_or(|(_, v)| v == "0")
+}
+
+/// Which runs the plots draw, from the runs with a sound part file (their
+/// indices into `runs`, in run order): one per key ([`plot_key`]), replicate 0
+/// where there is one, else the key's first run, for the first
+/// [`MAX_PLOTTED_RUNS`] keys in order of their first run; and the number of
+/// keys.
+fn pick_runs(
+    runs: &[RunSummary],
+    sound: &[usize],
+    replicate_axes: &[String],
+) -> (Vec<usize>, usize) {
+    let mut keys: Vec<(String, usize)> = Vec::new();
+    for &i in sound {
+        let key = plot_key(&runs[i], replicate_axes);
+        match keys.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, chosen)) => {
+                if !is_first_replicate(&runs[*chosen]) && is_first_replicate(&runs[i]) {
+                    *chosen = i;
+                }
+            }
+            None => keys.push((key, i)),
+        }
+    }
+    let count = keys.len();
+    (
+        keys.into_iter()
+            .take(MAX_PLOTTED_RUNS)
+            .map(|(_, i)| i)
+            .collect(),
+        count,
+    )
+}
+
 /// Read the trajectories of `results` from `results_dir`, each part file
 /// checked against the SHA-256 in its run's verified record first; a part
 /// that fails (no record, a record that fails its own checksum, a
 /// mismatching or unreadable file) is skipped with one line saying why.
+/// Only the runs the plots draw ([`pick_runs`]) and, with replicates, the
+/// ok runs of their cells are read.
 pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults) -> Trajectories {
     let has_replicates = results
         .runs
         .first()
         .is_some_and(|r| r.axes.iter().any(|(n, _)| n == REPLICATE));
+    let has_variants = results
+        .runs
+        .first()
+        .is_some_and(|r| r.axes.iter().any(|(n, _)| n == VARIANT));
     let asked = results.experiment.trajectories;
     // The axes that differ between the replicates of a cell.
     let mut replicate_axes = vec![REPLICATE.to_string()];
@@ -134,13 +214,18 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
     let mut out = Trajectories {
         runs: Vec::new(),
         groups: Vec::new(),
+        replicates: has_replicates,
+        variants: has_variants,
+        shown_of: 0,
         recorded: 0,
         missing: 0,
         asked,
         skipped: Vec::new(),
         mass_changes: Vec::new(),
     };
-    for run in &results.runs {
+    // The runs with a sound part file, and their records.
+    let mut sound: Vec<(usize, RunRecord)> = Vec::new();
+    for (index, run) in results.runs.iter().enumerate() {
         let name = trajectory_name(&run.run_id);
         let path = store.trajectory_path(&run.run_id);
         let record: Result<Option<RunRecord>, RecordError> = store.load(&run.run_id);
@@ -167,50 +252,79 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
             out.skipped.push(format!("`{name}` skipped: {}", error.why));
             continue;
         }
-        out.recorded += 1;
-        let group = group_label(run, &replicate_axes);
-        let group_index = out.groups.iter().position(|(g, _)| *g == group);
-        let wanted_alone = out.runs.len() < MAX_PLOTTED_RUNS;
-        let wanted_in_group = has_replicates
-            && run.status == "ok"
-            && (group_index.is_some() || out.groups.len() < MAX_PLOTTED_RUNS);
-        if !wanted_alone && !wanted_in_group {
-            continue;
+        sound.push((index, record));
+    }
+    out.recorded = sound.len();
+    let indices: Vec<usize> = sound.iter().map(|(i, _)| *i).collect();
+    let (picked, keys) = pick_runs(&results.runs, &indices, &replicate_axes);
+    out.shown_of = keys;
+    // Read each wanted part once: a drawn run may also be in its cell's band.
+    let mut cache: Vec<(usize, Option<RunTrajectory>)> = Vec::new();
+    let mut read = |out: &mut Trajectories, index: usize| -> Option<RunTrajectory> {
+        if let Some((_, t)) = cache.iter().find(|(i, _)| *i == index) {
+            return t.clone();
         }
-        let read = |path: &Path| {
-            read_trajectory(path, run)
-                .map_err(|e| format!("`{name}` skipped: cannot read it ({e})"))
-        };
-        let trajectory = match read(&path) {
-            Ok(t) => t,
-            Err(line) => {
+        let run = &results.runs[index];
+        let path = store.trajectory_path(&run.run_id);
+        let t = match read_trajectory(&path, run) {
+            Ok(t) => Some(t),
+            Err(e) => {
                 out.recorded -= 1;
-                out.skipped.push(line);
-                continue;
+                out.skipped.push(format!(
+                    "`{}` skipped: cannot read it ({e})",
+                    trajectory_name(&run.run_id)
+                ));
+                None
             }
         };
+        cache.push((index, t.clone()));
+        t
+    };
+    for &index in &picked {
+        let Some(mut trajectory) = read(&mut out, index) else {
+            continue;
+        };
+        trajectory.label = drawn_label(&results.runs[index], &replicate_axes);
+        let record = &sound.iter().find(|(i, _)| *i == index).expect("sound").1;
         if let Some(change) = &record.config.disturbance.mass_change
             && !out.mass_changes.contains(&(change.at, change.factor))
         {
             out.mass_changes.push((change.at, change.factor));
         }
-        if wanted_in_group {
-            match group_index {
-                Some(k) => out.groups[k].1.push(trajectory.clone()),
-                None => out.groups.push((group, vec![trajectory.clone()])),
+        out.runs.push(trajectory);
+        if has_replicates {
+            let run = &results.runs[index];
+            let group = group_label(run, &replicate_axes);
+            let members: Vec<usize> = indices
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let other = &results.runs[i];
+                    other.status == "ok" && group_label(other, &replicate_axes) == group
+                })
+                .collect();
+            let members: Vec<RunTrajectory> = members
+                .into_iter()
+                .filter_map(|i| read(&mut out, i))
+                .collect();
+            if !members.is_empty() && !out.groups.iter().any(|(g, _)| *g == group) {
+                out.groups.push((group, members));
             }
-        }
-        if wanted_alone {
-            out.runs.push(trajectory);
         }
     }
     out
 }
 
-/// The mean and the standard deviation (n − 1) of the position error over
-/// the replicates of a group at each recorded time, when at least two
-/// replicates share one time grid: (t, mean, std) per step.
-fn replicate_band(members: &[RunTrajectory]) -> Option<Vec<(f64, f64, f64)>> {
+/// A point of the replicate band: the time [s], the mean position error
+/// [m] over the replicates, and the band's lower and upper end [m].
+type BandPoint = (f64, f64, f64, f64);
+
+/// The mean position error over the replicates of a group at each
+/// recorded time with its 95 % confidence interval, x̄ ± t_{0.975, n−1}·s/√n
+/// ([`crate::stats::describe`]'s `ci95`, i.e. [`crate::stats::mean_interval`]),
+/// the lower end cut at 0 (a position error is never negative), when at
+/// least two replicates share one time grid.
+fn replicate_band(members: &[RunTrajectory]) -> Option<Vec<BandPoint>> {
     let first = members.first()?;
     if members.len() < 2 || members.iter().any(|m| m.t != first.t) {
         return None;
@@ -223,7 +337,10 @@ fn replicate_band(members: &[RunTrajectory]) -> Option<Vec<(f64, f64, f64)>> {
         let Ok(Some(s)) = describe(&sample) else {
             continue;
         };
-        out.push((t, s.mean, s.std.unwrap_or(0.0)));
+        let Some(ci) = s.ci95 else {
+            continue;
+        };
+        out.push((t, s.mean, ci.lo.max(0.0), ci.hi));
     }
     Some(out)
 }
@@ -261,20 +378,33 @@ fn ok_frame<'a>(
     b
 }
 
+/// What the path and error plots show, for their headings and legends:
+/// "one run per variant (replicate 0)" and the like.
+fn shown(t: &Trajectories) -> String {
+    let per = if t.variants { "variant" } else { "cell" };
+    let which = if t.replicates {
+        "replicate 0"
+    } else {
+        "its first run"
+    };
+    format!("one run per {per} ({which})")
+}
+
 /// The plots of the report (none without trajectories): the paths against
-/// the reference, the position error over time, and with replicates the
-/// mean position error per group with a ±1 std band; each with its file
-/// name and heading. With a run that is not ok among them, the paths and
-/// errors are drawn at the scale of the reference and the ok runs, and a
-/// cross marks where a diverged run leaves the frame.
-pub(super) fn plots(
-    name: &str,
-    trajectories: &Trajectories,
-) -> Vec<(LinePlot, &'static str, &'static str)> {
+/// the reference and the position error over time of one run per variant
+/// ([`Trajectories::runs`]), and with replicates the mean position error of
+/// each drawn run's cell with the 95 % CI of the mean over its replicates
+/// (cut at 0); each with its file name and heading. With a run that is not
+/// ok among them, the paths and errors are drawn at the scale of the
+/// reference and the ok runs, and a cross marks where a diverged run
+/// leaves the frame. Each with its file name, heading and a caption
+/// saying what is drawn.
+pub(super) fn plots(name: &str, trajectories: &Trajectories) -> Vec<TrajectoryPlot> {
     let runs = &trajectories.runs;
     let Some(first) = runs.first() else {
         return Vec::new();
     };
+    let shown = shown(trajectories);
     let all_ok = runs.iter().all(|r| r.ok);
     let mut series = vec![Series {
         is_reference: true,
@@ -300,6 +430,7 @@ pub(super) fn plots(
         equal_aspect: true,
         frame: path_frame.filter(|_| runs.iter().any(|r| r.ok)),
         exit_label: Some(EXIT_LABEL.into()),
+        legend_notes: vec![shown.clone()],
         ..LinePlot::default()
     };
     let markers = vertical_markers(&trajectories.mass_changes);
@@ -332,11 +463,23 @@ pub(super) fn plots(
         vertical_markers: markers.clone(),
         frame: error_frame,
         exit_label: Some(EXIT_LABEL.into()),
+        legend_notes: vec![shown.clone()],
         ..LinePlot::default()
     };
+    let caption = format!("{}: {}.", upper_first(&shown), drawn_names(runs));
     let mut out = vec![
-        (paths, "paths.svg", "Paths"),
-        (errors, "position_error.svg", "Position error over time"),
+        TrajectoryPlot {
+            plot: paths,
+            file: "paths.svg",
+            heading: "Paths".into(),
+            caption: caption.clone(),
+        },
+        TrajectoryPlot {
+            plot: errors,
+            file: "position_error.svg",
+            heading: "Position error over time".into(),
+            caption,
+        },
     ];
     let bands: Vec<Series> = trajectories
         .groups
@@ -347,38 +490,76 @@ pub(super) fn plots(
             Some(Series {
                 band: band
                     .iter()
-                    .map(|&(x, m, s)| ErrorBar {
-                        x,
-                        low: m - s,
-                        high: m + s,
-                    })
+                    .map(|&(x, _, low, high)| ErrorBar { x, low, high })
                     .collect(),
                 ..Series::line(
                     format!("{group} (n = {})", members.len()),
-                    band.iter().map(|&(t, m, _)| (t, m)).collect(),
+                    band.iter().map(|&(t, m, _, _)| (t, m)).collect(),
                 )
             })
         })
         .collect();
     if !bands.is_empty() {
-        out.push((
-            LinePlot {
+        let caption = format!(
+            "Per drawn cell, the mean position error over its ok replicates at each recorded time; the band is the 95 % confidence interval of that mean (x̄ ± t_{{0.975, n−1}}·s/√n over the n replicates), cut at 0 (a position error is never negative): {}.",
+            trajectories
+                .groups
+                .iter()
+                .map(|(g, m)| format!("{} (n = {})", markdown_text(g), m.len()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        out.push(TrajectoryPlot {
+            plot: LinePlot {
                 title: format!("{name}: position error over the replicates"),
                 x_label: "t [s]".into(),
                 y_label: "position error [m]".into(),
                 series: bands,
                 vertical_markers: markers,
-                legend_notes: vec!["line: mean of the ok replicates; band: ±1 std".into()],
+                legend_notes: vec![
+                    "line: mean of the n ok replicates".into(),
+                    "band: 95 % CI of the mean over the n replicates (Student t), cut at 0".into(),
+                ],
                 ..LinePlot::default()
             },
-            "position_error_replicates.svg",
-            "Position error over time, mean ± 1 std over the replicates",
-        ));
+            file: "position_error_replicates.svg",
+            heading: "Position error over time, mean and 95 % CI of the mean over the replicates"
+                .into(),
+            caption,
+        });
     }
     out
 }
 
-fn decimate_band(band: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
+/// A plot of the trajectories as the report lists it.
+pub(super) struct TrajectoryPlot {
+    /// The plot.
+    pub(super) plot: LinePlot,
+    /// Its file name.
+    pub(super) file: &'static str,
+    /// The heading above it.
+    pub(super) heading: String,
+    /// The line under it: what is drawn.
+    pub(super) caption: String,
+}
+
+fn upper_first(text: &str) -> String {
+    let mut chars = text.chars();
+    chars
+        .next()
+        .map(|c| c.to_uppercase().chain(chars).collect())
+        .unwrap_or_default()
+}
+
+/// The labels of the drawn runs (markdown text), joined by commas.
+fn drawn_names(runs: &[RunTrajectory]) -> String {
+    runs.iter()
+        .map(|r| markdown_text(&r.label))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn decimate_band(band: &[BandPoint]) -> Vec<BandPoint> {
     if band.len() <= MAX_POINTS {
         return band.to_vec();
     }
@@ -394,9 +575,17 @@ fn decimate_band(band: &[(f64, f64, f64)]) -> Vec<(f64, f64, f64)> {
 /// are missing or were skipped and why, or that none were recorded.
 pub(super) fn plot_note(t: &Trajectories) -> Option<String> {
     let mut lines = Vec::new();
-    if t.recorded > MAX_PLOTTED_RUNS {
+    if t.recorded > t.runs.len() && !t.runs.is_empty() {
+        let plural = if t.variants { "variants" } else { "cells" };
+        let of = if t.shown_of > t.runs.len() {
+            format!(" (the first {} of {} {plural})", t.runs.len(), t.shown_of)
+        } else {
+            String::new()
+        };
         lines.push(format!(
-            "The plots show the first {MAX_PLOTTED_RUNS} of {} runs with a recorded trajectory.",
+            "The path and error plots show {}{of}: {} of the {} runs with a recorded trajectory.",
+            shown(t),
+            t.runs.len(),
             t.recorded
         ));
     }
@@ -438,21 +627,86 @@ mod tests {
     }
 
     #[test]
-    fn the_band_is_the_mean_and_sample_std_per_step() {
-        // Step 0: 1, 2, 3 → mean 2, std 1. Step 1: 0, 0, 6 → mean 2,
-        // std √((4 + 4 + 16)/2) = √12.
+    fn the_band_is_the_95_percent_ci_of_the_mean_cut_at_zero() {
+        // n = 3, t_{0.975, 2} = 4.302652729749464 (printed tables: 4.303).
+        // Step 0: 1, 2, 3 → mean 2, s = 1, half width 4.30265/√3 = 2.48414:
+        // [−0.484, 4.484], cut to [0, 4.484].
+        // Step 1: 0, 0, 6 → mean 2, s = √12, half width 4.30265·√12/√3 =
+        // 8.60531: [0, 10.60531].
+        // Step 2: 10, 11, 12 → mean 11, s = 1: [8.51586, 13.48414], not cut.
+        let t = 4.302652729749464_f64;
         let band = replicate_band(&[
-            member(&[1.0, 0.0]),
-            member(&[2.0, 0.0]),
-            member(&[3.0, 6.0]),
+            member(&[1.0, 0.0, 10.0]),
+            member(&[2.0, 0.0, 11.0]),
+            member(&[3.0, 6.0, 12.0]),
         ])
         .unwrap();
-        assert_eq!(band[0], (0.0, 2.0, 1.0));
-        assert_eq!(band[1].1, 2.0);
-        assert!((band[1].2 - 12.0_f64.sqrt()).abs() < 1e-15);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        let half = t / 3f64.sqrt();
+        assert_eq!((band[0].0, band[0].1, band[0].2), (0.0, 2.0, 0.0));
+        assert!(close(band[0].3, 2.0 + half), "{band:?}");
+        assert_eq!((band[1].1, band[1].2), (2.0, 0.0));
+        assert!(close(band[1].3, 2.0 + 2.0 * t), "{band:?}");
+        assert_eq!(band[2].1, 11.0);
+        assert!(close(band[2].2, 11.0 - half) && close(band[2].3, 11.0 + half));
+        assert!((band[2].2 - 8.515_862_29).abs() < 1e-8, "{band:?}");
         // One replicate, or different time grids: no band.
         assert!(replicate_band(&[member(&[1.0])]).is_none());
         assert!(replicate_band(&[member(&[1.0]), member(&[1.0, 2.0])]).is_none());
+    }
+
+    fn summary(axes: &[(&str, &str)]) -> RunSummary {
+        RunSummary {
+            run_id: "r".into(),
+            axes: axes
+                .iter()
+                .map(|(n, v)| (n.to_string(), v.to_string()))
+                .collect(),
+            status: "ok".into(),
+            error: None,
+            diverged_at: None,
+            metrics: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn one_run_per_variant_is_drawn_replicate_0_first() {
+        let replicate_axes = vec![REPLICATE.to_string()];
+        // Run order: every replicate of nn+pd first, then of nn+pd+fuzzy;
+        // nn+pd+fuzzy's replicate 0 has no sound part file (not in `sound`).
+        let runs: Vec<RunSummary> = [
+            ("nn+pd", "0"),
+            ("nn+pd", "1"),
+            ("fz", "0"),
+            ("fz", "1"),
+            ("fz", "2"),
+        ]
+        .iter()
+        .map(|(v, r)| summary(&[("variant", v), ("replicate", r)]))
+        .collect();
+        let (picked, keys) = pick_runs(&runs, &[0, 1, 3, 4], &replicate_axes);
+        assert_eq!((picked, keys), (vec![0, 3], 2));
+        // Replicate 0 of a variant later in run order still wins.
+        let (picked, _) = pick_runs(&runs, &[1, 0, 2], &replicate_axes);
+        assert_eq!(picked, vec![0, 2]);
+        assert_eq!(drawn_label(&runs[3], &replicate_axes), "fz (replicate 1)");
+        assert_eq!(drawn_label(&runs[0], &replicate_axes), "nn+pd");
+        // More variants than colours: the first 8 in run order.
+        let many: Vec<RunSummary> = (0..10)
+            .map(|k| summary(&[("variant", &format!("v{k}"))]))
+            .collect();
+        let all: Vec<usize> = (0..10).collect();
+        let (picked, keys) = pick_runs(&many, &all, &replicate_axes);
+        assert_eq!((picked.len(), keys), (MAX_PLOTTED_RUNS, 10));
+        // Without a variant axis: one run per cell.
+        let cells: Vec<RunSummary> = [("1", "0"), ("1", "1"), ("2", "0"), ("2", "1")]
+            .iter()
+            .map(|(f, r)| summary(&[("disturbance.mass_change.factor", f), ("replicate", r)]))
+            .collect();
+        assert_eq!(
+            pick_runs(&cells, &[0, 1, 2, 3], &replicate_axes).0,
+            vec![0, 2]
+        );
     }
 
     #[test]

@@ -14,6 +14,13 @@
 //! - For two axes: a heatmap of the mean per value of the series axis (and
 //!   per value of any other varying axis, at most [`MAX_PANELS`] in all);
 //!   a series on which one of the two axes does not apply gets none.
+//! - The Pareto plots ([`pareto_plots`]): an error metric against
+//!   `control_effort`, a point per group with CI crosses, the
+//!   non-dominated front marked.
+//!
+//! A numeric axis whose positive values span ≥ 10× is drawn on a log scale
+//! (its ticks at the grid's values), and a metric axis whose plotted means
+//! span > 100× too ([`crate::output::plot::scale`]).
 //!
 //! The summary's columns (written by the summary): the group's axis
 //! columns (as in `runs.parquet`: numbers, or text of numbers, or text),

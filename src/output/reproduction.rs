@@ -345,7 +345,7 @@ pub fn write_reproduction(
         "# The paper, claim by claim\n\n\
          Regenerate with `cargo run --release -- reproduce` (runs the three experiments below \
          into `results/` and writes this report; about 2.5 minutes on 2 cores, most of it the 592 runs of `fig9_readings`).\n\n\
-         Every number is over 16 replicates that differ in the network's seed (common random \
+         Every number is over the replicates of its experiment (16 in the shipped files), which differ in the network's seed (common random \
          numbers: replicate r trains one network, used by every variant of its experiment); \
          means with their 95 % Student t intervals, paired differences variant − reference \
          with their 95 % t interval, the Hodges–Lehmann shift with its signed-rank interval, \
@@ -453,7 +453,7 @@ pub fn write_reproduction(
         "## 1. Fig. 8: NN alone vs NN + PD\n\n\
          The network trained on other motions drives the robot on the figure-eight alone, and \
          with the PD compensator (k_p = 1, k_d = 2, paper §V.A). RMS position error [m] over the \
-         60 s run: NN + PD {}, NN alone {}.\n\n\
+         run: NN + PD {}, NN alone {}.\n\n\
          NN alone − NN + PD: {}.\n\nVerdict: {}.\n",
         group_mean(&fig8, "nn+pd", &[], "rms_position_error"),
         group_mean(&fig8, "nn", &[], "rms_position_error"),
@@ -519,7 +519,7 @@ pub fn write_reproduction(
         let _ = writeln!(
             md,
             "\nThe best reading (the largest Hodges–Lehmann shift below NN + PD among the readings \
-             whose 16 runs all finished): {}: {}.\n",
+             whose runs all finished): {}: {}.\n",
             reading_name(best),
             paired_numbers(best)
         );
@@ -568,7 +568,7 @@ pub fn write_reproduction(
     let plot_file = "error_over_time.svg";
     if !series.is_empty() {
         let plot = LinePlot {
-            title: "Fig. 9 setting: position error over time, mean over 16 replicates".into(),
+            title: "Fig. 9 setting: position error over time, mean over the replicates".into(),
             x_label: "t [s]".into(),
             y_label: "‖(e_x, e_y)‖ [m]".into(),
             series,

@@ -56,7 +56,9 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(failure) => {
-            errln!("error: {:#}", failure.error);
+            // A path or name quoted in the error cannot act on the terminal.
+            let told = format!("{:#}", failure.error);
+            errln!("error: {}", neurointerface::config::printable(&told, true));
             failure.kind.exit_code()
         }
     }

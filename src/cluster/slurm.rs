@@ -122,6 +122,20 @@ pub enum SlurmError {
         /// The path.
         path: String,
     },
+    /// A path the scripts cannot hold exactly: not valid UTF-8, or with a
+    /// control character (a newline would end a comment or a command).
+    #[error(
+        "{what} `{path}`: {why}, which a batch script cannot hold exactly; \
+         choose a path of printable UTF-8 text"
+    )]
+    ScriptPath {
+        /// Which path.
+        what: &'static str,
+        /// The path, as printable text (control characters escaped).
+        path: String,
+        /// What is wrong with it.
+        why: &'static str,
+    },
     /// A bad `--time`.
     #[error(
         "--time `{0}`: expected minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS or UNLIMITED \
@@ -267,14 +281,37 @@ pub fn check_partition(partition: &str) -> Result<(), SlurmError> {
 }
 
 fn check_sbatch_path(what: &'static str, path: &Path) -> Result<(), SlurmError> {
-    let text = path.display().to_string();
+    let text = script_path(what, path)?;
     if text
         .chars()
         .any(|c| c.is_whitespace() || matches!(c, '"' | '\'' | '\\' | '%'))
     {
-        return Err(SlurmError::Path { what, path: text });
+        return Err(SlurmError::Path {
+            what,
+            path: text.to_owned(),
+        });
     }
     Ok(())
+}
+
+/// `path` as the exact text a script can hold: valid UTF-8 without control
+/// characters (quotes are fine: [`shell_quote`] writes them exactly).
+pub fn script_path<'a>(what: &'static str, path: &'a Path) -> Result<&'a str, SlurmError> {
+    let Some(text) = path.to_str() else {
+        return Err(SlurmError::ScriptPath {
+            what,
+            path: crate::config::printable(&path.to_string_lossy(), false).into_owned(),
+            why: "not valid UTF-8",
+        });
+    };
+    if text.chars().any(crate::config::is_unprintable) {
+        return Err(SlurmError::ScriptPath {
+            what,
+            path: crate::config::printable(text, false).into_owned(),
+            why: "holds a control character (such as a newline or ESC)",
+        });
+    }
+    Ok(text)
 }
 
 /// A word for the shell, single-quoted unless it is plainly safe.
@@ -334,9 +371,11 @@ pub fn generate(setup: &SlurmSetup) -> Result<SlurmScripts, SlurmError> {
     }
     let name = job_name(&setup.name);
     let n = setup.shards.get();
-    let binary = shell_quote(&setup.binary.display().to_string());
-    let experiment = shell_quote(&setup.experiment.display().to_string());
-    let out = shell_quote(&setup.out.display().to_string());
+    let binary = shell_quote(script_path("program", &setup.binary)?);
+    let experiment = shell_quote(script_path("experiment file", &setup.experiment)?);
+    let out = shell_quote(script_path("output directory", &setup.out)?);
+    script_path("results directory", results)?;
+    script_path("network cache", &setup.cache_dir)?;
 
     let header = |job: &str, log: &str, array: Option<(u32, u32)>| {
         let mut h = String::from("#!/bin/bash\n");

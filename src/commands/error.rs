@@ -184,7 +184,9 @@ impl Classify for SlurmError {
     fn kind(&self) -> Kind {
         match self {
             // The flags and paths the scripts are generated from.
-            Self::Path { .. } | Self::Time(_) | Self::Partition(_) => Kind::BadInput,
+            Self::Path { .. } | Self::ScriptPath { .. } | Self::Time(_) | Self::Partition(_) => {
+                Kind::BadInput
+            }
             // What the cluster answered.
             Self::ArraysDisabled | Self::ConfigValue { .. } | Self::JobId(_) => Kind::Failure,
         }

@@ -48,17 +48,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     let out = absolute(&args.out)?;
     let layout = Layout::under(&out, plan.name());
     let slurm_dir = layout.slurm_dir();
-    std::fs::create_dir_all(&slurm_dir)
-        .with_context(|| format!("cannot create {}", slurm_dir.display()))?;
-    // The jobs run a frozen copy of the resolved experiment; the results
-    // directory gets the same text, so shards and merge plan the same runs.
-    let resolved = plan.resolved_yaml();
     let frozen = layout.slurm_experiment_file();
-    std::fs::write(&frozen, &resolved)
-        .with_context(|| format!("cannot write {}", frozen.display()))?;
-    let snapshot = layout.experiment_file();
-    std::fs::write(&snapshot, &resolved)
-        .with_context(|| format!("cannot write {}", snapshot.display()))?;
     let cap = effective_max_array_size(
         args.max_array_size.and_then(NonZeroU32::new),
         cluster_max_array_size(),
@@ -66,7 +56,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     let setup = SlurmSetup {
         name: plan.name().to_owned(),
         binary: std::env::current_exe().context("cannot find this program's path")?,
-        experiment: frozen,
+        experiment: frozen.clone(),
         out: out.clone(),
         results: layout.dir().to_path_buf(),
         log_dir: layout.slurm_logs_dir(),
@@ -83,7 +73,19 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
             .iter()
             .any(|r| r.config.controller.feedforward == FeedforwardKind::Nn),
     };
+    // Every argument is checked (by generating the scripts) before the
+    // first file is written: a bad flag leaves the directory as it was.
     let scripts = generate(&setup)?;
+    std::fs::create_dir_all(&slurm_dir)
+        .with_context(|| format!("cannot create {}", slurm_dir.display()))?;
+    // The jobs run a frozen copy of the resolved experiment; the results
+    // directory gets the same text, so shards and merge plan the same runs.
+    let resolved = plan.resolved_yaml();
+    std::fs::write(&frozen, &resolved)
+        .with_context(|| format!("cannot write {}", frozen.display()))?;
+    let snapshot = layout.experiment_file();
+    std::fs::write(&snapshot, &resolved)
+        .with_context(|| format!("cannot write {}", snapshot.display()))?;
     // Scripts of an earlier, larger split would be confusing: remove them.
     for entry in std::fs::read_dir(&slurm_dir)?.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();

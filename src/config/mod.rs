@@ -350,13 +350,43 @@ impl ConfigError {
     }
 }
 
+/// `text` with every character that could act on a terminal instead of
+/// printing (C0 and C1 controls, DEL, and the invisible format characters
+/// that reorder or hide text: U+200B..U+200F, U+202A..U+202E,
+/// U+2066..U+2069, U+FEFF) written as a Rust escape (`\u{1b}`), so that
+/// a name or path quoted in a message cannot move the cursor, clear the
+/// screen or retitle the terminal.
+/// `keep_newlines` keeps LF as it is (for messages laid out on lines).
+pub fn printable(text: &str, keep_newlines: bool) -> std::borrow::Cow<'_, str> {
+    let plain = |c: char| !is_unprintable(c) || (keep_newlines && c == '\n');
+    if text.chars().all(plain) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if plain(c) {
+            out.push(c);
+        } else {
+            out.push_str(&format!("\\u{{{:x}}}", u32::from(c)));
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// Does `c` act on a terminal or hide text instead of printing (see
+/// [`printable`])?
+pub fn is_unprintable(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}' | '\u{feff}')
+}
+
 impl fmt::Display for Problem {
     /// `path: message` (the location is printed by [`ConfigError`]).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if !self.path.is_empty() {
-            write!(f, "{}: ", self.path)?;
+            write!(f, "{}: ", printable(&self.path, false))?;
         }
-        f.write_str(&self.message)
+        f.write_str(&printable(&self.message, true))
     }
 }
 
@@ -366,13 +396,14 @@ impl fmt::Display for ConfigError {
         write!(
             f,
             "{} has {n} problem{}:",
-            self.file,
+            printable(&self.file, false),
             if n == 1 { "" } else { "s" }
         )?;
+        let file = printable(&self.file, false);
         for p in &self.problems {
             match p.location {
-                Some(l) => write!(f, "\n  {}:{}:{}: {p}", self.file, l.line, l.column)?,
-                None => write!(f, "\n  {}: {p}", self.file)?,
+                Some(l) => write!(f, "\n  {file}:{}:{}: {p}", l.line, l.column)?,
+                None => write!(f, "\n  {file}: {p}")?,
             }
         }
         Ok(())

@@ -328,6 +328,45 @@ fn top_mapping(document: Value, file: &str) -> Result<Mapping, ConfigError> {
     }
 }
 
+/// The longest experiment or variant name, in bytes: a file name's limit
+/// (`NAME_MAX`, 255 on Linux, macOS and the common file systems), since the
+/// experiment name is the results directory's name.
+pub(crate) const MAX_NAME_BYTES: usize = 255;
+
+/// A name quoted in a message: control characters escaped, and at most 40
+/// characters shown (with the length in bytes when cut).
+fn quoted_name(name: &str) -> String {
+    let shown: String = name.chars().take(40).collect();
+    let shown = crate::config::printable(&shown, false).into_owned();
+    if shown.len() < name.len() && name.chars().count() > 40 {
+        format!("`{shown}…` ({} bytes)", name.len())
+    } else {
+        format!("`{shown}`")
+    }
+}
+
+/// Why `name` cannot name a variant, if it cannot: a variant name is
+/// shown in tables, plots, messages and reports, so it must be non-empty,
+/// at most [`MAX_NAME_BYTES`] bytes, and free of control characters and
+/// invisible format characters ([`crate::config::is_unprintable`]).
+fn variant_name_problem(name: &str) -> Option<String> {
+    const ALLOWED: &str = "a variant name is 1 to 255 bytes of printable text \
+                           (no control characters such as ESC, BEL, CR, LF, TAB or NUL, \
+                           no invisible format characters)";
+    if name.is_empty() {
+        Some(format!("an empty variant name; {ALLOWED}"))
+    } else if name.len() > MAX_NAME_BYTES {
+        Some(format!("{} is too long; {ALLOWED}", quoted_name(name)))
+    } else if name.chars().any(crate::config::is_unprintable) {
+        Some(format!(
+            "{} holds a control or format character; {ALLOWED}",
+            quoted_name(name)
+        ))
+    } else {
+        None
+    }
+}
+
 /// Can `name` name a directory on every platform without surprises?
 fn is_safe_name(name: &str) -> bool {
     !name.is_empty()
@@ -419,8 +458,18 @@ impl Parser {
             self.fail(
                 "name",
                 format!(
-                    "`{name}` cannot name a directory; use letters, digits and . _ - + \
-                     (not starting with a dot)"
+                    "{} cannot name a directory; use 1 to {MAX_NAME_BYTES} letters, digits \
+                     and . _ - + (not starting with a dot)",
+                    quoted_name(&name)
+                ),
+            );
+        } else if name.len() > MAX_NAME_BYTES {
+            self.fail(
+                "name",
+                format!(
+                    "{} is longer than a file name may be; use 1 to {MAX_NAME_BYTES} letters, \
+                     digits and . _ - + (not starting with a dot)",
+                    quoted_name(&name)
                 ),
             );
         }
@@ -431,6 +480,17 @@ impl Parser {
     fn description(&mut self, value: Option<&Value>) -> Option<String> {
         match value {
             None | Some(Value::Null) => None,
+            Some(Value::String(s))
+                if s.chars()
+                    .any(|c| c != '\n' && c != '\t' && crate::config::is_unprintable(c)) =>
+            {
+                self.fail(
+                    "description",
+                    "holds a control or format character (ESC, BEL, CR, NUL, ...); \
+                     free text may hold any printable text, line breaks and tabs",
+                );
+                None
+            }
             Some(Value::String(s)) => Some(s.clone()),
             Some(_) => {
                 self.fail("description", "must be a string");
@@ -627,6 +687,9 @@ impl Parser {
                 continue;
             };
             let source = format!("variants.{name}");
+            if let Some(problem) = variant_name_problem(&name) {
+                self.fail(&source, problem);
+            }
             let overrides = match body {
                 Value::Null => Vec::new(),
                 Value::Mapping(m) => self.overrides(m, &source),

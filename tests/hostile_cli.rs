@@ -6,6 +6,7 @@ mod common;
 
 use std::ffi::OsStr;
 use std::os::unix::ffi::OsStrExt;
+use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
 
 use common::{assert_success, bin, stderr, stdout, write};
@@ -237,7 +238,7 @@ fn slurm_refuses_output_paths_a_script_cannot_hold_before_writing() {
         let slurm = bin()
             .arg("slurm")
             .arg(&file)
-            .args(["--shards", "2", "--out"])
+            .args(["--shards", "1", "--out"])
             .arg(&out)
             .output()
             .unwrap();
@@ -247,4 +248,407 @@ fn slurm_refuses_output_paths_a_script_cannot_hold_before_writing() {
         assert_printable("slurm", &slurm.stderr);
         assert!(!out.exists(), "{bad:?}: {} was written", out.display());
     }
+}
+
+// Class 6: every argument is checked before any file is written, and bad
+// arguments exit 2 with a message.
+
+/// A regular file, a FIFO, a socket and a path under a regular file: none
+/// can be an output directory. Made under `dir`; the socket's listener is
+/// kept alive by the caller.
+fn not_directories(dir: &Path) -> (Vec<std::path::PathBuf>, std::os::unix::net::UnixListener) {
+    let file = write(dir, "file", "keep me\n");
+    let fifo = dir.join("fifo");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let socket = dir.join("socket");
+    let listener = std::os::unix::net::UnixListener::bind(&socket).unwrap();
+    (
+        vec![
+            file.clone(),
+            fifo,
+            socket,
+            file.join("sub"),
+            "/dev/null".into(),
+        ],
+        listener,
+    )
+}
+
+/// `run --out`, `report --out`, `slurm --out` and `simulate --cache` given
+/// a file, FIFO, socket, device or a path below a file exit 2 naming the
+/// flag, and the file is left as it was.
+#[test]
+fn output_directories_that_are_not_directories_exit_2_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "r.yaml",
+        "name: r\nbase: {sim: {duration: 0.2}}\n",
+    );
+    let config = write(dir.path(), "c.yaml", "sim: {duration: 0.2}\n");
+    let results = dir.path().join("results");
+    assert_success(
+        &bin()
+            .arg("run")
+            .arg(&experiment)
+            .arg("--out")
+            .arg(&results)
+            .output()
+            .unwrap(),
+    );
+    let (bad, _listener) = not_directories(dir.path());
+    let stored = results.join("r");
+    for path in &bad {
+        let cases: Vec<(&str, Vec<&OsStr>)> = vec![
+            (
+                "--out",
+                vec![
+                    "run".as_ref(),
+                    experiment.as_os_str(),
+                    "--out".as_ref(),
+                    path.as_os_str(),
+                ],
+            ),
+            (
+                "--out",
+                vec![
+                    "report".as_ref(),
+                    stored.as_os_str(),
+                    "--out".as_ref(),
+                    path.as_os_str(),
+                ],
+            ),
+            (
+                "--out",
+                vec![
+                    "slurm".as_ref(),
+                    experiment.as_os_str(),
+                    "--shards".as_ref(),
+                    "1".as_ref(),
+                    "--out".as_ref(),
+                    path.as_os_str(),
+                ],
+            ),
+            (
+                "--cache",
+                vec![
+                    "simulate".as_ref(),
+                    config.as_os_str(),
+                    "--cache".as_ref(),
+                    path.as_os_str(),
+                ],
+            ),
+            (
+                "results directory",
+                vec!["report".as_ref(), path.as_os_str()],
+            ),
+        ];
+        for (flag, args) in cases {
+            let out = bin().args(&args).output().unwrap();
+            let err = stderr(&out);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(flag) && err.contains(&path.display().to_string()),
+                "{args:?}: {err}"
+            );
+            assert!(err.contains("not a directory"), "{args:?}: {err}");
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&bad[0]).unwrap(), "keep me\n");
+    assert!(std::fs::metadata(&bad[1]).unwrap().file_type().is_fifo());
+}
+
+/// `simulate --trajectory` onto a directory, FIFO, socket or device, or
+/// below a regular file, exits 2 before simulating; the special file is
+/// still what it was (a device was replaced by a Parquet file before).
+#[test]
+fn a_trajectory_file_that_is_not_a_regular_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = write(dir.path(), "c.yaml", "sim: {duration: 0.2}\n");
+    let (bad, _listener) = not_directories(dir.path());
+    let link = dir.path().join("link");
+    std::os::unix::fs::symlink(&bad[0], &link).unwrap();
+    let mut targets: Vec<std::path::PathBuf> = bad[1..].to_vec();
+    targets.extend([dir.path().to_path_buf(), link.clone()]);
+    for path in &targets {
+        let out = bin()
+            .arg("simulate")
+            .arg(&config)
+            .arg("--trajectory")
+            .arg(path)
+            .output()
+            .unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", path.display());
+        assert!(err.contains("--trajectory"), "{err}");
+        assert!(stdout(&out).is_empty(), "simulated: {}", stdout(&out));
+    }
+    assert!(std::fs::metadata(&bad[1]).unwrap().file_type().is_fifo());
+    assert!(
+        std::fs::symlink_metadata(&bad[2])
+            .unwrap()
+            .file_type()
+            .is_socket()
+    );
+    assert!(
+        std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(&bad[0]).unwrap(), "keep me\n");
+    // A new file in an existing directory is written.
+    let fresh = dir.path().join("t.parquet");
+    assert_success(
+        &bin()
+            .arg("simulate")
+            .arg(&config)
+            .arg("--trajectory")
+            .arg(&fresh)
+            .output()
+            .unwrap(),
+    );
+    assert!(fresh.is_file());
+}
+
+/// `merge` with a shard directory that is a file, is absent, or holds no
+/// results exits 2 naming it (it was ignored: exit 1, "runs missing").
+#[test]
+fn merge_refuses_shard_directories_that_hold_no_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "r2.yaml",
+        "name: r2\nbase: {sim: {duration: 0.2}}\ngrid: {robot.mass: [9, 10]}\n",
+    );
+    let main = dir.path().join("m");
+    let out = bin()
+        .arg("run")
+        .arg(&experiment)
+        .arg("--out")
+        .arg(&main)
+        .args(["--shard", "1/2"])
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let file = write(dir.path(), "FILE", "x");
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    for (shard, why) in [
+        (file.clone(), "not a directory"),
+        (dir.path().join("absent"), "does not exist"),
+        (empty.clone(), "not an experiment's results directory"),
+    ] {
+        let out = bin()
+            .arg("merge")
+            .arg(main.join("r2"))
+            .arg(&shard)
+            .output()
+            .unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", shard.display());
+        assert!(err.contains("shard directory"), "{err}");
+        assert!(
+            err.contains(&shard.display().to_string()) && err.contains(why),
+            "{err}"
+        );
+        assert!(!main.join("r2").join("runs.parquet").exists());
+    }
+}
+
+/// `slurm` with a bad --partition, --time, --cpus-per-task or --shards
+/// exits 2 and writes nothing (it wrote experiment.yaml and exited 1).
+#[test]
+fn slurm_checks_every_flag_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "r2.yaml",
+        "name: r2\nbase: {sim: {duration: 1.0}}\ngrid: {robot.mass: [9, 10, 11, 12]}\n",
+    );
+    let out = dir.path().join("o");
+    for (flags, expected) in [
+        (&["--shards", "2", "--partition", "a;b"][..], "--partition"),
+        (&["--shards", "2", "--partition", "a,,b"], "--partition"),
+        (&["--shards", "2", "--time", "soon"], "--time"),
+        (&["--shards", "2", "--time", "1:2:3:4"], "--time"),
+        (
+            &["--shards", "2", "--cpus-per-task", "0"],
+            "--cpus-per-task",
+        ),
+        (&["--shards", "0"], "--shards"),
+    ] {
+        let run = bin()
+            .arg("slurm")
+            .arg(&experiment)
+            .args(flags)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = stderr(&run);
+        assert_eq!(run.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.contains(expected), "{flags:?}: {err}");
+        assert!(!out.exists(), "{flags:?} wrote {}", out.display());
+    }
+}
+
+// Class 7: empty and degenerate experiment files.
+
+/// An empty file, a file of comments, `base: null`, `base: ~`, a file of
+/// only `name:` or only a grid: each is refused by plan, run and slurm
+/// (it planned as one default run), naming `base`; `base: {}` is one run.
+#[test]
+fn an_experiment_without_a_base_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for text in [
+        "",
+        "# nothing here\n",
+        "base: null\n",
+        "name: r\nbase: ~\n",
+        "name: r\n",
+        "name: r\ngrid: {robot.mass: [9, 10]}\n",
+    ] {
+        let file = write(dir.path(), "e.yaml", text);
+        refused_everywhere(
+            &file,
+            &out,
+            "base",
+            "every experiment needs a base run configuration",
+        );
+    }
+    let file = write(dir.path(), "e.yaml", "name: r\nbase: {}\n");
+    let plan = bin().arg("plan").arg(&file).output().unwrap();
+    assert_success(&plan);
+    assert!(
+        stdout(&plan).contains("1 distinct run"),
+        "{}",
+        stdout(&plan)
+    );
+}
+
+/// `slurm --shards N` with N above the number of runs (7 here; 8, 1,000
+/// and 10,000,000 tried) exits 2 stating the limit and writes nothing (it
+/// wrote 9,995 files without a word); N equal to the runs is fine.
+#[test]
+fn slurm_refuses_more_shards_than_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "r7.yaml",
+        "name: r7\nbase: {sim: {duration: 1.0}}\ngrid: {robot.mass: [9, 10, 11, 12, 13, 14, 15]}\n",
+    );
+    let out = dir.path().join("o");
+    for shards in ["8", "1000", "10000000"] {
+        let slurm = bin()
+            .arg("slurm")
+            .arg(&file)
+            .args(["--shards", shards, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = stderr(&slurm);
+        assert_eq!(slurm.status.code(), Some(2), "{shards}: {err}");
+        assert!(
+            err.contains(&format!(
+                "--shards {shards}: r7 has 7 runs, so at most 7 shards"
+            )),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+    let slurm = bin()
+        .arg("slurm")
+        .arg(&file)
+        .args(["--shards", "7", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_success(&slurm);
+    assert!(out.join("r7/slurm/shards-1.sh").is_file());
+}
+
+// Class 8: the network's training cost is capped, as the rule base is.
+
+/// Networks whose weights × epochs × samples exceed 10¹¹ are refused at
+/// once by simulate and plan, stating the cost and the limit (four layers
+/// of 4,096 units ran for minutes with one epoch); the default network,
+/// and one just under the cap, are accepted.
+#[test]
+fn a_network_too_costly_to_train_is_refused_stating_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    for (nn, cost) in [
+        // 3 × 4097 × 4096 + 5 × 4096 + 4097 × 2 weights, one epoch, 6000 samples.
+        ("{hidden: [4096, 4096, 4096, 4096], epochs: 1}", "3.022e11"),
+        // 5 × 1000 + 1001 × 2 = 7002 weights × 3000 epochs × 6000 samples.
+        ("{hidden: [1000]}", "1.260e11"),
+        // 142 weights × 10⁶ epochs × 6000 samples.
+        ("{epochs: 1000000}", "8.520e11"),
+        // 142 weights × 3000 epochs × 10⁶ samples (2,000 s at dt = 0.002).
+        ("{training: {duration: 2000.0}}", "4.260e11"),
+    ] {
+        let config = write(
+            dir.path(),
+            "c.yaml",
+            &format!(
+                "sim: {{duration: 1.0, dt: 0.02}}\ncontroller:\n  feedforward: nn\n  nn: {nn}\n"
+            )
+            .replace(
+                "dt: 0.02}",
+                if nn.contains("2000") {
+                    "dt: 0.002}"
+                } else {
+                    "dt: 0.02}"
+                },
+            ),
+        );
+        let started = std::time::Instant::now();
+        let out = bin().arg("simulate").arg(&config).output().unwrap();
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{nn}: {err}");
+        assert!(
+            err.contains(&format!("costs {cost} weight-sample-epochs")),
+            "{nn}: {err}"
+        );
+        assert!(err.contains("at most 1e11 are allowed"), "{nn}: {err}");
+        assert!(
+            started.elapsed().as_secs() < 10,
+            "{nn}: refused only after training"
+        );
+        let experiment = write(
+            dir.path(),
+            "e.yaml",
+            &format!(
+                "base:\n  sim: {{duration: 1.0}}\n  controller: {{feedforward: nn}}\ngrid:\n  controller.nn.hidden: [[20], [2000]]\n"
+            ),
+        );
+        let plan = bin().arg("plan").arg(&experiment).output().unwrap();
+        assert_eq!(plan.status.code(), Some(2), "{}", stderr(&plan));
+        assert!(
+            stderr(&plan).contains("at most 1e11 are allowed"),
+            "{}",
+            stderr(&plan)
+        );
+    }
+    // The default network (2.556e9) and 700 units (4902 × 3000 × 6000 =
+    // 8.8e10) plan.
+    let experiment = write(
+        dir.path(),
+        "ok.yaml",
+        "base:\n  sim: {duration: 1.0}\n  controller: {feedforward: nn}\ngrid:\n  controller.nn.hidden: [[20], [700]]\n",
+    );
+    assert_success(&bin().arg("plan").arg(&experiment).output().unwrap());
 }

@@ -64,9 +64,11 @@ fn an_unwritable_cache_is_a_clear_error() {
         .arg(&blocker)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    // A bad --cache is bad input, told before anything trains (exit 2).
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("cannot obtain the neural network"), "{err}");
+    assert!(err.contains("--cache"), "{err}");
+    assert!(err.contains("is a file, not a directory"), "{err}");
     assert!(err.contains(&blocker.display().to_string()), "{err}");
 }
 

@@ -22,6 +22,12 @@ fn shards(list: &[ShardSpec]) -> String {
 
 /// Run the command.
 pub fn run(args: &MergeArgs) -> Result<ExitCode, CommandError> {
+    // The results directory may be new (merge creates it from the shards');
+    // every shard directory must be an experiment's results directory.
+    super::paths::output_dir("results directory", &args.results)?;
+    for shard in &args.shard_dirs {
+        super::paths::results_dir("shard directory", shard)?;
+    }
     let report = merge(&args.results, &args.shard_dirs)?;
     outln!(
         "{}: {} planned runs, {} with records ({} copied in), {} missing",

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod completions;
 pub mod error;
 pub mod merge;
+pub mod paths;
 pub mod plan;
 pub mod progress;
 pub mod report;

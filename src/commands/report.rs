@@ -20,6 +20,9 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(name));
+    // A results directory that is not there is told below, with what to do.
+    super::paths::output_dir("results directory", &args.results)?;
+    super::paths::output_dir("--out", &out)?;
     // Results written before `experiment.yaml` existed get the default analysis.
     let analysis = ExperimentSnapshot::analysis(&Layout::new(&args.results))?;
     let path = write_report_with(&args.results, &out, &analysis)?;

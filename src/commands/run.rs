@@ -91,6 +91,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     keep_to_threads(jobs)?;
+    super::paths::output_dir("--out", &args.out)?;
     let plan = Plan::load(&args.experiment, &args.set)?;
     super::plan::warn_identical_variants(&plan);
     let options = RunOptions {

@@ -76,6 +76,10 @@ fn print_table(
 /// Run the command.
 pub fn run(args: &SimulateArgs) -> Result<ExitCode, CommandError> {
     let config = RunConfig::load(&args.config)?;
+    if let Some(path) = &args.trajectory {
+        super::paths::output_file("--trajectory", path)?;
+    }
+    super::paths::output_dir("--cache", &args.cache)?;
     // The neural feedforward needs its network first: trained once, then
     // read from `<cache>/nn/<key>.json` (docs/model.md §7).
     let (network, network_note) = if config.controller.feedforward == FeedforwardKind::Nn {

@@ -45,6 +45,19 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     let plan = Plan::load(&args.experiment, &args.set)?;
     let shards = NonZeroU32::new(args.shards)
         .ok_or_else(|| CommandError::bad_input(anyhow::anyhow!("--shards must be at least 1")))?;
+    // A shard with no run would be an array task that does nothing (and a
+    // script per 1,000 of them): at most one shard per run.
+    if shards.get() as usize > plan.runs.len() {
+        return Err(CommandError::bad_input(anyhow::anyhow!(
+            "--shards {shards}: {} has {} run{}, so at most {} shard{}; each shard needs a run",
+            plan.name(),
+            plan.runs.len(),
+            if plan.runs.len() == 1 { "" } else { "s" },
+            plan.runs.len(),
+            if plan.runs.len() == 1 { "" } else { "s" },
+        )));
+    }
+    super::paths::output_dir("--out", &args.out)?;
     let out = absolute(&args.out)?;
     let layout = Layout::under(&out, plan.name());
     let slurm_dir = layout.slurm_dir();

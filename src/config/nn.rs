@@ -8,6 +8,25 @@ use super::check::Checker;
 /// model needs, small enough that a typo cannot exhaust memory.
 pub(crate) const MAX_HIDDEN_UNITS: usize = 4096;
 
+/// Largest training cost accepted, in weight-sample-epochs (the number of
+/// weights × `epochs` × training samples, each a multiply-add of the
+/// forward pass and two of the backward pass in full-batch training,
+/// docs/model.md §7): 40 times the default network's 2.556e9
+/// ((4+1)·20 + (20+1)·2 = 142 weights × 3000 epochs × 6000 samples), so
+/// that a typo in `hidden` or `epochs` cannot make one run train for hours,
+/// as the fuzzy rule cap bounds the rule base.
+pub(crate) const MAX_TRAINING_COST: f64 = 1e11;
+
+/// The number of weights and biases of a network with these hidden layers
+/// between the model's 4 inputs and 2 outputs: Σ (wᵢ + 1)·wᵢ₊₁.
+pub(crate) fn weight_count(hidden: &[usize]) -> f64 {
+    let widths: Vec<f64> = std::iter::once(4.0)
+        .chain(hidden.iter().map(|&h| h as f64))
+        .chain(std::iter::once(2.0))
+        .collect();
+    widths.windows(2).map(|w| (w[0] + 1.0) * w[1]).sum()
+}
+
 /// What the network is given as inputs (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -94,7 +113,8 @@ pub struct NnConfig {
     pub hidden: Vec<usize>,
     /// Input features; default `taps`.
     pub features: NnFeatures,
-    /// Maximum number of full-batch Adam epochs, ≥ 1; default 3000.
+    /// Maximum number of full-batch Adam epochs, ≥ 1; default 3000. Weights ×
+    /// epochs × training samples must stay ≤ [`MAX_TRAINING_COST`] (10¹¹).
     pub epochs: usize,
     /// Adam step size, > 0; default 0.01.
     pub learning_rate: f64,
@@ -159,6 +179,27 @@ impl NnConfig {
                     "controller.nn.training.duration",
                     format!("gives {samples:e} samples at dt = {dt}; at most 1e7 are allowed"),
                 );
+            } else if self.epochs > 0
+                && self
+                    .hidden
+                    .iter()
+                    .all(|&u| (1..=MAX_HIDDEN_UNITS).contains(&u))
+            {
+                let weights = weight_count(&self.hidden);
+                let cost = weights * self.epochs as f64 * samples;
+                if cost > MAX_TRAINING_COST {
+                    c.fail(
+                        "controller.nn",
+                        format!(
+                            "training {weights} weights (hidden {:?}) for {} epochs on {samples} \
+                             samples costs {cost:.3e} weight-sample-epochs; at most \
+                             {MAX_TRAINING_COST:e} are allowed (the default network costs \
+                             2.556e9): use fewer or smaller layers, fewer epochs or a shorter \
+                             training.duration",
+                            self.hidden, self.epochs
+                        ),
+                    );
+                }
             }
         }
         self.training

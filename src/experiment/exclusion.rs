@@ -175,8 +175,10 @@ fn accepted_values(
 mod tests {
     use super::*;
 
+    /// The experiment of `text` (a grid and exclusions) around the default base.
     fn spec(text: &str) -> ExperimentSpec {
-        let (spec, issues) = ExperimentSpec::parse(text, "t.yaml", "t", &[]).unwrap();
+        let text = format!("base: {{}}\n{text}");
+        let (spec, issues) = ExperimentSpec::parse(&text, "t.yaml", "t", &[]).unwrap();
         assert!(issues.is_empty(), "{issues:?}");
         spec
     }

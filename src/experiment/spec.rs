@@ -501,9 +501,22 @@ impl Parser {
 
     /// `base`: a run configuration (a mapping) whose keys the schema knows;
     /// its values are checked per cell, once every override is applied.
+    /// `base`: required, a mapping (`{}` for every default). An empty file,
+    /// `base: null` or a file of only `name:` is refused rather than planned
+    /// as one default run.
     fn base(&mut self, value: Option<&Value>) -> Value {
         match value {
-            None | Some(Value::Null) => Value::Mapping(Mapping::new()),
+            None | Some(Value::Null) => {
+                self.fail(
+                    "base",
+                    format!(
+                        "{} `base:`; every experiment needs a base run configuration, \
+                         as `simulate` takes it (`base: {{}}` for every default)",
+                        if value.is_none() { "no" } else { "an empty" }
+                    ),
+                );
+                Value::Mapping(Mapping::new())
+            }
             Some(v @ Value::Mapping(_)) => {
                 self.value_keys("", v, "base");
                 v.clone()

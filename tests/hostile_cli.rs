@@ -652,3 +652,68 @@ fn a_network_too_costly_to_train_is_refused_stating_the_limit() {
     );
     assert_success(&bin().arg("plan").arg(&experiment).output().unwrap());
 }
+
+// Class 9: `--quiet` hides progress, never errors.
+
+/// Runs whose results cannot be stored (here: a directory stands where
+/// each record goes, as a full disk fails every write) are told on stderr
+/// one by one and counted in one line, with `--quiet` and without; the
+/// exit status is 1. `--quiet` hid all of them before.
+#[test]
+fn runs_that_cannot_be_stored_are_told_and_counted_even_when_quiet() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "r3.yaml",
+        "name: r3\nbase: {sim: {duration: 0.2}}\ngrid: {robot.mass: [9, 10, 11]}\n",
+    );
+    let out = dir.path().join("o");
+    let run = |quiet: bool| {
+        let mut cmd = bin();
+        cmd.arg("run")
+            .arg(&experiment)
+            .arg("--out")
+            .arg(&out)
+            .env("NEUROINTERFACE_SCALAR", "1");
+        if quiet {
+            cmd.arg("--quiet");
+        }
+        cmd.output().unwrap()
+    };
+    assert_success(&run(true));
+    let records = out.join("r3/runs");
+    let names: Vec<std::ffi::OsString> = std::fs::read_dir(&records)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".json"))
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+    for quiet in [true, false] {
+        for name in &names {
+            let at = records.join(name);
+            if at.is_file() {
+                std::fs::remove_file(&at).unwrap();
+            }
+            std::fs::create_dir_all(at.join("in-the-way")).unwrap();
+        }
+        let failed = run(quiet);
+        let err = stderr(&failed);
+        assert_eq!(failed.status.code(), Some(1), "quiet {quiet}: {err}");
+        assert_eq!(
+            err.matches("cannot store the result").count(),
+            3,
+            "quiet {quiet}: {err}"
+        );
+        assert!(
+            err.contains("error: 3 of 3 runs could not be stored"),
+            "quiet {quiet}: {err}"
+        );
+        for name in &names {
+            std::fs::remove_dir_all(records.join(name)).unwrap();
+        }
+    }
+    // Nothing in the way: the next run stores them, and says nothing of it.
+    let again = run(true);
+    assert_success(&again);
+    assert!(!stderr(&again).contains("could not be stored"));
+}

@@ -181,7 +181,14 @@ impl RunObserver for ConsoleProgress {
 
     fn failed(&self, phase: Phase, message: &str) {
         self.with_phase(phase, |state| state.failed += 1);
-        self.line(&format!("{}: FAILED {message}", phase.as_str()));
+        // An error: shown even when quiet (`--quiet` hides progress only).
+        let text = format!("{}: FAILED {message}", phase.as_str());
+        match &self.multi {
+            Some(multi) => {
+                let _ = multi.println(&text);
+            }
+            None => errln!("{text}"),
+        }
     }
 
     fn advanced(&self, phase: Phase) {

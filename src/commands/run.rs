@@ -122,6 +122,18 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         ),
         None => None,
     };
+    // One line on stderr (quiet or not) when results were lost: those runs
+    // ran, but nothing of them is kept; the next `run` runs them again.
+    let unstored = report.failed.iter().filter(|f| f.not_stored()).count();
+    if unstored > 0 {
+        errln!(
+            "error: {unstored} of {} run{} could not be stored in {} (see the `cannot store` lines above); \
+             free space or fix the directory, then `run` again: only those runs run",
+            report.executed,
+            if report.executed == 1 { "" } else { "s" },
+            report.dir.display()
+        );
+    }
     printed?;
     if let Some(summaries) = &summaries {
         print_groups(summaries, &report.dir)?;

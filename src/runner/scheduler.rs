@@ -65,6 +65,11 @@ pub enum RunnerError {
     },
 }
 
+/// How the message of a run whose result could not be stored begins (a
+/// full disk, a directory that cannot be written): such a run ran, but
+/// nothing of it is kept.
+pub const STORE_FAILURE: &str = "cannot store the result";
+
 /// A run that failed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FailedRun {
@@ -109,6 +114,13 @@ pub struct BatchReport {
     pub worker_seconds: f64,
     /// Every run's record, in run order.
     pub records: Vec<RunRecord>,
+}
+
+impl FailedRun {
+    /// Did it fail because its result could not be stored ([`STORE_FAILURE`])?
+    pub fn not_stored(&self) -> bool {
+        self.message.starts_with(STORE_FAILURE)
+    }
 }
 
 /// Run `plan` into `out/<name>/`, caching networks in `out/cache/`, and
@@ -484,7 +496,7 @@ fn execute(
     record.wall_ms = started.elapsed().as_secs_f64() * 1e3;
     if let Err(e) = store.save(&mut record) {
         record.status = RunStatus::Failed;
-        record.error = Some(format!("cannot store the result: {e}"));
+        record.error = Some(format!("{STORE_FAILURE}: {e}"));
     }
     record
 }

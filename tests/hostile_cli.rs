@@ -717,3 +717,63 @@ fn runs_that_cannot_be_stored_are_told_and_counted_even_when_quiet() {
     assert_success(&again);
     assert!(!stderr(&again).contains("could not be stored"));
 }
+
+// Class 1 (the lock): the lock file is opened with O_NOFOLLOW.
+
+/// A `.lock` that is a symbolic link (to a file outside, or dangling) or
+/// a FIFO is refused by `run` and `merge` with a message saying what it
+/// is; the outside file is not written (it was overwritten before) and a
+/// FIFO does not hang the command.
+#[test]
+fn a_lock_file_that_is_a_link_or_a_fifo_is_refused_never_followed() {
+    let dir = tempfile::tempdir().unwrap();
+    let experiment = write(
+        dir.path(),
+        "r.yaml",
+        "name: r\nbase: {sim: {duration: 0.2}}\n",
+    );
+    let out = dir.path().join("o");
+    let run = || {
+        bin()
+            .arg("run")
+            .arg(&experiment)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    assert_success(&run());
+    let lock = out.join("r/.lock");
+    let outside = write(dir.path(), "outside", "secret\n");
+    let cases: [(&str, &dyn Fn()); 3] = [
+        ("symbolic link", &|| {
+            std::os::unix::fs::symlink(&outside, &lock).unwrap()
+        }),
+        ("symbolic link", &|| {
+            std::os::unix::fs::symlink(dir.path().join("nowhere"), &lock).unwrap()
+        }),
+        ("not a regular file", &|| {
+            assert!(
+                std::process::Command::new("mkfifo")
+                    .arg(&lock)
+                    .status()
+                    .unwrap()
+                    .success()
+            )
+        }),
+    ];
+    for (expected, make) in cases {
+        std::fs::remove_file(&lock).unwrap();
+        make();
+        for output in [
+            run(),
+            bin().arg("merge").arg(out.join("r")).output().unwrap(),
+        ] {
+            let err = stderr(&output);
+            assert!(!output.status.success(), "{expected}: {err}");
+            assert!(err.contains(".lock") && err.contains(expected), "{err}");
+        }
+        assert_eq!(std::fs::read_to_string(&outside).unwrap(), "secret\n");
+        assert!(!dir.path().join("nowhere").exists());
+    }
+}

@@ -240,13 +240,36 @@ pub fn shard_lock_path(dir: &Path, shard: ShardSpec) -> PathBuf {
     Layout::new(dir).shard_lock_file(shard)
 }
 
+/// Opens (creating) the lock file with `O_NOFOLLOW`: a symbolic link
+/// there is refused, never followed (an outside file was overwritten
+/// before), and so is anything but a regular file (a FIFO, a device, a
+/// socket, a directory); `O_NONBLOCK` keeps a FIFO from hanging the open.
 fn open(path: &Path) -> io::Result<File> {
-    OpenOptions::new()
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = OpenOptions::new()
         .read(true)
         .write(true)
         .create(true)
         .truncate(false)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
         .open(path)
+        .map_err(|e| {
+            if e.raw_os_error() == Some(libc::ELOOP) {
+                io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "it is a symbolic link, which the lock never follows; remove it",
+                )
+            } else {
+                e
+            }
+        })?;
+    if !file.metadata()?.is_file() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "it is not a regular file (a FIFO, device, socket or directory); remove it",
+        ));
+    }
+    Ok(file)
 }
 
 fn write_holder(file: &mut File, mode: LockMode) -> io::Result<()> {
@@ -258,7 +281,16 @@ fn write_holder(file: &mut File, mode: LockMode) -> io::Result<()> {
 
 fn read_holder(path: &Path) -> Holder {
     let mut text = String::new();
-    if let Ok(mut f) = File::open(path) {
+    let opened = {
+        use std::os::unix::fs::OpenOptionsExt;
+        OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(path)
+    };
+    if let Ok(mut f) = opened
+        && f.metadata().is_ok_and(|m| m.is_file())
+    {
         let _ = f.read_to_string(&mut text);
     }
     Holder::parse(&text)

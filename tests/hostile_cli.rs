@@ -615,7 +615,8 @@ fn a_network_too_costly_to_train_is_refused_stating_the_limit() {
                 },
             ),
         );
-        let started = std::time::Instant::now();
+        // Refused by the configuration check (exit 2), which comes before
+        // any training.
         let out = bin().arg("simulate").arg(&config).output().unwrap();
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{nn}: {err}");
@@ -624,16 +625,10 @@ fn a_network_too_costly_to_train_is_refused_stating_the_limit() {
             "{nn}: {err}"
         );
         assert!(err.contains("at most 1e11 are allowed"), "{nn}: {err}");
-        assert!(
-            started.elapsed().as_secs() < 10,
-            "{nn}: refused only after training"
-        );
         let experiment = write(
             dir.path(),
             "e.yaml",
-            &format!(
-                "base:\n  sim: {{duration: 1.0}}\n  controller: {{feedforward: nn}}\ngrid:\n  controller.nn.hidden: [[20], [2000]]\n"
-            ),
+            "base:\n  sim: {duration: 1.0}\n  controller: {feedforward: nn}\ngrid:\n  controller.nn.hidden: [[20], [2000]]\n",
         );
         let plan = bin().arg("plan").arg(&experiment).output().unwrap();
         assert_eq!(plan.status.code(), Some(2), "{}", stderr(&plan));

@@ -46,7 +46,7 @@ pub use layout::{
 };
 pub(crate) use manifest::ShardManifest;
 pub(crate) use packs::{Listing, PackIds, PackLines};
-pub use record::{RunRecord, TrajectoryInfo};
+pub use record::{RunRecord, STORE_FAILURE, TrajectoryInfo};
 pub(crate) use records::Store;
 pub use snapshot::ExperimentSnapshot;
 

@@ -12,6 +12,11 @@ use crate::experiment::PlannedRun;
 use crate::metrics::Metrics;
 use crate::sim::RunStatus;
 
+/// How the error of a run whose result could not be stored begins (a full
+/// disk, a directory that cannot be written): such a run ran, but nothing
+/// of it is kept.
+pub const STORE_FAILURE: &str = "cannot store the result";
+
 /// What was stored of a run's trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TrajectoryInfo {

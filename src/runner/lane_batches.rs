@@ -75,7 +75,7 @@ pub(super) fn execute_batch(
     for (record, outcome) in records.iter_mut().zip(outcomes) {
         if let Err(e) = outcome {
             record.status = RunStatus::Failed;
-            record.error = Some(format!("{}: {e}", super::scheduler::STORE_FAILURE));
+            record.error = Some(format!("{}: {e}", crate::results::STORE_FAILURE));
         }
     }
     Some(records)

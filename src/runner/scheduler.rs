@@ -22,6 +22,7 @@ use super::trajectory_writer::{TrajectoryWriter, WrittenTrajectory};
 use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
+use crate::results::STORE_FAILURE;
 use crate::results::{PackIds, RunRecord, Store, StoreError};
 use crate::sim::{RunStatus, simulate};
 
@@ -64,11 +65,6 @@ pub enum RunnerError {
         message: String,
     },
 }
-
-/// How the message of a run whose result could not be stored begins (a
-/// full disk, a directory that cannot be written): such a run ran, but
-/// nothing of it is kept.
-pub const STORE_FAILURE: &str = "cannot store the result";
 
 /// A run that failed.
 #[derive(Debug, Clone, PartialEq)]

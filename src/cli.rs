@@ -33,6 +33,9 @@ pub enum Command {
     Slurm(SlurmArgs),
     /// Run the reproduction experiments and write the paper's claims one by one (reports/reproduction).
     Reproduce(ReproduceArgs),
+    /// Search each variant's best settings (the file's `search:` section) on common random
+    /// numbers, re-test each winner on held-out replicates, and compare the tuned variants.
+    Tune(TuneArgs),
     /// Print a shell completion script for bash, zsh, fish, elvish or powershell.
     Completions(CompletionsArgs),
     /// Print the man page (roff) of the tool or of one subcommand; with --dir, write every page.
@@ -192,6 +195,25 @@ pub struct ReproduceArgs {
     pub jobs: Option<u32>,
     /// No progress bars.
     #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `neurointerface tune EXPERIMENT.yaml [--out DIR] [--jobs N] [--set KEY=VALUE]... [--quiet]`.
+#[derive(Debug, clap::Args)]
+pub struct TuneArgs {
+    /// Experiment file (YAML) with a `search:` section.
+    pub experiment: PathBuf,
+    /// The search goes to DIR/<experiment name>/search/.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// Threads for the runs; default: all cores. The result is the same for any N.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub jobs: Option<u32>,
+    /// Override a key of the base run configuration, e.g. `--set sim.duration=5`. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress output on stderr (errors are still shown).
+    #[arg(long, short)]
     pub quiet: bool,
 }
 

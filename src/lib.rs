@@ -76,9 +76,11 @@ pub(crate) mod reference;
 pub mod results;
 pub(crate) mod robot;
 pub mod runner;
+pub mod search;
 pub mod sim;
 pub mod stats;
 pub mod trajectory;
+pub mod tuning;
 
 /// Bumped whenever the simulation's numbers change for the same
 /// configuration, so that cached run results are not reused across it.

@@ -46,6 +46,7 @@ fn main() -> ExitCode {
         Command::Merge(args) => commands::merge::run(&args),
         Command::Slurm(args) => commands::slurm::run(&args),
         Command::Reproduce(args) => commands::reproduce::run(&args),
+        Command::Tune(args) => commands::tune::run(&args),
         Command::Completions(args) => commands::completions::completions(&args).map_err(Into::into),
         Command::Man(args) => commands::completions::man(&args).map_err(Into::into),
     }

@@ -170,6 +170,19 @@ impl Classify for RunnerError {
     }
 }
 
+impl Classify for neurointerface::tuning::TuneError {
+    fn kind(&self) -> Kind {
+        use neurointerface::tuning::TuneError;
+        match self {
+            TuneError::NoSearch { .. } | TuneError::Config(_) | TuneError::Search { .. } => {
+                Kind::BadInput
+            }
+            TuneError::Runner(e) => e.kind(),
+            TuneError::Write { .. } => Kind::Failure,
+        }
+    }
+}
+
 impl Classify for MergeError {
     fn kind(&self) -> Kind {
         match self {

@@ -16,5 +16,6 @@ pub mod reproduce;
 pub mod run;
 pub mod simulate;
 pub mod slurm;
+pub mod tune;
 
 pub use error::CommandError;

@@ -20,6 +20,7 @@
 pub mod analysis;
 mod cell;
 mod cell_map;
+mod derive;
 mod exclusion;
 mod grid;
 mod hint;
@@ -29,8 +30,11 @@ mod problems;
 pub mod regression;
 mod resolved;
 mod schema;
+pub mod search;
 mod spec;
 
 pub use cell_map::CellRun;
+pub use derive::Deriver;
+pub use search::{Holdout, KeyRange, SearchKey, SearchSpec};
 pub use plan::{Plan, PlannedRun};
 pub use spec::{RecordSpec, load_analysis};

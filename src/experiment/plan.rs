@@ -88,7 +88,7 @@ pub(crate) fn run_id(config: &RunConfig) -> String {
 /// [`run_id`] of a configuration already turned into compact JSON text
 /// (fields in schema order, shortest round-trip floats), so that planning
 /// serialises each configuration once.
-fn run_id_of_json(json: &str) -> String {
+pub(super) fn run_id_of_json(json: &str) -> String {
     let mut hasher = Sha256::new();
     hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
     hasher.update(json.as_bytes());
@@ -118,7 +118,7 @@ impl Plan {
 
     /// Expand a checked spec; `issues` are the spec's own problems, which
     /// are reported together with those found here.
-    fn build(spec: ExperimentSpec, mut issues: Vec<ConfigIssue>) -> Result<Self, ConfigError> {
+    pub(super) fn build(spec: ExperimentSpec, mut issues: Vec<ConfigIssue>) -> Result<Self, ConfigError> {
         let grid = Grid::of(&spec);
         let cells = match grid.checked_cell_count() {
             Ok(n) => n,
@@ -162,13 +162,18 @@ impl Plan {
         if !problems.is_empty() {
             return Err(problems.into_error(&spec));
         }
-        Ok(Plan {
+        let plan = Plan {
             axis_names: spec.axes().map(|a| a.path.clone()).collect(),
             cells,
             excluded: excluded.iter().filter(|e| **e).count(),
             runs,
             spec,
-        })
+        };
+        let search_issues = super::derive::check_search(&plan);
+        if !search_issues.is_empty() {
+            return Err(plan.spec.error(search_issues));
+        }
+        Ok(plan)
     }
 
     /// True when the experiment has named variants (and so a `variant` column).
@@ -189,6 +194,11 @@ impl Plan {
     /// The `analysis:` section, checked (defaults where absent).
     pub fn analysis(&self) -> &super::analysis::Analysis {
         &self.spec.analysis
+    }
+
+    /// The experiment file as named by the user (for messages).
+    pub fn file(&self) -> &str {
+        &self.spec.file
     }
 
     /// The experiment name (its output directory).

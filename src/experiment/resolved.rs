@@ -86,6 +86,9 @@ impl Plan {
         if let Some(analysis) = &spec.analysis_yaml {
             top.insert("analysis".into(), analysis.clone());
         }
+        if let Some(search) = &spec.search_yaml {
+            top.insert("search".into(), search.clone());
+        }
         if let Some(regression) = &spec.regression {
             top.insert("regression".into(), regression.clone());
         }

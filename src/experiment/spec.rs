@@ -30,7 +30,7 @@ use super::schema::Schema;
 use crate::config::{ConfigError, ConfigIssue, Location, Problem, SourceMap};
 
 /// Keys allowed at the top of an experiment file.
-const TOP_LEVEL_KEYS: [&str; 11] = [
+const TOP_LEVEL_KEYS: [&str; 12] = [
     "name",
     "description",
     "base",
@@ -42,6 +42,7 @@ const TOP_LEVEL_KEYS: [&str; 11] = [
     "regression",
     "replicates",
     "analysis",
+    "search",
 ];
 
 /// Most replicates an experiment may ask for.
@@ -186,6 +187,14 @@ pub(crate) struct ExperimentSpec {
     pub(crate) analysis: super::analysis::Analysis,
     /// The `analysis:` section as written, for `experiment.yaml`.
     pub(crate) analysis_yaml: Option<Value>,
+    /// The `search:` section (what `tune` searches), checked.
+    pub(crate) search: Option<super::search::SearchSpec>,
+    /// The `search:` section as written, for `experiment.yaml`.
+    pub(crate) search_yaml: Option<Value>,
+    /// The file's text and the `--set` strings it was read with, so that
+    /// the held-out replicates can be planned from the same file
+    /// ([`crate::experiment::Plan::holdout_plan`]).
+    pub(crate) source: std::sync::Arc<(String, Vec<String>)>,
 }
 
 impl ExperimentSpec {
@@ -213,7 +222,21 @@ impl ExperimentSpec {
         default_name: &str,
         sets: &[String],
     ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
+        Self::parse_with(text, file, default_name, sets, None)
+    }
+
+    /// As [`ExperimentSpec::parse`], with the `replicates:` section's count
+    /// and seed replaced by `replicates` when given (the held-out replicates
+    /// of a search are the file's replicates with the holdout's count and seed).
+    pub(crate) fn parse_with(
+        text: &str,
+        file: &str,
+        default_name: &str,
+        sets: &[String],
+        replicates_override: Option<(u32, u64)>,
+    ) -> Result<(Self, Vec<ConfigIssue>), ConfigError> {
         crate::config::check_yaml(text, file)?;
+        let raw_sets = sets.to_vec();
         let document: Value =
             serde_yaml_ng::from_str(text).map_err(|e| ConfigError::syntax(file, &e))?;
         let top = top_mapping(document, file)?;
@@ -232,7 +255,7 @@ impl ExperimentSpec {
         let variants = p.variants(top.get("variants"));
         let exclude = p.exclusions(top.get("exclude"));
         let record = p.record(top.get("record"));
-        let (replicates, replicate_group) = match p.replicates(top.get("replicates")) {
+        let (replicates, replicate_group) = match p.replicates(top.get("replicates"), replicates_override) {
             Some((replicates, group)) => {
                 zip.push(group);
                 (Some(replicates), Some(zip.len() - 1))
@@ -271,7 +294,22 @@ impl ExperimentSpec {
             };
             let (analysis, issues) = super::analysis::parse(analysis_yaml.as_ref(), &names);
             p.issues.extend(issues);
-            analysis
+            (analysis, axes, drawn)
+        };
+        let (analysis, axes, drawn) = analysis;
+        let search_yaml = top.get("search").filter(|v| !v.is_null()).cloned();
+        // The held-out plan (replicates replaced) is only run, never searched.
+        let search = if replicates_override.is_some() {
+            None
+        } else {
+            super::search::parse(
+            search_yaml.as_ref(),
+            replicates.as_ref().map(|r| (r.count, r.seed)),
+            &axes,
+            &drawn,
+            p.schema,
+            &mut p.issues,
+        )
         };
         let spec = ExperimentSpec {
             file: file.to_string(),
@@ -291,6 +329,9 @@ impl ExperimentSpec {
             replicate_group,
             analysis,
             analysis_yaml,
+            search,
+            search_yaml,
+            source: std::sync::Arc::new((text.to_string(), raw_sets)),
         };
         Ok((spec, p.issues))
     }
@@ -855,7 +896,11 @@ impl Parser {
     /// its draws (one axis per drawn key, `count` values), or None (with the
     /// problems recorded) when absent or wrong. Every distribution is
     /// checked here, so a bad one is refused before anything runs.
-    fn replicates(&mut self, value: Option<&Value>) -> Option<(Replicates, ZipGroup)> {
+    fn replicates(
+        &mut self,
+        value: Option<&Value>,
+        replacement: Option<(u32, u64)>,
+    ) -> Option<(Replicates, ZipGroup)> {
         const KEYS: [&str; 3] = ["count", "seed", "draw"];
         let m = match value {
             None | Some(Value::Null) => return None,
@@ -901,6 +946,7 @@ impl Parser {
                 }
             },
         };
+        let (count, seed) = replacement.unwrap_or((count, seed));
         let Some(Value::Mapping(draw)) = m.get("draw") else {
             self.fail(
                 "replicates.draw",

@@ -14,6 +14,6 @@ pub mod report;
 pub mod reproduction;
 pub(crate) mod runs_table;
 pub mod summary;
-mod text;
+pub(crate) mod text;
 
 pub use text::{markdown_text, value_text};

@@ -29,6 +29,18 @@ pub const LOCK_FILE: &str = ".lock";
 /// Beside the experiment directories, under the results root `DIR`: the
 /// networks' cache (`DIR/cache/nn/<key>.json`), shared by the experiments.
 const CACHE_DIR: &str = "cache";
+/// The directory of a search's runs and tables (`tune`).
+const SEARCH_DIR: &str = "search";
+/// In the search directory: one row per candidate of every search.
+pub const TRIALS_TABLE: &str = "trials.parquet";
+/// In the search directory: each winner on the held-out replicates, compared.
+pub const TUNED_TABLE: &str = "tuned.parquet";
+/// In the search directory: the held-out runs, as `runs.parquet` lists runs.
+pub const HOLDOUT_TABLE: &str = "holdout_runs.parquet";
+/// In the search directory: the report section `report` includes.
+pub const SEARCH_REPORT: &str = "report.md";
+/// In the search directory: each winner as a run configuration.
+const BEST_DIR: &str = "best";
 /// A record file: `<run_id>.json`.
 const RECORD_SUFFIX: &str = ".json";
 /// A trajectory part file: `<run_id>.parquet`.
@@ -66,6 +78,16 @@ impl Layout {
     /// The directory.
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// `search/`: a search's runs (`runs/`), tables and report section (`tune`).
+    pub fn search_dir(&self) -> PathBuf {
+        self.dir.join(SEARCH_DIR)
+    }
+
+    /// `search/best/`: each search's winner as a run configuration.
+    pub fn best_dir(&self) -> PathBuf {
+        self.search_dir().join(BEST_DIR)
     }
 
     /// `experiment.yaml`.

@@ -10,6 +10,7 @@
 //! into shards), `observer` (the events a batch reports). What is stored
 //! where, and the records themselves, are [`crate::results`]'.
 
+mod evaluator;
 mod lane_batches;
 pub(crate) mod lock;
 mod merge;
@@ -22,6 +23,7 @@ mod table;
 mod trajectory_writer;
 
 pub use crate::cluster::ShardSpec;
+pub use evaluator::Evaluator;
 pub use crate::results::{RunRecord, StoreError, TrajectoryInfo};
 pub use lock::LockError;
 pub use merge::{MergeError, MergeReport, MissingRun, merge};

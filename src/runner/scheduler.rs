@@ -289,7 +289,7 @@ pub fn run_plan(
 /// A record or part file that fails verification is treated as absent
 /// (though its file is there), and `observer` hears why
 /// ([`RunObserver::distrusted`]).
-fn stored_records(
+pub(super) fn stored_records(
     plan: &Plan,
     in_part: &[bool],
     store: &Store,
@@ -358,7 +358,7 @@ fn stored_records(
 }
 
 /// A pool of `jobs` worker threads (0: one per core) for this batch alone.
-fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError> {
+pub(super) fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .thread_name(|i| format!("neurointerface-run-{i}"))
@@ -372,7 +372,7 @@ fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError> {
 /// Run every pending run on the current pool; their records, in the order
 /// of `pending`. Runs of one shape go to the workers as lane batches
 /// (`crate::lanes`); runs that record trajectories stay single.
-fn run_pending(
+pub(super) fn run_pending(
     pending: &[&PlannedRun],
     networks: &Networks,
     store: &Store,

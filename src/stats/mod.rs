@@ -67,7 +67,7 @@ mod margin;
 mod multiple;
 mod normal;
 mod paired;
-mod portable;
+pub(crate) mod portable;
 mod relative;
 mod special;
 mod student_t;

@@ -105,6 +105,19 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
     let plan = Plan::load(&args.experiment, &args.set)?;
     warn_identical_variants(&plan);
     outln!("{}: {}", plan.name(), counts(&plan));
+    if let Some(search) = plan.search() {
+        let searches =
+            (plan.cells - plan.excluded) / plan.replicates().unwrap_or(1).max(1) as usize;
+        outln!(
+            "search: `{}` by {}, {} keys, at most {} runs for each of {} variant × cell searches,              then {} held-out replicates per winner (`tune`)",
+            search.objective,
+            search.method.name(),
+            search.keys.len(),
+            search.budget,
+            searches,
+            search.holdout.count
+        );
+    }
     outln!();
     outln!("{}", table(&plan));
     Ok(ExitCode::SUCCESS)

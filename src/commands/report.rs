@@ -23,6 +23,11 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
     // A results directory that is not there is told below, with what to do.
     super::paths::output_dir("results directory", &args.results)?;
     super::paths::output_dir("--out", &out)?;
+    // A directory with only a search (`tune` without `run`): its tuned comparison.
+    if let Some(path) = neurointerface::output::report::write_search_report(&args.results, &out)? {
+        outln!("report: {}", path.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     // Results written before `experiment.yaml` existed get the default analysis.
     let analysis = ExperimentSnapshot::analysis(&Layout::new(&args.results))?;
     let path = write_report_with(&args.results, &out, &analysis)?;

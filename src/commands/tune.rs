@@ -51,7 +51,8 @@ fn score_text(s: &Option<Score>) -> String {
 impl TuneProgress {
     fn new(quiet: bool, total_budget: u64) -> Self {
         let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
-            let bar = ProgressBar::with_draw_target(Some(total_budget), ProgressDrawTarget::stderr());
+            let bar =
+                ProgressBar::with_draw_target(Some(total_budget), ProgressDrawTarget::stderr());
             bar.set_style(
                 ProgressStyle::with_template("  search [{bar:30}] {pos}/{len} runs {msg}")
                     .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -165,11 +166,13 @@ pub fn run(args: &TuneArgs) -> Result<ExitCode, CommandError> {
     super::paths::output_dir("--out", &args.out)?;
     let plan = Plan::load(&args.experiment, &args.set)?;
     let Some(search) = plan.search() else {
-        return Err(CommandError::from(neurointerface::tuning::TuneError::NoSearch {
-            file: args.experiment.display().to_string(),
-        }));
+        return Err(CommandError::from(
+            neurointerface::tuning::TuneError::NoSearch {
+                file: args.experiment.display().to_string(),
+            },
+        ));
     };
-    let groups = plan.runs.len() / plan.replicates().unwrap_or(1).max(1) as usize;
+    let groups = (plan.cells - plan.excluded) / plan.replicates().unwrap_or(1).max(1) as usize;
     let observer = TuneProgress::new(args.quiet, search.budget * groups.max(1) as u64);
     let options = TuneOptions {
         jobs,
@@ -191,14 +194,14 @@ pub fn run(args: &TuneArgs) -> Result<ExitCode, CommandError> {
     );
     for t in &report.tuned {
         let search_score = t.winner.map(|w| t.candidates[w].score());
-        let results: neurointerface::search::Results =
-            t.holdout.iter().enumerate().map(|(r, o)| (r as u32, *o)).collect();
-        let held = Score::of(&results);
-        let values: Vec<String> = t
-            .values
+        let results: neurointerface::search::Results = t
+            .holdout
             .iter()
-            .map(|(k, v)| format!("{k} = {v}"))
+            .enumerate()
+            .map(|(r, o)| (r as u32, *o))
             .collect();
+        let held = Score::of(&results);
+        let values: Vec<String> = t.values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
         outln!(
             "  {}: {} runs, search {}, held-out {} ({} of {} not ok){}",
             neurointerface::config::printable(&t.group.label(report.with_cell), false),

@@ -47,8 +47,13 @@ impl Plan {
     pub fn with_replicates(&self, count: u32, seed: u64) -> Result<Plan, ConfigError> {
         let (text, sets) = &*self.spec.source;
         let default_name = self.spec.name.clone();
-        let (spec, issues) =
-            ExperimentSpec::parse_with(text, &self.spec.file, &default_name, sets, Some((count, seed)))?;
+        let (spec, issues) = ExperimentSpec::parse_with(
+            text,
+            &self.spec.file,
+            &default_name,
+            sets,
+            Some((count, seed)),
+        )?;
         Plan::build(spec, issues)
     }
 
@@ -92,7 +97,12 @@ impl Deriver<'_> {
         let spec = &self.plan.spec;
         let extra: Vec<(String, Value)> = values
             .iter()
-            .map(|(path, v)| (path.clone(), serde_yaml_ng::to_value(v).unwrap_or(Value::Null)))
+            .map(|(path, v)| {
+                (
+                    path.clone(),
+                    serde_yaml_ng::to_value(v).unwrap_or(Value::Null),
+                )
+            })
             .collect();
         let tree = match cell {
             Some(n) => {
@@ -169,9 +179,15 @@ pub(super) fn check_search(plan: &Plan) -> Vec<ConfigIssue> {
                     vec![at(0.0), at(1.0)]
                 }
             };
-            if let (KeyRange::Continuous { lo, lists: true, .. }, Some(current)) =
-                (&key.range, json_at(&json, &key.path).and_then(|v| v.as_array().map(Vec::len)))
-                && current != lo.len()
+            if let (
+                KeyRange::Continuous {
+                    lo, lists: true, ..
+                },
+                Some(current),
+            ) = (
+                &key.range,
+                json_at(&json, &key.path).and_then(|v| v.as_array().map(Vec::len)),
+            ) && current != lo.len()
             {
                 issues.push(ConfigIssue {
                     path: key.source.clone(),
@@ -191,7 +207,9 @@ pub(super) fn check_search(plan: &Plan) -> Vec<ConfigIssue> {
                             path: key.source.clone(),
                             message: format!(
                                 "at {}{}: {} ({})",
-                                super::hint::show(&serde_yaml_ng::to_value(&probe).unwrap_or(Value::Null)),
+                                super::hint::show(
+                                    &serde_yaml_ng::to_value(&probe).unwrap_or(Value::Null)
+                                ),
                                 variant_words(run),
                                 issue.message,
                                 issue.path

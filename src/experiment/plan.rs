@@ -118,7 +118,10 @@ impl Plan {
 
     /// Expand a checked spec; `issues` are the spec's own problems, which
     /// are reported together with those found here.
-    pub(super) fn build(spec: ExperimentSpec, mut issues: Vec<ConfigIssue>) -> Result<Self, ConfigError> {
+    pub(super) fn build(
+        spec: ExperimentSpec,
+        mut issues: Vec<ConfigIssue>,
+    ) -> Result<Self, ConfigError> {
         let grid = Grid::of(&spec);
         let cells = match grid.checked_cell_count() {
             Ok(n) => n,

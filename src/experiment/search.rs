@@ -254,28 +254,29 @@ pub(crate) fn parse(
             Method::Race
         }
     };
-    let integer = |key: &str, lo: u64, hi: u64, default: Option<u64>, fail: &mut dyn FnMut(&str, String)| {
-        match m.get(key) {
-            None | Some(Value::Null) if default.is_some() => default,
-            Some(v) => match v.as_u64() {
-                Some(n) if (lo..=hi).contains(&n) => Some(n),
-                _ => {
+    let integer =
+        |key: &str, lo: u64, hi: u64, default: Option<u64>, fail: &mut dyn FnMut(&str, String)| {
+            match m.get(key) {
+                None | Some(Value::Null) if default.is_some() => default,
+                Some(v) => match v.as_u64() {
+                    Some(n) if (lo..=hi).contains(&n) => Some(n),
+                    _ => {
+                        fail(
+                            &format!("search.{key}"),
+                            format!("must be an integer from {lo} to {hi} (got {})", show(v)),
+                        );
+                        None
+                    }
+                },
+                None => {
                     fail(
                         &format!("search.{key}"),
-                        format!("must be an integer from {lo} to {hi} (got {})", show(v)),
+                        format!("required: an integer from {lo} to {hi}"),
                     );
                     None
                 }
-            },
-            None => {
-                fail(
-                    &format!("search.{key}"),
-                    format!("required: an integer from {lo} to {hi}"),
-                );
-                None
             }
-        }
-    };
+        };
     let budget = integer("budget", 1, MAX_BUDGET, None, &mut fail);
     let seed = integer("seed", 0, crate::stats::SEED_LIMIT - 1, Some(0), &mut fail);
     let r = u64::from(replicate_count);
@@ -312,7 +313,11 @@ fn holdout(
             "search.holdout",
             format!(
                 "{}; write {SHAPE}",
-                if value.is_none() { "required" } else { "must be a mapping" }
+                if value.is_none() {
+                    "required"
+                } else {
+                    "must be a mapping"
+                }
             ),
         );
         return None;
@@ -491,7 +496,9 @@ fn range(
             return None;
         }
         return match m.get("choice") {
-            Some(Value::Sequence(options)) if !options.is_empty() && options.len() <= MAX_CHOICES => {
+            Some(Value::Sequence(options))
+                if !options.is_empty() && options.len() <= MAX_CHOICES =>
+            {
                 let values: Result<Vec<serde_json::Value>, _> =
                     options.iter().map(serde_json::to_value).collect();
                 match values {
@@ -547,13 +554,19 @@ fn range(
                 _ => {
                     fail(
                         &format!("{at}.{name}"),
-                        format!("must be a finite number or a list of them (got {})", show(v)),
+                        format!(
+                            "must be a finite number or a list of them (got {})",
+                            show(v)
+                        ),
                     );
                     None
                 }
             },
             None => {
-                fail(&format!("{at}.{name}"), "required: a number or a list".into());
+                fail(
+                    &format!("{at}.{name}"),
+                    "required: a number or a list".into(),
+                );
                 None
             }
         }
@@ -607,7 +620,11 @@ fn range(
         return None;
     }
     for (i, (l, h)) in lo.iter().zip(&hi).enumerate() {
-        let element = if lo_list { format!(" (element {i})") } else { String::new() };
+        let element = if lo_list {
+            format!(" (element {i})")
+        } else {
+            String::new()
+        };
         if l >= h {
             fail(
                 &at,

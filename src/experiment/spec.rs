@@ -255,13 +255,14 @@ impl ExperimentSpec {
         let variants = p.variants(top.get("variants"));
         let exclude = p.exclusions(top.get("exclude"));
         let record = p.record(top.get("record"));
-        let (replicates, replicate_group) = match p.replicates(top.get("replicates"), replicates_override) {
-            Some((replicates, group)) => {
-                zip.push(group);
-                (Some(replicates), Some(zip.len() - 1))
-            }
-            None => (None, None),
-        };
+        let (replicates, replicate_group) =
+            match p.replicates(top.get("replicates"), replicates_override) {
+                Some((replicates, group)) => {
+                    zip.push(group);
+                    (Some(replicates), Some(zip.len() - 1))
+                }
+                None => (None, None),
+            };
         p.overlapping_axes(&grid, &zip);
         let regression = top.get("regression").filter(|v| !v.is_null()).cloned();
         if let Some(section) = &regression {
@@ -303,13 +304,13 @@ impl ExperimentSpec {
             None
         } else {
             super::search::parse(
-            search_yaml.as_ref(),
-            replicates.as_ref().map(|r| (r.count, r.seed)),
-            &axes,
-            &drawn,
-            p.schema,
-            &mut p.issues,
-        )
+                search_yaml.as_ref(),
+                replicates.as_ref().map(|r| (r.count, r.seed)),
+                &axes,
+                &drawn,
+                p.schema,
+                &mut p.issues,
+            )
         };
         let spec = ExperimentSpec {
             file: file.to_string(),

@@ -23,8 +23,8 @@ mod table;
 mod trajectory_writer;
 
 pub use crate::cluster::ShardSpec;
-pub use evaluator::Evaluator;
 pub use crate::results::{RunRecord, StoreError, TrajectoryInfo};
+pub use evaluator::Evaluator;
 pub use lock::LockError;
 pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};

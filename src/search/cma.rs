@@ -83,7 +83,9 @@ impl CmaSearch {
                         &vec![0.5; d],
                         0.3,
                         lambda,
-                        settings.seed.wrapping_add(0x9e37_79b9_7f4a_7c15u64.wrapping_mul(k as u64 + 1)),
+                        settings
+                            .seed
+                            .wrapping_add(0x9e37_79b9_7f4a_7c15u64.wrapping_mul(k as u64 + 1)),
                     )
                     .expect("dimensions and population checked")
                 }),

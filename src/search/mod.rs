@@ -232,7 +232,11 @@ pub fn smallest_step(space: &Space, settings: &Settings) -> (String, u64) {
 
 /// The best of `candidates` among `among` by [`compare_scores`] (ties: the
 /// earlier candidate).
-pub(crate) fn best_of(candidates: &[Candidate], among: &[usize], direction: Direction) -> Option<usize> {
+pub(crate) fn best_of(
+    candidates: &[Candidate],
+    among: &[usize],
+    direction: Direction,
+) -> Option<usize> {
     let scores: Vec<(usize, Score)> = among.iter().map(|&i| (i, candidates[i].score())).collect();
     scores
         .iter()

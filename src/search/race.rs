@@ -241,7 +241,8 @@ impl Race {
 
     /// The elimination test after a block (see the module doc).
     fn eliminate(&mut self) {
-        if self.seen < self.settings.first_test.min(self.settings.replicates) || self.alive.len() < 2
+        if self.seen < self.settings.first_test.min(self.settings.replicates)
+            || self.alive.len() < 2
         {
             return;
         }
@@ -301,13 +302,23 @@ impl Search for Race {
             let requests: Vec<Request> = self
                 .alive
                 .iter()
-                .flat_map(|&c| (self.seen..end).map(move |r| Request { candidate: c, replicate: r }))
-                .filter(|q| !self.candidates[q.candidate].results.contains_key(&q.replicate))
+                .flat_map(|&c| {
+                    (self.seen..end).map(move |r| Request {
+                        candidate: c,
+                        replicate: r,
+                    })
+                })
+                .filter(|q| {
+                    !self.candidates[q.candidate]
+                        .results
+                        .contains_key(&q.replicate)
+                })
                 .collect();
             let cost = requests.len() as u64;
             // Before the first test every candidate must get there: the
             // iteration's budget was sized for it.
-            let over_iteration = enough_tested && self.iteration_spent + cost > self.iteration_budget;
+            let over_iteration =
+                enough_tested && self.iteration_spent + cost > self.iteration_budget;
             if self.spent + cost > self.settings.budget || over_iteration {
                 self.end_race();
                 continue;

@@ -91,8 +91,8 @@ impl Search for RandomSearch {
     }
 
     fn best(&self) -> Option<usize> {
-        let told: Vec<usize> = (0..self.candidates.len() - self.outstanding.min(self.candidates.len()))
-            .collect();
+        let told: Vec<usize> =
+            (0..self.candidates.len() - self.outstanding.min(self.candidates.len())).collect();
         best_of(&self.candidates, &told, self.settings.direction)
     }
 

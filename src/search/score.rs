@@ -80,15 +80,17 @@ impl Score {
 /// Order two scores, better first: fewer runs not ok, then the better mean
 /// in `direction` (a score with no mean after one with a mean).
 pub fn compare_scores(a: &Score, b: &Score, direction: Direction) -> Ordering {
-    a.n_not_ok().cmp(&b.n_not_ok()).then_with(|| match (a.mean, b.mean) {
-        (Some(x), Some(y)) => match direction {
-            Direction::LowerIsBetter => x.total_cmp(&y),
-            Direction::HigherIsBetter => y.total_cmp(&x),
-        },
-        (Some(_), None) => Ordering::Less,
-        (None, Some(_)) => Ordering::Greater,
-        (None, None) => Ordering::Equal,
-    })
+    a.n_not_ok()
+        .cmp(&b.n_not_ok())
+        .then_with(|| match (a.mean, b.mean) {
+            (Some(x), Some(y)) => match direction {
+                Direction::LowerIsBetter => x.total_cmp(&y),
+                Direction::HigherIsBetter => y.total_cmp(&x),
+            },
+            (Some(_), None) => Ordering::Less,
+            (None, Some(_)) => Ordering::Greater,
+            (None, None) => Ordering::Equal,
+        })
 }
 
 /// The objective as a loss (lower is better) for `direction`.
@@ -142,15 +144,16 @@ pub fn rank_sums(candidates: &[&Results], replicates: &[u32], direction: Directi
 /// (dropped, as a tie). The one-sided p is half the two-sided one when the
 /// candidate's rank sum W⁺ exceeds W⁻, else 1 − half of it. 1 when there is
 /// nothing to test.
-pub fn p_worse(candidate: &Results, best: &Results, replicates: &[u32], direction: Direction) -> f64 {
+pub fn p_worse(
+    candidate: &Results,
+    best: &Results,
+    replicates: &[u32],
+    direction: Direction,
+) -> f64 {
     let pairs: Vec<(Option<f64>, Option<f64>)> = replicates
         .iter()
         .map(|r| {
-            let get = |c: &Results| {
-                c.get(r)
-                    .and_then(|o| o.value())
-                    .map(|v| loss(v, direction))
-            };
+            let get = |c: &Results| c.get(r).and_then(|o| o.value()).map(|v| loss(v, direction));
             (get(candidate), get(best))
         })
         .collect();
@@ -206,7 +209,10 @@ mod tests {
     #[test]
     fn a_score_averages_the_ok_runs_and_counts_the_others() {
         let s = Score::of(&results(&[Some(1.0), None, Some(3.0)]));
-        assert_eq!((s.n, s.n_diverged, s.n_failed, s.mean), (3, 1, 0, Some(2.0)));
+        assert_eq!(
+            (s.n, s.n_diverged, s.n_failed, s.mean),
+            (3, 1, 0, Some(2.0))
+        );
         // t_{0.975, 1} = 12.706…, s = √2, n = 2: half width 12.706·√2/√2.
         let ci = s.ci95.unwrap();
         assert!((ci.hi - 2.0 - 12.706_204_736_174_707).abs() < 1e-9);
@@ -216,10 +222,19 @@ mod tests {
     fn divergence_orders_before_the_mean() {
         let a = Score::of(&results(&[Some(5.0), Some(5.0)]));
         let b = Score::of(&results(&[Some(0.1), None]));
-        assert_eq!(compare_scores(&a, &b, Direction::LowerIsBetter), Ordering::Less);
+        assert_eq!(
+            compare_scores(&a, &b, Direction::LowerIsBetter),
+            Ordering::Less
+        );
         let c = Score::of(&results(&[Some(4.0), Some(4.0)]));
-        assert_eq!(compare_scores(&c, &a, Direction::LowerIsBetter), Ordering::Less);
-        assert_eq!(compare_scores(&c, &a, Direction::HigherIsBetter), Ordering::Greater);
+        assert_eq!(
+            compare_scores(&c, &a, Direction::LowerIsBetter),
+            Ordering::Less
+        );
+        assert_eq!(
+            compare_scores(&c, &a, Direction::HigherIsBetter),
+            Ordering::Greater
+        );
     }
 
     #[test]
@@ -236,7 +251,14 @@ mod tests {
     fn p_worse_is_the_one_sided_signed_rank_p() {
         // Six differences, all positive: exact two-sided p = 2/64.
         let best = results(&[Some(1.0); 6]);
-        let worse = results(&[Some(1.1), Some(1.2), Some(1.3), Some(1.4), Some(1.5), Some(1.6)]);
+        let worse = results(&[
+            Some(1.1),
+            Some(1.2),
+            Some(1.3),
+            Some(1.4),
+            Some(1.5),
+            Some(1.6),
+        ]);
         let reps: Vec<u32> = (0..6).collect();
         let p = p_worse(&worse, &best, &reps, Direction::LowerIsBetter);
         assert!((p - 1.0 / 64.0).abs() < 1e-15, "{p}");
@@ -254,7 +276,14 @@ mod tests {
         // and one divergence of the candidate: it outweighs none of them
         // alone, yet it ranks 6th, the largest: W⁺ = 6, W⁻ = 15.
         let best = results(&[Some(1.0); 6]);
-        let mut c = results(&[Some(0.9), Some(0.8), Some(0.7), Some(0.6), Some(0.5), Some(0.4)]);
+        let mut c = results(&[
+            Some(0.9),
+            Some(0.8),
+            Some(0.7),
+            Some(0.6),
+            Some(0.5),
+            Some(0.4),
+        ]);
         c.insert(5, Outcome::Diverged);
         let reps: Vec<u32> = (0..6).collect();
         let p = p_worse(&c, &best, &reps, Direction::LowerIsBetter);

@@ -180,7 +180,9 @@ impl Space {
                             .collect();
                         match shape {
                             Shape::Scalar => number(numbers[0]),
-                            Shape::Elements => Value::Array(numbers.into_iter().map(number).collect()),
+                            Shape::Elements => {
+                                Value::Array(numbers.into_iter().map(number).collect())
+                            }
                             Shape::Tied(n) => Value::Array(vec![number(numbers[0]); *n]),
                         }
                     }
@@ -288,7 +290,11 @@ mod tests {
         assert_eq!(values[2].1, json!([0.25, 2.0, 6.0]));
         let range = values[3].1.as_array().unwrap();
         assert_eq!(range.len(), 3);
-        assert!(range.iter().all(|v| (v.as_f64().unwrap() - 0.1).abs() < 1e-15));
+        assert!(
+            range
+                .iter()
+                .all(|v| (v.as_f64().unwrap() - 0.1).abs() < 1e-15)
+        );
         let names: Vec<String> = s.dimensions().into_iter().map(|d| d.name).collect();
         assert_eq!(
             names,

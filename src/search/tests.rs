@@ -178,7 +178,10 @@ fn a_cmaes_generation_is_lambda_candidates_on_every_replicate() {
     assert_eq!(first.len(), 16 * 4);
     let mut per_candidate = std::collections::BTreeMap::<usize, Vec<u32>>::new();
     for q in &first {
-        per_candidate.entry(q.candidate).or_default().push(q.replicate);
+        per_candidate
+            .entry(q.candidate)
+            .or_default()
+            .push(q.replicate);
     }
     assert_eq!(per_candidate.len(), 16);
     assert!(per_candidate.values().all(|r| r == &[0, 1, 2, 3]));
@@ -217,7 +220,11 @@ fn no_method_spends_more_than_its_budget_and_each_is_deterministic() {
             let other = settings(method, budget, 6, 6);
             let mut c = start(&space, &other).unwrap();
             drive(&space, c.as_mut(), &bowl);
-            assert_ne!(a.candidates()[0].point, c.candidates()[0].point, "{method:?}");
+            assert_ne!(
+                a.candidates()[0].point,
+                c.candidates()[0].point,
+                "{method:?}"
+            );
         }
     }
 }
@@ -229,7 +236,7 @@ fn a_region_that_diverges_never_wins() {
     let space = two_dims();
     let objective = |v: &[DimensionValue], r: u32| {
         let a = number(&v[0]);
-        if (0.2..0.4).contains(&a) && r % 2 == 0 {
+        if (0.2..0.4).contains(&a) && r.is_multiple_of(2) {
             Outcome::Diverged
         } else {
             bowl(v, r)
@@ -249,13 +256,26 @@ fn a_region_that_diverges_never_wins() {
 #[test]
 fn budgets_below_one_step_are_refused_with_the_step_named() {
     let space = two_dims();
-    let e = start(&space, &settings(Method::Race, 9, 8, 1)).err().unwrap();
+    let e = start(&space, &settings(Method::Race, 9, 8, 1))
+        .err()
+        .unwrap();
     assert_eq!(
         e.to_string(),
         "a budget of 9 runs is smaller than one race to the first test: 2 candidates × 5 \
          replicates (10 runs); raise `search.budget` to at least 10"
     );
-    let e = start(&space, &settings(Method::CmaEs, 100, 8, 1)).err().unwrap();
-    assert!(e.to_string().contains("CMA-ES generation of 16 candidates × 8 replicates (128 runs)"));
-    assert!(start(&Space { params: vec![] }, &settings(Method::Race, 100, 8, 1)).is_err());
+    let e = start(&space, &settings(Method::CmaEs, 100, 8, 1))
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string()
+            .contains("CMA-ES generation of 16 candidates × 8 replicates (128 runs)")
+    );
+    assert!(
+        start(
+            &Space { params: vec![] },
+            &settings(Method::Race, 100, 8, 1)
+        )
+        .is_err()
+    );
 }

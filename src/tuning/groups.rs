@@ -114,7 +114,10 @@ pub fn groups(plan: &Plan, search: &SearchSpec, replicates: u32) -> Vec<Group> {
 fn group_seed(seed: u64, variant: Option<&str>, cell: usize) -> u64 {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(format!("neurointerface search seed {seed}\n{}\n{cell}", variant.unwrap_or("")));
+    h.update(format!(
+        "neurointerface search seed {seed}\n{}\n{cell}",
+        variant.unwrap_or("")
+    ));
     let d = h.finalize();
     u64::from_le_bytes(d[..8].try_into().unwrap_or([0; 8])) >> 11
 }

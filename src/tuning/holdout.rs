@@ -28,6 +28,15 @@ pub(super) struct HoldoutResult {
     pub(super) records: DataFrame,
 }
 
+/// One held-out row: the group, its replicate, the run, its record and the group's axis values.
+type HoldoutRow<'a> = (
+    &'a Tuned,
+    u32,
+    &'a PlannedRun,
+    &'a RunRecord,
+    Vec<Option<serde_json::Value>>,
+);
+
 pub(super) fn run_holdout(
     plan: &Plan,
     search: &SearchSpec,
@@ -55,7 +64,15 @@ pub(super) fn run_holdout(
             (0..count)
                 .map(|r| {
                     let (base, cell) = g.base(&held, r);
-                    derive_into(&deriver, base, cell, &t.values, Some(r), &mut runs, &mut by_id)
+                    derive_into(
+                        &deriver,
+                        base,
+                        cell,
+                        &t.values,
+                        Some(r),
+                        &mut runs,
+                        &mut by_id,
+                    )
                 })
                 .collect(),
         );
@@ -80,8 +97,7 @@ pub(super) fn run_holdout(
     // variants whose winners coincide, appear under each).
     let axes = grid_axes(plan);
     let axis_names: Vec<String> = axes.iter().map(|(_, a)| a.clone()).collect();
-    let mut rows_src: Vec<(&Tuned, u32, &PlannedRun, &RunRecord, Vec<Option<serde_json::Value>>)> =
-        Vec::new();
+    let mut rows_src: Vec<HoldoutRow<'_>> = Vec::new();
     for (t, slots) in tuned.iter().zip(&slots) {
         for (r, s) in slots.iter().enumerate() {
             if let Some(i) = s {

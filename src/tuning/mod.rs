@@ -175,9 +175,22 @@ pub fn tune(
         });
     };
     let replicates = plan.replicates().unwrap_or(1);
-    let layout = Layout::new(&out.join(plan.name()));
+    let layout = Layout::new(out.join(plan.name()));
     let dir = layout.search_dir();
-    let evaluator = Evaluator::open(&dir, &Layout::cache_dir(out), options.jobs, options.scalar_only)?;
+    let evaluator = Evaluator::open(
+        &dir,
+        &Layout::cache_dir(out),
+        options.jobs,
+        options.scalar_only,
+    )?;
+    // The experiment as resolved (its `search:` included) beside the search.
+    let experiment = Layout::new(&dir).experiment_file();
+    crate::atomic::write_bytes_replacing(&experiment, plan.resolved_yaml().as_bytes()).map_err(
+        |e| TuneError::Write {
+            path: experiment.clone(),
+            message: e.to_string(),
+        },
+    )?;
     let groups = groups::groups(plan, search, replicates);
     let mut searches: Vec<Option<Box<dyn Search>>> = Vec::with_capacity(groups.len());
     for g in &groups {
@@ -185,13 +198,15 @@ pub fn tune(
             searches.push(None);
             continue;
         }
-        let s = crate::search::start(&g.space, &g.settings).map_err(|source| TuneError::Search {
-            group: g.label(true),
-            source,
-        })?;
+        let s =
+            crate::search::start(&g.space, &g.settings).map_err(|source| TuneError::Search {
+                group: g.label(true),
+                source,
+            })?;
         searches.push(Some(s));
     }
-    let with_cell = plan.cells / (replicates as usize).max(1) / plan.variant_names().len().max(1) > 1;
+    let with_cell =
+        plan.cells / (replicates as usize).max(1) / plan.variant_names().len().max(1) > 1;
     let deriver = plan.deriver();
     let metric = metric_index(&search.objective);
     let mut traces: Vec<Vec<(u64, Score)>> = vec![Vec::new(); groups.len()];
@@ -226,8 +241,16 @@ pub fn tune(
                 let values = group.space.values(&s.candidates()[q.candidate].point);
                 let (base, cell) = group.base(plan, q.replicate);
                 slots.push(
-                    derive_into(&deriver, base, cell, &values, Some(q.replicate), &mut runs, &mut by_id)
-                        .ok_or(()),
+                    derive_into(
+                        &deriver,
+                        base,
+                        cell,
+                        &values,
+                        Some(q.replicate),
+                        &mut runs,
+                        &mut by_id,
+                    )
+                    .ok_or(()),
                 );
             }
             run_of.push(slots);
@@ -307,7 +330,9 @@ pub fn tune(
         with_cell,
     };
     report.files = tables::write_all(plan, &report, &holdout.records, with_cell)?;
-    report.files.extend(report::write_section(plan, &report, with_cell)?);
+    report
+        .files
+        .extend(report::write_section(plan, &report, with_cell)?);
     report.seconds = started.elapsed().as_secs_f64();
     drop(evaluator);
     Ok(report)

@@ -28,15 +28,24 @@ fn number(x: Option<f64>) -> String {
 
 fn interval(s: &Score) -> String {
     match (s.mean, s.ci95) {
-        (Some(m), Some(ci)) => format!("{} [{}, {}]", number(Some(m)), number(Some(ci.lo)), number(Some(ci.hi))),
+        (Some(m), Some(ci)) => format!(
+            "{} [{}, {}]",
+            number(Some(m)),
+            number(Some(ci.lo)),
+            number(Some(ci.hi))
+        ),
         (Some(m), None) => number(Some(m)),
         _ => "—".into(),
     }
 }
 
 fn holdout_score(t: &Tuned) -> Score {
-    let results: crate::search::Results =
-        t.holdout.iter().enumerate().map(|(r, o)| (r as u32, *o)).collect();
+    let results: crate::search::Results = t
+        .holdout
+        .iter()
+        .enumerate()
+        .map(|(r, o)| (r as u32, *o))
+        .collect();
     Score::of(&results)
 }
 
@@ -158,7 +167,12 @@ pub(super) fn write_section(
                 let diff = c.result.as_ref().ok().map(|e| {
                     let d = e.paired.mean_difference();
                     match e.paired.ci95() {
-                        Some(ci) => format!("{} [{}, {}]", number(d), number(Some(ci.lo)), number(Some(ci.hi))),
+                        Some(ci) => format!(
+                            "{} [{}, {}]",
+                            number(d),
+                            number(Some(ci.lo)),
+                            number(Some(ci.hi))
+                        ),
                         None => number(d),
                     }
                 });
@@ -172,7 +186,11 @@ pub(super) fn write_section(
             }
             None => {
                 let is_reference = t.group.variant.is_some() && t.group.variant == report.reference;
-                row.push(if is_reference { "reference".into() } else { "—".into() });
+                row.push(if is_reference {
+                    "reference".into()
+                } else {
+                    "—".into()
+                });
                 row.push("—".into());
                 row.push("—".into());
             }
@@ -231,7 +249,8 @@ pub(super) fn write_section(
     if !convergence.series.is_empty() {
         plots.push((
             format!("{PLOT_PREFIX}convergence.svg"),
-            "Convergence: the best candidate's mean objective against the runs spent, per search".into(),
+            "Convergence: the best candidate's mean objective against the runs spent, per search"
+                .into(),
             Plot::Line(convergence),
         ));
     }
@@ -279,7 +298,10 @@ pub(super) fn write_section(
         }
         plots.push((
             format!("{PLOT_PREFIX}{k}.svg"),
-            format!("`{}` against `{name}`: every evaluated candidate (mean over its replicates)", report.objective),
+            format!(
+                "`{}` against `{name}`: every evaluated candidate (mean over its replicates)",
+                report.objective
+            ),
             Plot::Line(LinePlot {
                 title: format!("{} against {name}", report.objective),
                 x_label: name.clone(),
@@ -295,7 +317,10 @@ pub(super) fn write_section(
         match plot.to_svg(WIDTH, HEIGHT) {
             Ok(svg) => {
                 write(file, svg.as_bytes(), &mut files)?;
-                md.push_str(&format!("{caption}:\n\n![{}]({file})\n\n", file.trim_end_matches(".svg")));
+                md.push_str(&format!(
+                    "{caption}:\n\n![{}]({file})\n\n",
+                    file.trim_end_matches(".svg")
+                ));
             }
             Err(e) => md.push_str(&format!("({caption}: not drawn, {e})\n\n")),
         }

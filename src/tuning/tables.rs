@@ -75,30 +75,58 @@ fn dimension_names(tuned: &[Tuned]) -> Vec<(String, bool)> {
 fn json_column(name: &str, values: &[Option<serde_json::Value>]) -> Column {
     let present = || values.iter().flatten();
     if present().all(|v| v.is_i64()) {
-        Column::new(name.into(), values.iter().map(|v| v.as_ref().and_then(|v| v.as_i64())).collect::<Vec<_>>())
+        Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.as_ref().and_then(|v| v.as_i64()))
+                .collect::<Vec<_>>(),
+        )
     } else if present().all(|v| v.is_number()) {
-        Column::new(name.into(), values.iter().map(|v| v.as_ref().and_then(|v| v.as_f64())).collect::<Vec<_>>())
+        Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.as_ref().and_then(|v| v.as_f64()))
+                .collect::<Vec<_>>(),
+        )
     } else if present().all(|v| v.is_boolean()) {
-        Column::new(name.into(), values.iter().map(|v| v.as_ref().and_then(|v| v.as_bool())).collect::<Vec<_>>())
+        Column::new(
+            name.into(),
+            values
+                .iter()
+                .map(|v| v.as_ref().and_then(|v| v.as_bool()))
+                .collect::<Vec<_>>(),
+        )
     } else {
         Column::new(
             name.into(),
             values
                 .iter()
-                .map(|v| v.as_ref().map(|v| v.as_str().map_or_else(|| v.to_string(), String::from)))
+                .map(|v| {
+                    v.as_ref()
+                        .map(|v| v.as_str().map_or_else(|| v.to_string(), String::from))
+                })
                 .collect::<Vec<_>>(),
         )
     }
 }
 
 /// The value of dimension `name` at a candidate of group `t`.
-fn dimension_value(t: &Tuned, point: &crate::search::Point, name: &str) -> Option<serde_json::Value> {
+fn dimension_value(
+    t: &Tuned,
+    point: &crate::search::Point,
+    name: &str,
+) -> Option<serde_json::Value> {
     let dims = t.group.space.dimensions();
     let values = t.group.space.dimension_values(point);
-    dims.iter().zip(values).find(|(d, _)| d.name == name).map(|(_, v)| match v {
-        DimensionValue::Number(x) => serde_json::json!(x),
-        DimensionValue::Choice(c) => c,
-    })
+    dims.iter()
+        .zip(values)
+        .find(|(d, _)| d.name == name)
+        .map(|(_, v)| match v {
+            DimensionValue::Number(x) => serde_json::json!(x),
+            DimensionValue::Choice(c) => c,
+        })
 }
 
 /// Columns shared by both tables: variant, grid axes, cell.
@@ -107,7 +135,9 @@ fn group_columns(plan: &Plan, rows: &[&Tuned]) -> Vec<Column> {
     if plan.has_variants() {
         columns.push(Column::new(
             "variant".into(),
-            rows.iter().map(|t| t.group.variant.clone()).collect::<Vec<_>>(),
+            rows.iter()
+                .map(|t| t.group.variant.clone())
+                .collect::<Vec<_>>(),
         ));
     }
     if let Some(first) = rows.first() {
@@ -128,13 +158,19 @@ fn score_columns(prefix: &str, scores: &[Option<Score>]) -> Vec<Column> {
     let col = |name: &str, f: &dyn Fn(&Score) -> Option<f64>| {
         Column::new(
             format!("{prefix}{name}").into(),
-            scores.iter().map(|s| s.as_ref().and_then(f)).collect::<Vec<_>>(),
+            scores
+                .iter()
+                .map(|s| s.as_ref().and_then(f))
+                .collect::<Vec<_>>(),
         )
     };
     let count = |name: &str, f: &dyn Fn(&Score) -> usize| {
         Column::new(
             format!("{prefix}{name}").into(),
-            scores.iter().map(|s| s.as_ref().map(|s| f(s) as u64)).collect::<Vec<_>>(),
+            scores
+                .iter()
+                .map(|s| s.as_ref().map(|s| f(s) as u64))
+                .collect::<Vec<_>>(),
         )
     };
     vec![
@@ -161,7 +197,9 @@ fn trials_frame(plan: &Plan, tuned: &[Tuned]) -> PolarsResult<DataFrame> {
     ));
     columns.push(Column::new(
         "iteration".into(),
-        rows.iter().map(|(t, c)| t.candidates[*c].iteration).collect::<Vec<_>>(),
+        rows.iter()
+            .map(|(t, c)| t.candidates[*c].iteration)
+            .collect::<Vec<_>>(),
     ));
     for (name, _) in dimension_names(tuned) {
         let values: Vec<Option<serde_json::Value>> = rows
@@ -170,12 +208,21 @@ fn trials_frame(plan: &Plan, tuned: &[Tuned]) -> PolarsResult<DataFrame> {
             .collect();
         columns.push(json_column(&name, &values));
     }
-    let scores: Vec<Option<Score>> = rows.iter().map(|(t, c)| Some(t.candidates[*c].score())).collect();
+    let scores: Vec<Option<Score>> = rows
+        .iter()
+        .map(|(t, c)| Some(t.candidates[*c].score()))
+        .collect();
     columns.extend(score_columns("", &scores));
     columns.push(Column::new(
         "status".into(),
         rows.iter()
-            .map(|(t, c)| if t.candidates[*c].eliminated.is_some() { "eliminated" } else { "alive" })
+            .map(|(t, c)| {
+                if t.candidates[*c].eliminated.is_some() {
+                    "eliminated"
+                } else {
+                    "alive"
+                }
+            })
             .collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
@@ -192,7 +239,9 @@ fn trials_frame(plan: &Plan, tuned: &[Tuned]) -> PolarsResult<DataFrame> {
     ));
     columns.push(Column::new(
         "best".into(),
-        rows.iter().map(|(t, c)| t.winner == Some(*c)).collect::<Vec<_>>(),
+        rows.iter()
+            .map(|(t, c)| t.winner == Some(*c))
+            .collect::<Vec<_>>(),
     ));
     DataFrame::new(rows.len(), columns)
 }
@@ -206,13 +255,14 @@ pub(super) fn comparison_of<'a>(
     report.comparisons.iter().find(|c| {
         c.variant == variant
             && c.axes.len() == t.group.axes.len()
-            && c.axes.iter().zip(&t.group.axes).all(|((_, a), (_, b))| {
-                match (a, b) {
+            && c.axes
+                .iter()
+                .zip(&t.group.axes)
+                .all(|((_, a), (_, b))| match (a, b) {
                     (Some(a), Some(b)) => same_value(a, b),
                     (None, None) => true,
                     _ => false,
-                }
-            })
+                })
     })
 }
 
@@ -223,7 +273,10 @@ fn same_value(a: &crate::output::summary::KeyValue, b: &serde_json::Value) -> bo
         KeyValue::Bool(x) => b.as_bool() == Some(*x),
         KeyValue::Int(x) => b.as_f64() == Some(*x as f64),
         KeyValue::Float(x) => b.as_f64() == Some(*x),
-        KeyValue::Text(x) => b.as_str().map_or_else(|| b.to_string() == *x, |s| s == x),
+        KeyValue::Text(x) => match b.as_str() {
+            Some(s) => s == x,
+            None => serde_json::to_string(b).is_ok_and(|t| t == *x),
+        },
     }
 }
 
@@ -246,7 +299,9 @@ fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
     ));
     columns.push(Column::new(
         "candidates".into(),
-        rows.iter().map(|t| t.candidates.len() as u64).collect::<Vec<_>>(),
+        rows.iter()
+            .map(|t| t.candidates.len() as u64)
+            .collect::<Vec<_>>(),
     ));
     let search: Vec<Option<Score>> = rows
         .iter()
@@ -256,8 +311,12 @@ fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
     let held: Vec<Option<Score>> = rows
         .iter()
         .map(|t| {
-            let results: crate::search::Results =
-                t.holdout.iter().enumerate().map(|(r, o)| (r as u32, *o)).collect();
+            let results: crate::search::Results = t
+                .holdout
+                .iter()
+                .enumerate()
+                .map(|(r, o)| (r as u32, *o))
+                .collect();
             Some(Score::of(&results))
         })
         .collect();
@@ -272,7 +331,10 @@ fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
     };
     columns.push(Column::new(
         "reference".into(),
-        comparisons.iter().map(|c| c.map(|c| c.reference.clone())).collect::<Vec<_>>(),
+        comparisons
+            .iter()
+            .map(|c| c.map(|c| c.reference.clone()))
+            .collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         "n_pairs".into(),
@@ -281,33 +343,61 @@ fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
             .map(|v| v.map(|v| v as u64))
             .collect::<Vec<_>>(),
     ));
-    columns.push(Column::new("difference".into(), effect(&|e| e.paired.mean_difference())));
-    columns.push(Column::new("difference_ci_low".into(), effect(&|e| e.paired.ci95().map(|c| c.lo))));
-    columns.push(Column::new("difference_ci_high".into(), effect(&|e| e.paired.ci95().map(|c| c.hi))));
-    columns.push(Column::new("shift".into(), effect(&|e| e.shift.as_ref().map(|s| s.estimate))));
+    columns.push(Column::new(
+        "difference".into(),
+        effect(&|e| e.paired.mean_difference()),
+    ));
+    columns.push(Column::new(
+        "difference_ci_low".into(),
+        effect(&|e| e.paired.ci95().map(|c| c.lo)),
+    ));
+    columns.push(Column::new(
+        "difference_ci_high".into(),
+        effect(&|e| e.paired.ci95().map(|c| c.hi)),
+    ));
+    columns.push(Column::new(
+        "shift".into(),
+        effect(&|e| e.shift.as_ref().map(|s| s.estimate)),
+    ));
     columns.push(Column::new("p".into(), effect(&|e| e.paired.p_value())));
     columns.push(Column::new(
         "p_adjusted".into(),
-        comparisons.iter().map(|c| c.and_then(|c| c.adjusted.p)).collect::<Vec<_>>(),
+        comparisons
+            .iter()
+            .map(|c| c.and_then(|c| c.adjusted.p))
+            .collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         "correction".into(),
-        comparisons.iter().map(|c| c.map(|c| c.correction.name())).collect::<Vec<_>>(),
+        comparisons
+            .iter()
+            .map(|c| c.map(|c| c.correction.name()))
+            .collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         "family_size".into(),
-        comparisons.iter().map(|c| c.map(|c| c.family_size as u64)).collect::<Vec<_>>(),
+        comparisons
+            .iter()
+            .map(|c| c.map(|c| c.family_size as u64))
+            .collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         "verdict".into(),
-        comparisons.iter().map(|c| c.map(|c| c.verdict_text())).collect::<Vec<_>>(),
+        comparisons
+            .iter()
+            .map(|c| c.map(|c| c.verdict_text()))
+            .collect::<Vec<_>>(),
     ));
     DataFrame::new(rows.len(), columns)
 }
 
 /// `best/<group>.yaml` for every group with a winner (or with nothing to
 /// search: its configuration as written).
-fn write_best(plan: &Plan, report: &TuneReport, with_cell: bool) -> Result<Vec<PathBuf>, TuneError> {
+fn write_best(
+    plan: &Plan,
+    report: &TuneReport,
+    with_cell: bool,
+) -> Result<Vec<PathBuf>, TuneError> {
     let layout = Layout::new(report.dir.parent().unwrap_or(&report.dir));
     let dir = layout.best_dir();
     let deriver = plan.deriver();
@@ -332,7 +422,8 @@ fn write_best(plan: &Plan, report: &TuneReport, with_cell: bool) -> Result<Vec<P
             header.push_str(&format!("# tuned: {key} = {value}\n"));
         }
         if t.values.is_empty() {
-            header.push_str("# nothing was searched: no key of the space applies to this variant\n");
+            header
+                .push_str("# nothing was searched: no key of the space applies to this variant\n");
         }
         if let Some(score) = t.winner.map(|w| t.candidates[w].score()) {
             header.push_str(&format!(

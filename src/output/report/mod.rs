@@ -402,14 +402,83 @@ fn report_of(
     summary_plots(&mut analysis_md, grid)?;
     let pareto = pareto_plot_files(&results.name, &summaries, &mut analysis_md);
     summary_plots(&mut analysis_md, pareto)?;
-    let md = render_markdown(
+    let mut md = render_markdown(
         results,
         Some(&analysis_md),
         &links,
         plot_note(&trajectories).as_deref(),
     );
+    if let Some(section) = search_section(results_dir, out_dir)? {
+        md.push('\n');
+        md.push_str(&section);
+    }
     write("README.md", &md)?;
     Ok(out_dir.join("README.md"))
+}
+
+/// The report section a `tune` left in `results_dir/search/` (its
+/// `report.md`), with its plots copied into `out_dir`; None without one.
+fn search_section(results_dir: &Path, out_dir: &Path) -> Result<Option<String>, ReportError> {
+    let search = crate::results::Layout::new(results_dir).search_dir();
+    let section = search.join(crate::results::SEARCH_REPORT);
+    let Ok(text) = crate::config::read_input(&section) else {
+        return Ok(None);
+    };
+    let entries = std::fs::read_dir(&search).map_err(|e| ReportError::Read {
+        path: search.clone(),
+        message: e.to_string(),
+    })?;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with("search_") && name.ends_with(".svg") {
+            let bytes = std::fs::read(entry.path()).map_err(|e| ReportError::Read {
+                path: entry.path(),
+                message: e.to_string(),
+            })?;
+            let path = out_dir.join(&name);
+            write_bytes_atomically(&path, &bytes).map_err(|e| ReportError::Write {
+                path,
+                message: e.to_string(),
+            })?;
+        }
+    }
+    Ok(Some(text))
+}
+
+/// The report of a results directory that holds only a search (`tune`
+/// without `run`): a title, the experiment's description, and the search's
+/// section. None when `results_dir` has runs or no search.
+pub fn write_search_report(
+    results_dir: &Path,
+    out_dir: &Path,
+) -> Result<Option<PathBuf>, ReportError> {
+    check_out_dir(out_dir)?;
+    let layout = crate::results::Layout::new(results_dir);
+    if layout.runs_table().exists() {
+        return Ok(None);
+    }
+    let Some(section) = search_section(results_dir, out_dir)? else {
+        return Ok(None);
+    };
+    let name = results_dir
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "experiment".into());
+    let description = ExperimentSnapshot::read(&Layout::new(layout.search_dir()))
+        .description
+        .map(|d| format!("{}\n\n", markdown_text(&d)))
+        .unwrap_or_default();
+    let md = format!(
+        "# {}\n\n{description}The experiment's runs as written were not run (`run`); this \
+         report is its tuned comparison (`tune`).\n\n{section}",
+        markdown_text(&name)
+    );
+    let path = out_dir.join("README.md");
+    write_bytes_atomically(&path, md.as_bytes()).map_err(|e| ReportError::Write {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(Some(path))
 }
 
 #[cfg(test)]

@@ -10,6 +10,12 @@
 #
 # The winner is written into experiments/fig9.yaml, rounded to 3 significant
 # digits (docs/tuning.md has the run's figures).
+#
+# The range starts at 2 cm: a first search down to 5 mm chose 7.7 mm and
+# eta = 576, which made the fuzzy term a near-switching controller that
+# chattered on 2 of the 8 networks (control effort x20 and x35, the error
+# after the change 6.0 mm instead of 8.8 mm). The objective sees only the
+# error; the bound keeps the effort where the other variants have it.
 name: fig9_tune
 description: the search behind fig9's nn+pd+fuzzy_tuned (eta and a tied range, robot-frame inputs, 3 labels)
 base:
@@ -33,5 +39,5 @@ search:
   seed: 7
   space:
     controller.fuzzy.eta: {log_uniform: {lo: 0.1, hi: 3000.0}}
-    controller.fuzzy.range: {log_uniform: {lo: 0.005, hi: 0.5}, tied: true}
+    controller.fuzzy.range: {log_uniform: {lo: 0.02, hi: 0.5}, tied: true}
   holdout: {count: 8, seed: 10}

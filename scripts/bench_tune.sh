@@ -15,30 +15,37 @@
 # time of the search (the held-out re-run excluded for Optuna; for `tune`
 # the whole command, held-out runs included).
 #
-# Usage: scripts/bench_tune.sh [SEEDS]   (default 5)
+# Usage: scripts/bench_tune.sh [SEEDS] [REPLICATES]
+#   SEEDS       search seeds, default 5;
+#   REPLICATES  search replicates, default 8 (the file's); the budget is
+#               80 full evaluations: 80 x REPLICATES runs (random: 10x).
 # Needs: pip install optuna cmaes pyarrow
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=${1:-5}
+replicates=${2:-8}
 cargo build --release --quiet
 bin="$(pwd)/${CARGO_TARGET_DIR:-target}/release/neurointerface"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-exp=experiments/benchmark/tune_fuzzy.yaml
-python3 - "$bin" "$exp" "$seeds" "$work" <<'PY'
+exp=$work/tune_fuzzy.yaml
+sed "s/  count: 8\$/  count: $replicates/; s/budget: 640/budget: $((80 * replicates))/" \
+  experiments/benchmark/tune_fuzzy.yaml > "$exp"
+python3 - "$bin" "$exp" "$seeds" "$work" "$replicates" <<'PY'
 import json, os, statistics, subprocess, sys, time
 import pyarrow.parquet as pq
-binp, exp, seeds, work = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+binp, exp, seeds, work, replicates = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4], int(sys.argv[5])
+budget = 80 * replicates
 text = open(exp).read()
 pin = ["taskset", "-c", "0"]
 results = {}
 def add(method, held, seconds):
     results.setdefault(method, []).append((held, seconds))
 for seed in range(1, seeds + 1):
-    for method, budget in [("race", 640), ("cmaes", 640), ("random", 6400)]:
+    for method, b in [("race", budget), ("cmaes", budget), ("random", 10 * budget)]:
         t = (text.replace("method: race", f"method: {method}")
                  .replace("seed: 1\n", f"seed: {seed}\n")
-                 .replace("budget: 640", f"budget: {budget}"))
+                 .replace(f"budget: {budget}", f"budget: {b}"))
         path = os.path.join(work, f"{method}-{seed}.yaml")
         open(path, "w").write(t)
         out = os.path.join(work, f"out-{method}-{seed}")
@@ -55,7 +62,7 @@ for seed in range(1, seeds + 1):
         j = json.loads(res.stdout.strip().splitlines()[-1])
         add(f"Optuna {sampler.upper() if sampler == 'tpe' else 'CMA-ES'} ({'batched' if mode == 'batch' else 'one trial at a time'})",
             j["holdout"], j["seconds"])
-print(f"{seeds} seeds, one core each; held-out mean of the winner's rms_position_error_after_change (m) over 16 replicates\n")
+print(f"{seeds} seeds, {replicates} search replicates, {budget} runs, one core each; held-out mean of the winner's rms_position_error_after_change (m) over 16 replicates\n")
 print("| method | held-out mean (mean over seeds) | min | max | search wall time (s, median) |")
 print("|---|---|---|---|---|")
 for method, rows in results.items():

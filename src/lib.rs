@@ -7,8 +7,10 @@
 //! [`trajectory`] for one run; an experiment file → [`experiment`] (a
 //! [`Plan`](experiment::Plan) of distinct runs) → [`runner`] (the runs, in
 //! parallel, stored as they finish) → [`output`] (the `runs.parquet` table
-//! read back, a markdown report, a comparison with a baseline). No module
-//! imports one above it in that chain. The results directory's format (its
+//! read back, a markdown report, a comparison with a baseline); a search of
+//! the settings (`tune`) is [`tuning`], on the ask/tell methods of
+//! [`search`] (which know nothing of runs), above the runner and the
+//! output. No module imports one above it in that chain. The results directory's format (its
 //! paths, records and checksums) is [`results`]', below both.
 //!
 //! Equation numbers (Eq. N) cite the source paper; `docs/model.md §N` cites the

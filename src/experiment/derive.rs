@@ -2,82 +2,30 @@
 //! candidate's values written last (after the base, the axes, the draws and
 //! the variant, as if a variant had written them), resolved, checked and
 //! identified exactly as planning does, so that a candidate × replicate is
-//! an ordinary run with the run id `run` would give it. Also the plan of
-//! the held-out replicates, and the checks of the `search:` section that
-//! need the planned runs.
+//! an ordinary run with the run id `run` would give it; and the checks of
+//! the `search:` section that need the planned runs.
 
 use serde_yaml_ng::Value;
 
 use super::cell;
 use super::grid::Grid;
-use super::plan::{Plan, PlannedRun, run_id_of_json};
-use super::search::{KeyRange, SearchSpec};
+use super::planned::{PlannedRun, run_id_of_json};
+use super::search::KeyRange;
 use super::spec::ExperimentSpec;
-use crate::config::{ConfigError, ConfigIssue, RunConfig};
+use crate::config::{ConfigIssue, RunConfig};
 
 /// Derives runs from a plan's cells (holds the plan's grid).
 pub struct Deriver<'a> {
-    plan: &'a Plan,
+    spec: &'a ExperimentSpec,
     grid: Grid,
 }
 
-impl Plan {
-    /// The `search:` section, when the file has one.
-    pub fn search(&self) -> Option<&SearchSpec> {
-        self.spec.search.as_ref()
-    }
-
-    /// The key paths the `replicates:` section draws (axes of the plan too).
-    pub fn drawn_keys(&self) -> Vec<String> {
-        self.spec
-            .replicates
-            .iter()
-            .flat_map(|r| r.draws.iter().map(|(k, _)| k.clone()))
-            .collect()
-    }
-
-    /// The seed of the `replicates:` section, when there is one.
-    pub fn replicate_seed(&self) -> Option<u64> {
-        self.spec.replicates.as_ref().map(|r| r.seed)
-    }
-
-    /// The same file planned with the `replicates:` section's count and
-    /// seed replaced by `count` and `seed` (a search's held-out replicates:
-    /// `run` on the file with those two numbers edited plans the same runs).
-    pub fn with_replicates(&self, count: u32, seed: u64) -> Result<Plan, ConfigError> {
-        let (text, sets) = &*self.spec.source;
-        let default_name = self.spec.name.clone();
-        let (spec, issues) = ExperimentSpec::parse_with(
-            text,
-            &self.spec.file,
-            &default_name,
-            sets,
-            Some((count, seed)),
-        )?;
-        Plan::build(spec, issues)
-    }
-
-    /// A [`Deriver`] of runs from this plan's cells.
-    pub fn deriver(&self) -> Deriver<'_> {
+impl<'a> Deriver<'a> {
+    /// A deriver of runs from the cells of `spec`.
+    pub(crate) fn new(spec: &'a ExperimentSpec) -> Self {
         Deriver {
-            plan: self,
-            grid: Grid::of(&self.spec),
-        }
-    }
-
-    /// A plan of `runs` (derived from this one's cells), under this plan's
-    /// name, record and axes: what a search hands to the runner. The runs
-    /// are renumbered in order.
-    pub fn with_runs(&self, mut runs: Vec<PlannedRun>) -> Plan {
-        for (i, r) in runs.iter_mut().enumerate() {
-            r.index = i;
-        }
-        Plan {
-            spec: self.spec.clone(),
-            axis_names: self.axis_names.clone(),
-            cells: runs.len(),
-            excluded: 0,
-            runs,
+            spec,
+            grid: Grid::of(spec),
         }
     }
 }
@@ -94,7 +42,7 @@ impl Deriver<'_> {
         values: &[(String, serde_json::Value)],
     ) -> Result<PlannedRun, Vec<ConfigIssue>> {
         let cell = cell.or(base.cells.first().copied());
-        let spec = &self.plan.spec;
+        let spec = self.spec;
         let extra: Vec<(String, Value)> = values
             .iter()
             .map(|(path, v)| {
@@ -141,15 +89,15 @@ impl Deriver<'_> {
 /// variant; its bounds (and each choice) make a valid run of every variant
 /// it applies to; the budget pays for one step of the method for each
 /// variant's space. Paths are in the file's terms (`search.space.<key>`).
-pub(super) fn check_search(plan: &Plan) -> Vec<ConfigIssue> {
-    let Some(search) = plan.search() else {
+pub(super) fn check_search(spec: &ExperimentSpec, runs: &[PlannedRun]) -> Vec<ConfigIssue> {
+    let Some(search) = spec.search.as_ref() else {
         return Vec::new();
     };
     let mut issues = Vec::new();
-    let deriver = plan.deriver();
+    let deriver = Deriver::new(spec);
     // The first run of each variant (or of the experiment).
     let mut firsts: Vec<&PlannedRun> = Vec::new();
-    for run in &plan.runs {
+    for run in runs {
         if !firsts.iter().any(|f| f.variant == run.variant) {
             firsts.push(run);
         }
@@ -223,7 +171,7 @@ pub(super) fn check_search(plan: &Plan) -> Vec<ConfigIssue> {
         let settings = crate::search::Settings {
             method: search.method,
             direction: crate::stats::Direction::LowerIsBetter,
-            replicates: plan.replicates().unwrap_or(1),
+            replicates: spec.replicates.as_ref().map_or(1, |r| r.count),
             budget: search.budget,
             seed: search.seed,
             block: search.block,

@@ -26,6 +26,7 @@ mod grid;
 mod hint;
 mod key_path;
 mod plan;
+mod planned;
 mod problems;
 pub mod regression;
 mod resolved;

@@ -11,13 +11,18 @@ use std::path::Path;
 
 use rayon::prelude::*;
 use serde_yaml_ng::Value;
-use sha2::{Digest, Sha256};
 
 use super::cell;
+use super::derive::Deriver;
 use super::exclusion::excluded_cells;
 use super::grid::{Dimension, Grid, axis_value};
 use super::key_path::{self, contains, get_path, json_text_at};
+pub use super::planned::PlannedRun;
+#[cfg(test)]
+pub(crate) use super::planned::run_id;
+use super::planned::run_id_of_json;
 use super::problems::{self, CellProblem, FileProblems};
+use super::search::SearchSpec;
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
 use crate::config::{ConfigError, ConfigIssue, RunConfig, ValidRunConfig};
 
@@ -25,27 +30,6 @@ use crate::config::{ConfigError, ConfigIssue, RunConfig, ValidRunConfig};
 /// removes the offending value and tries again, so that several type
 /// errors are all reported).
 const MAX_TYPE_ERRORS_PER_CELL: usize = 20;
-
-/// One distinct run of a [`Plan`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlannedRun {
-    /// Position in the plan (0-based), the order of the tables.
-    pub index: usize,
-    /// Stable identity: hash of the resolved configuration and the model version.
-    pub id: String,
-    /// The variant name, when the experiment has variants.
-    pub variant: Option<String>,
-    /// The value of each axis ([`Plan::axis_names`] order) in the resolved
-    /// configuration, or None where the axis does not apply (a variant
-    /// overrode or switched off what it sets).
-    pub axes: Vec<Option<serde_json::Value>>,
-    /// The replicate index (0-based), when the experiment has `replicates:`.
-    pub replicate: Option<u32>,
-    /// The resolved run configuration, validated.
-    pub config: ValidRunConfig,
-    /// The grid cells that gave this run (more than one after dedupe).
-    pub cells: Vec<usize>,
-}
 
 /// An experiment file, checked and expanded into its distinct runs.
 ///
@@ -74,26 +58,6 @@ enum Cell {
     Invalid(Vec<CellProblem>),
     /// A run (index still to be assigned).
     Valid(Box<PlannedRun>),
-}
-
-/// Stable identity of a resolved run configuration: the first 16 hex
-/// digits of SHA-256 over the model version and the configuration's JSON
-/// (fields in schema order, shortest round-trip floats).
-/// (Planning uses [`run_id_of_json`], which takes the JSON it already has.)
-#[cfg(test)]
-pub(crate) fn run_id(config: &RunConfig) -> String {
-    run_id_of_json(&serde_json::to_string(config).unwrap_or_default())
-}
-
-/// [`run_id`] of a configuration already turned into compact JSON text
-/// (fields in schema order, shortest round-trip floats), so that planning
-/// serialises each configuration once.
-pub(super) fn run_id_of_json(json: &str) -> String {
-    let mut hasher = Sha256::new();
-    hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
-    hasher.update(json.as_bytes());
-    let digest = hasher.finalize();
-    digest[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
 
 impl Plan {
@@ -172,7 +136,7 @@ impl Plan {
             runs,
             spec,
         };
-        let search_issues = super::derive::check_search(&plan);
+        let search_issues = super::derive::check_search(&plan.spec, &plan.runs);
         if !search_issues.is_empty() {
             return Err(plan.spec.error(search_issues));
         }
@@ -355,6 +319,64 @@ fn check_tree(mut tree: Value) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
         }
     }
     Err(found)
+}
+
+impl Plan {
+    /// The `search:` section, when the file has one.
+    pub fn search(&self) -> Option<&SearchSpec> {
+        self.spec.search.as_ref()
+    }
+
+    /// The key paths the `replicates:` section draws (axes of the plan too).
+    pub fn drawn_keys(&self) -> Vec<String> {
+        self.spec
+            .replicates
+            .iter()
+            .flat_map(|r| r.draws.iter().map(|(k, _)| k.clone()))
+            .collect()
+    }
+
+    /// The seed of the `replicates:` section, when there is one.
+    pub fn replicate_seed(&self) -> Option<u64> {
+        self.spec.replicates.as_ref().map(|r| r.seed)
+    }
+
+    /// The same file planned with the `replicates:` section's count and
+    /// seed replaced by `count` and `seed` (a search's held-out replicates:
+    /// `run` on the file with those two numbers edited plans the same runs).
+    pub fn with_replicates(&self, count: u32, seed: u64) -> Result<Plan, ConfigError> {
+        let (text, sets) = &*self.spec.source;
+        let default_name = self.spec.name.clone();
+        let (spec, issues) = ExperimentSpec::parse_with(
+            text,
+            &self.spec.file,
+            &default_name,
+            sets,
+            Some((count, seed)),
+        )?;
+        Plan::build(spec, issues)
+    }
+
+    /// A [`Deriver`] of runs from this plan's cells.
+    pub fn deriver(&self) -> Deriver<'_> {
+        Deriver::new(&self.spec)
+    }
+
+    /// A plan of `runs` (derived from this one's cells), under this plan's
+    /// name, record and axes: what a search hands to the runner. The runs
+    /// are renumbered in order.
+    pub fn with_runs(&self, mut runs: Vec<PlannedRun>) -> Plan {
+        for (i, r) in runs.iter_mut().enumerate() {
+            r.index = i;
+        }
+        Plan {
+            spec: self.spec.clone(),
+            axis_names: self.axis_names.clone(),
+            cells: runs.len(),
+            excluded: 0,
+            runs,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -354,7 +354,11 @@ impl Search for Race {
     /// races go through the replicates in order): fewest runs not ok, then
     /// the mean, so a winner never diverges where another did not.
     fn best(&self) -> Option<usize> {
-        let among = if self.alive.is_empty() {
+        // Until the current race reaches its first test, its new
+        // candidates have too few replicates to stand against the elites:
+        // the best is the last race's.
+        let first = self.settings.first_test.min(self.settings.replicates);
+        let among = if self.alive.is_empty() || (self.seen < first && !self.elites.is_empty()) {
             &self.elites
         } else {
             &self.alive

@@ -124,7 +124,10 @@ pub struct Tuned {
     pub values: Vec<(String, serde_json::Value)>,
     /// Runs spent by the search.
     pub spent: u64,
-    /// (runs spent, best score) after each round: the convergence trace.
+    /// (runs spent, the current best candidate's score over the replicates
+    /// it has been evaluated on) after each round: the convergence trace.
+    /// Not monotone: the incumbent's mean moves as it meets more replicates,
+    /// and a new incumbent may rest on other ones.
     pub trace: Vec<(u64, Score)>,
     /// The winner's outcomes on the held-out replicates, in replicate order.
     pub holdout: Vec<Outcome>,

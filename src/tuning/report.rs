@@ -219,9 +219,9 @@ pub(super) fn write_section(
     md.push('\n');
     // Convergence.
     let convergence = LinePlot {
-        title: format!("Best {} so far", report.objective),
+        title: format!("The current best candidate's {}", report.objective),
         x_label: "runs spent".into(),
-        y_label: format!("{} (mean over the search replicates)", report.objective),
+        y_label: format!("{} (mean over the replicates it has run)", report.objective),
         series: report
             .tuned
             .iter()

@@ -1,0 +1,50 @@
+//! One distinct run of a plan ([`PlannedRun`]) and its identity
+//! ([`run_id_of_json`]): what planning and the runs derived for a search
+//! ([`super::derive`]) both make.
+
+use sha2::{Digest, Sha256};
+
+#[cfg(test)]
+use crate::config::RunConfig;
+use crate::config::ValidRunConfig;
+
+/// One distinct run of a [`Plan`](super::Plan).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedRun {
+    /// Position in the plan (0-based), the order of the tables.
+    pub index: usize,
+    /// Stable identity: hash of the resolved configuration and the model version.
+    pub id: String,
+    /// The variant name, when the experiment has variants.
+    pub variant: Option<String>,
+    /// The value of each axis ([`Plan::axis_names`](super::Plan::axis_names) order) in the resolved
+    /// configuration, or None where the axis does not apply (a variant
+    /// overrode or switched off what it sets).
+    pub axes: Vec<Option<serde_json::Value>>,
+    /// The replicate index (0-based), when the experiment has `replicates:`.
+    pub replicate: Option<u32>,
+    /// The resolved run configuration, validated.
+    pub config: ValidRunConfig,
+    /// The grid cells that gave this run (more than one after dedupe).
+    pub cells: Vec<usize>,
+}
+
+/// Stable identity of a resolved run configuration: the first 16 hex
+/// digits of SHA-256 over the model version and the configuration's JSON
+/// (fields in schema order, shortest round-trip floats).
+/// (Planning uses [`run_id_of_json`], which takes the JSON it already has.)
+#[cfg(test)]
+pub(crate) fn run_id(config: &RunConfig) -> String {
+    run_id_of_json(&serde_json::to_string(config).unwrap_or_default())
+}
+
+/// [`run_id`] of a configuration already turned into compact JSON text
+/// (fields in schema order, shortest round-trip floats), so that planning
+/// serialises each configuration once.
+pub(crate) fn run_id_of_json(json: &str) -> String {
+    let mut hasher = Sha256::new();
+    hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
+    hasher.update(json.as_bytes());
+    let digest = hasher.finalize();
+    digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+}

@@ -24,7 +24,7 @@ pub(crate) fn temporary_sibling(path: &Path) -> PathBuf {
 
 /// Write the file through `fill`, then move it into place atomically.
 /// Creates parent directories as needed.
-pub(crate) fn write_atomically<F>(path: &Path, fill: F) -> io::Result<()>
+pub fn write_atomically<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
@@ -63,23 +63,76 @@ pub(crate) fn remove_if_present(path: &Path) -> io::Result<()> {
     }
 }
 
-/// Write through `fill` to a sibling temporary file, optionally fsync it,
-/// then rename it over `path`.
+/// What `path` is when it is there and not a regular file: "a symbolic
+/// link", "a directory", "a FIFO", "a socket", "a device"; None when it is
+/// absent or a regular file. The link itself is looked at, never followed.
+pub(crate) fn special_kind(path: &Path) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let kind = fs::symlink_metadata(path).ok()?.file_type();
+    if kind.is_file() {
+        None
+    } else if kind.is_symlink() {
+        Some("a symbolic link")
+    } else if kind.is_dir() {
+        Some("a directory")
+    } else if kind.is_fifo() {
+        Some("a FIFO")
+    } else if kind.is_socket() {
+        Some("a socket")
+    } else if kind.is_block_device() || kind.is_char_device() {
+        Some("a device")
+    } else {
+        Some("not a regular file")
+    }
+}
+
+/// An error when `path` is there and not a regular file: every file the
+/// tool writes is a new file renamed into place, and a symlink, device,
+/// FIFO, socket or directory in its place is refused (never written
+/// through, never replaced).
+pub fn refuse_special(path: &Path) -> io::Result<()> {
+    match special_kind(path) {
+        None => Ok(()),
+        Some(kind) => Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "{} is {kind}, not a regular file; refusing to write through it or replace it \
+                 (remove it, or write elsewhere)",
+                path.display()
+            ),
+        )),
+    }
+}
+
+/// A new temporary file at `tmp`, created exclusively (`O_CREAT | O_EXCL`:
+/// never an existing file or a link planted at its name).
+pub(crate) fn create_new(tmp: &Path) -> io::Result<fs::File> {
+    fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(tmp)
+}
+
+/// Write through `fill` to a sibling temporary file (created exclusively),
+/// optionally fsync it, then rename it over `path`. A `path` that is a
+/// symlink, directory, FIFO, socket or device is refused
+/// ([`refuse_special`]), before and again just before the rename.
 pub(crate) fn write_atomically_with<F>(path: &Path, sync: bool, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut fs::File) -> io::Result<()>,
 {
+    refuse_special(path)?;
     let tmp = temporary_sibling(path);
     let result = (|| {
         // The parent directories are made only when the file cannot be
         // created without them (one system call per file saved when they exist).
-        let mut file = match fs::File::create(&tmp) {
+        let mut file = match create_new(&tmp) {
             Err(e) if e.kind() == io::ErrorKind::NotFound => {
                 match path.parent().filter(|p| !p.as_os_str().is_empty()) {
                     Some(parent) => fs::create_dir_all(parent)?,
                     None => return Err(e),
                 }
-                fs::File::create(&tmp)?
+                create_new(&tmp)?
             }
             other => other?,
         };
@@ -88,6 +141,7 @@ where
         if sync {
             file.sync_all()?;
         }
+        refuse_special(path)?;
         fs::rename(&tmp, path)
     })();
     if result.is_err() {
@@ -97,7 +151,7 @@ where
 }
 
 /// Write `bytes` to `path` atomically.
-pub(crate) fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomically(path, |f| f.write_all(bytes))
 }
 
@@ -113,6 +167,38 @@ mod tests {
         assert_eq!(fs::read(&path).unwrap(), b"hello");
         let entries: Vec<_> = fs::read_dir(path.parent().unwrap()).unwrap().collect();
         assert_eq!(entries.len(), 1);
+    }
+
+    #[test]
+    fn a_symlink_or_fifo_in_the_place_of_the_file_is_refused_and_left_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let outside = dir.path().join("outside.txt");
+        fs::write(&outside, "keep me").unwrap();
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink(&outside, &link).unwrap();
+        let err = write_bytes_atomically(&link, b"new").unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("is a symbolic link, not a regular file"),
+            "{err}"
+        );
+        assert_eq!(fs::read_to_string(&outside).unwrap(), "keep me");
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        let fifo = dir.path().join("fifo");
+        let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+        // SAFETY: a valid NUL-terminated path; mkfifo only creates a node.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        let err = write_bytes_replacing(&fifo, b"x").unwrap_err();
+        assert!(err.to_string().contains("is a FIFO"), "{err}");
+        let err = write_bytes_atomically(dir.path(), b"x").unwrap_err();
+        assert!(err.to_string().contains("is a directory"), "{err}");
+        // Nothing is left behind: the outside file, the link, the FIFO.
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 3);
     }
 
     #[test]

@@ -62,7 +62,9 @@
 //! ```
 #![warn(missing_docs)]
 
-pub(crate) mod atomic;
+/// Atomic, link-refusing file writes; public for the binary's own files.
+#[doc(hidden)]
+pub mod atomic;
 #[doc(hidden)]
 pub mod bench_support;
 pub mod cluster;

@@ -772,3 +772,172 @@ fn a_lock_file_that_is_a_link_or_a_fifo_is_refused_never_followed() {
         assert!(!dir.path().join("nowhere").exists());
     }
 }
+
+// Class 1: every file is written as a new file renamed into place; a
+// symlink, FIFO or device found where a file goes is refused, never
+// written through or replaced.
+
+/// `slurm` and `run` with a symlink (to a file outside) or a FIFO planted
+/// where they write `slurm/merge.sh`, `slurm/experiment.yaml` or the
+/// results' `experiment.yaml`: each is refused naming the path, the outside
+/// file keeps its bytes and its mode, and the planted entry is still there.
+#[test]
+fn symlinks_and_fifos_in_an_output_directory_are_refused_never_written_through() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = write(d, "r.yaml", "name: r\nbase: {sim: {duration: 1.0}}\n");
+    let outside = d.join("v");
+    let planted = |command: &str, rel: &str, fifo: bool| -> std::path::PathBuf {
+        let out = d.join(format!("o-{command}-{}-{fifo}", rel.replace('/', "_")));
+        let target = out.join("r").join(rel);
+        std::fs::create_dir_all(target.parent().unwrap()).unwrap();
+        if fifo {
+            let c = std::ffi::CString::new(target.as_os_str().as_bytes()).unwrap();
+            // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
+            assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        } else {
+            std::os::unix::fs::symlink(&outside, &target).unwrap();
+        }
+        out
+    };
+    for (command, rel) in [
+        ("slurm", "slurm/merge.sh"),
+        ("slurm", "slurm/experiment.yaml"),
+        ("slurm", "experiment.yaml"),
+        ("run", "experiment.yaml"),
+    ] {
+        for fifo in [false, true] {
+            std::fs::write(&outside, "keep me\n").unwrap();
+            std::fs::set_permissions(&outside, std::fs::Permissions::from_mode(0o600)).unwrap();
+            let out = planted(command, rel, fifo);
+            let mut cmd = bin();
+            cmd.arg(command).arg(&file).arg("--out").arg(&out);
+            match command {
+                "slurm" => cmd.args(["--shards", "1"]),
+                _ => cmd.arg("--quiet"),
+            };
+            let output = cmd.output().unwrap();
+            let err = stderr(&output);
+            assert_ne!(
+                output.status.code(),
+                Some(0),
+                "{command} {rel} {fifo}: {err}"
+            );
+            let kind = if fifo {
+                "is a FIFO"
+            } else {
+                "is a symbolic link"
+            };
+            assert!(
+                err.contains(kind) && err.contains(rel),
+                "{command} {rel} {fifo}: {err}"
+            );
+            assert_printable(command, &output.stderr);
+            assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep me\n");
+            let mode = std::fs::metadata(&outside).unwrap().permissions().mode() & 0o777;
+            assert_eq!(
+                mode, 0o600,
+                "{command} {rel}: the outside file's mode changed"
+            );
+            let t = std::fs::symlink_metadata(out.join("r").join(rel))
+                .unwrap()
+                .file_type();
+            assert!(
+                if fifo { t.is_fifo() } else { t.is_symlink() },
+                "{command} {rel}"
+            );
+            if command == "slurm" {
+                // Every target is checked before the first is written.
+                let written = std::fs::read_dir(out.join("r/slurm")).map_or(0, |d| {
+                    d.flatten()
+                        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+                        .count()
+                });
+                assert_eq!(written, 0, "{rel}: slurm wrote some files first");
+            }
+        }
+    }
+}
+
+// Class 2: every writer takes the lock.
+
+/// While another process holds `DIR/<name>/.lock` (a `run`, say: here the
+/// test holds it), `report` (it rewrites summary.parquet and
+/// comparisons.parquet) and `slurm` (it rewrites experiment.yaml) refuse,
+/// naming the directory in use, and change nothing.
+#[test]
+fn report_and_slurm_refuse_while_another_process_holds_the_lock() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = write(
+        d,
+        "r2.yaml",
+        "name: r2\nbase: {sim: {duration: 1.0}}\ngrid: {robot.mass: [9, 10]}\n",
+    );
+    let out = d.join("o");
+    assert_success(
+        &bin()
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .output()
+            .unwrap(),
+    );
+    let results = out.join("r2");
+    let before: Vec<(String, Vec<u8>)> = ["summary.parquet", "experiment.yaml", "runs.parquet"]
+        .iter()
+        .map(|f| {
+            (
+                f.to_string(),
+                std::fs::read(results.join(f)).unwrap_or_default(),
+            )
+        })
+        .collect();
+    let lock = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(results.join(".lock"))
+        .unwrap();
+    lock.try_lock().unwrap();
+    let report = bin()
+        .arg("report")
+        .arg(&results)
+        .arg("--out")
+        .arg(d.join("rep"))
+        .output()
+        .unwrap();
+    let slurm = bin()
+        .arg("slurm")
+        .arg(&file)
+        .args(["--shards", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    for (what, output) in [("report", &report), ("slurm", &slurm)] {
+        let err = stderr(output);
+        assert_eq!(output.status.code(), Some(1), "{what}: {err}");
+        assert!(err.contains("is in use"), "{what}: {err}");
+    }
+    assert!(!results.join("slurm").exists(), "slurm wrote its scripts");
+    for (f, bytes) in &before {
+        assert_eq!(
+            &std::fs::read(results.join(f)).unwrap_or_default(),
+            bytes,
+            "{f} changed"
+        );
+    }
+    lock.unlock().unwrap();
+    // Once it is free, both work.
+    assert_success(
+        &bin()
+            .arg("report")
+            .arg(&results)
+            .arg("--out")
+            .arg(d.join("rep"))
+            .output()
+            .unwrap(),
+    );
+}

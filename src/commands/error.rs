@@ -183,6 +183,13 @@ impl Classify for neurointerface::tuning::TuneError {
     }
 }
 
+/// Another process works in the directory, or its lock file cannot be made.
+impl Classify for neurointerface::runner::LockError {
+    fn kind(&self) -> Kind {
+        Kind::Failure
+    }
+}
+
 impl Classify for MergeError {
     fn kind(&self) -> Kind {
         match self {

@@ -23,6 +23,16 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
     // A results directory that is not there is told below, with what to do.
     super::paths::output_dir("results directory", &args.results)?;
     super::paths::output_dir("--out", &out)?;
+    // `report` rewrites summary.parquet and comparisons.parquet in the
+    // results directory: not while a run, merge or slurm works there.
+    let _lock = if args.results.is_dir() {
+        Some(neurointerface::runner::ResultsLock::acquire(
+            &args.results,
+            neurointerface::runner::LockMode::Exclusive,
+        )?)
+    } else {
+        None
+    };
     // A directory with only a search (`tune` without `run`): its tuned comparison.
     if let Some(path) = neurointerface::output::report::write_search_report(&args.results, &out)? {
         outln!("report: {}", path.display());

@@ -89,16 +89,32 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     // Every argument is checked (by generating the scripts) before the
     // first file is written: a bad flag leaves the directory as it was.
     let scripts = generate(&setup)?;
+    // It writes into the experiment directory: not while a run, merge or
+    // report works there (the lock is released when the command ends).
+    let _lock = neurointerface::runner::ResultsLock::acquire(
+        layout.dir(),
+        neurointerface::runner::LockMode::Exclusive,
+    )?;
+    // Every target is checked before the first is written.
+    for path in [frozen.clone(), layout.experiment_file()]
+        .into_iter()
+        .chain(scripts.scripts.iter().map(|s| slurm_dir.join(&s.file_name)))
+    {
+        neurointerface::atomic::refuse_special(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
     std::fs::create_dir_all(&slurm_dir)
         .with_context(|| format!("cannot create {}", slurm_dir.display()))?;
     // The jobs run a frozen copy of the resolved experiment; the results
     // directory gets the same text, so shards and merge plan the same runs.
     let resolved = plan.resolved_yaml();
-    std::fs::write(&frozen, &resolved)
-        .with_context(|| format!("cannot write {}", frozen.display()))?;
+    // Each file is a new file renamed into place: a symlink, device or
+    // FIFO found where one goes is refused, never written through.
     let snapshot = layout.experiment_file();
-    std::fs::write(&snapshot, &resolved)
-        .with_context(|| format!("cannot write {}", snapshot.display()))?;
+    for path in [&frozen, &snapshot] {
+        neurointerface::atomic::write_bytes_atomically(path, resolved.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
     // Scripts of an earlier, larger split would be confusing: remove them.
     for entry in std::fs::read_dir(&slurm_dir)?.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
@@ -109,10 +125,14 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     std::fs::create_dir_all(&scripts.log_dir)?;
     for script in &scripts.scripts {
         let path = slurm_dir.join(&script.file_name);
-        std::fs::write(&path, &script.text)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        use std::io::Write;
         use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))?;
+        // The mode is set on the new file before it is renamed into place.
+        neurointerface::atomic::write_atomically(&path, |f| {
+            f.write_all(script.text.as_bytes())?;
+            f.set_permissions(std::fs::Permissions::from_mode(0o755))
+        })
+        .with_context(|| format!("cannot write {}", path.display()))?;
     }
     let (loads, imbalance) = shard_balance(&plan, shards);
     let busiest = loads.iter().max().copied().unwrap_or(0) as f64 / 1e12;

@@ -82,7 +82,9 @@ impl Store {
             return Ok(());
         }
         let temporary = temporary_sibling(&path);
-        fs::write(&temporary, text).map_err(io_error(&temporary))?;
+        crate::atomic::create_new(&temporary)
+            .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()))
+            .map_err(io_error(&temporary))?;
         let linked = fs::hard_link(&temporary, &path);
         let _ = fs::remove_file(&temporary);
         match linked {

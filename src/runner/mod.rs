@@ -25,7 +25,7 @@ mod trajectory_writer;
 pub use crate::cluster::ShardSpec;
 pub use crate::results::{RunRecord, StoreError, TrajectoryInfo};
 pub use evaluator::Evaluator;
-pub use lock::LockError;
+pub use lock::{LockError, LockMode, ResultsLock};
 pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};

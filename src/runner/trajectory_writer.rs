@@ -96,7 +96,8 @@ impl TrajectoryWriter {
         let result = (|| -> Result<(), WriteCause> {
             let frame = self.frame(&self.buffer)?;
             if self.writer.is_none() {
-                let file = fs::File::create(&self.tmp)?;
+                crate::atomic::refuse_special(&self.path)?;
+                let file = crate::atomic::create_new(&self.tmp)?;
                 self.writer = Some(StreamWriter::new(file, frame.schema(), Codec::Zstd)?);
             }
             if frame.height() > 0
@@ -123,6 +124,7 @@ impl TrajectoryWriter {
                 // See `write_bytes_replacing` for why the old file goes first.
                 // The checksum is of the bytes as they reached the file.
                 let hash = sha256_hex(&fs::read(&self.tmp)?);
+                crate::atomic::refuse_special(&self.path)?;
                 remove_if_present(&self.path)?;
                 fs::rename(&self.tmp, &self.path)?;
                 Ok(hash)

@@ -495,3 +495,44 @@ replicates:
         "winner kp {kp}, kd {kd}: {winner} vs the grid optimum {grid_best}"
     );
 }
+
+/// `plan` says what `tune` would do; `tune` without `--quiet` (stderr not a
+/// terminal) prints a line per search each time its iteration changes, and
+/// the held-out stage.
+#[test]
+fn plan_tells_the_search_and_tune_prints_plain_progress_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "tiny.yaml", &tiny(400));
+    let plan = bin().arg("plan").arg(&file).output().unwrap();
+    assert_success(&plan);
+    assert!(
+        stdout(&plan).contains(
+            "search: `rms_position_error_after_change` by race, 4 keys, at most 400 runs for each \
+             of 2 variant × cell searches, then 10 held-out replicates per winner (`tune`)"
+        ),
+        "{}",
+        stdout(&plan)
+    );
+    let out = bin()
+        .arg("tune")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let err = stderr(&out);
+    for wanted in [
+        "search ff+pd: iteration 1, ",
+        "search ff+pd+fuzzy: iteration 2, ",
+        " alive, best ",
+        "held-out check: 2 winners × 10 fresh replicates",
+    ] {
+        assert!(err.contains(wanted), "`{wanted}` not in:\n{err}");
+    }
+    assert!(
+        stdout(&out).contains("ff+pd+fuzzy vs ff+pd (held-out): "),
+        "{}",
+        stdout(&out)
+    );
+}

@@ -109,7 +109,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
         let searches =
             (plan.cells - plan.excluded) / plan.replicates().unwrap_or(1).max(1) as usize;
         outln!(
-            "search: `{}` by {}, {} keys, at most {} runs for each of {} variant × cell searches,              then {} held-out replicates per winner (`tune`)",
+            "search: `{}` by {}, {} keys, at most {} runs for each of {} variant × cell searches, then {} held-out replicates per winner (`tune`)",
             search.objective,
             search.method.name(),
             search.keys.len(),

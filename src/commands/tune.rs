@@ -218,10 +218,23 @@ pub fn run(args: &TuneArgs) -> Result<ExitCode, CommandError> {
         );
     }
     for c in &report.comparisons {
+        let at: Vec<String> = c
+            .axes
+            .iter()
+            .filter_map(|(name, v)| v.as_ref().map(|v| format!("{name} = {}", v.text(4))))
+            .collect();
         outln!(
-            "  {} vs {} (held-out): {}",
+            "  {} vs {}{} (held-out): {}",
             neurointerface::config::printable(&c.variant, false),
             neurointerface::config::printable(&c.reference, false),
+            if at.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " at {}",
+                    neurointerface::config::printable(&at.join(", "), false)
+                )
+            },
             c.verdict_text()
         );
     }

@@ -54,7 +54,7 @@ impl KeyValue {
     }
 
     /// The value as text with floats to `sig` significant digits.
-    pub(crate) fn text(&self, sig: usize) -> String {
+    pub fn text(&self, sig: usize) -> String {
         match self {
             Self::Bool(b) => b.to_string(),
             Self::Int(i) => i.to_string(),

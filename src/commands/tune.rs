@@ -194,13 +194,7 @@ pub fn run(args: &TuneArgs) -> Result<ExitCode, CommandError> {
     );
     for t in &report.tuned {
         let search_score = t.winner.map(|w| t.candidates[w].score());
-        let results: neurointerface::search::Results = t
-            .holdout
-            .iter()
-            .enumerate()
-            .map(|(r, o)| (r as u32, *o))
-            .collect();
-        let held = Score::of(&results);
+        let held = t.holdout_score();
         let values: Vec<String> = t.values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
         outln!(
             "  {}: {} runs, search {}, held-out {} ({} of {} not ok){}",

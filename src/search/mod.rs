@@ -269,5 +269,18 @@ pub(crate) fn choice_of(u: f64, n: usize) -> usize {
     ((u * n as f64) as usize).min(n.saturating_sub(1))
 }
 
+/// The point of a Sobol vector `u`: its first `continuous` coordinates are
+/// the unit coordinates, each later one picks a value of a choice key.
+pub(crate) fn point_of(u: &[f64], continuous: usize, choice_sizes: &[usize]) -> Point {
+    Point {
+        unit: u[..continuous].to_vec(),
+        choices: u[continuous..]
+            .iter()
+            .zip(choice_sizes)
+            .map(|(u, n)| choice_of(*u, *n))
+            .collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests;

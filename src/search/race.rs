@@ -33,8 +33,8 @@ use rand_chacha::ChaCha20Rng;
 use super::score::{p_worse, rank_sums};
 use super::sobol::Sobol;
 use super::{
-    Candidate, Elimination, Outcome, Request, Search, Settings, Space, choice_of, reflect,
-    standard_normal, uniform_index,
+    Candidate, Elimination, Outcome, Request, Search, Settings, Space, reflect, standard_normal,
+    uniform_index,
 };
 use crate::stats::{Correction, adjust_p_values};
 
@@ -162,15 +162,11 @@ impl Race {
     }
 
     fn sobol_point(&mut self) -> super::Point {
-        let u = self.sobol.next_point();
-        super::Point {
-            unit: u[..self.continuous].to_vec(),
-            choices: u[self.continuous..]
-                .iter()
-                .zip(&self.choice_sizes)
-                .map(|(u, n)| choice_of(*u, *n))
-                .collect(),
-        }
+        super::point_of(
+            &self.sobol.next_point(),
+            self.continuous,
+            &self.choice_sizes,
+        )
     }
 
     /// A new point around an elite (see the module doc); `n` is N_j.

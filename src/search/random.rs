@@ -4,7 +4,7 @@
 //! [`CHUNK`] candidates. The winner is the best by [`super::compare_scores`].
 
 use super::sobol::Sobol;
-use super::{Candidate, Outcome, Point, Request, Search, Settings, Space, best_of, choice_of};
+use super::{Candidate, Outcome, Request, Search, Settings, Space, best_of};
 
 /// Candidates asked for at a time.
 const CHUNK: usize = 32;
@@ -50,15 +50,11 @@ impl Search for RandomSearch {
         }
         self.chunk += 1;
         for _ in start..end {
-            let u = self.sobol.next_point();
-            let point = Point {
-                unit: u[..self.continuous].to_vec(),
-                choices: u[self.continuous..]
-                    .iter()
-                    .zip(&self.choice_sizes)
-                    .map(|(u, n)| choice_of(*u, *n))
-                    .collect(),
-            };
+            let point = super::point_of(
+                &self.sobol.next_point(),
+                self.continuous,
+                &self.choice_sizes,
+            );
             self.candidates.push(Candidate {
                 point,
                 iteration: self.chunk,

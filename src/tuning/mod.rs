@@ -133,6 +133,19 @@ pub struct Tuned {
     pub holdout: Vec<Outcome>,
 }
 
+impl Tuned {
+    /// The winner's score on the held-out replicates.
+    pub fn holdout_score(&self) -> Score {
+        let results: crate::search::Results = self
+            .holdout
+            .iter()
+            .enumerate()
+            .map(|(r, o)| (r as u32, *o))
+            .collect();
+        Score::of(&results)
+    }
+}
+
 /// What a tune did.
 #[derive(Debug)]
 pub struct TuneReport {

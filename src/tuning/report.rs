@@ -39,16 +39,6 @@ fn interval(s: &Score) -> String {
     }
 }
 
-fn holdout_score(t: &Tuned) -> Score {
-    let results: crate::search::Results = t
-        .holdout
-        .iter()
-        .enumerate()
-        .map(|(r, o)| (r as u32, *o))
-        .collect();
-    Score::of(&results)
-}
-
 fn values_text(t: &Tuned) -> String {
     if t.values.is_empty() {
         return "(nothing searched)".into();
@@ -140,7 +130,7 @@ pub(super) fn write_section(
     md.push_str(&format!("|{}\n", "---|".repeat(header.len())));
     let mut optimism = Vec::new();
     for t in &report.tuned {
-        let held = holdout_score(t);
+        let held = t.holdout_score();
         let search_score = t.winner.map(|w| t.candidates[w].score());
         if let (Some(s), Some(h)) = (search_score.as_ref().and_then(|s| s.mean), held.mean)
             && s != 0.0

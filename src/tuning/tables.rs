@@ -308,18 +308,7 @@ fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
         .map(|t| t.winner.map(|w| t.candidates[w].score()))
         .collect();
     columns.extend(score_columns("search_", &search));
-    let held: Vec<Option<Score>> = rows
-        .iter()
-        .map(|t| {
-            let results: crate::search::Results = t
-                .holdout
-                .iter()
-                .enumerate()
-                .map(|(r, o)| (r as u32, *o))
-                .collect();
-            Some(Score::of(&results))
-        })
-        .collect();
+    let held: Vec<Option<Score>> = rows.iter().map(|t| Some(t.holdout_score())).collect();
     columns.extend(score_columns("holdout_", &held));
     let comparisons: Vec<Option<&crate::output::summary::VariantComparison>> =
         rows.iter().map(|t| comparison_of(report, t)).collect();

@@ -2,10 +2,18 @@
 //! are skipped. Each entry is checked against the axes first (an unknown
 //! axis, a value the axis does not have, an entry that matches no cell are
 //! all problems of the file).
+//!
+//! Cost: each entry becomes, per dimension it names, the set of positions
+//! it accepts (values compared once per position, not once per cell); its
+//! cells are then enumerated directly, the product of the accepted positions
+//! of the dimensions it names and every position of the others. Planning
+//! costs the cells plus, per entry, its positions and the cells it matches,
+//! never cells × entries (a 1,000 × 1,000 grid with 1,000 entries took more
+//! than 90 s before this).
 
 use serde_yaml_ng::Value;
 
-use super::grid::{Grid, axis_value};
+use super::grid::{Dimension, Grid};
 use super::hint::{did_you_mean, show};
 use super::key_path::same_value;
 use super::spec::{Condition, Exclusion, ExperimentSpec, VARIANT_AXIS};
@@ -19,13 +27,105 @@ struct Matcher {
     conditions: Vec<AxisValues>,
 }
 
-impl Matcher {
-    /// Does the cell at `choice` take an accepted value on every axis?
-    fn matches(&self, spec: &ExperimentSpec, grid: &Grid, choice: &[usize]) -> bool {
-        self.conditions.iter().all(|(axis, accepted)| {
-            axis_value(spec, grid, choice, axis)
-                .is_some_and(|v| accepted.iter().any(|a| same_value(a, &v)))
+/// The dimension of `axis` and its value at each position of that dimension.
+fn dimension_of(spec: &ExperimentSpec, grid: &Grid, axis: &str) -> Option<(usize, Vec<Value>)> {
+    grid.dimensions
+        .iter()
+        .enumerate()
+        .find_map(|(d, dimension)| match *dimension {
+            Dimension::Variant if axis == VARIANT_AXIS => Some((
+                d,
+                spec.variants
+                    .iter()
+                    .map(|v| Value::String(v.name.clone()))
+                    .collect(),
+            )),
+            Dimension::Grid(i) if spec.grid[i].path == axis => {
+                Some((d, spec.grid[i].values.clone()))
+            }
+            Dimension::Zip(g) => spec.zip[g]
+                .axes
+                .iter()
+                .find(|a| a.path == axis)
+                .map(|a| (d, a.values.clone())),
+            _ => None,
         })
+}
+
+impl Matcher {
+    /// Per dimension, the positions every condition on it accepts
+    /// (dimensions no condition names accept every position).
+    fn accepted_positions(&self, spec: &ExperimentSpec, grid: &Grid) -> Vec<Vec<usize>> {
+        let mut masks: Vec<Vec<bool>> = grid.radices.iter().map(|&r| vec![true; r]).collect();
+        for (axis, accepted) in &self.conditions {
+            match dimension_of(spec, grid, axis) {
+                Some((d, values)) => {
+                    for (slot, value) in masks[d].iter_mut().zip(&values) {
+                        *slot &= accepted.iter().any(|a| same_value(a, value));
+                    }
+                }
+                // An axis the grid does not have matches no cell.
+                None => return vec![Vec::new(); grid.radices.len()],
+            }
+        }
+        masks
+            .into_iter()
+            .map(|m| {
+                m.iter()
+                    .enumerate()
+                    .filter(|(_, a)| **a)
+                    .map(|(p, _)| p)
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Mark every cell this exclusion matches in `excluded` (cell order:
+    /// mixed radix, the last dimension fastest); the number of cells it matches.
+    fn mark(&self, spec: &ExperimentSpec, grid: &Grid, excluded: &mut [bool]) -> usize {
+        let positions = self.accepted_positions(spec, grid);
+        if positions.is_empty() {
+            // No dimension at all: the one cell matches an empty exclusion.
+            if let Some(flag) = excluded.first_mut() {
+                *flag = true;
+                return 1;
+            }
+            return 0;
+        }
+        if positions.iter().any(Vec::is_empty) {
+            return 0;
+        }
+        let mut strides = vec![1usize; grid.radices.len()];
+        for d in (0..grid.radices.len().saturating_sub(1)).rev() {
+            strides[d] = strides[d + 1] * grid.radices[d + 1];
+        }
+        // An odometer over the accepted positions of every dimension.
+        let mut at = vec![0usize; positions.len()];
+        let mut count = 0;
+        loop {
+            let n: usize = at
+                .iter()
+                .zip(&positions)
+                .zip(&strides)
+                .map(|((&i, p), s)| p[i] * s)
+                .sum();
+            if let Some(flag) = excluded.get_mut(n) {
+                *flag = true;
+                count += 1;
+            }
+            let mut d = positions.len();
+            loop {
+                if d == 0 {
+                    return count;
+                }
+                d -= 1;
+                at[d] += 1;
+                if at[d] < positions[d].len() {
+                    break;
+                }
+                at[d] = 0;
+            }
+        }
     }
 }
 
@@ -45,19 +145,10 @@ pub(crate) fn excluded_cells(
         .map(|exclusion| matcher(spec, exclusion, &axes, &mut issues))
         .collect();
     let mut excluded = vec![false; cells];
-    let mut matched = vec![0usize; matchers.len()];
-    for (n, flag) in excluded.iter_mut().enumerate() {
-        let choice = grid.cell(n);
-        for (m, matcher) in matchers.iter().enumerate() {
-            if matcher
-                .as_ref()
-                .is_some_and(|m| m.matches(spec, grid, &choice))
-            {
-                matched[m] += 1;
-                *flag = true;
-            }
-        }
-    }
+    let matched: Vec<usize> = matchers
+        .iter()
+        .map(|m| m.as_ref().map_or(0, |m| m.mark(spec, grid, &mut excluded)))
+        .collect();
     for ((exclusion, matcher), matched) in spec.exclude.iter().zip(&matchers).zip(matched) {
         if matcher.is_some() && matched == 0 {
             issues.push(ConfigIssue {
@@ -187,6 +278,46 @@ mod tests {
         let spec = spec(text);
         let grid = Grid::of(&spec);
         excluded_cells(&spec, &grid, grid.cell_count().unwrap())
+    }
+
+    /// The cells a brute-force check of every cell against every condition
+    /// excludes (the independent value: the axis's value in each cell).
+    fn brute_force(spec: &ExperimentSpec) -> Vec<bool> {
+        let grid = Grid::of(spec);
+        let axes = axis_values(spec);
+        let mut issues = Vec::new();
+        let matchers: Vec<Matcher> = spec
+            .exclude
+            .iter()
+            .filter_map(|e| matcher(spec, e, &axes, &mut issues))
+            .collect();
+        (0..grid.cell_count().unwrap())
+            .map(|n| {
+                let choice = grid.cell(n);
+                matchers.iter().any(|m| {
+                    m.conditions.iter().all(|(axis, accepted)| {
+                        super::super::grid::axis_value(spec, &grid, &choice, axis)
+                            .is_some_and(|v| accepted.iter().any(|a| same_value(a, &v)))
+                    })
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn direct_enumeration_excludes_what_checking_every_cell_excludes() {
+        let s = spec(
+            "grid:\n  robot.mass: [9, 10, 11, 12]\n  controller.pd.kp: [[1, 1, 1], [2, 2, 2], [3, 3, 3]]\n\
+             zip:\n  - {sim.duration: [1, 2, 3], sim.dt: [0.01, 0.02, 0.01]}\n\
+             variants: {a: {}, b: {controller.pd: null}}\n\
+             exclude:\n  - {robot.mass: [9, 12], sim.dt: 0.01}\n  - {variant: b, controller.pd.kp: [3, 3, 3]}\n  \
+             - {robot.mass: 10, variant: [a, b], sim.duration: 2}\n  - {sim.duration: 3}\n",
+        );
+        let grid = Grid::of(&s);
+        let (flags, issues) = excluded_cells(&s, &grid, grid.cell_count().unwrap());
+        assert!(issues.is_empty(), "{issues:?}");
+        assert_eq!(flags, brute_force(&s));
+        assert!(flags.iter().filter(|f| **f).count() > 10);
     }
 
     #[test]

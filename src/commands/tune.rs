@@ -14,7 +14,6 @@
 //! written, 2 for bad input (the file, its `search:` section, a flag).
 
 use std::io::IsTerminal;
-use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Mutex;
 
@@ -232,10 +231,6 @@ pub fn run(args: &TuneArgs) -> Result<ExitCode, CommandError> {
             c.verdict_text()
         );
     }
-    outln!("search: {}", display_dir(&report.dir));
+    outln!("search: {}", report.dir.display());
     Ok(ExitCode::SUCCESS)
-}
-
-fn display_dir(dir: &Path) -> String {
-    dir.display().to_string()
 }

@@ -182,6 +182,28 @@ fn group_mean(
     "-".into()
 }
 
+/// The relative change of `e` as a percentage with `decimals` decimals and
+/// its Fieller interval, `unbounded` in parentheses when the interval is
+/// not bounded, `-` without a relative change.
+fn relative_text(e: &crate::output::summary::Effects, decimals: usize, unbounded: &str) -> String {
+    let bounded = e
+        .relative
+        .as_ref()
+        .and_then(|r| r.set)
+        .and_then(|s| s.bounded());
+    match (e.paired.relative_change, bounded) {
+        (Some(r), Some(b)) => format!(
+            "{:+.d$} % [{:+.d$}, {:+.d$} %]",
+            100.0 * r,
+            100.0 * b.lo,
+            100.0 * b.hi,
+            d = decimals
+        ),
+        (Some(r), None) => format!("{:+.d$} % ({unbounded})", 100.0 * r, d = decimals),
+        _ => "-".into(),
+    }
+}
+
 /// The paired numbers of a comparison in one line: difference (variant −
 /// reference) with its t interval, shift with its interval, relative
 /// change with its Fieller interval, p and adjusted p.
@@ -202,22 +224,7 @@ fn paired_numbers(c: &VariantComparison) -> String {
     let ci = e.paired.ci95();
     let shift = e.shift.as_ref();
     let shift_ci = shift.and_then(|s| s.interval).map(|i| i.interval);
-    let relative = match (
-        e.paired.relative_change,
-        e.relative
-            .as_ref()
-            .and_then(|r| r.set)
-            .and_then(|s| s.bounded()),
-    ) {
-        (Some(r), Some(b)) => format!(
-            "{:+.1} % [{:+.1}, {:+.1} %]",
-            100.0 * r,
-            100.0 * b.lo,
-            100.0 * b.hi
-        ),
-        (Some(r), None) => format!("{:+.1} % (CI unbounded)", 100.0 * r),
-        _ => "-".into(),
-    };
+    let relative = relative_text(e, 1, "CI unbounded");
     let p = |p: Option<f64>| p.map_or_else(|| "-".into(), |p| format!("{p:.2e}"));
     format!(
         "{} pairs; difference {} (95 % t CI); shift {} (Hodges–Lehmann, 95 % CI); relative \
@@ -486,22 +493,7 @@ pub fn write_reproduction(
             .and_then(|(_, v)| v.as_ref())
             .map_or_else(|| "-".into(), |v| v.text(4));
         let relative = match &c.result {
-            Ok(e) => match (
-                e.paired.relative_change,
-                e.relative
-                    .as_ref()
-                    .and_then(|r| r.set)
-                    .and_then(|s| s.bounded()),
-            ) {
-                (Some(r), Some(b)) => format!(
-                    "{:+.2} % [{:+.2}, {:+.2} %]",
-                    100.0 * r,
-                    100.0 * b.lo,
-                    100.0 * b.hi
-                ),
-                (Some(r), None) => format!("{:+.2} % (unbounded)", 100.0 * r),
-                _ => "-".into(),
-            },
+            Ok(e) => relative_text(e, 2, "unbounded"),
             Err(_) => "-".into(),
         };
         let _ = writeln!(

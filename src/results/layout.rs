@@ -39,6 +39,9 @@ pub const TUNED_TABLE: &str = "tuned.parquet";
 pub const HOLDOUT_TABLE: &str = "holdout_runs.parquet";
 /// In the search directory: the report section `report` includes.
 pub const SEARCH_REPORT: &str = "report.md";
+/// In the search directory: the report section's plots start with this
+/// (`search_convergence.svg`, `search_<k>.svg`).
+pub const SEARCH_PLOT_PREFIX: &str = "search_";
 /// In the search directory: each winner as a run configuration.
 const BEST_DIR: &str = "best";
 /// A record file: `<run_id>.json`.

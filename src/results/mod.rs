@@ -42,8 +42,8 @@ pub use error::{
 };
 pub use layout::{
     CELLS_TABLE, COMPARISONS_TABLE, EXPERIMENT_FILE, HOLDOUT_TABLE, LOCK_FILE, Layout, RUNS_TABLE,
-    SEARCH_REPORT, SUMMARY_TABLE, TRIALS_TABLE, TUNED_TABLE, baseline_table, results_dir_of,
-    runs_table_in, trajectory_name,
+    SEARCH_PLOT_PREFIX, SEARCH_REPORT, SUMMARY_TABLE, TRIALS_TABLE, TUNED_TABLE, baseline_table,
+    results_dir_of, runs_table_in, trajectory_name,
 };
 pub(crate) use manifest::ShardManifest;
 pub(crate) use packs::{Listing, PackIds, PackLines};

@@ -20,6 +20,7 @@ mod scheduler;
 mod sharding;
 pub use sharding::shard_balance;
 mod table;
+pub(crate) use table::run_row;
 mod trajectory_writer;
 
 pub use crate::cluster::ShardSpec;

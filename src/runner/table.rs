@@ -25,18 +25,14 @@ pub(super) fn write_runs_table(
         .runs
         .iter()
         .zip(records)
-        .map(|(run, record)| RunRow {
-            run_id: &record.run_id,
-            index: run.index,
-            variant: run.variant.as_deref(),
-            replicate: run.replicate,
-            axes: &run.axes,
-            status: record.status.as_str(),
-            error: record.error.as_deref(),
-            diverged_at: record.diverged_at,
-            metrics: record.metrics.values(),
-            wall_ms: record.wall_ms,
-            model_version: record.model_version,
+        .map(|(run, record)| {
+            run_row(
+                record,
+                run.index,
+                run.variant.as_deref(),
+                run.replicate,
+                &run.axes,
+            )
         })
         .collect();
     let shape = TableShape {
@@ -57,6 +53,31 @@ pub(super) fn write_runs_table(
     })?;
     write_cells_table(layout, plan)?;
     Ok(path)
+}
+
+/// The `runs.parquet` row of `record`, at position `index`, with its
+/// variant, replicate and axis values (what the table says of a run
+/// besides its record).
+pub(crate) fn run_row<'a>(
+    record: &'a RunRecord,
+    index: usize,
+    variant: Option<&'a str>,
+    replicate: Option<u32>,
+    axes: &'a [Option<serde_json::Value>],
+) -> RunRow<'a> {
+    RunRow {
+        run_id: &record.run_id,
+        index,
+        variant,
+        replicate,
+        axes,
+        status: record.status.as_str(),
+        error: record.error.as_deref(),
+        diverged_at: record.diverged_at,
+        metrics: record.metrics.values(),
+        wall_ms: record.wall_ms,
+        model_version: record.model_version,
+    }
 }
 
 /// Write `cells.parquet` atomically: one row per cell of the plan that is

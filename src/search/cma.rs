@@ -64,7 +64,6 @@ pub(crate) struct CmaSearch {
     candidates: Vec<Candidate>,
     generation: u32,
     spent: u64,
-    outstanding: usize,
 }
 
 impl CmaSearch {
@@ -102,7 +101,6 @@ impl CmaSearch {
             candidates: Vec::new(),
             generation: 0,
             spent: 0,
-            outstanding: 0,
         }
     }
 }
@@ -157,7 +155,6 @@ impl Search for CmaSearch {
                 }));
             }
         }
-        self.outstanding = requests.len();
         requests
     }
 
@@ -166,7 +163,6 @@ impl Search for CmaSearch {
             self.candidates[q.candidate].results.insert(q.replicate, *o);
         }
         self.spent += outcomes.len() as u64;
-        self.outstanding = 0;
         let replicates: Vec<u32> = (0..self.settings.replicates).collect();
         for run in &mut self.runs {
             if run.generation.is_empty() {

@@ -12,8 +12,7 @@ use super::{TuneError, TuneObserver, Tuned, derive_into, outcome_of};
 use crate::experiment::{Plan, PlannedRun, SearchSpec};
 use crate::output::runs_table::{RunRow, TableShape, runs_frame};
 use crate::output::summary::{ComparisonSpec, VariantComparison, compare_variants};
-use crate::results::RunRecord;
-use crate::runner::Evaluator;
+use crate::runner::{Evaluator, run_row};
 
 /// The held-out runs and what they say.
 pub(super) struct HoldoutResult {
@@ -27,15 +26,6 @@ pub(super) struct HoldoutResult {
     /// The held-out runs as a `runs.parquet` frame (grid axes only).
     pub(super) records: DataFrame,
 }
-
-/// One held-out row: the group, its replicate, the run, its record and the group's axis values.
-type HoldoutRow<'a> = (
-    &'a Tuned,
-    u32,
-    &'a PlannedRun,
-    &'a RunRecord,
-    Vec<Option<serde_json::Value>>,
-);
 
 pub(super) fn run_holdout(
     plan: &Plan,
@@ -97,32 +87,25 @@ pub(super) fn run_holdout(
     // variants whose winners coincide, appear under each).
     let axes = grid_axes(plan);
     let axis_names: Vec<String> = axes.iter().map(|(_, a)| a.clone()).collect();
-    let mut rows_src: Vec<HoldoutRow<'_>> = Vec::new();
-    for (t, slots) in tuned.iter().zip(&slots) {
+    let group_axes: Vec<Vec<Option<serde_json::Value>>> = tuned
+        .iter()
+        .map(|t| t.group.axes.iter().map(|(_, v)| v.clone()).collect())
+        .collect();
+    let mut rows: Vec<RunRow<'_>> = Vec::new();
+    for ((t, slots), axes) in tuned.iter().zip(&slots).zip(&group_axes) {
         for (r, s) in slots.iter().enumerate() {
             if let Some(i) = s {
-                let values = t.group.axes.iter().map(|(_, v)| v.clone()).collect();
-                rows_src.push((t, r as u32, &derived.runs[*i], &records[*i], values));
+                let index = rows.len();
+                rows.push(run_row(
+                    &records[*i],
+                    index,
+                    t.group.variant.as_deref(),
+                    Some(r as u32),
+                    axes,
+                ));
             }
         }
     }
-    let rows: Vec<RunRow<'_>> = rows_src
-        .iter()
-        .enumerate()
-        .map(|(index, (t, r, _, record, values))| RunRow {
-            run_id: &record.run_id,
-            index,
-            variant: t.group.variant.as_deref(),
-            replicate: Some(*r),
-            axes: values,
-            status: record.status.as_str(),
-            error: record.error.as_deref(),
-            diverged_at: record.diverged_at,
-            metrics: record.metrics.values(),
-            wall_ms: record.wall_ms,
-            model_version: record.model_version,
-        })
-        .collect();
     let shape = TableShape {
         axis_names: &axis_names,
         variants: plan.has_variants(),

@@ -247,7 +247,7 @@ pub fn tune(
             break;
         }
         let mut runs: Vec<PlannedRun> = Vec::new();
-        let mut run_of: Vec<Vec<Result<usize, ()>>> = Vec::with_capacity(asked.len());
+        let mut run_of: Vec<Vec<Option<usize>>> = Vec::with_capacity(asked.len());
         let mut by_id: std::collections::HashMap<String, usize> = Default::default();
         for (g, requests) in &asked {
             let group = &groups[*g];
@@ -256,18 +256,15 @@ pub fn tune(
             for q in requests {
                 let values = group.space.values(&s.candidates()[q.candidate].point);
                 let (base, cell) = group.base(plan, q.replicate);
-                slots.push(
-                    derive_into(
-                        &deriver,
-                        base,
-                        cell,
-                        &values,
-                        Some(q.replicate),
-                        &mut runs,
-                        &mut by_id,
-                    )
-                    .ok_or(()),
-                );
+                slots.push(derive_into(
+                    &deriver,
+                    base,
+                    cell,
+                    &values,
+                    Some(q.replicate),
+                    &mut runs,
+                    &mut by_id,
+                ));
             }
             run_of.push(slots);
         }
@@ -281,8 +278,8 @@ pub fn tune(
                 .zip(slots)
                 .map(|(q, slot)| {
                     let outcome = match slot {
-                        Ok(i) => outcome_of(&records[*i], metric),
-                        Err(()) => Outcome::Failed,
+                        Some(i) => outcome_of(&records[*i], metric),
+                        None => Outcome::Failed,
                     };
                     (*q, outcome)
                 })

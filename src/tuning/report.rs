@@ -19,8 +19,7 @@ use crate::search::{DimensionValue, Score};
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 600;
 
-/// The plot files of the section start with this.
-pub const PLOT_PREFIX: &str = "search_";
+use crate::results::SEARCH_PLOT_PREFIX as PLOT_PREFIX;
 
 fn number(x: Option<f64>) -> String {
     x.map_or("—".into(), |v| format_significant(v, 4))

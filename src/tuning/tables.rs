@@ -112,21 +112,36 @@ fn json_column(name: &str, values: &[Option<serde_json::Value>]) -> Column {
     }
 }
 
-/// The value of dimension `name` at a candidate of group `t`.
-fn dimension_value(
-    t: &Tuned,
-    point: &crate::search::Point,
-    name: &str,
-) -> Option<serde_json::Value> {
-    let dims = t.group.space.dimensions();
-    let values = t.group.space.dimension_values(point);
-    dims.iter()
-        .zip(values)
-        .find(|(d, _)| d.name == name)
-        .map(|(_, v)| match v {
-            DimensionValue::Number(x) => serde_json::json!(x),
-            DimensionValue::Choice(c) => c,
+/// Every dimension's name and value at a candidate of group `t`.
+fn named_values(t: &Tuned, point: &crate::search::Point) -> Vec<(String, serde_json::Value)> {
+    t.group
+        .space
+        .dimensions()
+        .into_iter()
+        .zip(t.group.space.dimension_values(point))
+        .map(|(d, v)| {
+            let value = match v {
+                DimensionValue::Number(x) => serde_json::json!(x),
+                DimensionValue::Choice(c) => c,
+            };
+            (d.name, value)
         })
+        .collect()
+}
+
+/// One typed column per dimension of any group (`tuned`'s order), from
+/// each row's named values (null where a row's group lacks the dimension).
+fn dimension_columns(tuned: &[Tuned], rows: &[Vec<(String, serde_json::Value)>]) -> Vec<Column> {
+    dimension_names(tuned)
+        .into_iter()
+        .map(|(name, _)| {
+            let values: Vec<Option<serde_json::Value>> = rows
+                .iter()
+                .map(|row| row.iter().find(|(n, _)| *n == name).map(|(_, v)| v.clone()))
+                .collect();
+            json_column(&name, &values)
+        })
+        .collect()
 }
 
 /// Columns shared by both tables: variant, grid axes, cell.
@@ -201,13 +216,11 @@ fn trials_frame(plan: &Plan, tuned: &[Tuned]) -> PolarsResult<DataFrame> {
             .map(|(t, c)| t.candidates[*c].iteration)
             .collect::<Vec<_>>(),
     ));
-    for (name, _) in dimension_names(tuned) {
-        let values: Vec<Option<serde_json::Value>> = rows
-            .iter()
-            .map(|(t, c)| dimension_value(t, &t.candidates[*c].point, &name))
-            .collect();
-        columns.push(json_column(&name, &values));
-    }
+    let values: Vec<Vec<(String, serde_json::Value)>> = rows
+        .iter()
+        .map(|(t, c)| named_values(t, &t.candidates[*c].point))
+        .collect();
+    columns.extend(dimension_columns(tuned, &values));
     let scores: Vec<Option<Score>> = rows
         .iter()
         .map(|(t, c)| Some(t.candidates[*c].score()))
@@ -283,16 +296,15 @@ fn same_value(a: &crate::output::summary::KeyValue, b: &serde_json::Value) -> bo
 fn tuned_frame(plan: &Plan, report: &TuneReport) -> PolarsResult<DataFrame> {
     let rows: Vec<&Tuned> = report.tuned.iter().collect();
     let mut columns = group_columns(plan, &rows);
-    for (name, _) in dimension_names(&report.tuned) {
-        let values: Vec<Option<serde_json::Value>> = rows
-            .iter()
-            .map(|t| {
-                t.winner
-                    .and_then(|w| dimension_value(t, &t.candidates[w].point, &name))
-            })
-            .collect();
-        columns.push(json_column(&name, &values));
-    }
+    let values: Vec<Vec<(String, serde_json::Value)>> = rows
+        .iter()
+        .map(|t| {
+            t.winner
+                .map(|w| named_values(t, &t.candidates[w].point))
+                .unwrap_or_default()
+        })
+        .collect();
+    columns.extend(dimension_columns(&report.tuned, &values));
     columns.push(Column::new(
         "search_runs".into(),
         rows.iter().map(|t| t.spent).collect::<Vec<_>>(),

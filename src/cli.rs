@@ -147,6 +147,11 @@ pub struct CompareArgs {
     /// A baseline without rows is accepted (otherwise it is bad input).
     #[arg(long)]
     pub allow_empty: bool,
+    /// A table whose content digest is absent or does not match (made by hand or by
+    /// another tool, or edited), with no run records beside it to rebuild it from, is
+    /// used as it is, with a warning (otherwise it is bad input).
+    #[arg(long)]
+    pub allow_unverified: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = CompareFormat::Text)]
     pub format: CompareFormat,

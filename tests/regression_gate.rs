@@ -22,10 +22,12 @@ fn read(path: &Path) -> DataFrame {
         .unwrap()
 }
 
+/// Write `frame` as a table that stands for itself (with its content
+/// digest, as `run` writes one): the gate's rules are tested on it, not the
+/// digest check (tests/table_digests.rs is that).
 fn write(path: &Path, frame: &mut DataFrame) {
-    ParquetWriter::new(std::fs::File::create(path).unwrap())
-        .finish(frame)
-        .unwrap();
+    let bytes = neurointerface::output::provenance::table_bytes(frame, None).unwrap();
+    std::fs::write(path, bytes).unwrap();
 }
 
 /// The nightly baseline with `edit` applied, written to `dir/name`.

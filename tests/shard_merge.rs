@@ -193,6 +193,12 @@ fn an_edited_shard_record_is_not_trusted_and_a_failed_run_is_named_with_its_shar
     let result = merge(&[&tmp.path().join("m2/mix"), &a.join("mix"), &b.join("mix")]);
     assert_success_of("merge past an edited record", &result);
     assert!(tmp.path().join("m2/mix/runs.parquet").is_file());
+    // ... and is named, with why, as `run` names one.
+    let err = stderr(&result);
+    assert!(
+        err.contains(&format!("not trusted: {}", record.display())) && err.contains("checksum"),
+        "{err}"
+    );
 
     // A shard with an injected panic: its run fails, merge names it and its shard.
     let out = tmp.path().join("f");

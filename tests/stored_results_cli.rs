@@ -175,7 +175,7 @@ fn a_resumed_run_and_a_no_op_rerun_give_exactly_the_fresh_table() {
 /// status 2 and says how to get it back; `run` rebuilds it from the stored
 /// records without simulating anything, cell for cell the table it was.
 #[test]
-fn a_torn_runs_table_is_refused_by_report_and_rebuilt_by_run() {
+fn a_torn_runs_table_is_rebuilt_by_report_and_by_run() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(
         dir.path(),
@@ -188,23 +188,27 @@ fn a_torn_runs_table_is_refused_by_report_and_rebuilt_by_run() {
     let table = out.join("t/runs.parquet");
     let original = cells(&table, false);
     let bytes = fs::read(&table).unwrap();
-    fs::write(&table, &bytes[..2000.min(bytes.len() / 2)]).unwrap();
+    let tear = || fs::write(&table, &bytes[..2000.min(bytes.len() / 2)]).unwrap();
+    tear();
 
-    let refused = bin()
+    // report rebuilds it from the records (issue 21 §3), saying so.
+    let report = bin()
         .arg("report")
         .arg(out.join("t"))
         .arg("--out")
         .arg(dir.path().join("report"))
         .output()
         .unwrap();
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let err = stderr(&refused);
+    assert_success_of("report", &report);
+    let err = stderr(&report);
     assert!(
-        err.contains("cannot read") && err.contains("runs.parquet"),
+        err.contains("cannot be read") && err.contains("rebuilt from the 3 run records"),
         "{err}"
     );
-    assert!(err.contains("rebuilds it from the stored records"), "{err}");
+    assert_same_cells(&original, &cells(&table, false), "rebuilt by report");
 
+    // So does run, without simulating anything again.
+    tear();
     let rerun = run_command(&file, &out).output().unwrap();
     assert_success_of("rerun", &rerun);
     assert!(

@@ -59,7 +59,7 @@ impl Classify for InputError {
 /// Run the command.
 pub fn run(args: &CompareArgs) -> Result<ExitCode, CommandError> {
     let rules = rules(args)?;
-    let current = load_runs_table(&args.results)?;
+    let current = load_verified(&args.results, args.allow_unverified)?;
     let baseline_file = runs_table_in(&args.baseline);
     if args.accept && !baseline_file.exists() {
         outln!(
@@ -68,7 +68,7 @@ pub fn run(args: &CompareArgs) -> Result<ExitCode, CommandError> {
         );
         return Ok(accept(&current, &args.baseline));
     }
-    let baseline = load_runs_table(&args.baseline)?;
+    let baseline = load_verified(&args.baseline, args.allow_unverified)?;
     if baseline.runs.is_empty() && !args.allow_empty {
         return Err(InputError::EmptyBaseline {
             path: baseline.path.clone(),
@@ -107,6 +107,20 @@ pub fn run(args: &CompareArgs) -> Result<ExitCode, CommandError> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// The runs table at `path`, checked against the records it was built from
+/// (a stale or edited one is rebuilt from them) or, with none beside it,
+/// against its own digest. A file that is no runs table at all (a
+/// trajectory, missing columns) is told as such rather than as untrusted.
+fn load_verified(path: &Path, allow_unverified: bool) -> Result<RunsTable, CommandError> {
+    match super::tables::check_results_path(path, allow_unverified) {
+        Ok(()) => Ok(load_runs_table(path)?),
+        Err(untrusted) => match load_runs_table(path) {
+            Err(unusable) => Err(unusable.into()),
+            Ok(_) => Err(untrusted),
+        },
+    }
 }
 
 /// Rules in their order of precedence (lowest first): defaults, the

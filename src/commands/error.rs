@@ -13,7 +13,7 @@ use neurointerface::output::compare::TableError;
 use neurointerface::output::report::ReportError;
 use neurointerface::output::reproduction::ReproductionError;
 use neurointerface::output::summary::SummaryError;
-use neurointerface::runner::{MergeError, RunnerError};
+use neurointerface::runner::{MergeError, RunnerError, TableCheckError};
 
 /// Exit status when the input (a file, a flag) is wrong.
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -199,6 +199,24 @@ impl Classify for MergeError {
             | Self::Conflict { .. } => Kind::BadInput,
             Self::Lock(_) | Self::Store(_) | Self::Record(_) => Kind::Failure,
         }
+    }
+}
+
+/// A table that cannot be trusted and cannot be rebuilt: bad input when
+/// nothing beside it could rebuild it, a failure when runs are to be
+/// computed again.
+impl Classify for TableCheckError {
+    fn kind(&self) -> Kind {
+        match self {
+            Self::Unverifiable { .. } | Self::Plan(_) => Kind::BadInput,
+            Self::Incomplete { .. } => Kind::Failure,
+        }
+    }
+}
+
+impl Classify for neurointerface::runner::StoreError {
+    fn kind(&self) -> Kind {
+        Kind::Failure
     }
 }
 

@@ -37,6 +37,9 @@ pub fn run(args: &MergeArgs) -> Result<ExitCode, CommandError> {
         report.copied,
         report.missing.len()
     );
+    for why in &report.distrusted {
+        errln!("not trusted: {why}");
+    }
     if !report.missing.is_empty() {
         errln!(
             "error: {} of {} runs have no record, so runs.parquet was not written:",

@@ -16,6 +16,7 @@ pub mod reproduce;
 pub mod run;
 pub mod simulate;
 pub mod slurm;
+mod tables;
 pub mod tune;
 
 pub use error::CommandError;

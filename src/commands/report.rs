@@ -25,7 +25,7 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
     super::paths::output_dir("--out", &out)?;
     // `report` rewrites summary.parquet and comparisons.parquet in the
     // results directory: not while a run, merge or slurm works there.
-    let _lock = if args.results.is_dir() {
+    let lock = if args.results.is_dir() {
         Some(neurointerface::runner::ResultsLock::acquire(
             &args.results,
             neurointerface::runner::LockMode::Exclusive,
@@ -38,6 +38,8 @@ pub fn run(args: &ReportArgs) -> Result<ExitCode, CommandError> {
         outln!("report: {}", path.display());
         return Ok(ExitCode::SUCCESS);
     }
+    // A stale or edited runs.parquet is rebuilt from the records first.
+    super::tables::check_and_rebuild(&args.results, lock.as_ref(), false)?;
     // Results written before `experiment.yaml` existed get the default analysis.
     let analysis = ExperimentSnapshot::analysis(&Layout::new(&args.results))?;
     let path = write_report_with(&args.results, &out, &analysis)?;

@@ -10,6 +10,7 @@ pub(crate) mod cells_table;
 pub mod compare;
 pub mod parquet;
 pub(crate) mod plot;
+pub mod provenance;
 pub mod report;
 pub mod reproduction;
 pub(crate) mod runs_table;

@@ -13,7 +13,8 @@ use std::path::Path;
 
 use polars::prelude::*;
 use polars_parquet::write::{
-    CompressionOptions, FileWriter, RowGroupIterator, Version, WriteOptions, get_dtype_encoding,
+    CompressionOptions, FileWriter, KeyValue, RowGroupIterator, Version, WriteOptions,
+    get_dtype_encoding, schema_to_metadata_key,
 };
 
 use crate::atomic::write_atomically;
@@ -117,8 +118,21 @@ impl<W: Write> StreamWriter<W> {
     }
 
     /// Write the footer (with the `ARROW:schema` key); the total file size.
-    pub fn finish(mut self) -> PolarsResult<u64> {
-        self.writer.end(None)
+    pub fn finish(self) -> PolarsResult<u64> {
+        self.finish_with(&[])
+    }
+
+    /// [`finish`](Self::finish), with `metadata` as key-value pairs of the
+    /// footer after the `ARROW:schema` key (read back by
+    /// [`read_parquet_with_metadata`]).
+    pub fn finish_with(mut self, metadata: &[(String, String)]) -> PolarsResult<u64> {
+        let mut pairs = vec![schema_to_metadata_key(self.writer.schema())];
+        pairs.extend(
+            metadata
+                .iter()
+                .map(|(k, v)| KeyValue::new(k.clone(), Some(v.clone()))),
+        );
+        self.writer.end(Some(pairs))
     }
 }
 
@@ -144,6 +158,22 @@ pub fn write_parquet(frame: &mut DataFrame, path: &Path) -> io::Result<()> {
 pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
     let file = std::fs::File::open(path)?;
     ParquetReader::new(file).finish()
+}
+
+/// Read a whole Parquet file and the key-value pairs of its footer (but
+/// `ARROW:schema`), in the order written.
+pub fn read_parquet_with_metadata(path: &Path) -> PolarsResult<(DataFrame, Vec<(String, String)>)> {
+    let file = std::fs::File::open(path)?;
+    let mut reader = ParquetReader::new(file);
+    let metadata = reader
+        .get_metadata()?
+        .key_value_metadata()
+        .iter()
+        .flatten()
+        .filter(|kv| kv.key != "ARROW:schema")
+        .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
+        .collect();
+    Ok((reader.finish()?, metadata))
 }
 
 #[cfg(test)]

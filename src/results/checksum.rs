@@ -20,6 +20,22 @@ pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The digest of the records a table is built from, in table order: the
+/// SHA-256 of one line per record, `<run_id> <checksum>` (a record without
+/// a checksum, one not stored yet, as `-`). Any record added, removed,
+/// reordered or changed (its checksum covers every field) changes it.
+pub fn records_digest<'a>(records: impl IntoIterator<Item = &'a super::RunRecord>) -> String {
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    for record in records {
+        hash.update(record.run_id.as_bytes());
+        hash.update(b" ");
+        hash.update(record.checksum.as_deref().unwrap_or("-").as_bytes());
+        hash.update(b"\n");
+    }
+    hash.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The checksum of a record's JSON value without its `checksum` key: the
 /// SHA-256 of its compact JSON, keys in the order written.
 pub(crate) fn record_checksum(mut value: serde_json::Value) -> Result<String, serde_json::Error> {

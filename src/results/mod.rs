@@ -8,7 +8,7 @@
 //! | `runs/<run_id>.json` | a run's record ([`RunRecord`], with its checksum), written atomically the moment the run ends | `run`, `merge` |
 //! | `runs/batch-<hash>.jsonl` | the records of a lane batch's runs that had none, one per line (`packs`) | `run` |
 //! | `trajectories/<run_id>.parquet` | a run's per-step rows, when asked for; its SHA-256 is in the record | `run`, `merge` |
-//! | `runs.parquet` | one row per run of the plan, in run order | `run`, `merge` |
+//! | `runs.parquet` | one row per run of the plan, in run order; its footer carries the digest of its content and of the records it was built from (`output::provenance`) | `run`, `merge` |
 //! | `cells.parquet` | one row per cell of the plan (not excluded): the run that serves it, the cell's variant and replicate; the analysis pairs by it | `run`, `merge` |
 //! | `summary.parquet`, `comparisons.parquet` | the analysis tables | `run`, `report` |
 //! | `shards/shard-K-of-N.json` | a shard's manifest (`manifest`) | `run --shard` |
@@ -36,6 +36,7 @@ mod record;
 mod records;
 mod snapshot;
 
+pub use checksum::records_digest;
 pub(crate) use checksum::sha256_hex;
 pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,

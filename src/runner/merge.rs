@@ -57,6 +57,9 @@ pub struct MergeReport {
     pub unfinished: Vec<String>,
     /// Records copied in from shard directories.
     pub copied: usize,
+    /// Records and part files that failed verification, each with its
+    /// file (or pack and line) and why; they count as absent.
+    pub distrusted: Vec<String>,
     /// `runs.parquet`, when written.
     pub table: Option<PathBuf>,
 }
@@ -191,6 +194,11 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         .chain(&shard_stores)
         .map(|s| (s, s.listing(&wanted)))
         .collect();
+    let mut distrusted: Vec<String> = stores
+        .iter()
+        .filter_map(|(_, listing)| listing.as_ref())
+        .flat_map(|l| l.unreadable.iter().map(ToString::to_string))
+        .collect();
     let mut pack_lines = PackLines::default();
     let mut chosen: Vec<Option<RunRecord>> = Vec::with_capacity(plan.runs.len());
     let mut missing = Vec::new();
@@ -203,16 +211,29 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                 Some(listing) => s.load_listed(listing, &run.id),
                 None => s.load(&run.id),
             };
-            // A record or part file that fails verification is absent.
-            if let Ok(Some(r)) = loaded
-                && r.model_version == crate::MODEL_VERSION
-                && (r.status == RunStatus::Failed
-                    || !want.trajectories
-                    || (r.trajectory.is_some_and(|t| t.every == want.every)
-                        && s.verify_trajectory(&r).is_ok()))
-            {
-                candidates.push((r, s, listing.as_ref()));
+            // A record or part file that fails verification is absent,
+            // and said so (its file, or pack and line).
+            let r = match loaded {
+                Ok(Some(r)) => r,
+                Ok(None) => continue,
+                Err(why) => {
+                    distrusted.push(format!("{why}; run {} ({})", run.index, run.id));
+                    continue;
+                }
+            };
+            if r.model_version != crate::MODEL_VERSION {
+                continue;
             }
+            if r.status != RunStatus::Failed && want.trajectories {
+                if r.trajectory.is_none_or(|t| t.every != want.every) {
+                    continue;
+                }
+                if let Err(why) = s.verify_trajectory(&r) {
+                    distrusted.push(format!("{why}; run {} ({})", run.index, run.id));
+                    continue;
+                }
+            }
+            candidates.push((r, s, listing.as_ref()));
         }
         let good: Vec<&(RunRecord, &Store, Option<&Listing>)> = candidates
             .iter()
@@ -278,6 +299,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         missing,
         unfinished: unfinished.iter().map(ShardSpec::to_string).collect(),
         copied,
+        distrusted,
         table: None,
     };
     if report.missing.is_empty() {

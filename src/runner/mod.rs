@@ -5,7 +5,8 @@
 //!
 //! Inside: `scheduler` (the batch), `lane_batches` (a batch of runs of one
 //! shape), `networks` (the training phase), `trajectory_writer` (a run's
-//! trajectory part file, streamed), `table` (`runs.parquet` from the records), `lock` (one writer per results
+//! trajectory part file, streamed), `table` (`runs.parquet` from the records), `verify` (the tables
+//! against the records they were built from), `lock` (one writer per results
 //! directory), `merge` (assembling shards), `sharding` (the split of a plan
 //! into shards), `observer` (the events a batch reports). What is stored
 //! where, and the records themselves, are [`crate::results`]'.
@@ -22,6 +23,7 @@ pub use sharding::shard_balance;
 mod table;
 pub(crate) use table::run_row;
 mod trajectory_writer;
+mod verify;
 
 pub use crate::cluster::ShardSpec;
 pub use crate::results::{RunRecord, StoreError, TrajectoryInfo};
@@ -30,3 +32,6 @@ pub use lock::{LockError, LockMode, ResultsLock};
 pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
 pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};
+pub use verify::{
+    StaleTables, Staleness, TableCheck, TableCheckError, check_table_alone, check_tables,
+};

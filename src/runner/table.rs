@@ -7,14 +7,16 @@ use std::path::PathBuf;
 use crate::atomic::write_bytes_replacing;
 use crate::experiment::Plan;
 use crate::output::cells_table::{CellRow, cells_frame};
-use crate::output::parquet::{Codec, write_frame};
+use crate::output::provenance::table_bytes;
 use crate::output::runs_table::{RunRow, TableShape, runs_frame};
-use crate::results::{Layout, RunRecord, StoreError};
+use crate::results::{Layout, RunRecord, StoreError, records_digest};
 
 /// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
 /// row per run of the plan, in run order; `records[i]` belongs to
 /// `plan.runs[i]`; then `cells.parquet`, which maps each cell of the plan
-/// to its run ([`write_cells_table`]). The path of `runs.parquet`.
+/// to its run ([`write_cells_table`]). Both carry the digest of their
+/// content and of `records` (`output::provenance`). The path of
+/// `runs.parquet`.
 pub(super) fn write_runs_table(
     layout: &Layout,
     plan: &Plan,
@@ -45,13 +47,13 @@ pub(super) fn write_runs_table(
         message: e.to_string(),
     };
     let frame = runs_frame(shape, &rows).map_err(table_error)?;
-    let mut bytes = Vec::new();
-    write_frame(&frame, &mut bytes, Codec::Snappy).map_err(table_error)?;
+    let digest = records_digest(records);
+    let bytes = table_bytes(&frame, Some(&digest)).map_err(table_error)?;
     write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io {
         path: path.clone(),
         source,
     })?;
-    write_cells_table(layout, plan)?;
+    write_cells_table(layout, plan, &digest)?;
     Ok(path)
 }
 
@@ -82,7 +84,7 @@ pub(crate) fn run_row<'a>(
 
 /// Write `cells.parquet` atomically: one row per cell of the plan that is
 /// not excluded, naming its run and its own variant and replicate.
-fn write_cells_table(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
+fn write_cells_table(layout: &Layout, plan: &Plan, records: &str) -> Result<(), StoreError> {
     let path = layout.cells_table();
     let names = plan.variant_names();
     let cells = plan.cell_runs();
@@ -101,7 +103,6 @@ fn write_cells_table(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
     };
     let frame = cells_frame(plan.has_variants(), plan.replicates().is_some(), &rows)
         .map_err(table_error)?;
-    let mut bytes = Vec::new();
-    write_frame(&frame, &mut bytes, Codec::Snappy).map_err(table_error)?;
+    let bytes = table_bytes(&frame, Some(records)).map_err(table_error)?;
     write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io { path, source })
 }

@@ -188,3 +188,15 @@ pub fn replace_stored(at: &StoredAt, json: &str) {
         }
     }
 }
+
+/// A record's JSON value as one line with a fresh checksum (the SHA-256 of
+/// its compact JSON without `checksum`, keys in order, then `checksum`
+/// last), as a tool that rewrote the record would store it.
+pub fn with_checksum(mut value: serde_json::Value) -> String {
+    use sha2::{Digest, Sha256};
+    value.as_object_mut().unwrap().shift_remove("checksum");
+    let digest = Sha256::digest(serde_json::to_vec(&value).unwrap());
+    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+    value["checksum"] = serde_json::Value::String(hex);
+    serde_json::to_string(&value).unwrap()
+}

@@ -44,7 +44,7 @@ pub use paired::{
 };
 
 use super::cells_table::cells_frame_of;
-use super::parquet::{Codec, write_frame};
+use super::provenance::{TableTrust, read_table, table_bytes};
 use super::runs_table::{READ_HINT, RUN_INDEX, STATUS, VARIANT};
 use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
@@ -219,16 +219,21 @@ pub struct WriteError {
 }
 
 /// Write a frame as Parquet at `path`, atomically, through the one writer
-/// of every table ([`write_frame`]: strings as `large_string`). Not forced
+/// of every table (`write_frame`: strings as `large_string`), with its
+/// content digest and `records`, the records digest of the runs table it
+/// was computed from (`output::provenance`). Not forced
 /// to the disk (as `runs.parquet`, which it is computed from: both are
 /// rewritten by the next `run` or `report`; see [`write_bytes_replacing`]).
-pub(crate) fn write_table(frame: &DataFrame, path: &Path) -> Result<(), WriteError> {
+pub(crate) fn write_table(
+    frame: &DataFrame,
+    path: &Path,
+    records: Option<&str>,
+) -> Result<(), WriteError> {
     let fail = |message: String| WriteError {
         path: path.to_path_buf(),
         message,
     };
-    let mut bytes = Vec::new();
-    write_frame(frame, &mut bytes, Codec::Snappy).map_err(|e| fail(e.to_string()))?;
+    let bytes = table_bytes(frame, records).map_err(|e| fail(e.to_string()))?;
     write_bytes_replacing(path, &bytes).map_err(|e| fail(e.to_string()))
 }
 
@@ -298,7 +303,12 @@ pub fn summarize_results(
         }
     };
     let read = read_at(&table);
-    let runs = super::parquet::read_parquet(&table).map_err(read_at(&table))?;
+    let (runs, trust) = read_table(&table).map_err(read_at(&table))?;
+    // The summaries carry the records digest of the table they summarise.
+    let records = match &trust {
+        TableTrust::Intact { records } => records.clone(),
+        _ => None,
+    };
     let cells_path = layout.cells_table();
     let cells = if cells_path.exists() {
         let map = super::parquet::read_parquet(&cells_path).map_err(read_at(&cells_path))?;
@@ -313,7 +323,7 @@ pub fn summarize_results(
             message,
         })?;
     let summary = summarize(&cells, &resolved.group_by).map_err(&read)?;
-    write_table(&summary, &layout.summary_table())?;
+    write_table(&summary, &layout.summary_table(), records.as_deref())?;
     let comparisons = match &resolved.reference {
         Some(reference) => compare_variants(
             &cells,
@@ -333,7 +343,11 @@ pub fn summarize_results(
         // No stale table from an earlier analysis.
         let _ = std::fs::remove_file(&path);
     } else {
-        write_table(&comparisons_frame(&comparisons).map_err(&read)?, &path)?;
+        write_table(
+            &comparisons_frame(&comparisons).map_err(&read)?,
+            &path,
+            records.as_deref(),
+        )?;
     }
     let best = best_entries(&cells, &summary, &resolved).map_err(&read)?;
     let identical = identical_variants(&cells).map_err(&read)?;

@@ -1,0 +1,298 @@
+//! Where a derived table came from, written into the table itself (issue
+//! 21 §3): the Parquet key-value metadata of `runs.parquet`,
+//! `cells.parquet`, `summary.parquet` and `comparisons.parquet` holds
+//!
+//! - `neurointerface.table_sha256`: the SHA-256 of the table's content
+//!   ([`frame_digest`]: every column's name and every value, in order), so
+//!   that an edited, re-encoded or foreign table is told apart from one
+//!   this tool wrote;
+//! - `neurointerface.records_sha256`: the digest of the run records it was
+//!   built from ([`crate::results::records_digest`]), so that a table left
+//!   behind by records that changed since is told apart from a current one.
+//!
+//! Reading a table back ([`read_table`]) says which of those hold
+//! ([`TableTrust`]); what to do about it (rebuild from the records, or
+//! refuse) is the runner's (`runner::check_tables`), which owns records.
+
+use std::path::Path;
+
+use polars::prelude::*;
+use sha2::{Digest, Sha256};
+
+use super::parquet::{Codec, StreamWriter, read_parquet_with_metadata};
+
+/// The key of the content digest.
+pub const TABLE_DIGEST_KEY: &str = "neurointerface.table_sha256";
+/// The key of the records digest.
+pub const RECORDS_DIGEST_KEY: &str = "neurointerface.records_sha256";
+
+/// What a table read back says of itself.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TableTrust {
+    /// Its content is what its digest says: written by this tool, unedited.
+    /// `records`: the digest of the records it was built from (None: a
+    /// table not built from records).
+    Intact {
+        /// The records digest it carries.
+        records: Option<String>,
+    },
+    /// No content digest: written by another tool, by hand, or by a
+    /// version of this one before digests.
+    NoDigest,
+    /// A content digest that does not match the content: edited or damaged
+    /// since it was written.
+    Edited,
+}
+
+impl TableTrust {
+    /// Why the table cannot be trusted as it is, as a phrase (None when it
+    /// is intact).
+    pub fn distrust(&self) -> Option<&'static str> {
+        match self {
+            Self::Intact { .. } => None,
+            Self::NoDigest => Some(
+                "it carries no content digest (written by hand, by another tool, or by a \
+                 version of neurointerface before 2026-12-18)",
+            ),
+            Self::Edited => Some(
+                "its content does not match its digest (edited or damaged since it was written)",
+            ),
+        }
+    }
+}
+
+/// The SHA-256 (64 hex digits) of a frame's content: its height, then per
+/// column its name, a type class (float, signed or unsigned integer,
+/// boolean, string, null; other types as their text) and every value
+/// (null or not; floats by their bits). Two frames that read back alike
+/// have the same digest, whatever the chunking or the in-memory string
+/// type; any changed value, name, order or row changes it.
+pub fn frame_digest(frame: &DataFrame) -> PolarsResult<String> {
+    let mut hash = Sha256::new();
+    hash.update((frame.height() as u64).to_le_bytes());
+    hash.update((frame.width() as u64).to_le_bytes());
+    for column in frame.columns() {
+        let name = column.name().as_bytes();
+        hash.update((name.len() as u64).to_le_bytes());
+        hash.update(name);
+        column_values(&mut hash, column.as_materialized_series())?;
+    }
+    Ok(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// One value: a presence byte, then its bytes.
+fn value(hash: &mut Sha256, bytes: Option<&[u8]>) {
+    match bytes {
+        None => hash.update([0u8]),
+        Some(bytes) => {
+            hash.update([1u8]);
+            hash.update((bytes.len() as u64).to_le_bytes());
+            hash.update(bytes);
+        }
+    }
+}
+
+fn column_values(hash: &mut Sha256, series: &Series) -> PolarsResult<()> {
+    let dtype = series.dtype();
+    if dtype.is_float() {
+        hash.update(b"f");
+        let cast = series.cast(&DataType::Float64)?;
+        for v in cast.f64()?.iter() {
+            value(
+                hash,
+                v.map(|v| v.to_bits().to_le_bytes())
+                    .as_ref()
+                    .map(|b| &b[..]),
+            );
+        }
+    } else if dtype.is_unsigned_integer() {
+        hash.update(b"u");
+        let cast = series.cast(&DataType::UInt64)?;
+        for v in cast.u64()?.iter() {
+            value(hash, v.map(u64::to_le_bytes).as_ref().map(|b| &b[..]));
+        }
+    } else if dtype.is_signed_integer() {
+        hash.update(b"i");
+        let cast = series.cast(&DataType::Int64)?;
+        for v in cast.i64()?.iter() {
+            value(hash, v.map(i64::to_le_bytes).as_ref().map(|b| &b[..]));
+        }
+    } else if dtype.is_bool() {
+        hash.update(b"b");
+        for v in series.bool()?.iter() {
+            value(hash, v.map(|v| [u8::from(v)]).as_ref().map(|b| &b[..]));
+        }
+    } else if matches!(dtype, DataType::Null) {
+        hash.update(b"n");
+        for _ in 0..series.len() {
+            value(hash, None);
+        }
+    } else {
+        // Strings, and anything else as its text.
+        hash.update(b"s");
+        let cast = series.cast(&DataType::String)?;
+        for v in cast.str()?.iter() {
+            value(hash, v.map(str::as_bytes));
+        }
+    }
+    Ok(())
+}
+
+/// The bytes of a Parquet file of `frame` ([`Codec::Snappy`]) that carries
+/// its content digest and, when given, the digest of the records it was
+/// built from.
+pub fn table_bytes(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<u8>> {
+    let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), frame_digest(frame)?)];
+    if let Some(records) = records {
+        metadata.push((RECORDS_DIGEST_KEY.to_string(), records.to_string()));
+    }
+    let mut bytes = Vec::new();
+    let mut writer = StreamWriter::new(&mut bytes, frame.schema(), Codec::Snappy)?;
+    writer.write(frame)?;
+    writer.finish_with(&metadata)?;
+    Ok(bytes)
+}
+
+/// Read a table written by [`table_bytes`] (or any Parquet file), with
+/// what its metadata says of it.
+pub fn read_table(path: &Path) -> PolarsResult<(DataFrame, TableTrust)> {
+    let (frame, metadata) = read_parquet_with_metadata(path)?;
+    let get = |key: &str| {
+        metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.clone())
+    };
+    let trust = match get(TABLE_DIGEST_KEY) {
+        None => TableTrust::NoDigest,
+        Some(stored) if stored == frame_digest(&frame)? => TableTrust::Intact {
+            records: get(RECORDS_DIGEST_KEY),
+        },
+        Some(_) => TableTrust::Edited,
+    };
+    Ok((frame, trust))
+}
+
+/// What the file at `path` says of itself, [`read_table`] without the frame.
+pub fn table_trust(path: &Path) -> PolarsResult<TableTrust> {
+    read_table(path).map(|(_, trust)| trust)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame() -> DataFrame {
+        DataFrame::new(
+            3,
+            vec![
+                Column::new("run_id".into(), ["a", "b", "c"]),
+                Column::new("index".into(), [0u64, 1, 2]),
+                Column::new("replicate".into(), [Some(0i64), None, Some(2)]),
+                Column::new("ok".into(), [true, false, true]),
+                Column::new("rms".into(), [Some(0.25f64), Some(f64::NAN), None]),
+            ],
+        )
+        .unwrap()
+    }
+
+    fn write(dir: &Path, frame: &DataFrame, records: Option<&str>) -> std::path::PathBuf {
+        let path = dir.join("t.parquet");
+        std::fs::write(&path, table_bytes(frame, records).unwrap()).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_written_table_reads_back_intact_with_its_records_digest() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write(dir.path(), &frame(), Some("r1"));
+        let (read, trust) = read_table(&path).unwrap();
+        assert_eq!(
+            trust,
+            TableTrust::Intact {
+                records: Some("r1".into())
+            }
+        );
+        assert_eq!(
+            frame_digest(&read).unwrap(),
+            frame_digest(&frame()).unwrap()
+        );
+        let path = write(dir.path(), &frame(), None);
+        assert_eq!(
+            table_trust(&path).unwrap(),
+            TableTrust::Intact { records: None }
+        );
+    }
+
+    #[test]
+    fn the_digest_sees_every_value_name_and_order() {
+        let base = frame_digest(&frame()).unwrap();
+        let changed = |edit: &dyn Fn(&mut DataFrame)| {
+            let mut f = frame();
+            edit(&mut f);
+            frame_digest(&f).unwrap()
+        };
+        let edits: [&dyn Fn(&mut DataFrame); 6] = [
+            &|f| {
+                f.with_column(Column::new(
+                    "rms".into(),
+                    [Some(0.5f64), Some(f64::NAN), None],
+                ))
+                .unwrap();
+            },
+            &|f| {
+                f.with_column(Column::new("run_id".into(), ["a", "b", "d"]))
+                    .unwrap();
+            },
+            &|f| {
+                f.with_column(Column::new(
+                    "replicate".into(),
+                    [Some(0i64), Some(1), Some(2)],
+                ))
+                .unwrap();
+            },
+            &|f| {
+                f.rename("ok", "fine".into()).unwrap();
+            },
+            &|f| {
+                *f = f
+                    .select(["index", "run_id", "replicate", "ok", "rms"])
+                    .unwrap()
+            },
+            &|f| *f = f.slice(0, 2),
+        ];
+        for (i, edit) in edits.iter().enumerate() {
+            assert_ne!(changed(edit), base, "edit {i} not seen");
+        }
+        // The same content in two chunks is the same content.
+        let mut two = frame().slice(0, 1);
+        two.vstack_mut(&frame().slice(1, 2)).unwrap();
+        assert_eq!(frame_digest(&two).unwrap(), base);
+    }
+
+    #[test]
+    fn an_edited_or_foreign_table_is_told_apart() {
+        let dir = tempfile::tempdir().unwrap();
+        // A table without metadata (another writer).
+        let path = dir.path().join("plain.parquet");
+        let mut bytes = Vec::new();
+        super::super::parquet::write_frame(&frame(), &mut bytes, Codec::Snappy).unwrap();
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(table_trust(&path).unwrap(), TableTrust::NoDigest);
+        // Another frame's bytes under this frame's digest: edited.
+        let mut other = frame();
+        other
+            .with_column(Column::new("rms".into(), [Some(0.5f64), None, None]))
+            .unwrap();
+        let digest = frame_digest(&frame()).unwrap();
+        let mut bytes = Vec::new();
+        let mut writer = StreamWriter::new(&mut bytes, other.schema(), Codec::Snappy).unwrap();
+        writer.write(&other).unwrap();
+        writer
+            .finish_with(&[(TABLE_DIGEST_KEY.to_string(), digest)])
+            .unwrap();
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(table_trust(&path).unwrap(), TableTrust::Edited);
+        assert!(TableTrust::Edited.distrust().unwrap().contains("edited"));
+    }
+}

@@ -138,3 +138,59 @@ mod tests {
         );
     }
 }
+
+/// Markdown tables longer than this show only their best and worst rows
+/// (issue 24 §4): a report stays readable at any run count.
+pub(crate) const TABLE_ROW_LIMIT: usize = 50;
+
+/// The rows a markdown table of `n` rows shows: None (all of them) up to
+/// [`TABLE_ROW_LIMIT`]; else the `TABLE_ROW_LIMIT / 2` best and as many
+/// worst by `key`, best first (lower is better unless `higher_is_better`;
+/// a row without a key ranks worst, ties by position).
+pub(crate) fn best_and_worst(
+    n: usize,
+    key: impl Fn(usize) -> Option<f64>,
+    higher_is_better: bool,
+) -> Option<Vec<usize>> {
+    if n <= TABLE_ROW_LIMIT {
+        return None;
+    }
+    let mut order: Vec<(usize, Option<f64>)> = (0..n)
+        .map(|i| (i, key(i).filter(|v| !v.is_nan())))
+        .collect();
+    order.sort_by(|a, b| {
+        let by_value = match (a.1, b.1) {
+            (Some(x), Some(y)) if higher_is_better => y.total_cmp(&x),
+            (Some(x), Some(y)) => x.total_cmp(&y),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => std::cmp::Ordering::Equal,
+        };
+        by_value.then(a.0.cmp(&b.0))
+    });
+    let half = TABLE_ROW_LIMIT / 2;
+    let mut shown: Vec<usize> = order[..half].iter().map(|(i, _)| *i).collect();
+    shown.extend(order[n - half..].iter().map(|(i, _)| *i));
+    Some(shown)
+}
+
+#[cfg(test)]
+mod best_and_worst_tests {
+    use super::*;
+
+    #[test]
+    fn short_tables_show_everything_and_long_ones_their_ends() {
+        assert_eq!(best_and_worst(TABLE_ROW_LIMIT, |_| Some(1.0), false), None);
+        let n = 120;
+        // Values 119 − i: row 119 is the lowest.
+        let shown = best_and_worst(n, |i| Some((n - 1 - i) as f64), false).unwrap();
+        assert_eq!(shown.len(), TABLE_ROW_LIMIT);
+        assert_eq!(shown[0], 119);
+        assert_eq!(shown[24], 95);
+        assert_eq!(shown[25], 24);
+        assert_eq!(shown[49], 0);
+        // Higher is better: the other way round; a missing value ranks worst.
+        let shown = best_and_worst(n, |i| (i != 5).then_some(i as f64), true).unwrap();
+        assert_eq!((shown[0], shown[49]), (119, 5));
+    }
+}

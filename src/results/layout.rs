@@ -14,6 +14,8 @@ pub const SUMMARY_TABLE: &str = "summary.parquet";
 pub const COMPARISONS_TABLE: &str = "comparisons.parquet";
 /// Which run serves each cell of the plan (pairing survives dedupe).
 pub const CELLS_TABLE: &str = "cells.parquet";
+/// Which factor matters: one row per effect (written by `report`).
+pub const IMPORTANCE_TABLE: &str = "importance.parquet";
 /// The run records (single files and packs).
 const RECORDS_DIR: &str = "runs";
 /// The trajectory part files.
@@ -111,6 +113,11 @@ impl Layout {
     /// `comparisons.parquet`.
     pub fn comparisons_table(&self) -> PathBuf {
         self.dir.join(COMPARISONS_TABLE)
+    }
+
+    /// `importance.parquet`.
+    pub fn importance_table(&self) -> PathBuf {
+        self.dir.join(IMPORTANCE_TABLE)
     }
 
     /// `cells.parquet`.

@@ -11,6 +11,7 @@
 //! | `runs.parquet` | one row per run of the plan, in run order; its footer carries the digest of its content and of the records it was built from (`output::provenance`) | `run`, `merge` |
 //! | `cells.parquet` | one row per cell of the plan (not excluded): the run that serves it, the cell's variant and replicate; the analysis pairs by it | `run`, `merge` |
 //! | `summary.parquet`, `comparisons.parquet` | the analysis tables | `run`, `report` |
+//! | `importance.parquet` | which factor matters: one row per effect | `report` |
 //! | `shards/shard-K-of-N.json` | a shard's manifest (`manifest`) | `run --shard` |
 //! | `.lock`, `.lock.shard-K-of-N` | who writes the directory (`runner::lock`) | `run`, `merge` |
 //! | `slurm/` | the batch scripts of a sharded run, their frozen `experiment.yaml`, `logs/` | `slurm` |
@@ -42,9 +43,9 @@ pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,
 };
 pub use layout::{
-    CELLS_TABLE, COMPARISONS_TABLE, EXPERIMENT_FILE, HOLDOUT_TABLE, LOCK_FILE, Layout, RUNS_TABLE,
-    SEARCH_PLOT_PREFIX, SEARCH_REPORT, SUMMARY_TABLE, TRIALS_TABLE, TUNED_TABLE, baseline_table,
-    results_dir_of, runs_table_in, trajectory_name,
+    CELLS_TABLE, COMPARISONS_TABLE, EXPERIMENT_FILE, HOLDOUT_TABLE, IMPORTANCE_TABLE, LOCK_FILE,
+    Layout, RUNS_TABLE, SEARCH_PLOT_PREFIX, SEARCH_REPORT, SUMMARY_TABLE, TRIALS_TABLE,
+    TUNED_TABLE, baseline_table, results_dir_of, runs_table_in, trajectory_name,
 };
 pub(crate) use manifest::ShardManifest;
 pub(crate) use packs::{Listing, PackIds, PackLines};

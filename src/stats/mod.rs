@@ -19,6 +19,7 @@
 //! | margin | [`margin_test`] → [`MarginTest`], [`MarginVerdict`] (equivalence within ±δ by two one-sided signed-rank tests; beyond ±δ) | `margin.rs` |
 //! | divergence | [`compare_divergence`] → [`DivergenceComparison`], [`DivergenceVerdict`], [`Outcome`] (counts of both arms, exact McNemar) | `divergence.rs` |
 //! | best vs runner-up | [`best_vs_runner_up`] → [`BestVsRunnerUp`] (the above, composed for best − runner-up; a tie within a margin) | `best.rs` |
+//! | which factor matters | [`factor_importance`] → [`Importance`] ([`Effect`] per main effect, two-way interaction and remainder: η² of a balanced full factorial with F tests and bootstrap CIs, or first-order Sobol indices otherwise), [`main_effect_means`], [`interaction_means`] | `anova.rs` |
 //! | many tests | [`adjust_p_values`] → [`AdjustedPValues`], [`Correction`] (Holm, BH, none) | `multiple.rs` |
 //! | replicate draws | [`Distribution`], [`draw`], [`stream`] | `draw.rs` |
 //!
@@ -57,6 +58,7 @@
 //! panics on p outside [0, 1], and has no signed-rank test, which was needed
 //! anyway. Its build cost would have been small (about 20 s, `num-traits`
 //! and `approx` with default features off).
+mod anova;
 mod best;
 mod describe;
 mod divergence;
@@ -75,6 +77,11 @@ mod student_t;
 mod test_support;
 mod wilcoxon;
 
+pub use anova::{
+    AnovaError, BootstrapStatus, Design, Effect, EffectKind, Estimator, Factor, Importance,
+    ImportanceOptions, LevelMean, NotFactorial, Runs, effect_name, factor_importance,
+    interaction_means, main_effect_means,
+};
 pub use best::{BestVsRunnerUp, best_vs_runner_up};
 pub use describe::{CONFIDENCE_95, Interval, Summary, describe, mean_interval};
 pub use divergence::{

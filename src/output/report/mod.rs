@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 
 pub(crate) mod grid_plots;
+mod importance;
 mod trajectories;
 
 use trajectories::{plot_note, plots, read_trajectories};
@@ -27,7 +28,7 @@ pub use super::runs_table::RunSummary;
 use super::runs_table::{READ_HINT, run_summaries};
 use super::summary::{Analysis, Summaries, SummaryError, analysis_markdown, summarize_results};
 pub(crate) use super::text::format_number;
-use super::text::markdown_text;
+use super::text::{best_and_worst, markdown_text};
 use crate::atomic::write_bytes_atomically;
 use crate::results::{ExperimentSnapshot, Layout};
 
@@ -116,6 +117,7 @@ pub(crate) fn render_markdown(
     analysis: Option<&str>,
     plots: &[PlotLink],
     note: Option<&str>,
+    rank_by: &str,
 ) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# {}\n", results.name);
@@ -135,7 +137,7 @@ pub(crate) fn render_markdown(
         let _ = writeln!(md, "{analysis}");
     }
     let _ = writeln!(md, "## Runs\n");
-    runs_table(&mut md, results);
+    runs_table(&mut md, results, rank_by);
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
     if !failures.is_empty() {
         let _ = writeln!(md, "\n### Failures\n");
@@ -173,7 +175,10 @@ pub(crate) fn render_markdown(
 /// `report_column`, in that order, headed by their titles (a metric no run
 /// has, such as one after a mass change that no run makes, gets no column;
 /// the rest are in `runs.parquet`).
-fn runs_table(md: &mut String, results: &ExperimentResults) {
+///
+/// More than [`TABLE_ROW_LIMIT`](crate::output::text::TABLE_ROW_LIMIT) runs: only the best and worst by `rank_by`
+/// are shown, with a line saying so and where every run is.
+fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
     let mut metrics: Vec<_> = crate::metrics::Metrics::TABLE
         .iter()
         .filter(|m| m.report_column.is_some())
@@ -190,9 +195,37 @@ fn runs_table(md: &mut String, results: &ExperimentResults) {
     header.extend(axis_names.iter().map(|n| format!("`{n}`")));
     header.push("status".into());
     header.extend(metrics.iter().map(|(_, _, title)| title.clone()));
+    let higher = crate::metrics::Metrics::metric(rank_by)
+        .is_some_and(|m| m.better == crate::metrics::Direction::HigherIsBetter);
+    let shown = best_and_worst(
+        results.runs.len(),
+        |i| results.runs[i].metric(rank_by),
+        higher,
+    );
+    if let Some(shown) = &shown {
+        let _ = writeln!(
+            md,
+            "{} runs: the {} with the {} {} and the {} with the {} are shown, best first; \
+             every run is in `runs.parquet`.\n",
+            results.runs.len(),
+            shown.len() / 2,
+            if higher { "highest" } else { "lowest" },
+            markdown_text(rank_by),
+            shown.len() - shown.len() / 2,
+            if higher {
+                "lowest (or none)"
+            } else {
+                "highest (or none)"
+            },
+        );
+    }
     let _ = writeln!(md, "| {} |", header.join(" | "));
     let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
-    for run in &results.runs {
+    let rows: Vec<&RunSummary> = match &shown {
+        Some(shown) => shown.iter().map(|&i| &results.runs[i]).collect(),
+        None => results.runs.iter().collect(),
+    };
+    for run in rows {
         let mut cells = vec![format!("`{}`", run.run_id)];
         cells.extend(run.axes.iter().map(|(_, v)| markdown_text(v)));
         cells.push(match (run.status.as_str(), run.diverged_at) {
@@ -402,11 +435,44 @@ fn report_of(
     summary_plots(&mut analysis_md, grid)?;
     let pareto = pareto_plot_files(&results.name, &summaries, &mut analysis_md);
     summary_plots(&mut analysis_md, pareto)?;
+    let metric = summaries
+        .analysis
+        .metrics
+        .first()
+        .map_or(importance::DEFAULT_METRIC, String::as_str);
+    let section = importance::importance_section(
+        &results.name,
+        &summaries.cells,
+        &results.experiment.drawn,
+        metric,
+    )
+    .map_err(read_error(&Layout::new(results_dir).cells_table()))?;
+    let table = Layout::new(results_dir).importance_table();
+    match section {
+        Some(section) => {
+            analysis_md.push_str(&section.markdown);
+            summary_plots(&mut analysis_md, section.plots)?;
+            analysis_md.push_str(&section.region);
+            if section.frame.height() > 0 {
+                crate::output::summary::write_table(&section.frame, &table, None).map_err(|e| {
+                    ReportError::Write {
+                        path: table.clone(),
+                        message: e.message,
+                    }
+                })?;
+            }
+        }
+        // No stale table from an earlier grid.
+        None => {
+            let _ = std::fs::remove_file(&table);
+        }
+    }
     let mut md = render_markdown(
         results,
         Some(&analysis_md),
         &links,
         plot_note(&trajectories).as_deref(),
+        metric,
     );
     if let Some(section) = search_section(results_dir, out_dir)? {
         md.push('\n');
@@ -557,7 +623,7 @@ mod tests {
             file: "paths.svg".into(),
             caption: None,
         }];
-        let md = render_markdown(&sample(), None, &plots, None);
+        let md = render_markdown(&sample(), None, &plots, None, importance::DEFAULT_METRIC);
         assert!(md.contains("2 runs: 1 ok, 1 diverged, 0 failed."));
         assert!(
             md.contains("| `aaaa` | nn+pd | - | ok | 0.01235 |\n"),

@@ -14,7 +14,9 @@ use super::paired::{VariantComparison, axis_digits, metric_direction, percent};
 use super::{N_DIVERGED, N_FAILED, N_OK, N_RUNS, Resolved, metric_column};
 use crate::metrics::Metrics;
 use crate::output::runs_table::{cell_text_digits, column_digits};
-use crate::output::text::{DEFAULT_DIGITS, format_number, markdown_text};
+use crate::output::text::{
+    DEFAULT_DIGITS, TABLE_ROW_LIMIT, best_and_worst, format_number, markdown_text,
+};
 use crate::stats::{ALPHA, Correction, Direction, Interval, RelativeSet};
 
 /// `name [unit]` of a metric (the unit from [`Metrics::TABLE`]).
@@ -191,9 +193,43 @@ fn summary_cells(
 /// replicates.
 pub(crate) fn summary_table(md: &mut String, summary: &DataFrame, analysis: &Resolved) {
     let (head, rows, incomplete) = summary_cells(summary, analysis, true);
+    // More than TABLE_ROW_LIMIT groups: the best and worst by the first
+    // analysis metric's mean.
+    let metric = analysis
+        .metrics
+        .first()
+        .map(String::as_str)
+        .unwrap_or_default();
+    let means = summary
+        .column(&format!("{metric}_mean"))
+        .ok()
+        .and_then(|c| c.cast(&DataType::Float64).ok())
+        .and_then(|c| c.f64().ok().map(|c| c.iter().collect::<Vec<_>>()))
+        .unwrap_or_default();
+    let higher = crate::metrics::Metrics::metric(metric)
+        .is_some_and(|m| m.better == crate::metrics::Direction::HigherIsBetter);
+    let shown = best_and_worst(rows.len(), |i| means.get(i).copied().flatten(), higher);
+    if let Some(shown) = &shown {
+        let _ = writeln!(
+            md,
+            "{} groups: the {} with the {} mean {} and the {} with the {} are shown, best \
+             first; every group is in `summary.parquet`.\n",
+            rows.len(),
+            shown.len() / 2,
+            if higher { "highest" } else { "lowest" },
+            markdown_text(metric),
+            shown.len() - shown.len() / 2,
+            if higher {
+                "lowest (or none)"
+            } else {
+                "highest (or none)"
+            },
+        );
+    }
     header(md, &head);
-    for line in &rows {
-        row(md, line);
+    match &shown {
+        Some(shown) => shown.iter().for_each(|&i| row(md, &rows[i])),
+        None => rows.iter().for_each(|line| row(md, line)),
     }
     if incomplete.is_empty() {
         let _ = writeln!(md, "\nEvery run of every group is ok.");
@@ -202,8 +238,15 @@ pub(crate) fn summary_table(md: &mut String, summary: &DataFrame, analysis: &Res
             md,
             "\nGroups with diverged or failed replicates (their statistics are over the ok runs only):"
         );
-        for (label, runs) in incomplete {
+        for (label, runs) in incomplete.iter().take(TABLE_ROW_LIMIT) {
             let _ = writeln!(md, "- {label}: {runs}");
+        }
+        if incomplete.len() > TABLE_ROW_LIMIT {
+            let _ = writeln!(
+                md,
+                "- and {} more groups (`summary.parquet`: `n_diverged`, `n_failed`)",
+                incomplete.len() - TABLE_ROW_LIMIT
+            );
         }
     }
 }

@@ -232,18 +232,25 @@ impl Rows {
     /// is null there (the axis does not apply to it).
     fn panels(&self, axes: &[String]) -> Vec<Panel> {
         let height = self.series.len();
-        let mut combos: Vec<Vec<Cell>> = Vec::new();
+        let columns: Vec<&[Cell]> = axes.iter().map(|a| self.axis(a)).collect();
+        let texts = |i: usize| -> Vec<Option<&str>> {
+            columns.iter().map(|c| c[i].text.as_deref()).collect()
+        };
+        // The distinct complete combinations, each with a row that has it
+        // (a hash set: linear in the rows, whatever the number of panels).
+        let mut seen: std::collections::HashMap<Vec<Option<&str>>, usize> =
+            std::collections::HashMap::new();
         for i in 0..height {
-            let combo: Vec<Cell> = axes.iter().map(|a| self.axis(a)[i].clone()).collect();
-            if combo.iter().all(|c| c.text.is_some())
-                && !combos
-                    .iter()
-                    .any(|k| k.iter().zip(&combo).all(|(a, b)| a.text == b.text))
-            {
-                combos.push(combo);
+            let key = texts(i);
+            if key.iter().all(Option::is_some) {
+                seen.entry(key).or_insert(i);
             }
         }
-        combos.sort_by(|a, b| {
+        let mut combos: Vec<(Vec<Cell>, Vec<Option<&str>>)> = seen
+            .into_iter()
+            .map(|(key, i)| (columns.iter().map(|c| c[i].clone()).collect(), key))
+            .collect();
+        combos.sort_by(|(a, _), (b, _)| {
             a.iter()
                 .zip(b)
                 .map(|(x, y)| cell_order(x, y))
@@ -251,19 +258,32 @@ impl Rows {
                 .unwrap_or(Ordering::Equal)
         });
         if combos.is_empty() {
-            combos.push(Vec::new());
+            combos.push((Vec::new(), Vec::new()));
+        }
+        // A complete row belongs to its own combination; a row with a null
+        // (an axis that does not apply to it) to every one it agrees with.
+        let position: std::collections::HashMap<&Vec<Option<&str>>, usize> = combos
+            .iter()
+            .enumerate()
+            .map(|(k, (_, key))| (key, k))
+            .collect();
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); combos.len()];
+        for i in 0..height {
+            let key = texts(i);
+            if let Some(&k) = position.get(&key) {
+                rows[k].push(i);
+            } else {
+                for (k, (_, combo)) in combos.iter().enumerate() {
+                    if key.iter().zip(combo).all(|(v, c)| v.is_none() || v == c) {
+                        rows[k].push(i);
+                    }
+                }
+            }
         }
         combos
             .into_iter()
-            .map(|combo| {
-                let rows = (0..height)
-                    .filter(|&i| {
-                        axes.iter().zip(&combo).all(|(a, c)| {
-                            let v = &self.axis(a)[i].text;
-                            v.is_none() || *v == c.text
-                        })
-                    })
-                    .collect();
+            .zip(rows)
+            .map(|((combo, _), rows)| {
                 let named = axes
                     .iter()
                     .zip(combo)
@@ -740,8 +760,9 @@ pub(crate) fn pareto_plots(
             .filter(|a| *a != series_axis && a.starts_with("controller.")),
     );
     let panels = data.panels(&conditions);
+    let total = panels.len();
     let mut plots = Vec::new();
-    for (combo, rows) in &panels {
+    for (combo, rows) in panels.iter().take(MAX_PANELS) {
         let rows: Vec<usize> = rows
             .iter()
             .copied()
@@ -828,6 +849,11 @@ pub(crate) fn pareto_plots(
         );
         if !suffix.is_empty() {
             heading.push_str(&format!(", {suffix}"));
+        }
+        if total > MAX_PANELS && plots.is_empty() {
+            heading.push_str(&format!(
+                " (plots for the first {MAX_PANELS} of {total} combinations of the other axes)"
+            ));
         }
         let plot = LinePlot {
             title,
@@ -1329,6 +1355,47 @@ mod tests {
         // Factor 2: ff (3, 3), ff+pd (0.9, 0.9), fuzzy η 30 (0.3, 0.3); η 150 has no mean.
         assert_eq!(series(second, "ff").points, vec![(3.0, 3.0)]);
         assert_eq!(series(second, "ff+pd+fuzzy").points, vec![(0.3, 0.3)]);
+    }
+
+    #[test]
+    fn pareto_plots_stop_at_max_panels_and_say_how_many_there_were() {
+        // 20 mass factors × 2 variants × 2 configurations: 20 conditions.
+        let n = 20 * 4;
+        let factor: Vec<f64> = (0..n).map(|i| 1.0 + (i / 4) as f64 * 0.1).collect();
+        let variant: Vec<&str> = (0..n).map(|i| ["a", "b"][i % 2]).collect();
+        let eta: Vec<f64> = (0..n).map(|i| [30.0, 150.0][(i / 2) % 2]).collect();
+        let value: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let mut columns = vec![
+            Column::new("variant".into(), variant),
+            Column::new(FACTOR.into(), factor),
+            Column::new(ETA.into(), eta),
+            Column::new("m_n".into(), vec![1u32; n]),
+        ];
+        for metric in ["m", "control_effort"] {
+            for stat in ["mean", "ci95_low", "ci95_high"] {
+                columns.push(Column::new(
+                    format!("{metric}_{stat}").into(),
+                    value.clone(),
+                ));
+            }
+        }
+        let s = DataFrame::new(n, columns).unwrap();
+        let groups = ["variant".to_string(), FACTOR.to_string(), ETA.to_string()];
+        let plots = pareto_plots("a", &s, "m", ("", ""), "variant", &groups).unwrap();
+        assert_eq!(plots.len(), MAX_PANELS);
+        assert!(
+            plots[0].2.ends_with(&format!(
+                "(plots for the first {MAX_PANELS} of 20 combinations of the other axes)"
+            )),
+            "{}",
+            plots[0].2
+        );
+        assert!(!plots[1].2.contains("plots for the first"));
+        // Each condition holds its own 4 configurations, in factor order.
+        let Plot::Line(first) = &plots[0].0 else {
+            panic!()
+        };
+        assert_eq!(series(first, "a").points, vec![(1.0, 1.0), (3.0, 3.0)]);
     }
 
     #[test]

@@ -102,7 +102,11 @@ pub fn warn_identical_variants(plan: &Plan) {
 
 /// Run the command.
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
-    let plan = Plan::load(&args.experiment, &args.set)?;
+    let planning = super::progress::PlanProgress::new(super::progress::ProgressMode::Auto);
+    let plan = Plan::load_observed(&args.experiment, &args.set, &|done, total| {
+        planning.advanced(done, total)
+    })?;
+    planning.finished(plan.cells);
     warn_identical_variants(&plan);
     outln!("{}: {}", plan.name(), counts(&plan));
     if let Some(search) = plan.search() {

@@ -26,6 +26,86 @@ pub enum ProgressMode {
 /// Time between two plain progress lines.
 pub const PLAIN_INTERVAL: Duration = Duration::from_secs(2);
 
+/// Planning shows its progress only once it has taken this long.
+pub const PLAN_QUIET_FOR: Duration = Duration::from_secs(1);
+
+/// The progress of planning (`Plan::load_observed`): nothing for the first
+/// [`PLAN_QUIET_FOR`], then a bar on a terminal or a plain line every
+/// [`PLAIN_INTERVAL`], and one line when done ("planned N cells in T s").
+pub struct PlanProgress {
+    mode: ProgressMode,
+    started: Instant,
+    state: Mutex<(Option<ProgressBar>, Option<Instant>)>,
+}
+
+impl PlanProgress {
+    /// The display, resolving `Auto` against stderr.
+    pub fn new(mode: ProgressMode) -> Self {
+        let mode = match mode {
+            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Auto,
+            ProgressMode::Auto => ProgressMode::Plain,
+            other => other,
+        };
+        Self {
+            mode,
+            started: Instant::now(),
+            state: Mutex::new((None, None)),
+        }
+    }
+
+    /// Tell it `done` of `total` cells are resolved.
+    pub fn advanced(&self, done: usize, total: usize) {
+        if self.mode == ProgressMode::Quiet || self.started.elapsed() < PLAN_QUIET_FOR {
+            return;
+        }
+        let Ok(mut state) = self.state.lock() else {
+            return;
+        };
+        let (bar, last_line) = &mut *state;
+        if self.mode == ProgressMode::Auto {
+            let bar = bar.get_or_insert_with(|| {
+                let style = ProgressStyle::with_template(
+                    "{prefix:>8} [{bar:30}] {pos}/{len} cells {per_sec} ETA {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> ");
+                let bar =
+                    ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
+                        .with_style(style);
+                bar.set_prefix("planning");
+                bar
+            });
+            bar.set_position(done as u64);
+        } else if last_line.is_none_or(|t| t.elapsed() >= PLAIN_INTERVAL) && done < total {
+            *last_line = Some(Instant::now());
+            let seconds = self.started.elapsed().as_secs_f64();
+            errln!(
+                "planning: {done}/{total} cells ({:.0}%), {:.0}/s",
+                100.0 * done as f64 / total.max(1) as f64,
+                done as f64 / seconds
+            );
+        }
+    }
+
+    /// Planning is over: one line if anything was shown.
+    pub fn finished(&self, cells: usize) {
+        let Ok(mut state) = self.state.lock() else {
+            return;
+        };
+        let (bar, last_line) = &mut *state;
+        let shown = bar.is_some() || last_line.is_some();
+        if let Some(bar) = bar.take() {
+            bar.finish_and_clear();
+        }
+        if shown {
+            errln!(
+                "planned {cells} cells in {:.1} s",
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
+
 /// The progress display of one batch (several phases).
 pub struct ConsoleProgress {
     /// The experiment's name, for the line about runs already done.

@@ -92,7 +92,15 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     };
     keep_to_threads(jobs)?;
     super::paths::output_dir("--out", &args.out)?;
-    let plan = Plan::load(&args.experiment, &args.set)?;
+    let planning = super::progress::PlanProgress::new(if args.quiet {
+        ProgressMode::Quiet
+    } else {
+        ProgressMode::Auto
+    });
+    let plan = Plan::load_observed(&args.experiment, &args.set, &|done, total| {
+        planning.advanced(done, total)
+    })?;
+    planning.finished(plan.cells);
     super::plan::warn_identical_variants(&plan);
     let options = RunOptions {
         jobs,

@@ -64,8 +64,19 @@ impl Plan {
     /// Load, check and expand an experiment file; `sets` are `--set
     /// KEY=VALUE` overrides of its base (the value is YAML).
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        Self::load_observed(path, sets, &|_, _| {})
+    }
+
+    /// As [`Plan::load`], telling `progress(cells_resolved, cells)` after
+    /// each chunk of cells is resolved (of 8,192; the library prints
+    /// nothing: the caller shows it, e.g. when planning takes a while).
+    pub fn load_observed(
+        path: &Path,
+        sets: &[String],
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, ConfigError> {
         let (spec, issues) = ExperimentSpec::load(path, sets)?;
-        Self::build(spec, issues)
+        Self::build_observed(spec, issues, progress)
     }
 
     /// As [`Plan::load`], from YAML text: `file` names it in messages,
@@ -84,7 +95,16 @@ impl Plan {
     /// are reported together with those found here.
     pub(super) fn build(
         spec: ExperimentSpec,
+        issues: Vec<ConfigIssue>,
+    ) -> Result<Self, ConfigError> {
+        Self::build_observed(spec, issues, &|_, _| {})
+    }
+
+    /// [`Plan::build`], telling `progress` after each chunk of cells.
+    fn build_observed(
+        spec: ExperimentSpec,
         mut issues: Vec<ConfigIssue>,
+        progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Self, ConfigError> {
         let grid = Grid::of(&spec);
         let cells = match grid.checked_cell_count() {
@@ -124,6 +144,7 @@ impl Plan {
                 })
                 .collect();
             distinct.merge(start, outcomes, &mut problems);
+            progress(end, cells);
         }
         let runs = distinct.runs;
         if !problems.is_empty() {
@@ -385,6 +406,49 @@ mod tests {
 
     fn plan(text: &str) -> Plan {
         Plan::from_text(text, "t.yaml", "t", &[]).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Planning tells its progress after each chunk of cells, in order,
+    /// ending at the cell count; the plan is the one `load` gives.
+    #[test]
+    fn planning_tells_its_progress_chunk_by_chunk() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.yaml");
+        let masses: Vec<String> = (0..100)
+            .map(|i| format!("{}", 5.0 + 0.01 * i as f64))
+            .collect();
+        let inertias: Vec<String> = (0..200)
+            .map(|i| format!("{}", 2.0 + 0.01 * i as f64))
+            .collect();
+        std::fs::write(
+            &path,
+            format!(
+                "base: {{sim: {{duration: 0.5}}}}\ngrid:\n  robot.mass: [{}]\n  robot.inertia: [{}]\n",
+                masses.join(", "),
+                inertias.join(", ")
+            ),
+        )
+        .unwrap();
+        let told = std::sync::Mutex::new(Vec::new());
+        let observed = Plan::load_observed(&path, &[], &|done, total| {
+            told.lock().unwrap().push((done, total))
+        })
+        .unwrap();
+        let told = told.into_inner().unwrap();
+        assert_eq!(
+            told,
+            [(8192, 20_000), (16_384, 20_000), (20_000, 20_000)],
+            "chunks of CHUNK_CELLS = {CHUNK_CELLS}"
+        );
+        let plain = Plan::load(&path, &[]).unwrap();
+        assert_eq!(observed.runs.len(), 20_000);
+        assert!(
+            observed
+                .runs
+                .iter()
+                .zip(&plain.runs)
+                .all(|(a, b)| a.id == b.id)
+        );
     }
 
     /// A reading of Eq. 23 at its default is not written into the resolved

@@ -233,8 +233,26 @@ pub(crate) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
     sha256_hex(&canonical).as_bytes() == hex
 }
 
-/// The `run_id` of a record's JSON, if it is JSON with one.
+/// The `run_id` of a record's JSON, if it is JSON with one: read off the
+/// start of a line as the store writes it (`{"run_id":"<id>",`, an id of
+/// letters and digits), else parsed.
 fn run_id_of(line: &[u8]) -> Option<String> {
+    const PREFIX: &[u8] = b"{\"run_id\":\"";
+    // A whole line as written ends the record's object with its checksum's
+    // closing quote; a line cut short is parsed (and names no run).
+    if line.ends_with(b"\"}")
+        && let Some(rest) = line.strip_prefix(PREFIX)
+        && let Some(end) = rest.iter().position(|&b| b == b'"')
+        && rest.get(end + 1) == Some(&b',')
+        && rest[..end].iter().all(u8::is_ascii_alphanumeric)
+    {
+        // Only letters and digits: the same text the parser would give.
+        return std::str::from_utf8(&rest[..end]).ok().map(str::to_owned);
+    }
+    run_id_of_parsed(line)
+}
+
+fn run_id_of_parsed(line: &[u8]) -> Option<String> {
     #[derive(serde::Deserialize)]
     struct Id {
         run_id: String,
@@ -246,6 +264,25 @@ fn run_id_of(line: &[u8]) -> Option<String> {
 mod tests {
     use super::*;
     use crate::results::layout::is_pack_name;
+
+    #[test]
+    fn a_run_id_is_read_off_the_start_or_parsed() {
+        assert_eq!(
+            run_id_of(b"{\"run_id\":\"ab12\",\"x\":1}").as_deref(),
+            Some("ab12")
+        );
+        // Not as the store writes it: parsed.
+        assert_eq!(
+            run_id_of(b"{ \"run_id\": \"ab12\" }").as_deref(),
+            Some("ab12")
+        );
+        assert_eq!(
+            run_id_of(b"{\"run_id\":\"a\\u0062\",\"x\":1}").as_deref(),
+            Some("ab")
+        );
+        assert_eq!(run_id_of(b"{\"run_id\":\"ab12\"").as_deref(), None);
+        assert_eq!(run_id_of(b"not json").as_deref(), None);
+    }
 
     #[test]
     fn pack_names_are_recognised_and_nothing_else() {

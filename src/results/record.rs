@@ -125,6 +125,16 @@ fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
 /// Parse and verify the bytes of a record (`runs/<id>.json`, or a line of
 /// a pack); `Err`: why it cannot be trusted.
 pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, Distrust> {
+    // The bytes exactly as the store writes them, checked without parsing
+    // (the SHA-256 of the canonical text is the checksum it carries): parse
+    // them once, into the record. Anything else (another key order, spaces,
+    // an edit) takes the full check through a JSON value, which says why.
+    if super::packs::is_sound_as_written(bytes, id)
+        && let Ok(record) = serde_json::from_slice::<RunRecord>(bytes)
+        && record.run_id == id
+    {
+        return Ok(record);
+    }
     let value = verified_record_json(bytes)?;
     let record: RunRecord =
         serde_json::from_value(value).map_err(|e| Distrust::NotARecord(e.to_string()))?;

@@ -504,6 +504,39 @@ mod tests {
         );
     }
 
+    /// The fast check (the bytes as written, hashed, parsed once) and the
+    /// full one (through a JSON value, serialised again) agree: the same
+    /// record from the store's bytes, and a record of the same content in
+    /// another layout (pretty-printed, so the fast check does not apply)
+    /// still verifies, through the full check.
+    #[test]
+    fn the_fast_and_the_full_record_checks_agree() {
+        let mut values = [0.0; 15];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = (i as f64 + 0.3) * 7.1e-3 - 0.02;
+        }
+        let mut written = record("f", &values);
+        written.error = Some("a \"quoted\" message".into());
+        let bytes = written.encode().unwrap();
+        assert!(crate::results::packs::is_sound_as_written(&bytes, "f"));
+        let fast = crate::results::record::verify_record(&bytes, "f").unwrap();
+        let value = crate::results::checksum::verified_record_json(&bytes).unwrap();
+        let full: RunRecord = serde_json::from_value(value).unwrap();
+        assert_eq!(fast, full);
+        assert_eq!(fast, written);
+        let pretty = serde_json::to_vec_pretty(
+            &serde_json::from_slice::<serde_json::Value>(&bytes).unwrap(),
+        )
+        .unwrap();
+        assert!(!crate::results::packs::is_sound_as_written(&pretty, "f"));
+        assert_eq!(
+            crate::results::record::verify_record(&pretty, "f").unwrap(),
+            written
+        );
+        // Another run's id: refused by both.
+        assert!(crate::results::record::verify_record(&bytes, "g").is_err());
+    }
+
     fn stored_text(store: &Store) -> String {
         let mut written = record("a", &[0.0018; 15]);
         store.save(&mut written).unwrap();

@@ -162,10 +162,12 @@ pub fn best_entries(
         let (mut ranked, unstable) = if stable.is_empty() {
             (with_mean.clone(), Vec::new())
         } else {
+            // Not stable: some replicate diverged or failed (a test per row,
+            // not a search of `stable`: linear in the groups).
             let unstable = with_mean
                 .iter()
                 .copied()
-                .filter(|r| !stable.contains(r))
+                .filter(|&r| n_ok[r] != n_runs[r])
                 .collect();
             (stable, unstable)
         };

@@ -247,7 +247,13 @@ pub fn markdown(c: &BaselineComparison, ctx: &Context<'_>) -> String {
         let _ = writeln!(md, "{}", stale_line(b, n));
         return md;
     }
-    let findings = sorted(c);
+    let all = sorted(c);
+    // A long list shows its worst TABLE_ROW_LIMIT findings (issue 24 §4).
+    let findings: Vec<_> = all
+        .iter()
+        .copied()
+        .take(crate::output::text::TABLE_ROW_LIMIT)
+        .collect();
     if !findings.is_empty() {
         // One column per axis, in order of first appearance.
         let mut axes: Vec<&str> = Vec::new();
@@ -267,7 +273,7 @@ pub fn markdown(c: &BaselineComparison, ctx: &Context<'_>) -> String {
         );
         let _ = writeln!(md, "| {} |", header.join(" | "));
         let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
-        for f in findings {
+        for &f in &findings {
             let (what, base, now) = cells(f);
             let (d, p) = delta_cells(f);
             let class = match f.class {
@@ -285,6 +291,14 @@ pub fn markdown(c: &BaselineComparison, ctx: &Context<'_>) -> String {
             }
             row.extend([format!("`{what}`"), base, now, d, p]);
             let _ = writeln!(md, "| {} |", row.join(" | "));
+        }
+        if all.len() > findings.len() {
+            let _ = writeln!(
+                md,
+                "\nThe first {} of {} findings, worst first; `--format text` or `--format json` lists every one.",
+                findings.len(),
+                all.len()
+            );
         }
         let _ = writeln!(md);
     }
@@ -539,6 +553,41 @@ mod tests {
         assert!(
             md.contains("| `control_effort` | info | 1e-3 | 1e-9 | default |"),
             "{md}"
+        );
+    }
+
+    #[test]
+    fn a_long_markdown_list_shows_its_worst_findings_and_says_so() {
+        let rules = RuleSet::default();
+        let mut c = sample();
+        let improvement = c.findings[0].clone();
+        for k in 0..200 {
+            let mut f = improvement.clone();
+            f.run_id = format!("i{k:03}");
+            c.findings.push(f);
+        }
+        let md = markdown(&c, &ctx(&rules));
+        let rows = md
+            .lines()
+            .filter(|l| l.starts_with("| ") && l.contains('`'))
+            .count();
+        // 50 finding rows (plus the rules table's rows, which hold backticks too).
+        let findings = md
+            .lines()
+            .filter(|l| l.starts_with("| **") || l.starts_with("| improvement"))
+            .count();
+        assert_eq!(findings, crate::output::text::TABLE_ROW_LIMIT, "{md}");
+        assert!(rows >= findings);
+        // The regression and the missing run come first.
+        assert!(md.contains("| **regression** | `bbbb`"), "{md}");
+        assert!(
+            md.contains("The first 50 of 203 findings, worst first"),
+            "{md}"
+        );
+        // Text and JSON keep every one.
+        assert_eq!(
+            json(&c, &ctx(&rules))["findings"].as_array().unwrap().len(),
+            203
         );
     }
 

@@ -703,9 +703,25 @@ pub(crate) fn comparisons_table(md: &mut String, comparisons: &[VariantCompariso
         ]
         .map(String::from),
     );
+    // Past TABLE_ROW_LIMIT comparisons: the most decisive (smallest
+    // adjusted p) first, the rest in comparisons.parquet.
+    let mut shown: Vec<&VariantComparison> = comparisons.iter().collect();
+    if shown.len() > TABLE_ROW_LIMIT {
+        shown.sort_by(|a, b| {
+            let p = |c: &VariantComparison| c.adjusted.p.unwrap_or(f64::INFINITY);
+            p(a).total_cmp(&p(b))
+        });
+        shown.truncate(TABLE_ROW_LIMIT);
+        let _ = writeln!(
+            md,
+            "{} comparisons: the {TABLE_ROW_LIMIT} with the smallest adjusted p are shown; \
+             every one is in `comparisons.parquet`.\n",
+            comparisons.len()
+        );
+    }
     header(md, &head);
     let mut notes = Vec::new();
-    for c in comparisons {
+    for c in shown {
         let mut line = comparison_axes(c, &digits);
         line.push(markdown_text(&c.variant));
         line.push(format!("`{}`", c.metric));
@@ -763,7 +779,33 @@ pub(crate) fn verdicts_list(md: &mut String, comparisons: &[VariantComparison]) 
         markdown_text(&first.reference),
         family_sentence(comparisons)
     );
-    for c in comparisons.iter().filter(|c| &c.metric == metric) {
+    let of_metric: Vec<&VariantComparison> =
+        comparisons.iter().filter(|c| &c.metric == metric).collect();
+    // Past TABLE_ROW_LIMIT: the best and worst by the relative change.
+    let higher = metric_direction(metric).0 == Direction::HigherIsBetter;
+    let relative = |i: usize| {
+        of_metric[i]
+            .result
+            .as_ref()
+            .ok()
+            .and_then(|e| e.paired.relative_change)
+    };
+    let picked = best_and_worst(of_metric.len(), relative, higher);
+    if let Some(picked) = &picked {
+        let _ = writeln!(
+            md,
+            "{} comparisons: the {} with the best relative change and the {} with the worst \
+             (or none) are shown; every one is in `comparisons.parquet`.\n",
+            of_metric.len(),
+            picked.len() / 2,
+            picked.len() - picked.len() / 2
+        );
+    }
+    let listed: Vec<&VariantComparison> = match &picked {
+        Some(picked) => picked.iter().map(|&i| of_metric[i]).collect(),
+        None => of_metric.clone(),
+    };
+    for c in listed {
         let where_: Vec<String> = c
             .axes
             .iter()

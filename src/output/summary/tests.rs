@@ -812,3 +812,44 @@ fn holm_over_the_family_can_withdraw_an_uncorrected_verdict() {
     assert_eq!(holm[0].verdict_text(), "no significant difference");
     assert_eq!(holm[1].verdict_text(), "no significant difference");
 }
+
+/// Past 50 comparisons, the table shows the 50 with the smallest adjusted
+/// p and the headline the 25 best and 25 worst, each saying so.
+#[test]
+fn long_comparison_lists_are_cut_and_say_so() {
+    let one = comparisons(&paired_rows(), "ref");
+    assert!(!one.is_empty());
+    let mut many = Vec::new();
+    for k in 0..60 {
+        for c in &one {
+            let mut c = c.clone();
+            c.variant = format!("{}-{k:02}", c.variant);
+            many.push(c);
+        }
+    }
+    let mut md = String::new();
+    super::markdown::comparisons_table(&mut md, &many);
+    assert!(
+        md.contains(&format!(
+            "{} comparisons: the 50 with the smallest adjusted p",
+            many.len()
+        )),
+        "{md}"
+    );
+    let rows = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| `"))
+        .count();
+    assert!(rows <= 52, "{rows} rows: {md}");
+    let mut md = String::new();
+    super::markdown::verdicts_list(&mut md, &many);
+    assert!(
+        md.contains("comparisons: the 25 with the best relative change"),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines().filter(|l| l.starts_with("- ")).count(),
+        50,
+        "{md}"
+    );
+}

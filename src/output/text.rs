@@ -174,6 +174,30 @@ pub(crate) fn best_and_worst(
     Some(shown)
 }
 
+/// The line above a table cut by [`best_and_worst`] to `shown` of its
+/// `total` rows (`noun`s, e.g. "run"), ranked by `by` (markdown): which are
+/// shown, and the file (`file`) that has every row.
+pub(crate) fn cut_note(
+    total: usize,
+    noun: &str,
+    shown: usize,
+    higher_is_better: bool,
+    by: &str,
+    file: &str,
+) -> String {
+    let (best, worst) = if higher_is_better {
+        ("highest", "lowest")
+    } else {
+        ("lowest", "highest")
+    };
+    format!(
+        "{total} {noun}s: the {} with the {best} {by} and the {} with the {worst} (or none) \
+         are shown, best first; every {noun} is in `{file}`.\n",
+        shown / 2,
+        shown - shown / 2
+    )
+}
+
 #[cfg(test)]
 mod best_and_worst_tests {
     use super::*;
@@ -192,5 +216,10 @@ mod best_and_worst_tests {
         // Higher is better: the other way round; a missing value ranks worst.
         let shown = best_and_worst(n, |i| (i != 5).then_some(i as f64), true).unwrap();
         assert_eq!((shown[0], shown[49]), (119, 5));
+        assert_eq!(
+            cut_note(120, "run", 50, false, "rms", "runs.parquet"),
+            "120 runs: the 25 with the lowest rms and the 25 with the highest (or none) are \
+             shown, best first; every run is in `runs.parquet`.\n"
+        );
     }
 }

@@ -211,10 +211,7 @@ pub(crate) fn importance_section(
     let _ = writeln!(md, "{}\n", estimator_text(&design, &importance, not_ok));
     effects_table(&mut md, &design, &importance);
     let frame = importance_frame(&design, &importance, metric)?;
-    let label = match Metrics::metric(metric) {
-        Some(m) => format!("{metric} [{}]", m.unit_text()),
-        None => metric.to_string(),
-    };
+    let label = super::metric_label(metric);
     let order = by_main_share(&importance);
     let mut plots = main_effect_plots(name, &design, &levels, runs, &order, &label);
     if let [first, second, ..] = order[..]

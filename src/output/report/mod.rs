@@ -28,7 +28,7 @@ pub use super::runs_table::RunSummary;
 use super::runs_table::{READ_HINT, run_summaries};
 use super::summary::{Analysis, Summaries, SummaryError, analysis_markdown, summarize_results};
 pub(crate) use super::text::format_number;
-use super::text::{best_and_worst, markdown_text};
+use super::text::{best_and_worst, cut_note, markdown_text};
 use crate::atomic::write_bytes_atomically;
 use crate::results::{ExperimentSnapshot, Layout};
 
@@ -203,21 +203,16 @@ fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
         higher,
     );
     if let Some(shown) = &shown {
-        let _ = writeln!(
-            md,
-            "{} runs: the {} with the {} {} and the {} with the {} are shown, best first; \
-             every run is in `runs.parquet`.\n",
+        let by = markdown_text(rank_by);
+        md.push_str(&cut_note(
             results.runs.len(),
-            shown.len() / 2,
-            if higher { "highest" } else { "lowest" },
-            markdown_text(rank_by),
-            shown.len() - shown.len() / 2,
-            if higher {
-                "lowest (or none)"
-            } else {
-                "highest (or none)"
-            },
-        );
+            "run",
+            shown.len(),
+            higher,
+            &by,
+            crate::results::RUNS_TABLE,
+        ));
+        md.push('\n');
     }
     let _ = writeln!(md, "| {} |", header.join(" | "));
     let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
@@ -236,6 +231,15 @@ fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
             cells.push(run.metric(name).map_or_else(|| "-".into(), format_number));
         }
         let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
+}
+
+/// A metric as a plot's axis label: its name and unit (`rms_position_error
+/// [m]`), or the name alone for a column that is not a metric of the table.
+pub(crate) fn metric_label(metric: &str) -> String {
+    match crate::metrics::Metrics::metric(metric) {
+        Some(m) => format!("{metric} [{}]", m.unit_text()),
+        None => metric.to_string(),
     }
 }
 
@@ -269,10 +273,7 @@ fn grid_plot_files(
     if x_axes.is_empty() && heatmap.is_none() {
         return Vec::new();
     }
-    let label = match crate::metrics::Metrics::metric(&metric) {
-        Some(m) => format!("{metric} [{}]", m.unit_text()),
-        None => metric.clone(),
-    };
+    let label = metric_label(&metric);
     let _ = writeln!(md, "\n## Plots of the grid\n");
     match grid_plots::grid_plots(
         name,
@@ -309,10 +310,7 @@ fn pareto_plot_files(
     let Some(error) = grid_plots::pareto_error_metric(&a.metrics) else {
         return Vec::new();
     };
-    let label = |metric: &str| match crate::metrics::Metrics::metric(metric) {
-        Some(m) => format!("{metric} [{}]", m.unit_text()),
-        None => metric.to_string(),
-    };
+    let label = metric_label;
     match grid_plots::pareto_plots(
         name,
         &summaries.summary,

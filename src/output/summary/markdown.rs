@@ -15,7 +15,7 @@ use super::{N_DIVERGED, N_FAILED, N_OK, N_RUNS, Resolved, metric_column};
 use crate::metrics::Metrics;
 use crate::output::runs_table::{cell_text_digits, column_digits};
 use crate::output::text::{
-    DEFAULT_DIGITS, TABLE_ROW_LIMIT, best_and_worst, format_number, markdown_text,
+    DEFAULT_DIGITS, TABLE_ROW_LIMIT, best_and_worst, cut_note, format_number, markdown_text,
 };
 use crate::stats::{ALPHA, Correction, Direction, Interval, RelativeSet};
 
@@ -210,21 +210,16 @@ pub(crate) fn summary_table(md: &mut String, summary: &DataFrame, analysis: &Res
         .is_some_and(|m| m.better == crate::metrics::Direction::HigherIsBetter);
     let shown = best_and_worst(rows.len(), |i| means.get(i).copied().flatten(), higher);
     if let Some(shown) = &shown {
-        let _ = writeln!(
-            md,
-            "{} groups: the {} with the {} mean {} and the {} with the {} are shown, best \
-             first; every group is in `summary.parquet`.\n",
+        let by = format!("mean {}", markdown_text(metric));
+        md.push_str(&cut_note(
             rows.len(),
-            shown.len() / 2,
-            if higher { "highest" } else { "lowest" },
-            markdown_text(metric),
-            shown.len() - shown.len() / 2,
-            if higher {
-                "lowest (or none)"
-            } else {
-                "highest (or none)"
-            },
-        );
+            "group",
+            shown.len(),
+            higher,
+            &by,
+            crate::results::SUMMARY_TABLE,
+        ));
+        md.push('\n');
     }
     header(md, &head);
     match &shown {

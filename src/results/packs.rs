@@ -26,7 +26,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use super::checksum::sha256_hex;
+use super::checksum::{is_sound_as_written, sha256_hex};
 use super::error::{Distrust, PackError, RecordError, RecordPlace};
 use super::layout::pack_name;
 use super::record::{RunRecord, verify_record};
@@ -207,30 +207,6 @@ impl PackLines {
         }
         Ok(text.to_vec())
     }
-}
-
-/// Whether `text` is a record of run `id` exactly as the store writes one:
-/// `{"run_id":"<id>",…,"checksum":"<hex>"}` where `<hex>` is the SHA-256 of
-/// the text without its checksum (its canonical form: see
-/// `RunRecord::encode`), checked on the bytes without parsing them.
-pub(crate) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
-    const KEY: &[u8] = b",\"checksum\":\"";
-    let prefix = format!("{{\"run_id\":\"{id}\"");
-    let hex_len = 64;
-    let Some(head) = text.strip_suffix(b"\"}") else {
-        return false;
-    };
-    if !text.starts_with(prefix.as_bytes()) || head.len() < KEY.len() + hex_len {
-        return false;
-    }
-    let (body, hex) = head.split_at(head.len() - hex_len);
-    let Some(body) = body.strip_suffix(KEY) else {
-        return false;
-    };
-    let mut canonical = Vec::with_capacity(body.len() + 1);
-    canonical.extend_from_slice(body);
-    canonical.push(b'}');
-    sha256_hex(&canonical).as_bytes() == hex
 }
 
 /// The `run_id` of a record's JSON, if it is JSON with one: read off the

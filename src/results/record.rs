@@ -129,7 +129,7 @@ pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, Distrus
     // (the SHA-256 of the canonical text is the checksum it carries): parse
     // them once, into the record. Anything else (another key order, spaces,
     // an edit) takes the full check through a JSON value, which says why.
-    if super::packs::is_sound_as_written(bytes, id)
+    if super::checksum::is_sound_as_written(bytes, id)
         && let Ok(record) = serde_json::from_slice::<RunRecord>(bytes)
         && record.run_id == id
     {

@@ -518,7 +518,7 @@ mod tests {
         let mut written = record("f", &values);
         written.error = Some("a \"quoted\" message".into());
         let bytes = written.encode().unwrap();
-        assert!(crate::results::packs::is_sound_as_written(&bytes, "f"));
+        assert!(crate::results::checksum::is_sound_as_written(&bytes, "f"));
         let fast = crate::results::record::verify_record(&bytes, "f").unwrap();
         let value = crate::results::checksum::verified_record_json(&bytes).unwrap();
         let full: RunRecord = serde_json::from_value(value).unwrap();
@@ -528,7 +528,7 @@ mod tests {
             &serde_json::from_slice::<serde_json::Value>(&bytes).unwrap(),
         )
         .unwrap();
-        assert!(!crate::results::packs::is_sound_as_written(&pretty, "f"));
+        assert!(!crate::results::checksum::is_sound_as_written(&pretty, "f"));
         assert_eq!(
             crate::results::record::verify_record(&pretty, "f").unwrap(),
             written
@@ -893,7 +893,7 @@ mod tests {
         }
         // As written, the record passes the check on its bytes alone; an
         // edit, another id or a cut does not.
-        use crate::results::packs::is_sound_as_written;
+        use crate::results::checksum::is_sound_as_written;
         assert!(is_sound_as_written(&bytes, "a"));
         let edited = String::from_utf8(bytes.clone())
             .unwrap()

@@ -28,7 +28,7 @@ pub use super::runs_table::RunSummary;
 use super::runs_table::{READ_HINT, run_summaries};
 use super::summary::{Analysis, Summaries, SummaryError, analysis_markdown, summarize_results};
 pub(crate) use super::text::format_number;
-use super::text::{best_and_worst, cut_note, markdown_text};
+use super::text::{TABLE_ROW_LIMIT, best_and_worst, cut_note, markdown_text};
 use crate::atomic::write_bytes_atomically;
 use crate::results::{ExperimentSnapshot, Layout};
 
@@ -141,7 +141,16 @@ pub(crate) fn render_markdown(
     let failures: Vec<_> = results.runs.iter().filter(|r| r.error.is_some()).collect();
     if !failures.is_empty() {
         let _ = writeln!(md, "\n### Failures\n");
-        for r in failures {
+        if failures.len() > TABLE_ROW_LIMIT {
+            let _ = writeln!(
+                md,
+                "{} runs failed; the first {TABLE_ROW_LIMIT} are listed (every one, with its \
+                 error, is in `{}`).\n",
+                failures.len(),
+                crate::results::RUNS_TABLE
+            );
+        }
+        for r in failures.iter().take(TABLE_ROW_LIMIT) {
             let _ = writeln!(
                 md,
                 "- `{}`: {}",
@@ -176,7 +185,7 @@ pub(crate) fn render_markdown(
 /// has, such as one after a mass change that no run makes, gets no column;
 /// the rest are in `runs.parquet`).
 ///
-/// More than [`TABLE_ROW_LIMIT`](crate::output::text::TABLE_ROW_LIMIT) runs: only the best and worst by `rank_by`
+/// More than [`TABLE_ROW_LIMIT`] runs: only the best and worst by `rank_by`
 /// are shown, with a line saying so and where every run is.
 fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
     let mut metrics: Vec<_> = crate::metrics::Metrics::TABLE
@@ -549,6 +558,43 @@ pub fn write_search_report(
 mod tests {
     use super::*;
     use crate::metrics::Metrics;
+
+    /// A run table past TABLE_ROW_LIMIT rows keeps its best and worst, and a
+    /// long failure list its first TABLE_ROW_LIMIT, each saying so.
+    #[test]
+    fn long_run_tables_and_failure_lists_are_cut_and_say_so() {
+        let mut results = sample();
+        let template = results.runs[0].clone();
+        results.runs.clear();
+        for k in 0..120 {
+            let mut run = template.clone();
+            run.run_id = format!("r{k:03}");
+            run.metrics = run
+                .metrics
+                .iter()
+                .map(|(n, v)| (n.clone(), v.map(|_| 1.0 + k as f64)))
+                .collect();
+            if k >= 60 {
+                run.status = "failed".into();
+                run.error = Some(format!("error {k}"));
+                run.metrics = run.metrics.iter().map(|(n, _)| (n.clone(), None)).collect();
+            }
+            results.runs.push(run);
+        }
+        let md = render_markdown(&results, None, &[], None, "rms_position_error");
+        assert!(
+            md.contains("120 runs: the 25 with the lowest rms\\_position\\_error and the 25 with the highest (or none) are shown"),
+            "{md}"
+        );
+        let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| `r")).collect();
+        assert_eq!(rows.len(), 50);
+        assert!(rows[0].starts_with("| `r000`"), "{}", rows[0]);
+        assert!(
+            md.contains("60 runs failed; the first 50 are listed"),
+            "{md}"
+        );
+        assert_eq!(md.lines().filter(|l| l.starts_with("- `r")).count(), 50);
+    }
 
     fn sample() -> ExperimentResults {
         let metrics = |rms: Option<f64>| -> Vec<(String, Option<f64>)> {

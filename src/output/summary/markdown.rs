@@ -522,8 +522,17 @@ pub(crate) fn best_table(
         ]
         .map(String::from),
     );
+    if entries.len() > TABLE_ROW_LIMIT {
+        let _ = writeln!(
+            md,
+            "The first {TABLE_ROW_LIMIT} of the {} combinations of the `best.per` axes are \
+             shown, in summary order; the summary table (`summary.parquet`) has every \
+             configuration.\n",
+            entries.len()
+        );
+    }
     header(md, &head);
-    for e in entries {
+    for e in entries.iter().take(TABLE_ROW_LIMIT) {
         let sig: Vec<usize> = per
             .iter()
             .map(|a| cells.1.get(a).copied().unwrap_or(DEFAULT_DIGITS))

@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use common::{bin, root, run_command};
+use common::{bin, compare, floats, root, run_command};
 use polars::prelude::*;
 
 fn nightly_baseline() -> PathBuf {
@@ -37,10 +37,6 @@ fn edited(dir: &Path, name: &str, edit: impl FnOnce(&mut DataFrame)) -> PathBuf 
     let path = dir.join(name);
     write(&path, &mut frame);
     path
-}
-
-fn floats(frame: &DataFrame, name: &str) -> Vec<Option<f64>> {
-    frame.column(name).unwrap().f64().unwrap().iter().collect()
 }
 
 fn strings(frame: &DataFrame, name: &str) -> Vec<Option<String>> {
@@ -72,16 +68,6 @@ fn row_of(frame: &DataFrame, variant: &str) -> usize {
     strings(frame, "variant")
         .iter()
         .position(|v| v.as_deref() == Some(variant))
-        .unwrap()
-}
-
-fn compare(results: &Path, baseline: &Path, extra: &[&str]) -> Output {
-    bin()
-        .arg("compare")
-        .arg(results)
-        .arg(baseline)
-        .args(extra)
-        .output()
         .unwrap()
 }
 

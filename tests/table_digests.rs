@@ -10,7 +10,9 @@ mod common;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use common::{assert_success_of, bin, read_parquet, run_command, stderr, stdout, write};
+use common::{
+    assert_success_of, bin, compare, floats, read_parquet, run_command, stderr, stdout, write,
+};
 use polars::prelude::*;
 
 const EXPERIMENT: &str = "name: r2
@@ -35,20 +37,6 @@ fn report(dir: &Path, out: &Path) -> std::process::Output {
         .arg(out)
         .output()
         .unwrap()
-}
-
-fn compare(results: &Path, baseline: &Path, extra: &[&str]) -> std::process::Output {
-    bin()
-        .arg("compare")
-        .arg(results)
-        .arg(baseline)
-        .args(extra)
-        .output()
-        .unwrap()
-}
-
-fn floats(frame: &DataFrame, name: &str) -> Vec<Option<f64>> {
-    frame.column(name).unwrap().f64().unwrap().iter().collect()
 }
 
 /// The table with `rms_position_error` of row 0 set to 0.5, written by

@@ -60,7 +60,7 @@ fn settle(
         "note: {}: {}; rebuilt from the {} run records beside it",
         stale.table.display(),
         stale.why,
-        stale.records
+        stale.records()
     );
     match lock {
         Some(lock) => stale.rebuild(lock)?,

@@ -78,14 +78,17 @@ pub struct StaleTables {
     pub table: PathBuf,
     /// Why it is rebuilt.
     pub why: Staleness,
-    /// Records read.
-    pub records: usize,
     plan: Plan,
     records_in_order: Vec<RunRecord>,
     layout: Layout,
 }
 
 impl StaleTables {
+    /// The records it is rebuilt from (one per run of the plan).
+    pub fn records(&self) -> usize {
+        self.records_in_order.len()
+    }
+
     /// Write `runs.parquet` and `cells.parquet` again from the records.
     /// `_lock`: the exclusive lock of the directory, which the caller holds.
     pub fn rebuild(self, _lock: &ResultsLock) -> Result<PathBuf, StoreError> {
@@ -140,11 +143,7 @@ pub enum TableCheckError {
 pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
     let layout = Layout::new(dir);
     let table = layout.runs_table();
-    let trust = if table.exists() {
-        Some(table_trust(&table).map_err(|e| Staleness::Unreadable(e.to_string())))
-    } else {
-        None
-    };
+    let trust = trust_of(&table);
     let experiment = layout.experiment_file();
     let records_dir = layout.records_dir();
     if !(experiment.is_file() && records_dir.is_dir()) {
@@ -205,7 +204,6 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
     Ok(TableCheck::Stale(Box::new(StaleTables {
         table,
         why,
-        records: records.len(),
         plan,
         records_in_order: records,
         layout,
@@ -215,10 +213,15 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
 /// Check a table file that is not its directory's `runs.parquet` (so no
 /// records go with it): usable when its own digest holds.
 pub fn check_table_alone(table: &Path) -> Result<TableCheck, TableCheckError> {
-    let trust = table
+    stands_alone(table.to_path_buf(), trust_of(table))
+}
+
+/// What the table at `table` says of itself: None when it is not there,
+/// `Err` when it cannot be read as Parquet.
+fn trust_of(table: &Path) -> Option<Result<TableTrust, Staleness>> {
+    table
         .exists()
-        .then(|| table_trust(table).map_err(|e| Staleness::Unreadable(e.to_string())));
-    stands_alone(table.to_path_buf(), trust)
+        .then(|| table_trust(table).map_err(|e| Staleness::Unreadable(e.to_string())))
 }
 
 /// A table with no records beside it: usable when its own digest holds.

@@ -200,3 +200,19 @@ pub fn with_checksum(mut value: serde_json::Value) -> String {
     value["checksum"] = serde_json::Value::String(hex);
     serde_json::to_string(&value).unwrap()
 }
+
+/// `neurointerface compare RESULTS BASELINE EXTRA...`, run.
+pub fn compare(results: &Path, baseline: &Path, extra: &[&str]) -> Output {
+    bin()
+        .arg("compare")
+        .arg(results)
+        .arg(baseline)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// The values of a Float64 column.
+pub fn floats(frame: &DataFrame, name: &str) -> Vec<Option<f64>> {
+    frame.column(name).unwrap().f64().unwrap().iter().collect()
+}

@@ -22,9 +22,10 @@ use std::fmt::Write as _;
 use polars::prelude::*;
 
 use super::grid_plots::axis_label;
-use crate::metrics::{Direction, Metrics};
+use crate::metrics::Direction;
 use crate::output::plot::{ErrorBar, Heatmap, LinePlot, Plot, Series, axis_scale, metric_scale};
 use crate::output::runs_table::{REPLICATE, STATUS, axis_columns, cell_text_digits, column_digits};
+use crate::output::summary::metric_direction;
 use crate::output::text::{format_number, markdown_text};
 use crate::stats::{
     BootstrapStatus, Design, EffectKind, Estimator, Factor, Importance, ImportanceOptions,
@@ -61,7 +62,8 @@ pub(crate) struct ImportanceSection {
     pub(crate) plots: Vec<(Plot, String, String)>,
     /// Markdown after the plots: the region of low error.
     pub(crate) region: String,
-    pub(crate) frame: DataFrame,
+    /// `importance.parquet`; None when the decomposition failed.
+    pub(crate) frame: Option<DataFrame>,
 }
 
 /// The text of "n/a": a cell where the axis does not apply.
@@ -204,7 +206,7 @@ pub(crate) fn importance_section(
                 markdown: md,
                 plots: Vec::new(),
                 region: String::new(),
-                frame: DataFrame::empty(),
+                frame: None,
             }));
         }
     };
@@ -242,7 +244,7 @@ pub(crate) fn importance_section(
         markdown: md,
         plots,
         region,
-        frame,
+        frame: Some(frame),
     }))
 }
 
@@ -550,7 +552,7 @@ fn low_error_region(md: &mut String, levels: &[Levels], runs: Runs<'_>, metric: 
             entry.1 += 1;
         }
     }
-    let lower = Metrics::metric(metric).is_none_or(|m| m.better == Direction::LowerIsBetter);
+    let lower = metric_direction(metric).0 == Direction::LowerIsBetter;
     let mut configs: Vec<(&[u32], f64, usize)> = groups
         .into_iter()
         .map(|(key, (sum, n))| (key, sum / n as f64, n))
@@ -693,8 +695,8 @@ mod tests {
             .unwrap()
             .unwrap();
         let total = 2.25 + 14.0 / 3.0;
-        assert!((share(&section.frame, "a") - 2.25 / total).abs() < 1e-12);
-        assert!((share(&section.frame, "b") - 14.0 / 3.0 / total).abs() < 1e-12);
+        assert!((share(section.frame.as_ref().unwrap(), "a") - 2.25 / total).abs() < 1e-12);
+        assert!((share(section.frame.as_ref().unwrap(), "b") - 14.0 / 3.0 / total).abs() < 1e-12);
         assert!(
             section
                 .markdown
@@ -724,6 +726,8 @@ mod tests {
         );
         let columns: Vec<String> = section
             .frame
+            .as_ref()
+            .unwrap()
             .get_column_names()
             .iter()
             .map(|c| c.to_string())
@@ -758,10 +762,20 @@ mod tests {
                 .markdown
                 .contains("| effect | share of variance | 95 % CI | F | p |")
         );
-        let f = section.frame.column("F").unwrap().f64().unwrap().get(0);
+        let f = section
+            .frame
+            .as_ref()
+            .unwrap()
+            .column("F")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0);
         assert!(f.is_some_and(|f| f > 100.0), "{f:?}");
         let low = section
             .frame
+            .as_ref()
+            .unwrap()
             .column("share_ci95_low")
             .unwrap()
             .f64()
@@ -786,7 +800,7 @@ mod tests {
         // By hand: y = 1, 2, 6, 4, 5 (a = 10: 1, 2, 6; a = 20: 4, 5); mean 3.6;
         // SS_total = 6.76 + 2.56 + 5.76 + 0.16 + 1.96 = 17.2; level means of a:
         // 3 (n 3), 4.5 (n 2): SS_a = 3·0.36 + 2·0.81 = 2.7.
-        assert!((share(&section.frame, "a") - 2.7 / 17.2).abs() < 1e-12);
+        assert!((share(section.frame.as_ref().unwrap(), "a") - 2.7 / 17.2).abs() < 1e-12);
         let mut diverged = grid(1, &[0.0], false);
         let mut status: Vec<&str> = vec!["ok"; 6];
         status[0] = "diverged";

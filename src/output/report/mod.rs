@@ -204,8 +204,8 @@ fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
     header.extend(axis_names.iter().map(|n| format!("`{n}`")));
     header.push("status".into());
     header.extend(metrics.iter().map(|(_, _, title)| title.clone()));
-    let higher = crate::metrics::Metrics::metric(rank_by)
-        .is_some_and(|m| m.better == crate::metrics::Direction::HigherIsBetter);
+    let higher =
+        super::summary::metric_direction(rank_by).0 == crate::metrics::Direction::HigherIsBetter;
     let shown = best_and_worst(
         results.runs.len(),
         |i| results.runs[i].metric(rank_by),
@@ -455,24 +455,25 @@ fn report_of(
     )
     .map_err(read_error(&Layout::new(results_dir).cells_table()))?;
     let table = Layout::new(results_dir).importance_table();
-    match section {
-        Some(section) => {
-            analysis_md.push_str(&section.markdown);
-            summary_plots(&mut analysis_md, section.plots)?;
-            analysis_md.push_str(&section.region);
-            if section.frame.height() > 0 {
-                crate::output::summary::write_table(&section.frame, &table, None).map_err(|e| {
-                    ReportError::Write {
-                        path: table.clone(),
-                        message: e.message,
-                    }
-                })?;
-            }
+    let frame = section.as_ref().and_then(|s| s.frame.as_ref());
+    match frame {
+        Some(frame) => {
+            crate::output::summary::write_table(frame, &table, None).map_err(|e| {
+                ReportError::Write {
+                    path: table.clone(),
+                    message: e.message,
+                }
+            })?;
         }
-        // No stale table from an earlier grid.
+        // No stale table from an earlier grid (or one whose decomposition failed).
         None => {
             let _ = std::fs::remove_file(&table);
         }
+    }
+    if let Some(section) = section {
+        analysis_md.push_str(&section.markdown);
+        summary_plots(&mut analysis_md, section.plots)?;
+        analysis_md.push_str(&section.region);
     }
     let mut md = render_markdown(
         results,

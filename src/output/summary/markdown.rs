@@ -206,8 +206,7 @@ pub(crate) fn summary_table(md: &mut String, summary: &DataFrame, analysis: &Res
         .and_then(|c| c.cast(&DataType::Float64).ok())
         .and_then(|c| c.f64().ok().map(|c| c.iter().collect::<Vec<_>>()))
         .unwrap_or_default();
-    let higher = crate::metrics::Metrics::metric(metric)
-        .is_some_and(|m| m.better == crate::metrics::Direction::HigherIsBetter);
+    let higher = metric_direction(metric).0 == Direction::HigherIsBetter;
     let shown = best_and_worst(rows.len(), |i| means.get(i).copied().flatten(), higher);
     if let Some(shown) = &shown {
         let by = format!("mean {}", markdown_text(metric));

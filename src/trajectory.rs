@@ -2,6 +2,8 @@
 //! its column table [`StepRow::COLUMNS`], and the [`Recorder`] the loop
 //! sends each row to (`()` records nothing, `Vec<StepRow>` everything).
 
+use crate::control::{TERM_COUNT, TERMS};
+
 /// Everything recorded at step k: the state before the step, the reference,
 /// the error and each torque term.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -40,18 +42,11 @@ pub struct StepRow {
     pub tau_r: f64,
     /// Applied left-wheel torque (after saturation) [N m].
     pub tau_l: f64,
-    /// Feedforward, right [N m].
-    pub tau_ff_r: f64,
-    /// Feedforward, left [N m].
-    pub tau_ff_l: f64,
-    /// PD, right [N m].
-    pub tau_pd_r: f64,
-    /// PD, left [N m].
-    pub tau_pd_l: f64,
-    /// Fuzzy, right [N m].
-    pub tau_fz_r: f64,
-    /// Fuzzy, left [N m].
-    pub tau_fz_l: f64,
+    /// Each term's torque [τ_r, τ_l] [N m], in the order of the stack's
+    /// terms (feedforward, PD, fuzzy; zero for a term that is off). Their
+    /// columns are `tau_ff_*`, `tau_pd_*`, `tau_fz_*`; [`StepRow::value`]
+    /// reads one by its column name.
+    pub terms: [[f64; 2]; TERM_COUNT],
     /// The robot's true mass in force at this step [kg].
     pub mass: f64,
 }
@@ -65,130 +60,102 @@ pub struct TrajectoryColumn {
     pub name: &'static str,
     /// SI unit (`s`, `m`, `rad`, `m/s`, `rad/s`, `N m`, `kg`).
     pub unit: &'static str,
-    /// The value in a row.
-    pub get: fn(&StepRow) -> f64,
+    /// Where the value is in a row.
+    field: Field,
 }
+
+/// Where a column's value is in a [`StepRow`].
+#[derive(Debug, Clone, Copy)]
+enum Field {
+    /// A named field.
+    Named(fn(&StepRow) -> f64),
+    /// `terms[term][wheel]`.
+    Term { term: usize, wheel: usize },
+}
+
+impl TrajectoryColumn {
+    /// A column read from a named field.
+    const fn named(name: &'static str, unit: &'static str, get: fn(&StepRow) -> f64) -> Self {
+        Self {
+            name,
+            unit,
+            field: Field::Named(get),
+        }
+    }
+
+    /// The column's value in `row`.
+    #[inline]
+    pub fn value(&self, row: &StepRow) -> f64 {
+        match self.field {
+            Field::Named(get) => get(row),
+            Field::Term { term, wheel } => row.terms[term][wheel],
+        }
+    }
+}
+
+/// The columns before the terms' torques, in file order.
+const LEADING: [TrajectoryColumn; 16] = [
+    TrajectoryColumn::named("t", "s", |r| r.t),
+    TrajectoryColumn::named("x", "m", |r| r.x),
+    TrajectoryColumn::named("y", "m", |r| r.y),
+    TrajectoryColumn::named("theta", "rad", |r| r.theta),
+    TrajectoryColumn::named("v", "m/s", |r| r.v),
+    TrajectoryColumn::named("omega", "rad/s", |r| r.omega),
+    TrajectoryColumn::named("x_ref", "m", |r| r.x_ref),
+    TrajectoryColumn::named("y_ref", "m", |r| r.y_ref),
+    TrajectoryColumn::named("theta_ref", "rad", |r| r.theta_ref),
+    TrajectoryColumn::named("v_ref", "m/s", |r| r.v_ref),
+    TrajectoryColumn::named("omega_ref", "rad/s", |r| r.omega_ref),
+    TrajectoryColumn::named("e_x", "m", |r| r.e_x),
+    TrajectoryColumn::named("e_y", "m", |r| r.e_y),
+    TrajectoryColumn::named("e_theta", "rad", |r| r.e_theta),
+    TrajectoryColumn::named("tau_r", "N m", |r| r.tau_r),
+    TrajectoryColumn::named("tau_l", "N m", |r| r.tau_l),
+];
+
+/// The last column.
+const MASS: TrajectoryColumn = TrajectoryColumn::named("mass", "kg", |r| r.mass);
+
+/// Every column: [`LEADING`], each term's two torques (its names from
+/// `control::TERMS`), then [`MASS`].
+const fn all_columns() -> [TrajectoryColumn; COLUMN_COUNT] {
+    let mut out = [MASS; COLUMN_COUNT];
+    let mut i = 0;
+    while i < LEADING.len() {
+        out[i] = LEADING[i];
+        i += 1;
+    }
+    let mut term = 0;
+    while term < TERM_COUNT {
+        let mut wheel = 0;
+        while wheel < 2 {
+            out[LEADING.len() + 2 * term + wheel] = TrajectoryColumn {
+                name: TERMS[term].columns[wheel],
+                unit: "N m",
+                field: Field::Term { term, wheel },
+            };
+            wheel += 1;
+        }
+        term += 1;
+    }
+    out
+}
+
+/// How many f64 columns a trajectory has.
+const COLUMN_COUNT: usize = 16 + 2 * TERM_COUNT + 1;
 
 impl StepRow {
     /// Every f64 column, in file order: the one place that pairs a column
     /// name with its unit and its field.
-    pub const COLUMNS: [TrajectoryColumn; 23] = [
-        TrajectoryColumn {
-            name: "t",
-            unit: "s",
-            get: |r| r.t,
-        },
-        TrajectoryColumn {
-            name: "x",
-            unit: "m",
-            get: |r| r.x,
-        },
-        TrajectoryColumn {
-            name: "y",
-            unit: "m",
-            get: |r| r.y,
-        },
-        TrajectoryColumn {
-            name: "theta",
-            unit: "rad",
-            get: |r| r.theta,
-        },
-        TrajectoryColumn {
-            name: "v",
-            unit: "m/s",
-            get: |r| r.v,
-        },
-        TrajectoryColumn {
-            name: "omega",
-            unit: "rad/s",
-            get: |r| r.omega,
-        },
-        TrajectoryColumn {
-            name: "x_ref",
-            unit: "m",
-            get: |r| r.x_ref,
-        },
-        TrajectoryColumn {
-            name: "y_ref",
-            unit: "m",
-            get: |r| r.y_ref,
-        },
-        TrajectoryColumn {
-            name: "theta_ref",
-            unit: "rad",
-            get: |r| r.theta_ref,
-        },
-        TrajectoryColumn {
-            name: "v_ref",
-            unit: "m/s",
-            get: |r| r.v_ref,
-        },
-        TrajectoryColumn {
-            name: "omega_ref",
-            unit: "rad/s",
-            get: |r| r.omega_ref,
-        },
-        TrajectoryColumn {
-            name: "e_x",
-            unit: "m",
-            get: |r| r.e_x,
-        },
-        TrajectoryColumn {
-            name: "e_y",
-            unit: "m",
-            get: |r| r.e_y,
-        },
-        TrajectoryColumn {
-            name: "e_theta",
-            unit: "rad",
-            get: |r| r.e_theta,
-        },
-        TrajectoryColumn {
-            name: "tau_r",
-            unit: "N m",
-            get: |r| r.tau_r,
-        },
-        TrajectoryColumn {
-            name: "tau_l",
-            unit: "N m",
-            get: |r| r.tau_l,
-        },
-        TrajectoryColumn {
-            name: "tau_ff_r",
-            unit: "N m",
-            get: |r| r.tau_ff_r,
-        },
-        TrajectoryColumn {
-            name: "tau_ff_l",
-            unit: "N m",
-            get: |r| r.tau_ff_l,
-        },
-        TrajectoryColumn {
-            name: "tau_pd_r",
-            unit: "N m",
-            get: |r| r.tau_pd_r,
-        },
-        TrajectoryColumn {
-            name: "tau_pd_l",
-            unit: "N m",
-            get: |r| r.tau_pd_l,
-        },
-        TrajectoryColumn {
-            name: "tau_fz_r",
-            unit: "N m",
-            get: |r| r.tau_fz_r,
-        },
-        TrajectoryColumn {
-            name: "tau_fz_l",
-            unit: "N m",
-            get: |r| r.tau_fz_l,
-        },
-        TrajectoryColumn {
-            name: "mass",
-            unit: "kg",
-            get: |r| r.mass,
-        },
-    ];
+    pub const COLUMNS: [TrajectoryColumn; COLUMN_COUNT] = all_columns();
+
+    /// The value of the column named `column`, if there is one.
+    pub fn value(&self, column: &str) -> Option<f64> {
+        Self::COLUMNS
+            .iter()
+            .find(|c| c.name == column)
+            .map(|c| c.value(self))
+    }
 }
 
 /// Receives each recorded row. `()` records nothing, at no cost.
@@ -222,8 +189,10 @@ mod tests {
     #[test]
     fn the_column_table_has_one_unique_row_per_float_field() {
         let names: Vec<&str> = StepRow::COLUMNS.iter().map(|c| c.name).collect();
+        // The state, reference, error and applied torque; the three terms
+        // of docs/model.md §11 step 3 (a term added later follows them); mass.
         assert_eq!(
-            names,
+            names[..22],
             [
                 "t",
                 "x",
@@ -247,16 +216,20 @@ mod tests {
                 "tau_pd_l",
                 "tau_fz_r",
                 "tau_fz_l",
-                "mass",
             ]
         );
+        assert_eq!(names.last(), Some(&"mass"));
+        let mut unique = names.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "{names:?}");
         // k and one f64 per column: nothing else in the struct.
         assert_eq!(
             std::mem::size_of::<StepRow>(),
             std::mem::size_of::<usize>() + StepRow::COLUMNS.len() * std::mem::size_of::<f64>()
         );
         // Each accessor reads its own field: give every field a different value.
-        let row = StepRow {
+        let mut row = StepRow {
             k: 7,
             t: 1.0,
             x: 2.0,
@@ -274,16 +247,18 @@ mod tests {
             e_theta: 14.0,
             tau_r: 15.0,
             tau_l: 16.0,
-            tau_ff_r: 17.0,
-            tau_ff_l: 18.0,
-            tau_pd_r: 19.0,
-            tau_pd_l: 20.0,
-            tau_fz_r: 21.0,
-            tau_fz_l: 22.0,
-            mass: 23.0,
+            ..StepRow::default()
         };
-        let values: Vec<f64> = StepRow::COLUMNS.iter().map(|c| (c.get)(&row)).collect();
-        assert_eq!(values, (1..=23).map(f64::from).collect::<Vec<_>>());
+        for (i, term) in row.terms.iter_mut().enumerate() {
+            *term = [(17 + 2 * i) as f64, (18 + 2 * i) as f64];
+        }
+        row.mass = (17 + 2 * TERM_COUNT) as f64;
+        let values: Vec<f64> = StepRow::COLUMNS.iter().map(|c| c.value(&row)).collect();
+        let expected: Vec<f64> = (1..=StepRow::COLUMNS.len()).map(|v| v as f64).collect();
+        assert_eq!(values, expected);
+        assert_eq!(row.value("tau_ff_r"), Some(17.0));
+        assert_eq!(row.value("tau_pd_l"), Some(20.0));
+        assert_eq!(row.value("tau_xx_r"), None);
     }
 
     #[test]

@@ -52,16 +52,17 @@ fn learning_fuzzy_term_lowers_the_error_after_a_mass_change() {
         "with fuzzy {with} m, without {without} m"
     );
     // The term's torque is in the trajectory and is part of the total.
+    let v = |r: &StepRow, column| r.value(column).unwrap();
     assert_eq!(
-        (rows[0].tau_fz_r, rows[0].tau_fz_l),
+        (v(&rows[0], "tau_fz_r"), v(&rows[0], "tau_fz_l")),
         (0.0, 0.0),
         "consequents start at 0"
     );
-    assert!(rows.iter().any(|r| r.tau_fz_r.abs() > 1e-3));
+    assert!(rows.iter().any(|r| v(r, "tau_fz_r").abs() > 1e-3));
     for r in &rows {
         let parts = [
-            r.tau_ff_r + r.tau_pd_r + r.tau_fz_r,
-            r.tau_ff_l + r.tau_pd_l + r.tau_fz_l,
+            v(r, "tau_ff_r") + v(r, "tau_pd_r") + v(r, "tau_fz_r"),
+            v(r, "tau_ff_l") + v(r, "tau_pd_l") + v(r, "tau_fz_l"),
         ];
         assert!((parts[0] - r.tau_r).abs() < 1e-12 && (parts[1] - r.tau_l).abs() < 1e-12);
     }

@@ -134,31 +134,19 @@ impl FromStr for ShardSpec {
     }
 }
 
-/// Per-step and per-run costs of the expected-cost model, in picoseconds on
-/// one core of the reference machine (release build). Where each comes from:
+/// Per-step and per-run costs of the expected-cost model outside the
+/// controller's terms, in picoseconds on one core of the reference machine
+/// (release build). Each term's own cost per step is the term's
+/// (`control::TERMS`, `step_cost`), measured the same way. Where these come
+/// from:
 ///
-/// - `cargo bench --bench fuzzy_step` (README, "Speed"): the loop with model
-///   feedforward + PD runs at 7.96 M steps/s, i.e. 125.6 ns per step; with the
-///   fuzzy term and 27 / 125 / 343 rules (3 inputs) at 3.85 / 2.65 /
-///   1.89 M steps/s, i.e. 259.7 / 377.4 / 529.1 ns. The fuzzy term therefore
-///   costs 134.1 / 251.8 / 403.5 ns. That is not a straight line in the rule
-///   count (1.20 ns per rule from 27 to 125, 0.70 ns from 125 to 343), so the
-///   model interpolates linearly between the measured points, extends the
-///   first segment down to r = 0 (101.7 ns: the fixed part) and the last one
-///   beyond 343. With centres and widths learning (27 rules) the loop runs at
-///   2.20 M steps/s, 454.5 ns: the term costs 328.9 ns.
-/// - `scripts/shard_costs.sh` for what the benches do not give: the runner's
-///   own per-run timings (`sim_ms`), scaled so that model feedforward + PD is
-///   the 125.6 ns above; medians of three runs on a loaded machine, good to
-///   about ±20 %. The bare loop with PD and no feedforward is 119 ns, without
-///   PD but with the model feedforward 121.7 ns: bare loop 115 ns, model
-///   feedforward 6.6 ns, PD 4 ns. NN feedforward (4 → hidden → 2) over the
-///   bare loop: 313 ns for [20], 646 ns for [40], 817 ns for [20, 20]; a
-///   least-squares fit is 0.61 ns per multiply–add and 12.9 ns per hidden unit
-///   (tanh), with no fixed part (within 6 % at each point). With centres and
-///   widths learning, 125 rules cost 3.9 times what 27 rules cost (over the
-///   loop), i.e. 1,291 ns at the bench's scale: 9.8 ns per added rule.
-/// - `scripts/bench_runner.sh` (README, "Performance"): 998–1,181 runs/s at
+/// - `scripts/shard_costs.sh`: the runner's own per-run timings (`sim_ms`),
+///   scaled so that model feedforward + PD is the 125.6 ns per step of
+///   `cargo bench --bench fuzzy_step`; medians of three runs on a loaded
+///   machine, good to about ±20 %. The bare loop with PD and no feedforward
+///   is 119 ns, without PD but with the model feedforward 121.7 ns: bare loop
+///   115 ns.
+/// - `scripts/bench_runner.sh` (docs/performance.md): 998–1,181 runs/s at
 ///   `--jobs 1` with 8.8–9.6 % of the wall time outside the simulation, i.e.
 ///   about 80 µs per run of overhead (planning share, record, rename); 6 M
 ///   recorded rows in 5.8 s at `--jobs 2`, i.e. about 1.8 µs per recorded row
@@ -168,59 +156,8 @@ pub mod per_step {
     pub const RUN_PS: u64 = 80_000_000;
     /// The bare loop: plant, reference, errors, metrics, divergence check.
     pub const BASE_PS: u64 = 115_000;
-    /// The exact model feedforward (Eq. 49 inverse dynamics).
-    pub const MODEL_FEEDFORWARD_PS: u64 = 6_600;
-    /// The PD compensator.
-    pub const PD_PS: u64 = 4_000;
-    /// NN feedforward: per multiply–add of a layer's weights.
-    pub const NN_MAC_PS: u64 = 610;
-    /// NN feedforward: per hidden unit (one tanh and its bias).
-    pub const NN_UNIT_PS: u64 = 12_900;
-    /// NN feedforward: fixed part (feature vector, standardisation); the fit
-    /// leaves none.
-    pub const NN_FIXED_PS: u64 = 0;
-    /// Fuzzy term with fixed antecedents at 3 inputs: (rules, cost per
-    /// step) at the measured points, with the fixed part at 0 rules.
-    pub const FUZZY_POINTS: [(u64, u64); 4] =
-        [(0, 101_670), (27, 134_100), (125, 251_800), (343, 403_500)];
-    /// Fuzzy term with fixed antecedents: per rule beyond the last point.
-    pub const FUZZY_RULE_PS: u64 = 696;
-    /// Fuzzy term with learning centres and widths at 3 inputs: (rules,
-    /// cost per step), the same fixed part at 0 rules.
-    pub const FUZZY_LEARNING_POINTS: [(u64, u64); 3] =
-        [(0, 101_670), (27, 328_900), (125, 1_291_000)];
-    /// Fuzzy term with learning centres and widths: per rule beyond the last point.
-    pub const FUZZY_LEARNING_RULE_PS: u64 = 9_800;
     /// One recorded trajectory row (conversion, Parquet encoding, write).
     pub const RECORDED_ROW_PS: u64 = 1_800_000;
-}
-
-/// The feedforward term of a run, as far as its cost goes.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum FeedforwardCost {
-    /// `controller.feedforward: none`.
-    None,
-    /// `controller.feedforward: model`.
-    Model,
-    /// `controller.feedforward: nn` with these hidden layer widths
-    /// (`controller.nn.hidden`); the network maps 4 features to 2 torques.
-    /// Training is not counted: networks are trained once, before the
-    /// shards (`run --networks-only`), and loaded from the cache.
-    Nn {
-        /// Units per hidden layer.
-        hidden: Vec<usize>,
-    },
-}
-
-/// The fuzzy term of a run, as far as its cost goes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FuzzyCost {
-    /// Number of rules r = ℓⁿ.
-    pub rules: u64,
-    /// Number of inputs n.
-    pub inputs: u32,
-    /// Whether centres or widths learn (η_c > 0 or η_wd > 0).
-    pub learns_antecedents: bool,
 }
 
 /// What the expected cost of one run depends on: plain numbers, so that the
@@ -230,78 +167,17 @@ pub struct RunCost {
     /// Simulation steps N = round(duration/Δt). A run that diverges stops
     /// early; that cannot be known before it runs, so the model takes N.
     pub steps: u64,
-    /// The feedforward term.
-    pub feedforward: FeedforwardCost,
-    /// Whether the PD compensator is on.
-    pub pd: bool,
-    /// The fuzzy compensator, when on.
-    pub fuzzy: Option<FuzzyCost>,
+    /// The controller's terms per step [ps]: the sum of each term's own
+    /// cost (`control::TERMS`).
+    pub terms_step_ps: u64,
     /// Trajectory rows stored (⌈N / every⌉ with `record.trajectories`, else 0).
     pub recorded_rows: u64,
-}
-
-/// Input and output widths of the feedforward network (docs/model.md §7: two
-/// velocity taps of two components in, two wheel torques out).
-const NN_INPUTS: usize = 4;
-const NN_OUTPUTS: usize = 2;
-
-/// Cost of the fuzzy term per step: measured at 3 inputs (see [`per_step`]);
-/// every rule's work is a product (or a sum of squares) over the n inputs, so
-/// the part above the fixed one scales with n/3.
-fn fuzzy_step_picoseconds(fuzzy: FuzzyCost) -> u128 {
-    use per_step::*;
-    let r = u128::from(fuzzy.rules);
-    let fixed = u128::from(FUZZY_POINTS[0].1);
-    let at_three_inputs = if fuzzy.learns_antecedents {
-        piecewise_linear(&FUZZY_LEARNING_POINTS, FUZZY_LEARNING_RULE_PS, r)
-    } else {
-        piecewise_linear(&FUZZY_POINTS, FUZZY_RULE_PS, r)
-    };
-    let inputs = u128::from(fuzzy.inputs.max(1));
-    fixed + (at_three_inputs - fixed) * inputs / 3
-}
-
-/// Linear between rising measured points (x, y), with `slope` per unit
-/// beyond the last one; integer arithmetic, so the same on every machine.
-fn piecewise_linear(points: &[(u64, u64)], slope: u64, x: u128) -> u128 {
-    let points: Vec<(u128, u128)> = points
-        .iter()
-        .map(|&(x, y)| (u128::from(x), u128::from(y)))
-        .collect();
-    let last = points[points.len() - 1];
-    match points.windows(2).find(|w| x <= w[1].0) {
-        Some(w) => w[0].1 + (x - w[0].0) * (w[1].1 - w[0].1) / (w[1].0 - w[0].0),
-        None => last.1 + (x - last.0) * u128::from(slope),
-    }
 }
 
 impl RunCost {
     /// Expected cost of one simulation step, in picoseconds.
     pub fn step_picoseconds(&self) -> u128 {
-        use per_step::*;
-        let mut ps = u128::from(BASE_PS);
-        ps += match &self.feedforward {
-            FeedforwardCost::None => 0,
-            FeedforwardCost::Model => u128::from(MODEL_FEEDFORWARD_PS),
-            FeedforwardCost::Nn { hidden } => {
-                let mut widths = Vec::with_capacity(hidden.len() + 2);
-                widths.push(NN_INPUTS);
-                widths.extend_from_slice(hidden);
-                widths.push(NN_OUTPUTS);
-                let macs: u128 = widths.windows(2).map(|w| (w[0] * w[1]) as u128).sum();
-                let units: u128 = hidden.iter().map(|&h| h as u128).sum();
-                u128::from(NN_FIXED_PS)
-                    + macs * u128::from(NN_MAC_PS)
-                    + units * u128::from(NN_UNIT_PS)
-            }
-        };
-        if self.pd {
-            ps += u128::from(PD_PS);
-        }
-        if let Some(fuzzy) = self.fuzzy {
-            ps += fuzzy_step_picoseconds(fuzzy);
-        }
-        ps
+        u128::from(per_step::BASE_PS) + u128::from(self.terms_step_ps)
     }
 
     /// Expected cost of the whole run, in picoseconds: a fixed part, the
@@ -485,88 +361,13 @@ mod tests {
         }
     }
 
-    /// Model feedforward + PD, 60 s at Δt = 0.02 (3,000 steps), no fuzzy.
+    /// A run of `steps` steps whose terms cost 10.6 ns a step.
     fn pd_run(steps: u64) -> RunCost {
         RunCost {
             steps,
-            feedforward: FeedforwardCost::Model,
-            pd: true,
-            fuzzy: None,
+            terms_step_ps: 10_600,
             recorded_rows: 0,
         }
-    }
-
-    #[test]
-    fn step_costs_reproduce_the_measured_loop_rates_they_are_taken_from() {
-        // fuzzy_step bench: PD-only loop 7.96 M steps/s = 125.6 ns.
-        let pd = pd_run(1).step_picoseconds() as f64 / 1e3;
-        assert!((pd - 125.6).abs() < 0.5, "{pd}");
-        // With 27 / 125 / 343 rules: 259.7 / 377.4 / 529.1 ns, within 0.5 %.
-        for (labels, ns) in [(3u64, 259.7), (5, 377.4), (7, 529.1)] {
-            let mut run = pd_run(1);
-            run.fuzzy = Some(FuzzyCost {
-                rules: labels.pow(3),
-                inputs: 3,
-                learns_antecedents: false,
-            });
-            let model = run.step_picoseconds() as f64 / 1e3;
-            assert!(
-                (model / ns - 1.0).abs() < 0.005,
-                "{labels} labels: {model} vs {ns}"
-            );
-        }
-        // Learning centres and widths, 27 rules: 2.20 M steps/s = 454.5 ns.
-        let mut run = pd_run(1);
-        run.fuzzy = Some(FuzzyCost {
-            rules: 27,
-            inputs: 3,
-            learns_antecedents: true,
-        });
-        let model = run.step_picoseconds() as f64 / 1e3;
-        assert!((model / 454.5 - 1.0).abs() < 0.005, "{model}");
-        // scripts/shard_costs.sh: bare loop + PD 119 ns, model feedforward
-        // without PD 121.7 ns; NN over the bare loop 313 / 646 / 817 ns for
-        // [20] / [40] / [20, 20], within 6 %.
-        let mut bare = pd_run(1);
-        bare.feedforward = FeedforwardCost::None;
-        let bare_pd = bare.step_picoseconds() as f64 / 1e3;
-        assert!((bare_pd - 119.0).abs() < 0.5, "{bare_pd}");
-        let mut model_only = pd_run(1);
-        model_only.pd = false;
-        let model_only = model_only.step_picoseconds() as f64 / 1e3;
-        assert!((model_only - 121.7).abs() < 0.5, "{model_only}");
-        for (hidden, ns) in [(vec![20], 313.0), (vec![40], 646.0), (vec![20, 20], 817.0)] {
-            let mut nn = bare.clone();
-            nn.feedforward = FeedforwardCost::Nn { hidden };
-            let over_bare = nn.step_picoseconds() as f64 / 1e3 - bare_pd;
-            assert!((over_bare / ns - 1.0).abs() < 0.06, "{over_bare} vs {ns}");
-        }
-    }
-
-    #[test]
-    fn fuzzy_cost_interpolates_between_measured_points_and_scales_with_inputs() {
-        let fuzzy = |rules, inputs, learns_antecedents| {
-            fuzzy_step_picoseconds(FuzzyCost {
-                rules,
-                inputs,
-                learns_antecedents,
-            })
-        };
-        // Halfway between 27 and 125 rules: (134.1 + 251.8) / 2 = 192.95 ns.
-        assert_eq!(fuzzy(76, 3, false), 192_950);
-        // Beyond 343: 403.5 + (1000 − 343) · 0.696 = 860.772 ns.
-        assert_eq!(fuzzy(1000, 3, false), 860_772);
-        // Below 27 on the first segment: 101.67 + 1 · (134.1 − 101.67) / 27.
-        assert_eq!(fuzzy(1, 3, false), 101_670 + 32_430 / 27);
-        // Six inputs, 27 rules: the part above the fixed 101.67 ns doubles.
-        assert_eq!(fuzzy(27, 6, false), 101_670 + 2 * 32_430);
-        // Learning: 328.9 ns at 27 rules; at one input a third of the part
-        // above the fixed one; halfway to 125 rules (1,291 ns): 809.95 ns;
-        // beyond: 9.8 ns per rule.
-        assert_eq!(fuzzy(27, 3, true), 328_900);
-        assert_eq!(fuzzy(27, 1, true), 101_670 + (328_900 - 101_670) / 3);
-        assert_eq!(fuzzy(76, 3, true), 809_950);
-        assert_eq!(fuzzy(225, 3, true), 1_291_000 + 100 * 9_800);
     }
 
     #[test]
@@ -586,50 +387,6 @@ mod tests {
         );
     }
 
-    #[test]
-    fn nn_cost_counts_multiply_adds_and_hidden_units() {
-        // 4 → 20 → 2: 4·20 + 20·2 = 120 multiply–adds, 20 hidden units.
-        let cost = |hidden: Vec<usize>| {
-            RunCost {
-                steps: 1,
-                feedforward: FeedforwardCost::Nn { hidden },
-                pd: false,
-                fuzzy: None,
-                recorded_rows: 0,
-            }
-            .step_picoseconds()
-        };
-        use per_step::*;
-        let base = u128::from(BASE_PS + NN_FIXED_PS);
-        assert_eq!(
-            cost(vec![20]),
-            base + 120 * u128::from(NN_MAC_PS) + 20 * u128::from(NN_UNIT_PS)
-        );
-        // 4 → 20 → 20 → 2: 80 + 400 + 40 = 520, 40 units.
-        assert_eq!(
-            cost(vec![20, 20]),
-            base + 520 * u128::from(NN_MAC_PS) + 40 * u128::from(NN_UNIT_PS)
-        );
-    }
-
-    #[test]
-    fn rules_and_learning_antecedents_make_a_run_dearer_in_that_order() {
-        let with = |rules, learns| {
-            let mut run = pd_run(3000);
-            run.fuzzy = Some(FuzzyCost {
-                rules,
-                inputs: 3,
-                learns_antecedents: learns,
-            });
-            run.picoseconds()
-        };
-        let plain = pd_run(3000).picoseconds();
-        assert!(plain < with(27, false));
-        assert!(with(27, false) < with(125, false));
-        assert!(with(27, false) < with(27, true));
-        assert!(with(125, false) < with(125, true));
-    }
-
     /// A grid of runs of mixed durations, rule counts, learning and
     /// feedforwards, with many equal costs, in plan order.
     fn mixed_grid() -> Vec<(String, u128)> {
@@ -637,23 +394,22 @@ mod tests {
         for (d, &seconds) in [10u64, 60, 120, 600].iter().enumerate() {
             for (l, &labels) in [0u64, 3, 5, 7].iter().enumerate() {
                 for learns in [false, true] {
-                    for (f, feedforward) in [
-                        FeedforwardCost::Model,
-                        FeedforwardCost::Nn { hidden: vec![20] },
-                    ]
-                    .into_iter()
-                    .enumerate()
-                    {
+                    // Model feedforward / NN [20] feedforward, PD, and the
+                    // fuzzy term's cost at 3 inputs (control::fuzzy's model).
+                    for (f, feedforward) in [6_600u64, 331_200].into_iter().enumerate() {
                         for seed in 0..2 {
+                            let fuzzy = match (labels, learns) {
+                                (0, _) => 0,
+                                (3, false) => 134_100,
+                                (3, true) => 328_900,
+                                (5, false) => 251_800,
+                                (5, true) => 1_291_000,
+                                (_, false) => 403_500,
+                                (_, true) => 3_427_400,
+                            };
                             let run = RunCost {
                                 steps: seconds * 50,
-                                feedforward: feedforward.clone(),
-                                pd: true,
-                                fuzzy: (labels > 0).then_some(FuzzyCost {
-                                    rules: labels.pow(3),
-                                    inputs: 3,
-                                    learns_antecedents: learns,
-                                }),
+                                terms_step_ps: feedforward + 4_000 + fuzzy,
                                 recorded_rows: 0,
                             };
                             // Ids in a scrambled order relative to the plan.
@@ -758,15 +514,17 @@ mod tests {
                     l => u64::from(l) + 1,
                 };
                 let inputs = rng.next_u32() % max_inputs + 1;
+                let steps = (5 + u64::from(rng.next_u32() % 596)) * 50;
+                let learns = learning && rng.next_u32() % 4 == 0;
+                let fuzzy = if labels > 0 {
+                    crate::control::fuzzy::fuzzy_step_cost(labels.pow(inputs), inputs, learns)
+                } else {
+                    0
+                };
+                // Model feedforward (6.6 ns) + PD (4 ns) + the fuzzy term.
                 let run = RunCost {
-                    steps: (5 + u64::from(rng.next_u32() % 596)) * 50,
-                    feedforward: FeedforwardCost::Model,
-                    pd: true,
-                    fuzzy: (labels > 0).then_some(FuzzyCost {
-                        rules: labels.pow(inputs),
-                        inputs,
-                        learns_antecedents: learning && rng.next_u32() % 4 == 0,
-                    }),
+                    steps,
+                    terms_step_ps: 10_600 + fuzzy,
                     recorded_rows: 0,
                 };
                 (format!("{:016x}", rng.next_u64() ^ i), run.picoseconds())

@@ -128,6 +128,30 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// Every optional section switched on, with non-default readings where
+    /// the resolved text would leave a key out: the experiment file's key
+    /// schema is read from this (`experiment::schema`, whose test checks
+    /// that it names every key the deserializer accepts).
+    pub(crate) fn with_every_section() -> Self {
+        Self {
+            nominal: NominalConfig {
+                mass: Some(1.0),
+                inertia: Some(1.0),
+                half_tread: Some(1.0),
+                wheel_radius: Some(1.0),
+            },
+            pd: Some(PdConfig::default()),
+            torque_limit: Some(1.0),
+            fuzzy: Some(FuzzyConfig {
+                range: Some(vec![0.5; 3]),
+                jacobian_dt: 1,
+                length_unit: super::LengthUnit::Cm,
+                ..FuzzyConfig::default()
+            }),
+            ..Self::default()
+        }
+    }
+
     /// Check ranges: the nominal master model needs Î − m̂ d² > 0 (Eq. 49),
     /// the fuzzy term a finite m̂/Î > 0 (Eq. 23).
     pub(crate) fn validate(&self, robot: &RobotConfig, dt: f64, c: &mut Checker) {

@@ -45,10 +45,8 @@ use serde::{Deserialize, Serialize};
 
 pub(crate) use check::Checker;
 pub use check::ConfigIssue;
-pub(crate) use controller::NominalParams;
-pub use controller::{
-    ControllerConfig, FeedforwardKind, FeedforwardTiming, NominalConfig, PdConfig,
-};
+// Every section of `controller:` (a new term's too), at its own visibility.
+pub use controller::*;
 pub use fuzzy::{FuzzyConfig, FuzzyInput, FuzzyOutput, LengthUnit};
 pub use guard::{MAX_DEPTH, MAX_INPUT_BYTES};
 pub(crate) use guard::{check_yaml, read_input};

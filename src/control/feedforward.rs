@@ -8,7 +8,74 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 
 use super::master::Nominal;
-use super::{Compensator, StepContext, Torque};
+use super::term::{BuiltTerm, TermInputs, TermKind};
+use super::{BuildError, Compensator, StepContext, Torque};
+use crate::config::{FeedforwardKind, RunConfig};
+
+/// τ_FF in the stack: `controller.feedforward` (docs/model.md §6).
+pub(crate) const TERM: TermKind = TermKind {
+    columns: ["tau_ff_r", "tau_ff_l"],
+    build,
+    step_cost,
+};
+
+/// The feedforward `controller.feedforward` names; `nn` needs the network.
+fn build(inputs: &TermInputs<'_>) -> BuiltTerm {
+    Ok(match inputs.config.controller.feedforward {
+        FeedforwardKind::None => None,
+        FeedforwardKind::Model => Some(Box::new(ModelFeedforward)),
+        FeedforwardKind::Nn => {
+            let model = inputs.network.ok_or(BuildError::MissingNetwork)?;
+            Some(Box::new(NnFeedforward::new(Arc::clone(model))))
+        }
+    })
+}
+
+/// Expected cost of one step [ps], measured by `scripts/shard_costs.sh`
+/// (the runner's own per-run timings, scaled so that model feedforward + PD
+/// is the 125.6 ns per step of `cargo bench --bench fuzzy_step`; good to
+/// about ±20 %): without PD but with the model feedforward the loop takes
+/// 121.7 ns, over a bare loop of 115 ns. NN feedforward (4 → hidden → 2)
+/// over the bare loop: 313 ns for [20], 646 ns for [40], 817 ns for
+/// [20, 20]; a least-squares fit is 0.61 ns per multiply–add and 12.9 ns
+/// per hidden unit (tanh), with no fixed part (within 6 % at each point).
+pub(crate) mod cost {
+    /// The exact model feedforward (Eq. 49 inverse dynamics).
+    pub(crate) const MODEL_PS: u64 = 6_600;
+    /// NN feedforward: per multiply–add of a layer's weights.
+    pub(crate) const NN_MAC_PS: u64 = 610;
+    /// NN feedforward: per hidden unit (one tanh and its bias).
+    pub(crate) const NN_UNIT_PS: u64 = 12_900;
+    /// NN feedforward: fixed part (feature vector, standardisation); the
+    /// fit leaves none.
+    pub(crate) const NN_FIXED_PS: u64 = 0;
+    /// Input and output widths of the network (docs/model.md §7: two
+    /// velocity taps of two components in, two wheel torques out).
+    pub(crate) const NN_INPUTS: usize = 4;
+    pub(crate) const NN_OUTPUTS: usize = 2;
+}
+
+/// Expected cost of one step of the feedforward [ps]. Training is not
+/// counted: networks are trained once, before the shards
+/// (`run --networks-only`), and loaded from the cache.
+fn step_cost(config: &RunConfig) -> u64 {
+    let c = &config.controller;
+    match c.feedforward {
+        FeedforwardKind::None => 0,
+        FeedforwardKind::Model => cost::MODEL_PS,
+        FeedforwardKind::Nn => {
+            let widths: Vec<usize> = std::iter::once(cost::NN_INPUTS)
+                .chain(c.nn.hidden.iter().copied())
+                .chain(std::iter::once(cost::NN_OUTPUTS))
+                .collect();
+            let macs: u64 = widths.windows(2).map(|w| (w[0] * w[1]) as u64).sum();
+            let units: u64 = c.nn.hidden.iter().map(|&h| h as u64).sum();
+            cost::NN_FIXED_PS
+                .saturating_add(macs.saturating_mul(cost::NN_MAC_PS))
+                .saturating_add(units.saturating_mul(cost::NN_UNIT_PS))
+        }
+    }
+}
 
 /// A learned inverse of the master model: (now, previous) velocities → torque
 /// (Fig. 3). One trained model is shared by many runs; each run brings its
@@ -90,5 +157,30 @@ mod tests {
         // ν̇ = [0.2, −0.1]: g_M = [0.025875, 0.074375] (see master.rs).
         let tau = ModelFeedforward.torque(&step);
         assert_relative_eq!(tau, Vector2::new(0.025875, 0.074375), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn step_cost_counts_multiply_adds_and_hidden_units() {
+        let with = |kind, hidden: Vec<usize>| {
+            let mut config = RunConfig::default();
+            config.controller.feedforward = kind;
+            config.controller.nn.hidden = hidden;
+            step_cost(&config)
+        };
+        assert_eq!(with(FeedforwardKind::None, vec![20]), 0);
+        assert_eq!(with(FeedforwardKind::Model, vec![20]), 6_600);
+        // 4 → 20 → 2: 4·20 + 20·2 = 120 multiply–adds, 20 hidden units.
+        assert_eq!(with(FeedforwardKind::Nn, vec![20]), 120 * 610 + 20 * 12_900);
+        // 4 → 20 → 20 → 2: 80 + 400 + 40 = 520, 40 units.
+        assert_eq!(
+            with(FeedforwardKind::Nn, vec![20, 20]),
+            520 * 610 + 40 * 12_900
+        );
+        // scripts/shard_costs.sh: NN over the bare loop 313 / 646 / 817 ns
+        // for [20] / [40] / [20, 20], within 6 %.
+        for (hidden, ns) in [(vec![20], 313.0), (vec![40], 646.0), (vec![20, 20], 817.0)] {
+            let model = with(FeedforwardKind::Nn, hidden) as f64 / 1e3;
+            assert!((model / ns - 1.0).abs() < 0.06, "{model} vs {ns}");
+        }
     }
 }

@@ -36,6 +36,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use super::term::{BuiltTerm, TermInputs, TermKind};
 use super::{Compensator, MasterModel, StepContext, Torque};
 #[cfg(test)]
 use crate::config::FuzzyOutput;
@@ -43,8 +44,11 @@ use crate::config::{FuzzyConfig, FuzzyInput};
 use crate::math;
 use crate::math::real::Portable;
 
+mod cost;
 mod grid;
 
+#[cfg(test)]
+pub(crate) use cost::fuzzy_step_cost;
 pub(crate) use grid::FixedFuzzy;
 use grid::outer_product;
 
@@ -57,6 +61,20 @@ pub(crate) const MIN_WIDTH: f64 = 1e-6;
 /// Inputs are distinct names out of eight, so n ≤ 8 and per-step input
 /// vectors live on the stack.
 pub(crate) const MAX_INPUTS: usize = FuzzyInput::NAMES.len();
+
+/// τ_FZ in the stack: `controller.fuzzy` (docs/model.md §10).
+pub(crate) const TERM: TermKind = TermKind {
+    columns: ["tau_fz_r", "tau_fz_l"],
+    build: |inputs: &TermInputs<'_>| -> BuiltTerm {
+        let config = inputs.config;
+        Ok(config
+            .controller
+            .fuzzy
+            .as_ref()
+            .map(|fz| Box::new(FuzzyCompensator::new(fz, inputs.master, config.sim.dt)) as _))
+    },
+    step_cost: cost::step_cost,
+};
 
 /// Centres and widths as per-rule parameters (used only when they learn).
 #[derive(Debug, Clone)]

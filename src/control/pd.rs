@@ -4,10 +4,36 @@
 use nalgebra::Vector3;
 
 use super::master::Nominal;
+use super::term::{BuiltTerm, TermInputs, TermKind};
 use super::{Compensator, StepContext, Torque};
-use crate::config::PdConfig;
+use crate::config::{PdConfig, RunConfig};
 use crate::math::real::{Real, mat_vec};
 use crate::robot::pseudoinverse_apply;
+
+/// τ_PD in the stack: `controller.pd` (docs/model.md §9).
+pub(crate) const TERM: TermKind = TermKind {
+    columns: ["tau_pd_r", "tau_pd_l"],
+    build: |inputs: &TermInputs<'_>| -> BuiltTerm {
+        Ok(inputs
+            .config
+            .controller
+            .pd
+            .as_ref()
+            .map(|pd| Box::new(PdCompensator::new(pd)) as _))
+    },
+    step_cost,
+};
+
+/// Expected cost of one step of the term [ps]: 4 ns, measured by
+/// `scripts/shard_costs.sh` (the loop with PD and no feedforward takes
+/// 119 ns, over a bare loop of 115 ns).
+fn step_cost(config: &RunConfig) -> u64 {
+    if config.controller.pd.is_some() {
+        4_000
+    } else {
+        0
+    }
+}
 
 /// Diagonal PD gains per coordinate [x, y, θ].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,5 +118,13 @@ mod tests {
         let expected = Vector2::new(0.25 * 1.1 + 0.245 * w, 0.25 * 1.1 - 0.245 * w);
         let tau = PdCompensator::new(&PdConfig::default()).torque(&step);
         assert_relative_eq!(tau, expected, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn step_cost_is_four_nanoseconds_when_on() {
+        let mut config = RunConfig::default();
+        assert_eq!(step_cost(&config), 0);
+        config.controller.pd = Some(PdConfig::default());
+        assert_eq!(step_cost(&config), 4_000);
     }
 }

@@ -3,11 +3,10 @@
 
 use std::sync::Arc;
 
-use super::feedforward::{InverseModel, ModelFeedforward, NnFeedforward};
-use super::fuzzy::FuzzyCompensator;
-use super::pd::PdCompensator;
-use super::{Compensator, MasterModel, StepContext, Torque};
-use crate::config::{FeedforwardKind, ValidRunConfig};
+use super::feedforward::InverseModel;
+use super::term::TermInputs;
+use super::{Compensator, MasterModel, StepContext, TERM_COUNT, TERMS, Torque};
+use crate::config::ValidRunConfig;
 use crate::math::real::Real;
 
 /// Why a controller stack could not be built from a valid configuration.
@@ -18,22 +17,25 @@ pub enum BuildError {
     MissingNetwork,
 }
 
-/// Torque of each term at one step (zero for a term that is off).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub(crate) struct TorqueParts {
-    /// τ_FF.
-    pub feedforward: Torque,
-    /// τ_PD.
-    pub pd: Torque,
-    /// τ_FZ.
-    pub fuzzy: Torque,
+/// Torque of each term at one step, in [`TERMS`] order (zero for a term
+/// that is off).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TorqueParts(pub [Torque; TERM_COUNT]);
+
+impl Default for TorqueParts {
+    fn default() -> Self {
+        Self([Torque::zeros(); TERM_COUNT])
+    }
 }
 
 impl TorqueParts {
-    /// τ = τ_FF + τ_PD + τ_FZ.
+    /// τ = τ_FF + τ_PD + τ_FZ: the terms summed left to right in [`TERMS`]
+    /// order (the first one is not added to a zero, which would turn a
+    /// −0.0 into +0.0).
     #[inline]
     pub(crate) fn total(&self) -> Torque {
-        self.feedforward + self.pd + self.fuzzy
+        let [first, rest @ ..] = &self.0;
+        rest.iter().fold(*first, |sum, t| sum + t)
     }
 }
 
@@ -46,12 +48,10 @@ pub(crate) fn clamp_law<R: Real>(t: R, limit: R) -> R {
     R::select(t.gt(limit), limit, t)
 }
 
-/// The terms of one run, in the order they are evaluated: feedforward, PD,
-/// fuzzy (the fuzzy term learns after forming its output, docs/model.md §11 step 3).
+/// The terms of one run, in [`TERMS`] order: feedforward, PD, fuzzy (the
+/// fuzzy term learns after forming its output, docs/model.md §11 step 3).
 pub(crate) struct ControllerStack {
-    feedforward: Option<Box<dyn Compensator>>,
-    pd: Option<Box<dyn Compensator>>,
-    fuzzy: Option<Box<dyn Compensator>>,
+    terms: [Option<Box<dyn Compensator>>; TERM_COUNT],
 }
 
 impl ControllerStack {
@@ -63,38 +63,27 @@ impl ControllerStack {
         master: &MasterModel,
         network: Option<Arc<dyn InverseModel>>,
     ) -> Result<Self, BuildError> {
-        let c = &config.controller;
-        let feedforward: Option<Box<dyn Compensator>> = match c.feedforward {
-            FeedforwardKind::None => None,
-            FeedforwardKind::Model => Some(Box::new(ModelFeedforward)),
-            FeedforwardKind::Nn => {
-                let model = network.ok_or(BuildError::MissingNetwork)?;
-                Some(Box::new(NnFeedforward::new(model)))
-            }
+        let inputs = TermInputs {
+            config,
+            master,
+            network: network.as_ref(),
         };
-        let pd =
-            c.pd.as_ref()
-                .map(|pd| Box::new(PdCompensator::new(pd)) as Box<dyn Compensator>);
-        let fuzzy = c.fuzzy.as_ref().map(|fz| {
-            Box::new(FuzzyCompensator::new(fz, master, config.sim.dt)) as Box<dyn Compensator>
-        });
-        Ok(Self {
-            feedforward,
-            pd,
-            fuzzy,
-        })
+        let mut terms: [Option<Box<dyn Compensator>>; TERM_COUNT] = Default::default();
+        for (slot, kind) in terms.iter_mut().zip(&TERMS) {
+            *slot = (kind.build)(&inputs)?;
+        }
+        Ok(Self { terms })
     }
 
     /// Every term's torque for this step.
     #[inline]
     pub(crate) fn torques(&mut self, step: &StepContext<'_>) -> TorqueParts {
-        let eval = |term: &mut Option<Box<dyn Compensator>>| {
-            term.as_mut().map_or_else(Torque::zeros, |t| t.torque(step))
-        };
-        TorqueParts {
-            feedforward: eval(&mut self.feedforward),
-            pd: eval(&mut self.pd),
-            fuzzy: eval(&mut self.fuzzy),
+        let mut parts = TorqueParts::default();
+        for (part, term) in parts.0.iter_mut().zip(&mut self.terms) {
+            if let Some(term) = term {
+                *part = term.torque(step);
+            }
         }
+        parts
     }
 }

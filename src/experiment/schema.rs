@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 use super::hint::closest;
-use crate::config::{FuzzyConfig, MassChange, NominalConfig, PdConfig, ReferenceConfig, RunConfig};
+use crate::config::{ControllerConfig, MassChange, ReferenceConfig, RunConfig};
 
 /// One node of the schema tree.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,21 +61,7 @@ impl Schema {
         static SCHEMA: OnceLock<Schema> = OnceLock::new();
         SCHEMA.get_or_init(|| {
             let mut full = RunConfig::default();
-            full.controller.pd = Some(PdConfig::default());
-            full.controller.torque_limit = Some(1.0);
-            full.controller.nominal = NominalConfig {
-                mass: Some(1.0),
-                inertia: Some(1.0),
-                half_tread: Some(1.0),
-                wheel_radius: Some(1.0),
-            };
-            // Non-default readings, which the resolved text would leave out.
-            full.controller.fuzzy = Some(FuzzyConfig {
-                range: Some(vec![0.5; 3]),
-                jacobian_dt: 1,
-                length_unit: crate::config::LengthUnit::Cm,
-                ..FuzzyConfig::default()
-            });
+            full.controller = ControllerConfig::with_every_section();
             full.disturbance.mass_change = Some(MassChange {
                 at: 0.0,
                 factor: 1.0,

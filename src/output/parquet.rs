@@ -29,7 +29,7 @@ pub fn trajectory_frame(rows: &[StepRow]) -> PolarsResult<DataFrame> {
         rows.iter().map(|r| r.k as u64).collect::<Vec<_>>(),
     ));
     for column in &StepRow::COLUMNS {
-        let values: Vec<f64> = rows.iter().map(column.get).collect();
+        let values: Vec<f64> = rows.iter().map(|r| column.value(r)).collect();
         columns.push(Column::new(column.name.into(), values));
     }
     DataFrame::new(rows.len(), columns)
@@ -253,12 +253,15 @@ mod tests {
     #[test]
     fn trajectory_round_trips_through_parquet() {
         let rows: Vec<StepRow> = (0..5)
-            .map(|k| StepRow {
-                k,
-                t: k as f64 * 0.02,
-                x: 1.0 + k as f64,
-                tau_fz_l: -0.5,
-                ..StepRow::default()
+            .map(|k| {
+                let mut row = StepRow {
+                    k,
+                    t: k as f64 * 0.02,
+                    x: 1.0 + k as f64,
+                    ..StepRow::default()
+                };
+                row.terms[2][1] = -0.5; // tau_fz_l
+                row
             })
             .collect();
         let mut frame = trajectory_frame(&rows).unwrap();

@@ -194,12 +194,7 @@ fn row(
         e_theta: error[2],
         tau_r: tau[0],
         tau_l: tau[1],
-        tau_ff_r: parts.feedforward[0],
-        tau_ff_l: parts.feedforward[1],
-        tau_pd_r: parts.pd[0],
-        tau_pd_l: parts.pd[1],
-        tau_fz_r: parts.fuzzy[0],
-        tau_fz_l: parts.fuzzy[1],
+        terms: parts.0.map(|t| [t[0], t[1]]),
         mass: plant.params.mass,
     }
 }

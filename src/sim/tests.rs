@@ -199,7 +199,7 @@ fn same_config_gives_bit_identical_rows() {
     assert_eq!(a, b);
     let bits = |rows: &[StepRow]| -> Vec<u64> {
         rows.iter()
-            .flat_map(|r| StepRow::COLUMNS.map(|c| (c.get)(r)))
+            .flat_map(|r| StepRow::COLUMNS.map(|c| c.value(r)))
             .map(f64::to_bits)
             .collect()
     };
@@ -251,15 +251,13 @@ fn rows_hold_the_state_before_each_step_and_the_sum_of_terms() {
     assert_relative_eq!(first.e_y, 0.05, epsilon = 1e-15);
     assert_relative_eq!(first.e_theta, -0.02, epsilon = 1e-15);
     // ė(0) = 0 and v̂_r(0) = v̂_r(−1): τ_FF(0) = g_M(0) = B̄⁻¹τ_d, τ_PD(0) from e alone.
-    assert_relative_eq!(first.tau_ff_r, 0.025 * (0.005 + 0.01), epsilon = 1e-15);
-    assert_relative_eq!(first.tau_ff_l, 0.025 * (0.005 - 0.01), epsilon = 1e-15);
+    let ff = first.terms[0];
+    assert_relative_eq!(ff[0], 0.025 * (0.005 + 0.01), epsilon = 1e-15);
+    assert_relative_eq!(ff[1], 0.025 * (0.005 - 0.01), epsilon = 1e-15);
     for r in &rows {
-        assert_relative_eq!(
-            r.tau_r,
-            r.tau_ff_r + r.tau_pd_r + r.tau_fz_r,
-            epsilon = 1e-15
-        );
-        assert_eq!((r.tau_fz_r, r.tau_fz_l), (0.0, 0.0));
+        let total: f64 = r.terms.iter().map(|t| t[0]).sum();
+        assert_relative_eq!(r.tau_r, total, epsilon = 1e-15);
+        assert_eq!(r.terms[2], [0.0, 0.0], "no fuzzy term");
     }
     assert_relative_eq!(rows[2999].t, 59.98, epsilon = 1e-12);
 }
@@ -273,7 +271,7 @@ fn torque_limit_saturates_each_wheel() {
     let (outcome, rows) = run(&config.resolved());
     assert!(outcome.metrics.max_abs_torque.unwrap() <= 0.05);
     assert!(
-        rows.iter().any(|r| r.tau_pd_r.abs() > 0.05),
+        rows.iter().any(|r| r.terms[1][0].abs() > 0.05),
         "the limit was reached"
     );
 }

@@ -8,8 +8,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Vector2, Vector3};
-use neurointerface::bench_support::{Compensator, StepContext, fuzzy_term};
 use neurointerface::config::{FuzzyConfig, FuzzyInput, RunConfig, ValidRunConfig};
+use neurointerface::internals::{Compensator, StepContext, fuzzy_term};
 use neurointerface::sim::simulate;
 
 const BASE: &str = "
@@ -63,7 +63,7 @@ fn loop_throughput(c: &mut Criterion) {
 
 /// The fuzzy term alone: `torque` (output, then learning) on 3000 synthetic
 /// steps, without the rest of the loop. The term is built from a validated
-/// configuration (the default robot, Δt = 0.02 s) through `bench_support`.
+/// configuration (the default robot, Δt = 0.02 s) through `internals`.
 fn term_throughput(c: &mut Criterion) {
     // The nominal master model of the default robot, the one every term below gets.
     let (_, master) = fuzzy_term(&config("  fuzzy: {}\n")).expect("has a fuzzy term");
@@ -71,7 +71,6 @@ fn term_throughput(c: &mut Criterion) {
         .map(|k| {
             let t = k as f64 * 0.02;
             StepContext {
-                k,
                 dt: 0.02,
                 q: Vector3::new(t.cos(), t.sin(), 0.3 * t),
                 error: Vector3::new(

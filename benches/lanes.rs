@@ -9,7 +9,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use neurointerface::config::{RunConfig, ValidRunConfig};
-use neurointerface::lanes::{Isa, LaneRun, Portable, simulate_batch, simulate_batch_with};
+use neurointerface::internals::{Isa, LaneRun, Portable, simulate_batch, simulate_batch_with};
 use neurointerface::sim::simulate;
 use std::hint::black_box;
 

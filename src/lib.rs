@@ -62,17 +62,16 @@
 //! ```
 #![warn(missing_docs)]
 
-/// Atomic, link-refusing file writes; public for the binary's own files.
-#[doc(hidden)]
-pub mod atomic;
-#[doc(hidden)]
-pub mod bench_support;
+pub(crate) mod atomic;
 pub mod cluster;
 pub mod config;
 pub mod control;
 pub mod experiment;
-pub mod lanes;
-pub mod math;
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub mod internals;
+pub(crate) mod lanes;
+pub(crate) mod math;
 pub mod metrics;
 pub mod output;
 pub mod prelude;
@@ -88,6 +87,6 @@ pub mod tuning;
 
 /// Bumped whenever the simulation's numbers change for the same
 /// configuration, so that cached run results are not reused across it.
-/// 2: the portable elementary functions of [`math`] replace the platform
+/// 2: the portable elementary functions of `math` replace the platform
 /// libm in the per-step path (a few ulp; lane batches give the same bits).
 pub const MODEL_VERSION: u32 = 2;

@@ -1,6 +1,12 @@
 //! The `neurointerface` binary: parse arguments, call the library, map
 //! errors to exit codes (0 success, 1 a run or batch failed, 2 bad input).
 
+// The library's write-then-rename file writes, compiled into the binary
+// too for its own files (Slurm scripts, man pages), so that they stay out
+// of the library's API.
+#[allow(dead_code)]
+#[path = "atomic.rs"]
+mod atomic;
 mod cli;
 #[macro_use]
 mod commands;

@@ -13,7 +13,7 @@
 //!    whether the summary shows it by default, its report column), and
 //!    `COUNT` one higher;
 //! 3. the running sum in `MetricSums` (one law for the scalar loop and the
-//!    lane kernel, generic over [`Real`]) and its line in
+//!    lane kernel, generic over `Real`) and its line in
 //!    `MetricsAccumulator::finish`, which both paths call; the compiler
 //!    points at the hand-built record of a store test by the missing field.
 //!

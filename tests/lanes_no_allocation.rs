@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use neurointerface::config::RunConfig;
-use neurointerface::lanes::{LaneRun, simulate_batch};
+use neurointerface::internals::{LaneRun, simulate_batch};
 
 struct Counting;
 

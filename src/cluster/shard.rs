@@ -151,7 +151,7 @@ impl FromStr for ShardSpec {
 ///   about 80 µs per run of overhead (planning share, record, rename); 6 M
 ///   recorded rows in 5.8 s at `--jobs 2`, i.e. about 1.8 µs per recorded row
 ///   beyond the simulation.
-pub mod per_step {
+pub(crate) mod per_step {
     /// Fixed cost of one run outside its steps (record, rename, bookkeeping).
     pub const RUN_PS: u64 = 80_000_000;
     /// The bare loop: plant, reference, errors, metrics, divergence check.

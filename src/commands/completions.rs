@@ -91,6 +91,6 @@ fn write_page(path: &Path, page: &[u8]) -> anyhow::Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    neurointerface::atomic::write_bytes_atomically(path, page)
+    crate::atomic::write_bytes_atomically(path, page)
         .with_context(|| format!("cannot write {}", path.display()))
 }

@@ -100,7 +100,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
         .into_iter()
         .chain(scripts.scripts.iter().map(|s| slurm_dir.join(&s.file_name)))
     {
-        neurointerface::atomic::refuse_special(&path)
+        crate::atomic::refuse_special(&path)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     std::fs::create_dir_all(&slurm_dir)
@@ -112,7 +112,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
     // FIFO found where one goes is refused, never written through.
     let snapshot = layout.experiment_file();
     for path in [&frozen, &snapshot] {
-        neurointerface::atomic::write_bytes_atomically(path, resolved.as_bytes())
+        crate::atomic::write_bytes_atomically(path, resolved.as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     // Scripts of an earlier, larger split would be confusing: remove them.
@@ -128,7 +128,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
         use std::io::Write;
         use std::os::unix::fs::PermissionsExt;
         // The mode is set on the new file before it is renamed into place.
-        neurointerface::atomic::write_atomically(&path, |f| {
+        crate::atomic::write_atomically(&path, |f| {
             f.write_all(script.text.as_bytes())?;
             f.set_permissions(std::fs::Permissions::from_mode(0o755))
         })

@@ -114,7 +114,7 @@ pub struct NnConfig {
     /// Input features; default `taps`.
     pub features: NnFeatures,
     /// Maximum number of full-batch Adam epochs, ≥ 1; default 3000. Weights ×
-    /// epochs × training samples must stay ≤ [`MAX_TRAINING_COST`] (10¹¹).
+    /// epochs × training samples must stay ≤ `MAX_TRAINING_COST` (10¹¹).
     pub epochs: usize,
     /// Adam step size, > 0; default 0.01.
     pub learning_rate: f64,

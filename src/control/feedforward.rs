@@ -145,7 +145,6 @@ mod tests {
     fn model_feedforward_is_g_m_of_the_backward_difference() {
         let master = MasterModel::new(10.0, 5.0, 0.5, 0.05, 0.1, Vector2::new(0.005, 0.005));
         let step = StepContext {
-            k: 3,
             dt: 0.02,
             q: Vector3::zeros(),
             error: Vector3::zeros(),

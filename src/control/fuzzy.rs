@@ -91,7 +91,7 @@ struct RuleAntecedents {
 /// forms τ_FZ(k) from e(k), ė(k) and then learns from e(k) (docs/model.md §11 step 3).
 /// The fixed-antecedent path is [`FixedFuzzy`] at `f64`, the code the lane
 /// kernel runs at its lane width; learned antecedents add per-rule centres
-/// and widths here. (`pub` only so that `bench_support` can re-export it.)
+/// and widths here. (`pub` only so that `internals` can re-export it.)
 #[derive(Debug, Clone)]
 pub struct FuzzyCompensator {
     /// The term's numbers, consequents and grid memberships.

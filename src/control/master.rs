@@ -8,7 +8,7 @@ use crate::control::Torque;
 use crate::math::real::{Real, gather, gather_matrix, mat_vec};
 
 /// D ν̇ + τ_d = B̄ τ with D = diag(m, I − m d²), B̄ = (1/r)[[1, 1], [R, −R]].
-/// (`pub` only so that `bench_support` can re-export it.)
+/// (`pub` only so that `internals` can re-export it.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterModel {
     /// m [kg].

@@ -1,8 +1,8 @@
 //! The controller stack: τ = τ_FF + τ_PD + τ_FZ, each an additive
 //! `Compensator` term (docs/model.md §6, §9, §10, §11 step 3).
 //!
-//! - `term`: what every term is ([`Compensator`]), what it may read
-//!   ([`StepContext`]) and what the crate knows of each kind (`TermKind`);
+//! - `term`: what every term is (`Compensator`), what it may read
+//!   (`StepContext`) and what the crate knows of each kind (`TermKind`);
 //! - `master`: the nominal master model g_M and T_I (docs/model.md §4);
 //! - `feedforward`: τ_FF from g_M or from a learned [`InverseModel`] (docs/model.md §6);
 //! - `pd`: τ_PD (docs/model.md §9); `fuzzy`: τ_FZ (docs/model.md §10);
@@ -12,13 +12,13 @@
 //!
 //! Public: [`InverseModel`] (what [`crate::sim::simulate`] takes for
 //! `feedforward: nn`), [`Torque`], [`BuildError`] and [`nn`]. The terms are
-//! internal; `bench_support` re-exports the few a benchmark times alone.
+//! internal; `internals` re-exports the few a benchmark times alone.
 //!
 //! # Adding a compensator term
 //!
 //! A term is one module plus its configuration. The stack, the scalar loop,
 //! the trajectory columns (`StepRow::COLUMNS`), the experiment file's key
-//! schema, the records and the shard cost model all read [`TERMS`], so
+//! schema, the records and the shard cost model all read `TERMS`, so
 //! adding a term touches four files:
 //!
 //! 1. `src/config/controller.rs`: the term's section (a `FooConfig` struct
@@ -30,18 +30,18 @@
 //!    `ControllerConfig::with_every_section` so that the experiment file's
 //!    key schema knows its keys.
 //! 2. `src/control/foo.rs`, new: the law, a struct implementing
-//!    [`Compensator`] (sized in its constructor; `torque` allocates
+//!    `Compensator` (sized in its constructor; `torque` allocates
 //!    nothing), and `pub(crate) const TERM: TermKind` naming its two
 //!    trajectory columns, how a run builds it (`None` when its section is
 //!    absent) and its measured cost per step; with unit tests against
 //!    hand-computed torques.
 //! 3. `src/control/mod.rs` (this file): `mod foo;` and `foo::TERM` in
-//!    [`TERMS`], at the place in the sum where it is evaluated.
+//!    `TERMS`, at the place in the sum where it is evaluated.
 //! 4. `src/lanes/shape.rs`: the new field in `LaneShape::of`'s
 //!    destructuring of `ControllerConfig`, which does not compile until it
 //!    is placed. Returning `None` when the term is on sends its runs to the
 //!    scalar loop; running it in lane batches too means writing its law
-//!    over [`Real`](crate::math::real::Real) and calling it from the kernel
+//!    over `Real` (`math/real.rs`) and calling it from the kernel
 //!    (`lanes/kernel.rs`), with a lane = scalar test.
 //!
 //! A run id hashes the resolved configuration's JSON. With

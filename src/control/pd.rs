@@ -102,7 +102,6 @@ mod tests {
     fn hand_computed_pd_torque() {
         let master = MasterModel::new(10.0, 5.0, 0.5, 0.05, 0.1, Vector2::new(0.005, 0.005));
         let step = StepContext {
-            k: 1,
             dt: 0.02,
             q: Vector3::new(0.0, 0.0, 0.0),
             error: Vector3::new(0.1, 0.02, -0.05),

@@ -3,7 +3,7 @@
 //! know of each kind of term ([`TermKind`]: its trajectory columns, how a
 //! run builds it and what a step of it costs).
 //!
-//! `StepContext` and `Compensator` are `pub` only so that `bench_support`
+//! `StepContext` and `Compensator` are `pub` only so that `internals`
 //! can re-export them; the module is internal.
 
 use std::sync::Arc;
@@ -16,8 +16,6 @@ use crate::config::{RunConfig, ValidRunConfig};
 /// What a term may read at step k. Built once per step by the loop.
 #[derive(Debug, Clone, Copy)]
 pub struct StepContext<'a> {
-    /// Step index k.
-    pub k: usize,
     /// Δt [s].
     pub dt: f64,
     /// Measured configuration q(k) = [x, y, θ].

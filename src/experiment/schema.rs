@@ -60,8 +60,10 @@ impl Schema {
     pub(crate) fn run_config() -> &'static Schema {
         static SCHEMA: OnceLock<Schema> = OnceLock::new();
         SCHEMA.get_or_init(|| {
-            let mut full = RunConfig::default();
-            full.controller = ControllerConfig::with_every_section();
+            let mut full = RunConfig {
+                controller: ControllerConfig::with_every_section(),
+                ..RunConfig::default()
+            };
             full.disturbance.mass_change = Some(MassChange {
                 at: 0.0,
                 factor: 1.0,

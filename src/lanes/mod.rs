@@ -84,7 +84,7 @@ mod shape;
 use std::sync::Arc;
 
 pub use plan::{WorkItem, work_items};
-pub use shape::{FuzzyShape, LaneShape};
+pub use shape::LaneShape;
 
 /// The elementary functions a batch runs with ([`Portable`]: the scalar bits in every lane).
 pub use crate::math::real::{Math, Portable};

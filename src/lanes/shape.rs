@@ -35,13 +35,6 @@ pub struct FuzzyShape {
     pub output: FuzzyOutput,
 }
 
-impl FuzzyShape {
-    /// r = ℓⁿ.
-    pub fn rules(&self) -> usize {
-        self.labels.pow(self.inputs.len() as u32)
-    }
-}
-
 impl LaneShape {
     /// The shape of a run, or `None` when it needs the scalar path: learned
     /// antecedents (η_c > 0 or η_wd > 0; per-rule parameters). Whether

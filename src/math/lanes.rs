@@ -49,7 +49,8 @@ pub fn sin_cos<const L: usize>(x: &[f64; L]) -> ([f64; L], [f64; L]) {
 }
 
 /// The lane functions compiled for AVX-512F, AVX2 and the baseline, for
-/// tests and benchmarks: every version must give the scalar bits.
+/// tests: every version must give the scalar bits.
+#[cfg(test)]
 pub mod dispatch {
     /// Which instruction set a call used.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]

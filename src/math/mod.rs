@@ -22,7 +22,7 @@ pub mod lanes;
 pub mod real;
 mod trig;
 
-pub use atan::{atan, atan2};
+pub use atan::atan2;
 pub(crate) use exp::{LN2_HI, LN2_LO};
 pub use exp::{exp, tanh, tanh_scalar};
 pub use trig::{cos, sin, sin_cos};

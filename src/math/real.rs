@@ -22,13 +22,15 @@ use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Ne
 
 /// A per-lane truth value: `bool` for `f64`, [`LaneMask`] for [`Lanes`].
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
-    /// The same value in every lane.
+    /// The same value in every lane (the lane = scalar tests build masks with it).
+    #[allow(dead_code)]
     fn splat(b: bool) -> Self;
     /// Whether every lane is true.
     fn all(self) -> bool;
     /// Whether some lane is true.
     fn any(self) -> bool;
-    /// Lane i.
+    /// Lane i (read by the lane = scalar tests).
+    #[allow(dead_code)]
     fn lane(self, i: usize) -> bool;
 }
 
@@ -293,12 +295,6 @@ impl<const L: usize> Mask for LaneMask<L> {
 }
 
 impl<const L: usize> Lanes<L> {
-    /// Lane i is `f(i)`.
-    #[inline(always)]
-    pub fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self(std::array::from_fn(f))
-    }
-
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
         let mut out = [0.0; L];

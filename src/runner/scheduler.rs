@@ -123,8 +123,8 @@ impl FailedRun {
 /// tell `observer` how it goes (`&()` for nothing).
 ///
 /// Takes the exclusive lock on `out/<name>/.lock` first (see
-/// [`super::lock`]): while another process holds it, this returns
-/// [`RunnerError::Locked`] naming the holder's pid, and does nothing.
+/// `runner::lock`): while another process holds it, this returns
+/// [`RunnerError::Lock`](super::RunnerError::Lock) naming the holder's pid, and does nothing.
 /// Writes `experiment.yaml` first, then each run's record the moment it
 /// ends, then `runs.parquet`. A run already stored (same id, not failed,
 /// with the trajectory the plan wants) is not run again unless

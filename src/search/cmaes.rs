@@ -399,6 +399,7 @@ impl CmaEs {
 
     /// Current distribution mean as a phenotype in `[0, 1]^d` (the mirror
     /// image of the genotype mean).
+    #[cfg(test)]
     pub fn mean(&self) -> Vec<f64> {
         self.mean.iter().map(|&x| reflect(x)).collect()
     }
@@ -410,6 +411,7 @@ impl CmaEs {
 
     /// Number of completed generations, i.e. successful calls of
     /// [`CmaEs::tell`] (starts at 0).
+    #[cfg(test)]
     pub fn generation(&self) -> u64 {
         self.generation
     }
@@ -420,6 +422,7 @@ impl CmaEs {
     }
 
     /// Population size λ: the number of points returned by each ask.
+    #[cfg(test)]
     pub fn population(&self) -> usize {
         self.params.lambda
     }

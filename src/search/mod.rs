@@ -20,12 +20,12 @@
 //! Lower layers only: [`crate::stats`] for the tests and scores.
 
 mod cma;
-pub mod cmaes;
+pub(crate) mod cmaes;
 mod race;
 mod random;
-pub mod score;
-pub mod sobol;
-pub mod space;
+pub(crate) mod score;
+pub(crate) mod sobol;
+pub(crate) mod space;
 
 pub use score::{Outcome, Results, Score, compare_scores};
 pub use space::{DimensionInfo, DimensionValue, Param, ParamKind, Point, Shape, Space};

@@ -51,7 +51,8 @@ pub enum SobolError {
         /// The largest number supported ([`MAX_DIMS`]).
         max: usize,
     },
-    /// The output slice given to [`Sobol::next_into`] had the wrong length.
+    /// The output slice given to `Sobol::next_into` had the wrong length.
+    #[cfg_attr(not(test), allow(dead_code))]
     OutputLength {
         /// The sequence's number of dimensions.
         expected: usize,
@@ -184,6 +185,7 @@ impl Sobol {
     /// Writes the next point into `out`, whose length must equal `dims()`;
     /// coordinates lie in `[0, 1)`. On a length mismatch nothing is written
     /// and the sequence does not advance.
+    #[cfg(test)]
     pub fn next_into(&mut self, out: &mut [f64]) -> Result<(), SobolError> {
         if out.len() != self.dims() {
             return Err(SobolError::OutputLength {
@@ -199,6 +201,7 @@ impl Sobol {
     /// Skips the next `n` points, so the following call returns the point
     /// that `n` further calls would have reached (positions wrap modulo the
     /// period `2^32`). Matches SciPy's `Sobol.fast_forward(n)`.
+    #[cfg(test)]
     pub fn fast_forward(&mut self, n: u64) {
         self.index = (self.index + n % PERIOD) % PERIOD;
         let gray = self.index ^ (self.index >> 1);
@@ -232,6 +235,7 @@ impl Sobol {
 
 /// XOR of the direction integers `v[j]` for every set bit `j` of `gray`:
 /// the integer coordinate of the point whose Gray code is `gray`.
+#[cfg(test)]
 fn gray_code_combination(v: &[u32; BITS], gray: u64) -> u32 {
     v.iter()
         .enumerate()

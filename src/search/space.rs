@@ -6,7 +6,7 @@
 //! dimensions, so that one step size means the same for every key: a
 //! `uniform` dimension maps u ↦ lo + u·(hi − lo), a `log_uniform` one
 //! u ↦ exp(ln lo + u·(ln hi − ln lo)) (the portable `exp` and `ln` of
-//! [`crate::stats::portable`], so a point gives the same value on every
+//! `stats::portable`, so a point gives the same value on every
 //! platform). A `choice` key is a discrete dimension of its own.
 
 use serde_json::Value;
@@ -221,6 +221,7 @@ pub fn scale(u: f64, lo: f64, hi: f64, log: bool) -> f64 {
 }
 
 /// The coordinate in [0, 1] of `x` in the range [lo, hi] (the inverse of [`scale`]).
+#[cfg(test)]
 pub fn unscale(x: f64, lo: f64, hi: f64, log: bool) -> f64 {
     let u = if log {
         (ln(x) - ln(lo)) / (ln(hi) - ln(lo))

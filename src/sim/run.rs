@@ -56,7 +56,6 @@ impl Simulation {
             let (velocity_now, velocity_previous) =
                 reference.feedforward_velocities(settings.lookahead);
             let parts = stack.torques(&StepContext {
-                k,
                 dt,
                 q: state.q,
                 error,

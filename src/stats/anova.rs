@@ -81,9 +81,9 @@
 //! population quantity.
 //!
 //! Cost: a replicate costs about runs + cells · (1 + k + k(k − 1)/2) steps
-//! for k factors. When B replicates would exceed [`BOOTSTRAP_WORK_CAP`]
+//! for k factors. When B replicates would exceed `BOOTSTRAP_WORK_CAP`
 //! steps, B is reduced to what fits, if that is at least
-//! [`MIN_REDUCED_BOOTSTRAP`] ([`BootstrapStatus::Reduced`]); otherwise the
+//! `MIN_REDUCED_BOOTSTRAP` ([`BootstrapStatus::Reduced`]); otherwise the
 //! bootstrap is skipped ([`BootstrapStatus::TooLarge`], `share_ci = None`):
 //! with that many runs the shares are precise anyway. At the cap the
 //! bootstrap takes about a second in an optimised build; where dependencies
@@ -138,7 +138,7 @@ pub enum AnovaError {
     /// A design without factors.
     #[error("the design has no factors; give at least one factor with 2 or more levels")]
     NoFactors,
-    /// More than [`MAX_FACTORS`] factors.
+    /// More than `MAX_FACTORS` (64) factors.
     #[error("the design has {0} factors; at most {MAX_FACTORS} are allowed")]
     TooManyFactors(usize),
     /// A factor with fewer than 2 levels (it cannot explain anything).
@@ -153,7 +153,7 @@ pub enum AnovaError {
         /// Its number of levels.
         levels: usize,
     },
-    /// A factor with more than [`MAX_LEVELS`] levels.
+    /// A factor with more than `MAX_LEVELS` (65,536) levels.
     #[error("factor {index} (`{name}`) has {levels} levels; at most {MAX_LEVELS} are allowed")]
     TooManyLevels {
         /// 0-based position of the factor in the design.
@@ -214,7 +214,7 @@ pub enum AnovaError {
     /// An interaction table of a factor with itself.
     #[error("an interaction needs two different factors, got factor {0} twice")]
     SameFactor(usize),
-    /// An interaction table larger than [`MAX_TABLE_ENTRIES`].
+    /// An interaction table larger than `MAX_TABLE_ENTRIES` (2²⁴ cells).
     #[error(
         "the interaction table would have {rows} × {columns} entries; at most {MAX_TABLE_ENTRIES} are allowed"
     )]
@@ -238,7 +238,7 @@ pub struct Factor {
 /// The factors of a grid sweep, in the order the runs give their levels.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Design {
-    /// The factors (1 to [`MAX_FACTORS`]).
+    /// The factors (1 to `MAX_FACTORS`).
     pub factors: Vec<Factor>,
 }
 
@@ -357,18 +357,18 @@ pub enum BootstrapStatus {
         /// Replicates behind the intervals.
         replicates: u32,
     },
-    /// B reduced to fit [`BOOTSTRAP_WORK_CAP`].
+    /// B reduced to fit `BOOTSTRAP_WORK_CAP` (2·10⁸ steps).
     Reduced {
         /// B asked for.
         requested: u32,
         /// Replicates behind the intervals.
         used: u32,
     },
-    /// Skipped: even [`MIN_REDUCED_BOOTSTRAP`] replicates exceed the cap.
+    /// Skipped: even `MIN_REDUCED_BOOTSTRAP` (199) resamples exceed the cap.
     TooLarge {
         /// Estimated steps of the requested B.
         work: u64,
-        /// [`BOOTSTRAP_WORK_CAP`].
+        /// `BOOTSTRAP_WORK_CAP`.
         cap: u64,
     },
     /// `options.bootstrap` was 0.

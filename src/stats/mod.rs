@@ -4,7 +4,7 @@
 //! replicate draws (common random numbers).
 //!
 //! Pure functions of their arguments, depending on nothing else in the
-//! crate but [`crate::math`]'s argument reduction; they print nothing and
+//! crate but `math`'s argument reduction; they print nothing and
 //! never panic on bad input (errors say what is allowed: [`StatsError`],
 //! [`DrawError`]).
 //!
@@ -26,7 +26,7 @@
 //! Internals: the standard normal (`normal.rs`: tail and AS 241 quantile),
 //! ln Γ, ln B, I_x(a, b), Q(a, x) (`special.rs`), and portable `exp`/`ln`
 //! (`portable.rs`; its `exp` is fdlibm's, not the simulation's
-//! [`crate::math::exp`]: they round differently on about 6 % of arguments).
+//! `math::exp`: they round differently on about 6 % of arguments).
 //!
 //! # Assumptions
 //!

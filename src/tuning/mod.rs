@@ -16,7 +16,7 @@
 //!
 //! Outputs (paths in [`crate::results::Layout`]): `trials.parquet`,
 //! `tuned.parquet`, `holdout_runs.parquet`, `best/<group>.yaml` and the
-//! report section `report.md` with its plots ([`report`]).
+//! report section `report.md` with its plots (`tuning::report`).
 
 mod groups;
 mod holdout;

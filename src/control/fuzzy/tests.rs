@@ -25,7 +25,6 @@ fn step<'a>(
     rate: [f64; 3],
 ) -> StepContext<'a> {
     StepContext {
-        k: 1,
         dt: 0.02,
         q: Vector3::new(0.3, -0.2, theta),
         error: Vector3::from(error),

@@ -30,7 +30,7 @@
 //! - `network`: [`TrainedNetwork`], the inverse model runs use;
 //! - `cache`: the cache key and [`load_or_train`] (`<cache>/nn/<key>.json`).
 //!
-//! Training uses the crate's portable `tanh`/`sin` ([`crate::math`]) so that
+//! Training uses the crate's portable `tanh`/`sin` (`math`) so that
 //! weights are bit-identical on every machine.
 
 mod cache;

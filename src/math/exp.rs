@@ -20,12 +20,11 @@ pub(crate) const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 /// Where the result is normal this gives the same bits as the `exp` inside
 /// the NN's portable `tanh` (one scale, 2ⁿ, instead of two exact ones).
 ///
-/// The statistics use fdlibm's rational `exp` instead (`stats/portable.rs`,
-/// with the same reduction and constants): both are within one ulp of e^x,
-/// but they round differently on about 6 % of arguments (6.4 % of 2·10⁶
-/// samples on [−5, 5], 5.8 % on [−1, 1], 6.3 % on [−745, 0]), so neither
-/// can serve the other's callers without moving simulated numbers or
-/// statistics by an ulp.
+/// The crate's one portable `exp`: the simulation, the NN, the statistics
+/// (p-values, intervals) and the search (log-uniform scaling, CMA-ES's
+/// step size) all call it. (Until 2026-12-18 the statistics had fdlibm's
+/// rational form, within one ulp too but rounding differently on about 6 %
+/// of arguments.)
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     const LOG2_E: f64 = std::f64::consts::LOG2_E;

@@ -40,7 +40,7 @@ fn cos(x: f64) -> f64 {
 
 /// Exponential function (portable, as `ln`).
 fn exp(x: f64) -> f64 {
-    crate::stats::portable::exp(x)
+    crate::math::exp(x)
 }
 
 /// `x²`, by one multiplication (exact to IEEE rounding on every platform).

@@ -11,7 +11,8 @@
 
 use serde_json::Value;
 
-use crate::stats::portable::{exp, ln};
+use crate::math::exp;
+use crate::stats::portable::ln;
 
 /// How a continuous key's values spread over its dimensions.
 #[derive(Debug, Clone, PartialEq)]

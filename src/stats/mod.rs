@@ -24,9 +24,8 @@
 //! | replicate draws | [`Distribution`], [`draw`], [`stream`] | `draw.rs` |
 //!
 //! Internals: the standard normal (`normal.rs`: tail and AS 241 quantile),
-//! ln Γ, ln B, I_x(a, b), Q(a, x) (`special.rs`), and portable `exp`/`ln`
-//! (`portable.rs`; its `exp` is fdlibm's, not the simulation's
-//! `math::exp`: they round differently on about 6 % of arguments).
+//! ln Γ, ln B, I_x(a, b), Q(a, x) (`special.rs`), and portable `ln`
+//! (`portable.rs`; `exp` is the simulation's own `math::exp`).
 //!
 //! # Assumptions
 //!
@@ -44,9 +43,10 @@
 //!
 //! # Numerics and portability
 //!
-//! Every elementary function comes from `portable.rs` (fdlibm's `exp` and
-//! `ln`, only `+ − × ÷ sqrt` and bit operations, which IEEE 754 rounds
-//! exactly), so every statistic, p-value and draw is bit-identical on every
+//! Every elementary function is portable (`math::exp`, the one the
+//! simulation uses, and fdlibm's `ln` in `portable.rs`), built from only
+//! `+ − × ÷ sqrt` and bit operations, which IEEE 754 rounds
+//! exactly; so every statistic, p-value and draw is bit-identical on every
 //! machine, not only on one platform's libm. Sums are compensated
 //! (Neumaier). Accuracy, tested against mpmath at 40–60 digits and SciPy:
 //! t quantiles within 10⁻¹⁴ relative for ν from 0.05 to 10¹⁵ (7·10⁻¹⁵ worst

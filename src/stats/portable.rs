@@ -1,5 +1,6 @@
-//! Portable `exp`, `ln` and `ln(1 + x)` from `+ − × ÷` and bit manipulation
-//! only.
+//! Portable `ln` and `ln(1 + x)` from `+ − × ÷` and bit manipulation only;
+//! `exp` is the crate's one portable `exp`, [`crate::math::exp`], which the
+//! simulation uses too.
 //!
 //! `f64::exp` and `f64::ln` call the platform's libm, whose last-bit rounding
 //! differs between systems (glibc, musl, macOS). Everything in [`crate::stats`]
@@ -12,67 +13,7 @@
 // they were published with.
 #![allow(clippy::excessive_precision)]
 
-use crate::math::{LN2_HI, LN2_LO, round_with_int};
-
-/// 2^k for an integer k in the normal range −1022 ≤ k ≤ 1023, through the exponent bits.
-#[inline]
-fn pow2(k: i64) -> f64 {
-    debug_assert!((-1022..=1023).contains(&k));
-    f64::from_bits(((k + 1023) as u64) << 52)
-}
-
-/// e^x for every f64: NaN → NaN, x > ln(f64::MAX) → +∞, x < −745.14 → 0.
-///
-/// fdlibm's `__ieee754_exp`: x = k ln 2 + r with |r| ≤ ln 2 / 2 (Cody–Waite
-/// reduction, r = hi − lo kept in two parts), e^r = 1 + r + r c(r)/(2 − c(r))
-/// with c from a degree-10 minimax polynomial in r (error below 2⁻⁵⁹), then
-/// the exact scaling by 2ᵏ, in two steps where 2ᵏ itself is not a normal
-/// number (overflow edge, subnormal results). Error below 1 ulp.
-///
-/// Not [`crate::math::exp`] (the simulation's branch-free Taylor form,
-/// which shares the reduction and its constants): the two round
-/// differently on about 6 % of arguments, and these are the bits every
-/// statistic, p-value and draw was checked with.
-pub fn exp(x: f64) -> f64 {
-    const P1: f64 = 1.666_666_666_666_660_190_37e-1;
-    const P2: f64 = -2.777_777_777_701_559_338_42e-3;
-    const P3: f64 = 6.613_756_321_437_934_361_17e-5;
-    const P4: f64 = -1.653_390_220_546_525_153_90e-6;
-    const P5: f64 = 4.138_136_797_057_238_460_39e-8;
-    if x.is_nan() {
-        return x;
-    }
-    // ln(f64::MAX) = 709.782712893384; below −745.1332… even the smallest
-    // subnormal is more than twice the exact value.
-    if x > 709.782_712_893_384 {
-        return f64::INFINITY;
-    }
-    if x < -745.133_219_101_941_2 {
-        return 0.0;
-    }
-    // k = round(x log₂ e), ties to even; as an integer too (exact: k is in
-    // [−1075, 1024]).
-    let (k, k_int) = round_with_int(x * std::f64::consts::LOG2_E);
-    let hi = x - k * LN2_HI;
-    let lo = k * LN2_LO;
-    let r = hi - lo;
-    let t = r * r;
-    let c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))));
-    let k = k_int;
-    if k == 0 {
-        return 1.0 - ((r * c) / (c - 2.0) - r);
-    }
-    let y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
-    if k > 1023 {
-        y * 2.0 * pow2(k - 1)
-    } else if k < -1022 {
-        // Into the subnormal range with one rounding only: the first
-        // product is exact (normal range), the second rounds once.
-        y * pow2(k + 600) * pow2(-600)
-    } else {
-        y * pow2(k)
-    }
-}
+use crate::math::{LN2_HI, LN2_LO};
 
 /// Natural logarithm: NaN or x < 0 → NaN, ±0 → −∞, +∞ → +∞.
 ///
@@ -153,31 +94,6 @@ mod tests {
         }
         let spacing = f64::from_bits(b.abs().to_bits() + 1) - b.abs();
         (a - b).abs() / spacing
-    }
-
-    #[test]
-    fn exp_matches_libm_to_one_ulp() {
-        let worst = grid(-708.0, 709.7, 400_000)
-            .chain(grid(-1.0, 1.0, 100_000))
-            .map(|x| ulps(exp(x), x.exp()))
-            .fold(0.0, f64::max);
-        assert!(worst <= 1.0, "max error = {worst} ulp");
-    }
-
-    #[test]
-    fn exp_edges() {
-        assert_eq!(exp(0.0), 1.0);
-        assert!(ulps(exp(1.0), std::f64::consts::E) <= 1.0);
-        assert_eq!(exp(710.0), f64::INFINITY);
-        assert_eq!(exp(f64::INFINITY), f64::INFINITY);
-        assert_eq!(exp(-746.0), 0.0);
-        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
-        assert!(exp(f64::NAN).is_nan());
-        // Largest finite result and the subnormal range.
-        assert!(ulps(exp(709.78), 709.78f64.exp()) <= 1.0);
-        for x in [-708.5, -720.0, -740.0, -745.0] {
-            assert!((exp(x) - x.exp()).abs() <= f64::from_bits(1), "exp({x})");
-        }
     }
 
     #[test]

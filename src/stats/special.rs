@@ -8,7 +8,8 @@
 //! 10⁻¹⁴ relative over the parameters the t and normal distributions use.
 #![allow(clippy::excessive_precision)]
 
-use super::portable::{exp, ln, ln_1p};
+use super::portable::{ln, ln_1p};
+use crate::math::exp;
 
 /// ½ ln(2π).
 const HALF_LN_2PI: f64 = 0.918_938_533_204_672_741_78;

@@ -7,8 +7,9 @@
 
 use super::StatsError;
 use super::normal::{normal_quantile, normal_sf};
-use super::portable::{exp, ln, ln_1p};
+use super::portable::{ln, ln_1p};
 use super::special::{beta_inc, ln_beta};
+use crate::math::exp;
 
 /// From this many degrees of freedom on, the quantile is the Cornish–Fisher
 /// expansion alone: its truncation error, O(ν⁻⁵), is below 10⁻²² there.

@@ -16,9 +16,10 @@
 //!
 //! # Adding a compensator term
 //!
-//! A term is one module plus its configuration. The stack, the scalar loop,
-//! the trajectory columns (`StepRow::COLUMNS`), the experiment file's key
-//! schema, the records and the shard cost model all read `TERMS`, so
+//! A term is one module plus its configuration. The stack (and so the
+//! scalar loop), the trajectory columns (`StepRow::COLUMNS`) and the shard
+//! cost model read `TERMS`; the experiment file's key schema, validation
+//! and the run records follow the configuration's own serde form. So
 //! adding a term touches four files:
 //!
 //! 1. `src/config/controller.rs`: the term's section (a `FooConfig` struct

@@ -106,13 +106,13 @@
 //!
 //! - `super::special::beta_inc` (F upper tail),
 //! - `super::student_t::t_critical` (confidence interval of a level mean),
-//! - `super::describe::neumaier_sum` (compensated sums; the private
-//!   `Compensated` accumulator below is the same algorithm).
+//! - `super::describe::neumaier_sum` and its accumulator `Compensated`
+//!   (compensated sums).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::describe::neumaier_sum;
+use super::describe::{Compensated, neumaier_sum};
 use super::special::beta_inc;
 use super::student_t::t_critical;
 
@@ -638,31 +638,7 @@ fn distinct_rows(levels: &[u32], k: usize) -> usize {
 }
 
 // ---------------------------------------------------------------------------
-// Compensated sums and group means.
-
-/// Neumaier's compensated sum as an accumulator: the same algorithm as
-/// `super::describe::neumaier_sum`.
-#[derive(Debug, Clone, Copy, Default)]
-struct Compensated {
-    sum: f64,
-    compensation: f64,
-}
-
-impl Compensated {
-    fn add(&mut self, value: f64) {
-        let t = self.sum + value;
-        if self.sum.abs() >= value.abs() {
-            self.compensation += (self.sum - t) + value;
-        } else {
-            self.compensation += (value - t) + self.sum;
-        }
-        self.sum = t;
-    }
-
-    fn value(self) -> f64 {
-        self.sum + self.compensation
-    }
-}
+// Group means.
 
 /// Counts and means of the finite values per group `group(run)` ∈ 0..groups,
 /// each mean refined by one correction pass (x̄ += Σ(y − x̄)/n); `None` for

@@ -78,18 +78,37 @@ impl Summary {
 /// carried along, so the result is independent of the magnitudes' order to
 /// within one rounding.
 pub(crate) fn neumaier_sum(values: impl Iterator<Item = f64>) -> f64 {
-    let mut sum = 0.0f64;
-    let mut compensation = 0.0f64;
+    let mut sum = Compensated::default();
     for value in values {
-        let t = sum + value;
-        if sum.abs() >= value.abs() {
-            compensation += (sum - t) + value;
-        } else {
-            compensation += (value - t) + sum;
-        }
-        sum = t;
+        sum.add(value);
     }
-    sum + compensation
+    sum.value()
+}
+
+/// Neumaier's compensated sum as an accumulator (what [`neumaier_sum`]
+/// folds a sequence with).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Compensated {
+    sum: f64,
+    compensation: f64,
+}
+
+impl Compensated {
+    /// Add `value`, carrying the rounding error of the addition.
+    pub(crate) fn add(&mut self, value: f64) {
+        let t = self.sum + value;
+        if self.sum.abs() >= value.abs() {
+            self.compensation += (self.sum - t) + value;
+        } else {
+            self.compensation += (value - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    /// The sum so far.
+    pub(crate) fn value(self) -> f64 {
+        self.sum + self.compensation
+    }
 }
 
 /// Describes a sample: `Ok(None)` for an empty sample, an error naming the

@@ -23,6 +23,7 @@ use polars::prelude::*;
 
 use super::grid_plots::axis_label;
 use crate::metrics::Direction;
+use crate::output::cells_table::CELL;
 use crate::output::plot::{ErrorBar, Heatmap, LinePlot, Plot, Series, axis_scale, metric_scale};
 use crate::output::runs_table::{REPLICATE, STATUS, axis_columns, cell_text_digits, column_digits};
 use crate::output::summary::metric_direction;
@@ -75,7 +76,7 @@ const NOT_APPLICABLE: &str = "n/a";
 fn factors(cells: &DataFrame, drawn: &[String]) -> PolarsResult<(Vec<Levels>, Vec<u32>)> {
     let names: Vec<String> = axis_columns(cells)
         .into_iter()
-        .filter(|n| n != REPLICATE && n != "cell" && !drawn.contains(n))
+        .filter(|n| n != REPLICATE && n != CELL && !drawn.contains(n))
         .collect();
     let mut found = Vec::new();
     let mut indices: Vec<Vec<u32>> = Vec::new();
@@ -93,9 +94,10 @@ fn factors(cells: &DataFrame, drawn: &[String]) -> PolarsResult<(Vec<Levels>, Ve
             texts.push(cell_text_digits(value, digits).unwrap_or_else(|| NOT_APPLICABLE.into()));
         }
         // Levels: by number when every present one is a number, else in order of appearance.
+        let mut seen: std::collections::HashSet<&str> = std::collections::HashSet::new();
         let mut order: Vec<(Option<f64>, String)> = Vec::new();
         for (text, number) in texts.iter().zip(&numbers) {
-            if !order.iter().any(|(_, t)| t == text) {
+            if seen.insert(text.as_str()) {
                 order.push((*number, text.clone()));
             }
         }

@@ -102,11 +102,11 @@ pub fn warn_identical_variants(plan: &Plan) {
 
 /// Run the command.
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CommandError> {
-    let planning = super::progress::PlanProgress::new(super::progress::ProgressMode::Auto);
-    let plan = Plan::load_observed(&args.experiment, &args.set, &|done, total| {
-        planning.advanced(done, total)
-    })?;
-    planning.finished(plan.cells);
+    let plan = super::progress::load_plan(
+        &args.experiment,
+        &args.set,
+        super::progress::ProgressMode::Auto,
+    )?;
     warn_identical_variants(&plan);
     outln!("{}: {}", plan.name(), counts(&plan));
     if let Some(search) = plan.search() {

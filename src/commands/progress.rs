@@ -9,6 +9,8 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use neurointerface::config::ConfigError;
+use neurointerface::experiment::Plan;
 use neurointerface::runner::{Phase, RunObserver};
 
 /// How progress is shown.
@@ -23,11 +25,39 @@ pub enum ProgressMode {
     Quiet,
 }
 
+impl ProgressMode {
+    /// `Auto` resolved against stderr: `Auto` (bars) on a terminal,
+    /// `Plain` otherwise; the others as they are.
+    fn resolved(self) -> Self {
+        match self {
+            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Auto,
+            ProgressMode::Auto => ProgressMode::Plain,
+            other => other,
+        }
+    }
+}
+
+/// A bar drawn with `template` (indicatif's), `=> ` as its characters.
+fn bar_style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template)
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ")
+}
+
 /// Time between two plain progress lines.
 pub const PLAIN_INTERVAL: Duration = Duration::from_secs(2);
 
 /// Planning shows its progress only once it has taken this long.
 pub const PLAN_QUIET_FOR: Duration = Duration::from_secs(1);
+
+/// Load, check and expand an experiment file (`Plan::load`), showing
+/// planning's progress in `mode` as [`PlanProgress`] does.
+pub fn load_plan(path: &Path, sets: &[String], mode: ProgressMode) -> Result<Plan, ConfigError> {
+    let planning = PlanProgress::new(mode);
+    let plan = Plan::load_observed(path, sets, &|done, total| planning.advanced(done, total))?;
+    planning.finished(plan.cells);
+    Ok(plan)
+}
 
 /// The progress of planning (`Plan::load_observed`): nothing for the first
 /// [`PLAN_QUIET_FOR`], then a bar on a terminal or a plain line every
@@ -41,13 +71,8 @@ pub struct PlanProgress {
 impl PlanProgress {
     /// The display, resolving `Auto` against stderr.
     pub fn new(mode: ProgressMode) -> Self {
-        let mode = match mode {
-            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Auto,
-            ProgressMode::Auto => ProgressMode::Plain,
-            other => other,
-        };
         Self {
-            mode,
+            mode: mode.resolved(),
             started: Instant::now(),
             state: Mutex::new((None, None)),
         }
@@ -64,11 +89,8 @@ impl PlanProgress {
         let (bar, last_line) = &mut *state;
         if self.mode == ProgressMode::Auto {
             let bar = bar.get_or_insert_with(|| {
-                let style = ProgressStyle::with_template(
-                    "{prefix:>8} [{bar:30}] {pos}/{len} cells {per_sec} ETA {eta}",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> ");
+                let style =
+                    bar_style("{prefix:>8} [{bar:30}] {pos}/{len} cells {per_sec} ETA {eta}");
                 let bar =
                     ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
                         .with_style(style);
@@ -131,11 +153,7 @@ struct PhaseState {
 impl ConsoleProgress {
     /// The display for the experiment `name`, resolving `Auto` against stderr.
     pub fn new(mode: ProgressMode, name: &str) -> Self {
-        let mode = match mode {
-            ProgressMode::Auto if std::io::stderr().is_terminal() => ProgressMode::Auto,
-            ProgressMode::Auto => ProgressMode::Plain,
-            other => other,
-        };
+        let mode = mode.resolved();
         let multi = (mode == ProgressMode::Auto)
             .then(|| MultiProgress::with_draw_target(ProgressDrawTarget::stderr()));
         Self {
@@ -233,11 +251,7 @@ impl RunObserver for ConsoleProgress {
         let label = phase.as_str();
         let total = total as u64;
         let bar = self.multi.as_ref().map(|multi| {
-            let style = ProgressStyle::with_template(
-                "{prefix:>8} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> ");
+            let style = bar_style("{prefix:>8} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}");
             let bar = multi.add(ProgressBar::new(total).with_style(style));
             bar.set_prefix(label);
             bar

@@ -92,15 +92,12 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     };
     keep_to_threads(jobs)?;
     super::paths::output_dir("--out", &args.out)?;
-    let planning = super::progress::PlanProgress::new(if args.quiet {
+    let mode = if args.quiet {
         ProgressMode::Quiet
     } else {
         ProgressMode::Auto
-    });
-    let plan = Plan::load_observed(&args.experiment, &args.set, &|done, total| {
-        planning.advanced(done, total)
-    })?;
-    planning.finished(plan.cells);
+    };
+    let plan = super::progress::load_plan(&args.experiment, &args.set, mode)?;
     super::plan::warn_identical_variants(&plan);
     let options = RunOptions {
         jobs,

@@ -14,10 +14,19 @@ use super::error::{Distrust, FileDistrust};
 /// Hex SHA-256 of `bytes` (64 lower-case hex digits).
 pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::{Digest, Sha256};
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex(&Sha256::digest(bytes))
+}
+
+/// Lower-case hex of a digest, two digits a byte (the per-record check
+/// runs this for every stored run, so without a `format!` per byte).
+fn hex(digest: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut text = String::with_capacity(2 * digest.len());
+    for &b in digest {
+        text.push(char::from(DIGITS[usize::from(b >> 4)]));
+        text.push(char::from(DIGITS[usize::from(b & 0x0f)]));
+    }
+    text
 }
 
 /// The digest of the records a table is built from, in table order: the
@@ -33,7 +42,7 @@ pub fn records_digest<'a>(records: impl IntoIterator<Item = &'a super::RunRecord
         hash.update(record.checksum.as_deref().unwrap_or("-").as_bytes());
         hash.update(b"\n");
     }
-    hash.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    hex(&hash.finalize())
 }
 
 /// The checksum of a record's JSON value without its `checksum` key: the
@@ -76,14 +85,16 @@ pub(crate) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
     if !text.starts_with(prefix.as_bytes()) || head.len() < KEY.len() + hex_len {
         return false;
     }
-    let (body, hex) = head.split_at(head.len() - hex_len);
+    let (body, written) = head.split_at(head.len() - hex_len);
     let Some(body) = body.strip_suffix(KEY) else {
         return false;
     };
-    let mut canonical = Vec::with_capacity(body.len() + 1);
-    canonical.extend_from_slice(body);
-    canonical.push(b'}');
-    sha256_hex(&canonical).as_bytes() == hex
+    // The canonical text is `body` closed by `}`: hashed in two parts, not copied.
+    use sha2::{Digest, Sha256};
+    let mut hash = Sha256::new();
+    hash.update(body);
+    hash.update(b"}");
+    hex(&hash.finalize()).as_bytes() == written
 }
 
 /// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).

@@ -40,6 +40,7 @@ mod source_map;
 use std::fmt;
 use std::ops::Deref;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -86,7 +87,7 @@ impl RunConfig {
     pub fn validate(self) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
         let issues = self.issues();
         if issues.is_empty() {
-            Ok(ValidRunConfig(self.resolved()))
+            Ok(ValidRunConfig(Arc::new(self.resolved())))
         } else {
             Err(issues)
         }
@@ -184,14 +185,24 @@ impl RunConfig {
 /// ([`crate::sim::Simulation::build`]) relies on its ranges without checking
 /// them again. Read it through `Deref`; to change it, take it apart with
 /// [`ValidRunConfig::into_inner`] and validate again.
+///
+/// The configuration is held behind an [`Arc`], so that a run's record
+/// ([`crate::results::RunRecord::config`]) shares the plan's copy instead of
+/// holding its own: at a million runs each copy is about 1 KB a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(transparent)]
-pub struct ValidRunConfig(RunConfig);
+pub struct ValidRunConfig(Arc<RunConfig>);
 
 impl ValidRunConfig {
     /// The configuration, to edit (and validate again).
     pub fn into_inner(self) -> RunConfig {
-        self.0
+        Arc::unwrap_or_clone(self.0)
+    }
+
+    /// The configuration as shared (clone the [`Arc`] for a copy that
+    /// costs no memory).
+    pub fn shared(&self) -> &Arc<RunConfig> {
+        &self.0
     }
 }
 

@@ -25,11 +25,13 @@
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::checksum::{is_sound_as_written, sha256_hex};
 use super::error::{Distrust, PackError, RecordError, RecordPlace};
 use super::layout::pack_name;
-use super::record::{RunRecord, verify_record};
+use super::record::{RecordWithoutConfig, RunRecord, verify_record, verify_record_without_config};
+use crate::config::RunConfig;
 use crate::sim::RunStatus;
 
 /// A pack's bytes (each record's bytes, then a newline) and its file name,
@@ -60,21 +62,25 @@ pub(crate) struct PackedRecord {
     pub pack: PathBuf,
     /// Its line, from 1.
     pub line: usize,
-    /// The verified record, or why it cannot be trusted.
-    pub record: Result<RunRecord, Distrust>,
+    /// The verified record (its configuration is the planned run's), or
+    /// why it cannot be trusted.
+    pub record: Result<RecordWithoutConfig, Distrust>,
 }
 
 impl PackedRecord {
-    /// The verified record, or why it cannot be trusted, naming its pack
-    /// and line (`DIR/runs/batch-….jsonl line N: …`).
-    pub(crate) fn into_record(self) -> Result<RunRecord, RecordError> {
-        self.record.map_err(|why| RecordError::Untrusted {
-            place: RecordPlace::PackLine {
-                pack: self.pack,
-                line: self.line,
-            },
-            why,
-        })
+    /// The verified record with `config`, its planned run's, or why it
+    /// cannot be trusted, naming its pack and line
+    /// (`DIR/runs/batch-….jsonl line N: …`).
+    pub(crate) fn into_record(self, config: Arc<RunConfig>) -> Result<RunRecord, RecordError> {
+        self.record
+            .map(|r| r.with_config(config))
+            .map_err(|why| RecordError::Untrusted {
+                place: RecordPlace::PackLine {
+                    pack: self.pack,
+                    line: self.line,
+                },
+                why,
+            })
     }
 
     /// Rank among the lines of one run: lower is preferred.
@@ -146,7 +152,7 @@ impl Listing {
             let entry = PackedRecord {
                 pack: path.to_path_buf(),
                 line: n + 1,
-                record: verify_record(line, &id),
+                record: verify_record_without_config(line, &id),
             };
             match self.packed.get(&id) {
                 Some(kept) if kept.rank() <= entry.rank() => {}

@@ -3,6 +3,9 @@
 //! experiment's directory, written the moment the run ends; its encoding
 //! with its checksum, and its verification when read back.
 
+use std::sync::Arc;
+
+use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::{Deserialize, Serialize};
 
 use super::checksum::{record_checksum, sha256_hex, verified_record_json};
@@ -27,8 +30,14 @@ pub struct TrajectoryInfo {
 }
 
 /// The stored result of one run (`runs/<run_id>.json`).
+///
+/// `C` is how the record holds its configuration: shared with the plan's
+/// copy ([`Arc`], the default), or, while a stored record is read back for
+/// a planned run, [`IgnoredAny`]: its configuration is the plan's (the run
+/// id hashes it), so it is checked by the record's checksum but neither
+/// parsed nor held twice.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRecord {
+pub struct RunRecord<C = Arc<RunConfig>> {
     /// Stable identity (hash of the resolved configuration and the model version).
     pub run_id: String,
     /// [`crate::MODEL_VERSION`] of the simulation that produced it.
@@ -50,7 +59,7 @@ pub struct RunRecord {
     /// The trajectory part file, when one was written.
     pub trajectory: Option<TrajectoryInfo>,
     /// The resolved configuration that was run.
-    pub config: RunConfig,
+    pub config: C,
     /// Hex SHA-256 of the part file's bytes, when one was written.
     #[serde(default)]
     pub trajectory_sha256: Option<String>,
@@ -77,7 +86,7 @@ impl RunRecord {
             sim_ms: 0.0,
             trajectory: None,
             trajectory_sha256: None,
-            config: run.config.clone().into_inner(),
+            config: Arc::clone(run.config.shared()),
             checksum: None,
         }
     }
@@ -98,6 +107,30 @@ impl RunRecord {
         };
         self.checksum = Some(checksum);
         Ok(bytes)
+    }
+}
+
+/// A stored record read without its configuration (see [`RunRecord`]).
+pub(crate) type RecordWithoutConfig = RunRecord<IgnoredAny>;
+
+impl RecordWithoutConfig {
+    /// The record with `config`, the configuration its run id stands for.
+    pub(crate) fn with_config(self, config: Arc<RunConfig>) -> RunRecord {
+        RunRecord {
+            run_id: self.run_id,
+            model_version: self.model_version,
+            status: self.status,
+            error: self.error,
+            diverged_at: self.diverged_at,
+            steps: self.steps,
+            metrics: self.metrics,
+            wall_ms: self.wall_ms,
+            sim_ms: self.sim_ms,
+            trajectory: self.trajectory,
+            config,
+            trajectory_sha256: self.trajectory_sha256,
+            checksum: self.checksum,
+        }
     }
 }
 
@@ -125,18 +158,32 @@ fn with_checksum(null_checksum: &[u8]) -> Option<(Vec<u8>, String)> {
 /// Parse and verify the bytes of a record (`runs/<id>.json`, or a line of
 /// a pack); `Err`: why it cannot be trusted.
 pub(crate) fn verify_record(bytes: &[u8], id: &str) -> Result<RunRecord, Distrust> {
+    verify_as(bytes, id)
+}
+
+/// [`verify_record`] without parsing the configuration, for a planned run,
+/// whose configuration the plan holds (the checksum still covers it).
+pub(crate) fn verify_record_without_config(
+    bytes: &[u8],
+    id: &str,
+) -> Result<RecordWithoutConfig, Distrust> {
+    verify_as(bytes, id)
+}
+
+/// [`verify_record`], reading the configuration as `C`.
+fn verify_as<C: DeserializeOwned>(bytes: &[u8], id: &str) -> Result<RunRecord<C>, Distrust> {
     // The bytes exactly as the store writes them, checked without parsing
     // (the SHA-256 of the canonical text is the checksum it carries): parse
     // them once, into the record. Anything else (another key order, spaces,
     // an edit) takes the full check through a JSON value, which says why.
     if super::checksum::is_sound_as_written(bytes, id)
-        && let Ok(record) = serde_json::from_slice::<RunRecord>(bytes)
+        && let Ok(record) = serde_json::from_slice::<RunRecord<C>>(bytes)
         && record.run_id == id
     {
         return Ok(record);
     }
     let value = verified_record_json(bytes)?;
-    let record: RunRecord =
+    let record: RunRecord<C> =
         serde_json::from_value(value).map_err(|e| Distrust::NotARecord(e.to_string()))?;
     if record.run_id != id {
         return Err(Distrust::OtherRun {

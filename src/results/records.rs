@@ -10,13 +10,14 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::checksum::verify_file;
-use super::error::{PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
+use super::error::{Distrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
 use super::packs::{Listing, PackIds, encode_pack};
-use super::record::{RunRecord, verify_record};
+use super::record::{RunRecord, verify_record, verify_record_without_config};
 use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::cluster::ShardSpec;
+use crate::config::RunConfig;
 
 /// The results directory of one experiment, as a store of run records.
 #[derive(Debug, Clone)]
@@ -225,32 +226,31 @@ impl Store {
         &self,
         listing: &mut Listing,
         id: &str,
+        config: &Arc<RunConfig>,
     ) -> Result<Option<RunRecord>, RecordError> {
         if listing.singles.contains(id) {
-            return self.load(id);
+            return self.load_planned(id, config);
         }
-        listing
-            .packed
-            .remove(id)
-            .map_or(Ok(None), |packed| packed.into_record().map(Some))
+        listing.packed.remove(id).map_or(Ok(None), |packed| {
+            packed.into_record(Arc::clone(config)).map(Some)
+        })
     }
 
-    /// The stored record of a run as [`Store::load`], where `listing` says
-    /// it is: its single file, else its pack line (`Err` naming the pack
-    /// and line).
+    /// The stored record of a planned run as [`Store::load_planned`], where
+    /// `listing` says it is: its single file, else its pack line (`Err`
+    /// naming the pack and line).
     pub(crate) fn load_listed(
         &self,
         listing: &Listing,
         id: &str,
+        config: &Arc<RunConfig>,
     ) -> Result<Option<RunRecord>, RecordError> {
         if listing.singles.contains(id) {
-            return self.load(id);
+            return self.load_planned(id, config);
         }
-        listing
-            .packed
-            .get(id)
-            .cloned()
-            .map_or(Ok(None), |packed| packed.into_record().map(Some))
+        listing.packed.get(id).cloned().map_or(Ok(None), |packed| {
+            packed.into_record(Arc::clone(config)).map(Some)
+        })
     }
 
     /// This store, told that the records of `ids` are not on disk (a
@@ -270,13 +270,35 @@ impl Store {
     /// not JSON, another run's, no checksum or a checksum that does not match
     /// its content; see [`RunRecord::checksum`]).
     pub(crate) fn load(&self, id: &str) -> Result<Option<RunRecord>, RecordError> {
+        self.load_with(id, verify_record)
+    }
+
+    /// [`Store::load`] of a planned run, with `config`, the plan's
+    /// configuration of the run (which its id stands for): the stored
+    /// configuration is covered by the checksum but not parsed.
+    pub(crate) fn load_planned(
+        &self,
+        id: &str,
+        config: &Arc<RunConfig>,
+    ) -> Result<Option<RunRecord>, RecordError> {
+        Ok(self
+            .load_with(id, verify_record_without_config)?
+            .map(|r| r.with_config(Arc::clone(config))))
+    }
+
+    /// The stored record of run `id`, read by `verify`.
+    fn load_with<R>(
+        &self,
+        id: &str,
+        verify: impl FnOnce(&[u8], &str) -> Result<R, Distrust>,
+    ) -> Result<Option<R>, RecordError> {
         let path = self.record_path(id);
         let text = match fs::read(&path) {
             Ok(text) => text,
             Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
             Err(source) => return Err(RecordError::Unreadable { path, source }),
         };
-        verify_record(&text, id)
+        verify(&text, id)
             .map(Some)
             .map_err(|why| RecordError::Untrusted {
                 place: RecordPlace::File(path),
@@ -386,6 +408,11 @@ mod tests {
     use crate::results::error::Distrust;
     use crate::sim::RunStatus;
 
+    /// The plan's configuration of every test run (the records' own).
+    fn planned() -> Arc<RunConfig> {
+        Arc::new(RunConfig::default())
+    }
+
     fn record(id: &str, values: &[f64; 15]) -> RunRecord {
         let v = |i: usize| Some(values[i]);
         RunRecord {
@@ -412,7 +439,7 @@ mod tests {
             wall_ms: values[13],
             sim_ms: values[14],
             trajectory: None,
-            config: RunConfig::default(),
+            config: Arc::new(RunConfig::default()),
             trajectory_sha256: None,
             checksum: None,
         }
@@ -702,14 +729,78 @@ mod tests {
         assert!(listing.unreadable.is_empty());
         for r in &records {
             assert!(listing.contains(&r.run_id));
-            let back = store.load_listed(&listing, &r.run_id).unwrap().unwrap();
+            let back = store
+                .load_listed(&listing, &r.run_id, &planned())
+                .unwrap()
+                .unwrap();
             assert_eq!(&back, r, "{}", r.run_id);
         }
         assert!(!listing.contains("e"));
-        assert!(store.load_listed(&listing, "e").unwrap().is_none());
+        assert!(
+            store
+                .load_listed(&listing, "e", &planned())
+                .unwrap()
+                .is_none()
+        );
         // A run not wanted is not kept.
         let listing = store.listing(&HashSet::from(["a"])).unwrap();
         assert_eq!(listing.packed.len(), 1);
+    }
+
+    /// A planned run's record holds the plan's configuration (one copy in
+    /// memory), not a parsed one; the stored configuration is still covered
+    /// by the checksum, in a file and in a pack.
+    #[test]
+    fn a_planned_record_shares_the_plans_configuration_and_its_stored_one_is_still_checked() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path())
+            .unwrap()
+            .with_absent(HashSet::from(["a".to_string(), "b".to_string()]));
+        let mut records = vec![record("a", &[0.5; 15]), record("b", &[0.25; 15])];
+        assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
+        let mut single = record("c", &[0.125; 15]);
+        store.save(&mut single).unwrap();
+        let wanted = HashSet::from(["a", "b", "c"]);
+        let plan = planned();
+        let listing = store.listing(&wanted).unwrap();
+        for id in ["a", "c"] {
+            let back = store.load_listed(&listing, id, &plan).unwrap().unwrap();
+            assert!(Arc::ptr_eq(&back.config, &plan), "{id}");
+        }
+        // An edit inside the configuration, which is not parsed, is caught.
+        let pack = &packs_in(&store)[0];
+        let text = fs::read_to_string(pack).unwrap();
+        assert!(text.contains("\"half_tread\":0.5"));
+        fs::write(
+            pack,
+            text.replacen("\"half_tread\":0.5", "\"half_tread\":0.7", 1),
+        )
+        .unwrap();
+        let file = store.record_path("c");
+        let text = fs::read_to_string(&file).unwrap();
+        fs::write(
+            &file,
+            text.replacen("\"half_tread\":0.5", "\"half_tread\":0.7", 1),
+        )
+        .unwrap();
+        let listing = store.listing(&wanted).unwrap();
+        let why = store
+            .load_listed(&listing, "a", &plan)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            why.contains("line 1") && why.contains("does not match"),
+            "{why}"
+        );
+        assert!(store.load_listed(&listing, "b", &plan).unwrap().is_some());
+        let why = store
+            .load_listed(&listing, "c", &plan)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            why.contains("c.json") && why.contains("does not match"),
+            "{why}"
+        );
     }
 
     /// One absent run alone is stored as its own file, not as a pack.
@@ -740,8 +831,14 @@ mod tests {
         let wanted = HashSet::from(["a", "b"]);
         let listing = store.listing(&wanted).unwrap();
         assert!(!listing.packed.contains_key("a"));
-        assert_eq!(rms(&store.load_listed(&listing, "a")), Some(0.125));
-        assert_eq!(rms(&store.load_listed(&listing, "b")), Some(0.25));
+        assert_eq!(
+            rms(&store.load_listed(&listing, "a", &planned())),
+            Some(0.125)
+        );
+        assert_eq!(
+            rms(&store.load_listed(&listing, "b", &planned())),
+            Some(0.25)
+        );
     }
 
     /// An edited line is distrusted alone, named by pack and line; a cut
@@ -773,8 +870,14 @@ mod tests {
 
         let wanted = HashSet::from(["a", "b", "c", "d"]);
         let listing = store.listing(&wanted).unwrap();
-        assert_eq!(rms(&store.load_listed(&listing, "a")), Some(0.0018));
-        let why = store.load_listed(&listing, "b").unwrap_err().to_string();
+        assert_eq!(
+            rms(&store.load_listed(&listing, "a", &planned())),
+            Some(0.0018)
+        );
+        let why = store
+            .load_listed(&listing, "b", &planned())
+            .unwrap_err()
+            .to_string();
         assert!(
             why.contains(&format!("{} line 2: ", pack.display()))
                 && why.contains("checksum does not match"),
@@ -819,9 +922,15 @@ mod tests {
             let (bytes, _) = encode_pack([(second.as_slice(), "x"), (other.as_slice(), "y")]);
             fs::write(runs.join("batch-ff.jsonl"), bytes).unwrap();
             let listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
-            let a = store.load_listed(&listing, "a").unwrap().unwrap();
+            let a = store
+                .load_listed(&listing, "a", &planned())
+                .unwrap()
+                .unwrap();
             assert_eq!(a.status, RunStatus::Ok, "failed first: {failed_first}");
-            assert_eq!(rms(&store.load_listed(&listing, "b")), Some(0.75));
+            assert_eq!(
+                rms(&store.load_listed(&listing, "b", &planned())),
+                Some(0.75)
+            );
         }
     }
 
@@ -861,7 +970,10 @@ mod tests {
         assert_eq!(left.len(), 2);
         assert!(left.contains(&runs.join("batch-ee.jsonl")));
         let listing = store.listing(&HashSet::from(["y"])).unwrap();
-        assert_eq!(rms(&store.load_listed(&listing, "y")), Some(0.5));
+        assert_eq!(
+            rms(&store.load_listed(&listing, "y", &planned())),
+            Some(0.5)
+        );
     }
 
     /// A packed record taken out of the listing is moved, not copied (the
@@ -878,9 +990,17 @@ mod tests {
         let mut records = vec![record("a", &[0.5; 15]), record("b", &[0.25; 15])];
         assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
         let mut listing = store.listing(&HashSet::from(["a", "b"])).unwrap();
-        assert_eq!(rms(&store.take_listed(&mut listing, "b")), Some(0.25));
+        assert_eq!(
+            rms(&store.take_listed(&mut listing, "b", &planned())),
+            Some(0.25)
+        );
         assert!(!listing.contains("b"));
-        assert!(store.take_listed(&mut listing, "b").unwrap().is_none());
+        assert!(
+            store
+                .take_listed(&mut listing, "b", &planned())
+                .unwrap()
+                .is_none()
+        );
         let packed = &listing.packed["a"];
         let (pack, line) = (packed.pack.clone(), packed.line);
         let bytes = trusted_line(&pack, line, "a").unwrap();

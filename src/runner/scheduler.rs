@@ -331,8 +331,8 @@ pub(super) fn stored_records(
                 return None;
             }
             let loaded = match &mut listed {
-                Some(listing) => store.take_listed(listing, &run.id),
-                None => store.load(&run.id),
+                Some(listing) => store.take_listed(listing, &run.id, run.config.shared()),
+                None => store.load_planned(&run.id, run.config.shared()),
             };
             let record = match loaded {
                 Ok(record) => record?,

@@ -158,8 +158,8 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
     let mut first = None;
     for run in &plan.runs {
         let loaded = match &listing {
-            Some(listing) => store.load_listed(listing, &run.id),
-            None => store.load(&run.id),
+            Some(listing) => store.load_listed(listing, &run.id, run.config.shared()),
+            None => store.load_planned(&run.id, run.config.shared()),
         };
         match loaded {
             Ok(Some(record)) => records.push(record),

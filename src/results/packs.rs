@@ -58,8 +58,8 @@ pub(super) fn encode_pack<'a>(
 /// One record found in a pack.
 #[derive(Debug, Clone)]
 pub(crate) struct PackedRecord {
-    /// The pack file.
-    pub pack: PathBuf,
+    /// The pack file (one allocation for all of its lines).
+    pub pack: Arc<Path>,
     /// Its line, from 1.
     pub line: usize,
     /// The verified record (its configuration is the planned run's), or
@@ -76,7 +76,7 @@ impl PackedRecord {
             .map(|r| r.with_config(config))
             .map_err(|why| RecordError::Untrusted {
                 place: RecordPlace::PackLine {
-                    pack: self.pack,
+                    pack: self.pack.to_path_buf(),
                     line: self.line,
                 },
                 why,
@@ -134,6 +134,7 @@ impl Listing {
         // like the others.
         let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
         let mut ids = Some(Vec::new());
+        let pack: Arc<Path> = Arc::from(path);
         for (n, line) in body.split(|&b| b == b'\n').enumerate() {
             let Some(id) = run_id_of(line) else {
                 self.unreadable.push(PackError::NamesNoRun {
@@ -150,7 +151,7 @@ impl Listing {
                 continue;
             }
             let entry = PackedRecord {
-                pack: path.to_path_buf(),
+                pack: Arc::clone(&pack),
                 line: n + 1,
                 record: verify_record_without_config(line, &id),
             };

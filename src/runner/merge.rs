@@ -243,7 +243,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         let file_of = |(_, s, listing): &(RunRecord, &Store, Option<&Listing>)| {
             listing
                 .and_then(|l| l.packed.get(&run.id))
-                .map_or_else(|| s.record_path(&run.id), |p| p.pack.clone())
+                .map_or_else(|| s.record_path(&run.id), |p| p.pack.to_path_buf())
         };
         for pair in good.windows(2) {
             if !agree(&pair[0].0, &pair[1].0) {

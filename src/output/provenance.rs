@@ -224,6 +224,20 @@ mod tests {
         );
     }
 
+    /// The digest is the documented byte stream, hashed: the value below is
+    /// Python's `hashlib.sha256` over that stream built by hand (height and
+    /// width as little-endian u64; per column the name's length and bytes,
+    /// its type class, then per value 0, or 1, the length and the bytes;
+    /// NaN as its bits 0x7ff8000000000000). Tables already written carry
+    /// digests of this stream, so it must not change.
+    #[test]
+    fn the_digest_is_the_documented_byte_stream() {
+        assert_eq!(
+            frame_digest(&frame()).unwrap(),
+            "0f2e72242b37ffdbc85b072c9667176cab76be499c0b95a19608eb14953ac254"
+        );
+    }
+
     #[test]
     fn the_digest_sees_every_value_name_and_order() {
         let base = frame_digest(&frame()).unwrap();

@@ -254,6 +254,39 @@ impl Metrics {
     pub(crate) fn values(&self) -> [Option<f64>; COUNT] {
         Self::TABLE.map(|metric| (metric.get)(self))
     }
+
+    /// The metrics of `values`, in [`Metrics::TABLE`] order (the inverse of
+    /// [`Metrics::values`]).
+    pub(crate) fn from_values(values: [Option<f64>; COUNT]) -> Self {
+        let [
+            rms_position_error,
+            max_position_error,
+            final_position_error,
+            rms_heading_error,
+            iae_position,
+            rms_position_error_before_change,
+            rms_position_error_after_change,
+            max_position_error_after_change,
+            control_effort,
+            max_abs_torque,
+            nn_train_rmse,
+            nn_validation_rmse,
+        ] = values;
+        Self {
+            rms_position_error,
+            max_position_error,
+            final_position_error,
+            rms_heading_error,
+            iae_position,
+            rms_position_error_before_change,
+            rms_position_error_after_change,
+            max_position_error_after_change,
+            control_effort,
+            max_abs_torque,
+            nn_train_rmse,
+            nn_validation_rmse,
+        }
+    }
 }
 
 /// The running sums of [`MetricsAccumulator`] at any width (one run per
@@ -494,6 +527,8 @@ mod tests {
         assert_eq!(values, (1..=12).map(f64::from).collect::<Vec<_>>());
         assert_eq!(Metrics::NAMES, names[..]);
         assert_eq!(m.values().map(Option::unwrap), values[..]);
+        // And back: every value to its own field.
+        assert_eq!(Metrics::from_values(m.values()), m);
     }
 
     #[test]

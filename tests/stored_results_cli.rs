@@ -423,26 +423,16 @@ fn compare_simulate_and_run_end_quietly_when_stdout_closes() {
 }
 
 /// Rewrite `record` with `edit` applied and a checksum that matches the
-/// new content (as the store computes it: SHA-256 of the compact JSON of
-/// every other key, in order), so that it is a valid record of the run.
+/// new content (as the store computes it: for a file, SHA-256 of the
+/// compact JSON of every other key, in order; for a compact pack's line,
+/// its tag), so that it is a valid record of the run.
 fn rewrite_valid(record: &StoredAt, edit: impl FnOnce(&mut serde_json::Value)) {
-    use sha2::{Digest, Sha256};
-    let text = fs::read_to_string(&record.path).unwrap();
-    let line = match record.line {
-        None => text.as_str(),
-        Some(n) => text.lines().nth(n - 1).unwrap(),
-    };
-    let mut value: serde_json::Value = serde_json::from_str(line).unwrap();
+    let (_, mut value) = stored_records(record.path.parent().unwrap())
+        .into_iter()
+        .find(|(at, _)| at == record)
+        .unwrap();
     edit(&mut value);
-    let map = value.as_object_mut().unwrap();
-    map.shift_remove("checksum");
-    let digest = Sha256::digest(serde_json::to_vec(&value).unwrap());
-    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
-    value
-        .as_object_mut()
-        .unwrap()
-        .insert("checksum".into(), hex.into());
-    replace_stored(record, &serde_json::to_string(&value).unwrap());
+    replace_stored(record, &common::with_checksum(value));
 }
 
 /// Two records of one run that both verify but differ in more than their
@@ -474,14 +464,26 @@ fn merge_refuses_two_valid_but_different_records_of_one_run() {
     // Only the timings changed: still the same run.
     rewrite_valid(&record, |v| v["wall_ms"] = 12345.0.into());
     assert_success_of("merge with other timings", &merge("t1"));
-    // Packed records are copied in as files of their own, the bytes of their lines.
+    // Packed records are copied in as files of their own: the record of
+    // the line, whole, with the checksum of its file.
     let copied = stored_records(&dir.path().join("t1/m/runs"));
     assert_eq!(copied.len(), 2);
-    let packed_in_a = fs::read_to_string(&stored_records(&a.join("m/runs"))[0].0.path).unwrap();
-    for (at, _) in &copied {
+    let packed_in_a = stored_records(&a.join("m/runs"));
+    let without_checksum = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().shift_remove("checksum");
+        v
+    };
+    for (at, value) in &copied {
         assert_eq!(at.line, None, "{at:?}");
+        assert!(
+            packed_in_a
+                .iter()
+                .any(|(_, p)| without_checksum(p) == without_checksum(value)),
+            "{at:?}"
+        );
         let bytes = fs::read_to_string(&at.path).unwrap();
-        assert!(packed_in_a.lines().any(|l| l == bytes), "{at:?}");
+        assert_eq!(bytes, common::with_checksum(value.clone()), "{at:?}");
     }
     // A metric changed, with a valid checksum: a conflict.
     rewrite_valid(&record, |v| {
@@ -539,10 +541,12 @@ fn packed_records_resume_and_a_damaged_line_reruns_only_its_run() {
     );
 
     let (at, damaged) = &stored[2];
+    let n = at.line.unwrap();
     let text = fs::read_to_string(&pack).unwrap();
-    let line = text.lines().nth(2).unwrap();
-    let steps = format!("\"steps\":{}", damaged["steps"]);
-    let edited = line.replacen(&steps, "\"steps\":1", 1);
+    let line = text.lines().nth(n - 1).unwrap();
+    // Its steps (after the error and the divergence time, both null), by hand.
+    let steps = format!("null,null,{},[", damaged["steps"]);
+    let edited = line.replacen(&steps, "null,null,1,[", 1);
     assert_ne!(edited, line);
     replace_stored(at, &edited);
     let rerun = run(&file, &out, &[]);
@@ -550,7 +554,7 @@ fn packed_records_resume_and_a_damaged_line_reruns_only_its_run() {
     let err = stderr(&rerun);
     assert!(
         err.contains(&format!(
-            "{} line 3: checksum does not match",
+            "{} line {n}: checksum does not match",
             pack.display()
         )),
         "{err}"

@@ -6,7 +6,7 @@
 //! |---|---|---|
 //! | `experiment.yaml` | the experiment as resolved; [`ExperimentSnapshot`] is what readers need of it | `run`, `slurm`, `merge` |
 //! | `runs/<run_id>.json` | a run's record ([`RunRecord`], with its checksum), written atomically the moment the run ends | `run`, `merge` |
-//! | `runs/batch-<hash>.jsonl` | the records of a lane batch's runs that had none, one per line (`packs`) | `run` |
+//! | `runs/batch-<hash>.jsonl` | the records of a lane batch's runs that had none: a header with the shared configuration, then one line per run (`compact`, `packs`) | `run` |
 //! | `trajectories/<run_id>.parquet` | a run's per-step rows, when asked for; its SHA-256 is in the record | `run`, `merge` |
 //! | `runs.parquet` | one row per run of the plan, in run order; its footer carries the digest of its content and of the records it was built from (`output::provenance`) | `run`, `merge` |
 //! | `cells.parquet` | one row per cell of the plan (not excluded): the run that serves it, the cell's variant and replicate; the analysis pairs by it | `run`, `merge` |
@@ -22,13 +22,14 @@
 //! Inside: `layout` (the paths), `snapshot` (`experiment.yaml` as read),
 //! `record` (one run's record, its encoding and verification), `checksum`
 //! (SHA-256 of records and part files), `packs` (a lane batch's records in
-//! one file), `records` (the store: listing, loading and saving records),
+//! one file), `compact` (the compact pack format), `records` (the store: listing, loading and saving records),
 //! `manifest` (shard manifests), `error`.
 //!
 //! This module sits below the runner, the output and the commands: it uses
 //! the configuration, experiment and simulation types, nothing above.
 
 mod checksum;
+mod compact;
 mod error;
 mod layout;
 mod manifest;
@@ -49,6 +50,7 @@ pub use layout::{
 };
 pub(crate) use manifest::ShardManifest;
 pub(crate) use packs::{Listing, PackIds, PackLines};
+pub(crate) use record::elapsed_ms;
 pub use record::{RunRecord, STORE_FAILURE, TrajectoryInfo};
 pub(crate) use records::Store;
 pub use snapshot::ExperimentSnapshot;

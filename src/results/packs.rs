@@ -3,15 +3,17 @@
 //!
 //! A lane batch's runs end together, so their records are stored together:
 //! one file created and renamed instead of up to [`crate::lanes::LANES`],
-//! which on ext4 is most of what storing a record costs. Each line is
+//! which on ext4 is most of what storing a record costs. The store writes
+//! compact packs ([`super::compact`]: the configuration once, per run what
+//! differs, each line checked on its own); packs of older builds, each line
 //! byte for byte what `runs/<run_id>.json` would hold (compact JSON with its
-//! own `checksum`; compact JSON never holds a raw newline), so every record
-//! is verified on its own: an edited, truncated or garbled line makes only
-//! its run absent. The pack is written to a temporary name and renamed into
-//! place, so a killed batch leaves either the whole pack or none of it.
+//! own `checksum`), are read as well. Either way an edited, truncated or
+//! garbled line makes only its run absent. The pack is written to a
+//! temporary name and renamed into place, so a killed batch leaves either
+//! the whole pack or none of it.
 //!
 //! `<hash>` is the first 16 hex digits of the SHA-256 of the records'
-//! checksums, one per line (see [`encode_pack`]): packs of different
+//! checksums, one per line (see [`pack_name_of`]): packs of different
 //! batches (other shards, other machines, a resumed batch) never share a
 //! name, and two with one name are the same file.
 //!
@@ -27,32 +29,43 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::checksum::{is_sound_as_written, sha256_hex};
+use super::checksum::sha256_hex;
+use super::compact::{CompactPack, HEADER_START};
 use super::error::{Distrust, PackError, RecordError, RecordPlace};
 use super::layout::pack_name;
 use super::record::{RecordWithoutConfig, RunRecord, verify_record, verify_record_without_config};
 use crate::config::RunConfig;
 use crate::sim::RunStatus;
 
-/// A pack's bytes (each record's bytes, then a newline) and its file name,
-/// from each record's bytes and checksum. The name hashes the checksums,
-/// which fix the bytes (a record's file is its canonical text and the
-/// checksum of that text), so it names the content as a hash of the bytes
-/// would, for a 64th of the hashing.
+/// A pack's file name, from the checksums of its records: the first 16
+/// hex digits of the SHA-256 of the checksums, one per line. The
+/// checksums fix the records, so it names the content as a hash of the
+/// bytes would, for a fraction of the hashing.
+pub(super) fn pack_name_of(checksums: &[String]) -> String {
+    let mut lines = String::new();
+    for checksum in checksums {
+        lines.push_str(checksum);
+        lines.push('\n');
+    }
+    pack_name(&sha256_hex(lines.as_bytes())[..16])
+}
+
+/// A pack of single-record text (each record's bytes, then a newline), as
+/// the store wrote them before compact packs, and its file name: what
+/// older results directories hold, which are still read.
+#[cfg(test)]
 pub(super) fn encode_pack<'a>(
     records: impl IntoIterator<Item = (&'a [u8], &'a str)>,
 ) -> (Vec<u8>, String) {
     let mut bytes = Vec::new();
-    let mut checksums = String::new();
+    let mut checksums = Vec::new();
     for (record, checksum) in records {
         debug_assert!(!record.contains(&b'\n'), "compact JSON has no raw newline");
         bytes.extend_from_slice(record);
         bytes.push(b'\n');
-        checksums.push_str(checksum);
-        checksums.push('\n');
+        checksums.push(checksum.to_string());
     }
-    let name = pack_name(&sha256_hex(checksums.as_bytes())[..16]);
-    (bytes, name)
+    (bytes, pack_name_of(&checksums))
 }
 
 /// One record found in a pack.
@@ -133,10 +146,21 @@ impl Listing {
         // short (by hand: the writer renames whole files) and is checked
         // like the others.
         let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+        let mut lines = body.split(|&b| b == b'\n').enumerate();
+        // A compact pack: its header first (see `super::compact`).
+        let compact = if bytes.starts_with(HEADER_START) {
+            lines.next().map(|(_, header)| CompactPack::open(header))
+        } else {
+            None
+        };
         let mut ids = Some(Vec::new());
         let pack: Arc<Path> = Arc::from(path);
-        for (n, line) in body.split(|&b| b == b'\n').enumerate() {
-            let Some(id) = run_id_of(line) else {
+        for (n, line) in lines {
+            let id = match &compact {
+                Some(_) => CompactPack::run_id_of(line),
+                None => run_id_of(line),
+            };
+            let Some(id) = id else {
                 self.unreadable.push(PackError::NamesNoRun {
                     pack: path.to_path_buf(),
                     line: n + 1,
@@ -150,10 +174,15 @@ impl Listing {
             if !wanted.contains(id.as_str()) || self.singles.contains(&id) {
                 continue;
             }
+            let record = match &compact {
+                Some(Ok(header)) => header.record(line, &id),
+                Some(Err(why)) => Err(why.clone()),
+                None => verify_record_without_config(line, &id),
+            };
             let entry = PackedRecord {
                 pack: Arc::clone(&pack),
                 line: n + 1,
-                record: verify_record_without_config(line, &id),
+                record,
             };
             match self.packed.get(&id) {
                 Some(kept) if kept.rank() <= entry.rank() => {}
@@ -178,14 +207,17 @@ pub(crate) struct PackLines {
 }
 
 impl PackLines {
-    /// The bytes of line `line` (from 1) of the pack at `path`, when it is
-    /// still a trusted record of run `id` (what `runs/<id>.json` would hold).
+    /// The bytes of line `line` (from 1) of the pack at `path` as
+    /// `runs/<id>.json` would hold them, and that record's checksum, when
+    /// it is still a trusted record of run `id`: a line of single-record
+    /// text as it is; a compact pack's line (see `super::compact`) as its
+    /// whole record encoded again.
     pub(crate) fn trusted_line(
         &mut self,
         path: &Path,
         line: usize,
         id: &str,
-    ) -> Result<Vec<u8>, RecordError> {
+    ) -> Result<(Vec<u8>, String), RecordError> {
         if self.last.as_ref().is_none_or(|(p, _)| p != path) {
             let bytes = std::fs::read(path).map_err(|source| RecordError::Unreadable {
                 path: path.to_path_buf(),
@@ -194,25 +226,32 @@ impl PackLines {
             self.last = Some((path.to_path_buf(), bytes));
         }
         let bytes = self.last.as_ref().map_or(&[][..], |(_, b)| b.as_slice());
-        let text = bytes
-            .split(|&b| b == b'\n')
+        let mut lines = bytes.split(|&b| b == b'\n');
+        let text = lines
+            .clone()
             .nth(line.saturating_sub(1))
             .filter(|_| line > 0)
             .ok_or_else(|| RecordError::NoLine {
                 pack: path.to_path_buf(),
                 line,
             })?;
-        if !is_sound_as_written(text, id) {
-            // Not as this writer writes it (or damaged): the full check says which.
-            verify_record(text, id).map_err(|why| RecordError::Untrusted {
-                place: RecordPlace::PackLine {
-                    pack: path.to_path_buf(),
-                    line,
-                },
-                why,
-            })?;
+        let untrusted = |why| RecordError::Untrusted {
+            place: RecordPlace::PackLine {
+                pack: path.to_path_buf(),
+                line,
+            },
+            why,
+        };
+        if bytes.starts_with(HEADER_START) {
+            let header = lines.next().unwrap_or_default();
+            let mut record = CompactPack::full_record(header, text, id).map_err(untrusted)?;
+            let encoded = record
+                .encode()
+                .map_err(|e| untrusted(Distrust::NotARecord(e.to_string())))?;
+            return Ok((encoded, record.checksum.unwrap_or_default()));
         }
-        Ok(text.to_vec())
+        let record = verify_record(text, id).map_err(untrusted)?;
+        Ok((text.to_vec(), record.checksum.unwrap_or_default()))
     }
 }
 

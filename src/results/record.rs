@@ -20,6 +20,15 @@ use crate::sim::RunStatus;
 /// of it is kept.
 pub const STORE_FAILURE: &str = "cannot store the result";
 
+/// One run's share of `elapsed` when `runs` ran together (1: alone), in
+/// ms, to the whole nanosecond (the clock's resolution: a lane batch's
+/// time divided by its runs has no more digits worth storing, and a
+/// stored time is then at most 9 significant digits, not 17).
+pub(crate) fn elapsed_ms(elapsed: std::time::Duration, runs: usize) -> f64 {
+    let nanoseconds = elapsed.as_nanos() / runs.max(1) as u128;
+    nanoseconds as f64 / 1e6
+}
+
 /// What was stored of a run's trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TrajectoryInfo {
@@ -52,9 +61,11 @@ pub struct RunRecord<C = Arc<RunConfig>> {
     pub steps: usize,
     /// docs/model.md §12 metrics (null where they do not apply).
     pub metrics: Metrics,
-    /// Wall time of the whole run, trajectory writing included, in ms.
+    /// Wall time of the whole run, trajectory writing included, in ms (to
+    /// the ns; a lane batch's runs each get an equal share of its time).
     pub wall_ms: f64,
-    /// Wall time inside the simulation itself, in ms.
+    /// Wall time inside the simulation itself, in ms (to the ns; shared
+    /// alike).
     pub sim_ms: f64,
     /// The trajectory part file, when one was written.
     pub trajectory: Option<TrajectoryInfo>,
@@ -64,9 +75,11 @@ pub struct RunRecord<C = Arc<RunConfig>> {
     #[serde(default)]
     pub trajectory_sha256: Option<String>,
     /// Hex SHA-256 of the record's canonical content: the compact JSON of
-    /// every other field, in this order. Written by [`crate::runner`] when
-    /// it stores the record and checked when it reads it back; a record
-    /// without one (written by an older build) is not trusted.
+    /// every other field, in this order (for a line of a compact pack, of
+    /// the pack's header and the line: see `results::compact`). Written by
+    /// [`crate::runner`] when it stores the record and checked when it
+    /// reads it back; a record without one (written by an older build) is
+    /// not trusted.
     #[serde(default)]
     pub checksum: Option<String>,
 }

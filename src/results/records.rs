@@ -10,10 +10,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::checksum::verify_file;
+use super::compact;
 use super::error::{Distrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
-use super::packs::{Listing, PackIds, encode_pack};
+use super::packs::{Listing, PackIds, pack_name_of};
 use super::record::{RunRecord, verify_record, verify_record_without_config};
 use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::cluster::ShardSpec;
@@ -323,38 +324,47 @@ impl Store {
 
     /// Store the records of one lane batch, first setting their checksums:
     /// those of runs with no record on disk (see [`Store::with_absent`]) in
-    /// one pack `runs/batch-<hash>.jsonl` written atomically, when there are
-    /// two or more; every other one as [`Store::save`] does. The outcome of
-    /// each, in the order of `records`.
+    /// one compact pack `runs/batch-<hash>.jsonl` written atomically
+    /// (`super::compact`), when there are two or more; every other one as
+    /// [`Store::save`] does. The outcome of each, in the order of `records`.
     pub(crate) fn save_batch(&self, records: &mut [RunRecord]) -> Vec<Result<(), StoreError>> {
-        let mut outcomes: Vec<Result<(), StoreError>> = Vec::with_capacity(records.len());
-        let mut packed: Vec<(usize, Vec<u8>)> = Vec::new();
-        for (i, record) in records.iter_mut().enumerate() {
-            let absent = self.is_absent(&record.run_id);
-            match self.encode(record) {
-                Ok(bytes) if absent => {
-                    packed.push((i, bytes));
-                    outcomes.push(Ok(()));
-                }
-                Ok(bytes) => outcomes.push(self.write_single(&record.run_id, &bytes)),
-                Err(e) => outcomes.push(Err(e)),
-            }
+        let mut packed: Vec<usize> = (0..records.len())
+            .filter(|&i| self.is_absent(&records[i].run_id))
+            .collect();
+        if packed.len() < 2 {
+            packed.clear();
         }
-        if packed.len() == 1 {
-            let (i, bytes) = &packed[0];
-            outcomes[*i] = self.write_single(&records[*i].run_id, bytes);
-        } else if !packed.is_empty() {
-            let (bytes, name) = encode_pack(packed.iter().map(|(i, b)| {
-                let checksum = records[*i].checksum.as_deref().unwrap_or_default();
-                (b.as_slice(), checksum)
-            }));
-            let path = self.layout.pack(&name);
-            if let Err(e) = write_bytes_new(&path, &bytes) {
-                let message = e.to_string();
-                for (i, _) in &packed {
-                    outcomes[*i] = Err(StoreError::Io {
+        let mut outcomes: Vec<Result<(), StoreError>> = Vec::with_capacity(records.len());
+        for (i, record) in records.iter_mut().enumerate() {
+            outcomes.push(if packed.contains(&i) {
+                Ok(())
+            } else {
+                self.save(record)
+            });
+        }
+        if packed.is_empty() {
+            return outcomes;
+        }
+        let in_pack: Vec<&RunRecord> = packed.iter().map(|&i| &records[i]).collect();
+        let written = compact::encode(&in_pack)
+            .map_err(|e| (self.layout.records_dir(), e.to_string()))
+            .and_then(|encoded| {
+                let path = self.layout.pack(&pack_name_of(&encoded.checksums));
+                write_bytes_new(&path, &encoded.bytes)
+                    .map(|()| encoded.checksums)
+                    .map_err(|e| (path, e.to_string()))
+            });
+        match written {
+            Ok(checksums) => {
+                for (&i, checksum) in packed.iter().zip(checksums) {
+                    records[i].checksum = Some(checksum);
+                }
+            }
+            Err((path, message)) => {
+                for &i in &packed {
+                    outcomes[i] = Err(StoreError::Io {
                         path: path.clone(),
-                        source: io::Error::new(e.kind(), message.clone()),
+                        source: io::Error::other(message.clone()),
                     });
                 }
             }
@@ -406,6 +416,7 @@ mod tests {
     use crate::metrics::Metrics;
     use crate::results::checksum::{record_checksum, sha256_hex};
     use crate::results::error::Distrust;
+    use crate::results::packs::encode_pack;
     use crate::sim::RunStatus;
 
     /// The plan's configuration of every test run (the records' own).
@@ -680,11 +691,11 @@ mod tests {
             .rms_position_error
     }
 
-    /// The runs of a batch with no record on disk go into one pack, each
-    /// line the bytes `save` writes for that run's own file; the others get
+    /// The runs of a batch with no record on disk go into one compact
+    /// pack (`super::compact`), named by their checksums; the others get
     /// their own files; all come back bit-identical through the listing.
     #[test]
-    fn a_batch_of_absent_runs_is_one_pack_of_single_record_texts() {
+    fn a_batch_of_absent_runs_is_one_compact_pack() {
         let dir = tempfile::tempdir().unwrap();
         let absent = HashSet::from(["a", "b", "c"].map(String::from));
         let store = Store::open(dir.path()).unwrap().with_absent(absent);
@@ -701,17 +712,13 @@ mod tests {
         for id in ["a", "b", "c"] {
             assert!(!store.record_path(id).exists(), "{id}");
         }
-        // Line by line, what `save` writes as a file of its own.
-        let other = tempfile::tempdir().unwrap();
-        let singles = Store::open(other.path()).unwrap();
-        let mut expected = String::new();
-        for r in records.iter().filter(|r| r.run_id != "d") {
-            let mut copy = r.clone();
-            singles.save(&mut copy).unwrap();
-            expected += &fs::read_to_string(singles.record_path(&r.run_id)).unwrap();
-            expected.push('\n');
-        }
-        assert_eq!(fs::read_to_string(&packs[0]).unwrap(), expected);
+        // A header, then one line per run, in batch order.
+        let text = fs::read_to_string(&packs[0]).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[0].starts_with("{\"pack\":2,"), "{}", lines[0]);
+        let ids: Vec<&str> = lines[1..].iter().map(|l| &l[2..3]).collect();
+        assert_eq!(ids, ["a", "b", "c"]);
+        assert!(text.ends_with('\n'));
         let name = packs[0].file_name().unwrap().to_string_lossy().into_owned();
         let checksums: String = records
             .iter()
@@ -788,11 +795,12 @@ mod tests {
             .load_listed(&listing, "a", &plan)
             .unwrap_err()
             .to_string();
+        // The configuration is the pack's header: both of its runs.
         assert!(
-            why.contains("line 1") && why.contains("does not match"),
+            why.contains("line 2") && why.contains("does not match"),
             "{why}"
         );
-        assert!(store.load_listed(&listing, "b", &plan).unwrap().is_some());
+        assert!(store.load_listed(&listing, "b", &plan).is_err());
         let why = store
             .load_listed(&listing, "c", &plan)
             .unwrap_err()
@@ -841,11 +849,29 @@ mod tests {
         );
     }
 
-    /// An edited line is distrusted alone, named by pack and line; a cut
-    /// or garbled line names no run and its run is absent; the other lines
-    /// stand.
+    /// A pack as builds before compact packs wrote it (lines of
+    /// single-record text), which is still read.
+    fn legacy_pack(store: &Store, records: &mut [RunRecord]) -> PathBuf {
+        let texts: Vec<Vec<u8>> = records
+            .iter_mut()
+            .map(|r| store.encode(r).unwrap())
+            .collect();
+        let (bytes, name) = encode_pack(
+            texts
+                .iter()
+                .zip(records.iter())
+                .map(|(t, r)| (t.as_slice(), r.checksum.as_deref().unwrap())),
+        );
+        let path = store.layout.pack(&name);
+        fs::write(&path, bytes).unwrap();
+        path
+    }
+
+    /// In a compact pack, an edited line is distrusted alone, named by pack
+    /// and line; a garbled line names no run and its run is absent; a line
+    /// cut short is its run's, distrusted; the other lines stand.
     #[test]
-    fn a_damaged_pack_line_makes_only_its_run_absent() {
+    fn a_damaged_compact_line_makes_only_its_run_absent() {
         let dir = tempfile::tempdir().unwrap();
         let absent = HashSet::from(["a", "b", "c", "d"].map(String::from));
         let store = Store::open(dir.path()).unwrap().with_absent(absent);
@@ -855,6 +881,59 @@ mod tests {
             .collect();
         assert!(store.save_batch(&mut records).iter().all(Result::is_ok));
         let pack = packs_in(&store).remove(0);
+        let text = fs::read_to_string(&pack).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        assert_eq!(lines.len(), 5);
+        lines[2] = lines[2].replacen("0.0018", "0.0017", 1);
+        lines[3] = "[\"c\" garbled".into();
+        let cut = lines[4].len() / 2;
+        lines[4].truncate(cut);
+        fs::write(&pack, lines.join("\n")).unwrap();
+
+        let wanted = HashSet::from(["a", "b", "c", "d"]);
+        let listing = store.listing(&wanted).unwrap();
+        assert_eq!(
+            rms(&store.load_listed(&listing, "a", &planned())),
+            Some(0.0018)
+        );
+        let place = |line: usize| format!("{} line {line}: ", pack.display());
+        let why = store
+            .load_listed(&listing, "b", &planned())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            why.contains(&place(3)) && why.contains("checksum does not match"),
+            "{why}"
+        );
+        assert!(!listing.contains("c"));
+        assert_eq!(listing.unreadable.len(), 1, "{:?}", listing.unreadable);
+        assert!(
+            listing.unreadable[0].to_string().starts_with(&place(4)),
+            "{}",
+            listing.unreadable[0]
+        );
+        let why = store
+            .load_listed(&listing, "d", &planned())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            why.contains(&place(5)) && why.contains("cut short"),
+            "{why}"
+        );
+    }
+
+    /// In a pack of single-record lines (an older build's), an edited line
+    /// is distrusted alone, named by pack and line; a cut or garbled line
+    /// names no run and its run is absent; the other lines stand.
+    #[test]
+    fn a_damaged_legacy_pack_line_makes_only_its_run_absent() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let mut records: Vec<RunRecord> = ["a", "b", "c", "d"]
+            .iter()
+            .map(|id| record(id, &[0.0018; 15]))
+            .collect();
+        let pack = legacy_pack(&store, &mut records);
         let text = fs::read_to_string(&pack).unwrap();
         let mut lines: Vec<String> = text.lines().map(String::from).collect();
         lines[1] = lines[1].replacen(
@@ -947,17 +1026,20 @@ mod tests {
         assert!(store.save_batch(&mut first).iter().all(Result::is_ok));
         assert!(store.save_batch(&mut second).iter().all(Result::is_ok));
         let runs = dir.path().join("runs");
-        // A hand-made pack: a line of "a" and one that names no run.
+        // A hand-made pack: the header and line of "a", and a line that
+        // names no run.
         let texts: Vec<String> = packs_in(&store)
             .iter()
             .map(|p| fs::read_to_string(p).unwrap())
             .collect();
-        let line_a = texts
-            .iter()
-            .flat_map(|t| t.lines())
-            .find(|l| l.contains("\"run_id\":\"a\""))
-            .unwrap();
-        fs::write(runs.join("batch-ee.jsonl"), format!("{line_a}\nnot json\n")).unwrap();
+        let text_a = texts.iter().find(|t| t.contains("\n[\"a\",")).unwrap();
+        let header = text_a.lines().next().unwrap();
+        let line_a = text_a.lines().find(|l| l.starts_with("[\"a\",")).unwrap();
+        fs::write(
+            runs.join("batch-ee.jsonl"),
+            format!("{header}\n{line_a}\nnot json\n"),
+        )
+        .unwrap();
         let store = Store::at(dir.path());
         for id in ["a", "b", "x"] {
             store.save(&mut record(id, &[0.25; 15])).unwrap();
@@ -978,7 +1060,9 @@ mod tests {
 
     /// A packed record taken out of the listing is moved, not copied (the
     /// listing no longer holds it); a trusted line reads back as the bytes
-    /// of its run's own file, and nothing else does.
+    /// of its run's own file, with that file's checksum, and nothing else
+    /// does: a compact pack's line as its whole record encoded again, a
+    /// legacy pack's line as it is.
     #[test]
     fn packed_records_are_taken_once_and_their_lines_read_back_trusted() {
         use crate::results::packs::PackLines;
@@ -1002,12 +1086,25 @@ mod tests {
                 .is_none()
         );
         let packed = &listing.packed["a"];
-        let (pack, line) = (packed.pack.clone(), packed.line);
-        let bytes = trusted_line(&pack, line, "a").unwrap();
+        let (compact, line) = (packed.pack.to_path_buf(), packed.line);
+        let (bytes, checksum) = trusted_line(&compact, line, "a").unwrap();
         let other = tempfile::tempdir().unwrap();
         let singles = Store::open(other.path()).unwrap();
-        singles.save(&mut records[0].clone()).unwrap();
+        let mut single = records[0].clone();
+        singles.save(&mut single).unwrap();
         assert_eq!(bytes, fs::read(singles.record_path("a")).unwrap());
+        assert_eq!(Some(checksum), single.checksum);
+        for (line, id) in [(line, "b"), (0, "a"), (1, "a"), (9, "a")] {
+            assert!(trusted_line(&compact, line, id).is_err(), "{line} {id}");
+        }
+
+        // The same of a legacy pack.
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let pack = legacy_pack(&store, &mut records);
+        let line = 1;
+        let (read, _) = trusted_line(&pack, line, "a").unwrap();
+        assert_eq!(read, bytes);
         for (line, id) in [(line, "b"), (0, "a"), (3, "a"), (9, "a")] {
             assert!(trusted_line(&pack, line, id).is_err(), "{line} {id}");
         }
@@ -1024,7 +1121,7 @@ mod tests {
         assert!(!is_sound_as_written(b"{\"run_id\":\"a\"}", "a"));
         // Re-read after each change (one reader per read here).
         let mut reader = PackLines::default();
-        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap(), bytes);
+        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap().0, bytes);
         let text = fs::read_to_string(&pack).unwrap();
         fs::write(&pack, text.replacen("0.5", "0.6", 1)).unwrap();
         let why = trusted_line(&pack, line, "a").unwrap_err().to_string();
@@ -1033,10 +1130,10 @@ mod tests {
         // check, on the parsed JSON, trusts it.
         let spaced = text.replace("\":", "\": ");
         fs::write(&pack, &spaced).unwrap();
-        let read = trusted_line(&pack, line, "a").unwrap();
+        let (read, _) = trusted_line(&pack, line, "a").unwrap();
         assert_eq!(read, spaced.lines().nth(line - 1).unwrap().as_bytes());
         // A reader holding the old bytes of a pack keeps them (merge reads
         // each pack while it copies its runs, under its lock).
-        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap(), bytes);
+        assert_eq!(reader.trusted_line(&pack, line, "a").unwrap().0, bytes);
     }
 }

@@ -13,7 +13,7 @@ use super::networks::Networks;
 use super::observer::RunObserver;
 use crate::experiment::PlannedRun;
 use crate::lanes::{LaneRun, simulate_batch};
-use crate::results::{RunRecord, Store};
+use crate::results::{RunRecord, Store, elapsed_ms};
 use crate::sim::RunStatus;
 
 /// Simulate `runs` (one shape, no trajectories) in one lane batch and store
@@ -51,7 +51,7 @@ pub(super) fn execute_batch(
         simulate_batch(&lane_runs)
     }))
     .ok()?;
-    let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
+    let sim_ms = elapsed_ms(sim_started.elapsed(), runs.len());
     for (&i, outcome) in in_batch.iter().zip(outcomes) {
         let record = &mut records[i];
         match outcome {
@@ -66,7 +66,7 @@ pub(super) fn execute_batch(
         }
     }
     // As for a single run: the time up to storing, not the storing itself.
-    let wall_ms = started.elapsed().as_secs_f64() * 1e3 / runs.len() as f64;
+    let wall_ms = elapsed_ms(started.elapsed(), runs.len());
     for record in &mut records {
         record.wall_ms = wall_ms;
     }

@@ -266,15 +266,19 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                 chosen.push(None);
             }
             Some((record, from, listing)) => {
+                let mut record = record.clone();
                 if from.dir() != store.dir() {
-                    // A packed record is copied as its own file, the bytes of its line.
+                    // A packed record is copied as its own file: what
+                    // `runs/<id>.json` would hold (the line itself, or a
+                    // compact line's whole record), with that file's checksum.
                     let to = store.record_path(&run.id);
                     match listing.and_then(|l| l.packed.get(&run.id)) {
                         Some(packed) => {
-                            let bytes =
+                            let (bytes, checksum) =
                                 pack_lines.trusted_line(&packed.pack, packed.line, &run.id)?;
                             write_bytes_replacing(&to, &bytes)
-                                .map_err(|source| StoreError::Io { path: to, source })?
+                                .map_err(|source| StoreError::Io { path: to, source })?;
+                            record.checksum = Some(checksum);
                         }
                         None => copy_atomically(&from.record_path(&run.id), &to)?,
                     }
@@ -286,7 +290,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                     }
                     copied += 1;
                 }
-                chosen.push(Some(record.clone()));
+                chosen.push(Some(record));
             }
         }
     }

@@ -23,7 +23,7 @@ use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
 use crate::results::STORE_FAILURE;
-use crate::results::{PackIds, RunRecord, Store, StoreError};
+use crate::results::{PackIds, RunRecord, Store, StoreError, elapsed_ms};
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
@@ -463,13 +463,13 @@ fn execute(
                     record_spec.every,
                 );
                 let outcome = simulate(&run.config, network, &mut writer);
-                let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3;
+                let sim_ms = elapsed_ms(sim_started.elapsed(), 1);
                 let outcome = outcome.map_err(|e| e.to_string())?;
                 let info = writer.finish().map_err(|e| e.to_string())?;
                 Ok((outcome, Some(info), sim_ms))
             } else {
                 let outcome = simulate(&run.config, network, &mut ()).map_err(|e| e.to_string());
-                let sim_ms = sim_started.elapsed().as_secs_f64() * 1e3;
+                let sim_ms = elapsed_ms(sim_started.elapsed(), 1);
                 Ok((outcome?, None::<WrittenTrajectory>, sim_ms))
             }
         }))
@@ -489,7 +489,7 @@ fn execute(
         }
         Err(message) => record.error = Some(message),
     }
-    record.wall_ms = started.elapsed().as_secs_f64() * 1e3;
+    record.wall_ms = elapsed_ms(started.elapsed(), 1);
     if let Err(e) = store.save(&mut record) {
         record.status = RunStatus::Failed;
         record.error = Some(format!("{STORE_FAILURE}: {e}"));

@@ -127,7 +127,9 @@ pub struct StoredAt {
 }
 
 /// Every record in a `runs/` folder, single files and pack lines, with
-/// where it is, sorted by place (temporaries left out).
+/// where it is, sorted by place (temporaries left out). A compact pack's
+/// line comes as the record it stands for ([`compact_decode`]); its header
+/// is line 1.
 pub fn stored_records(runs: &Path) -> Vec<(StoredAt, serde_json::Value)> {
     let mut found = Vec::new();
     let Ok(entries) = fs::read_dir(runs) else {
@@ -144,8 +146,12 @@ pub fn stored_records(runs: &Path) -> Vec<(StoredAt, serde_json::Value)> {
             found.push((StoredAt { path, line: None }, value));
         } else if name.starts_with("batch-") && name.ends_with(".jsonl") {
             let text = fs::read_to_string(&path).unwrap();
-            for (n, line) in text.lines().enumerate() {
-                let value = serde_json::from_str(line).unwrap();
+            let header = compact_header(&text);
+            for (n, line) in text.lines().enumerate().skip(usize::from(header.is_some())) {
+                let value = match header {
+                    Some(header) => compact_decode(header, line),
+                    None => serde_json::from_str(line).unwrap(),
+                };
                 let at = StoredAt {
                     path: path.clone(),
                     line: Some(n + 1),
@@ -158,6 +164,103 @@ pub fn stored_records(runs: &Path) -> Vec<(StoredAt, serde_json::Value)> {
     found
 }
 
+/// The header line of a compact pack (`{"pack":2,…}`), if `text` is one.
+pub fn compact_header(text: &str) -> Option<&str> {
+    text.starts_with("{\"pack\":2,")
+        .then(|| text.lines().next().unwrap_or_default())
+}
+
+/// Hex SHA-256 of a compact pack's header line, a newline and `content`.
+fn compact_hash(header: &str, content: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(format!("{header}\n{content}").as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// A compact pack's line as the record it stands for, read by the layout
+/// its header states (the columns; the metric names; the configuration as
+/// the base with the line's values at the paths), its `checksum` the
+/// SHA-256 of the header, a newline and the line without its tag: written
+/// here from the documented format, not by the crate's reader.
+pub fn compact_decode(header: &str, line: &str) -> serde_json::Value {
+    let h: serde_json::Value = serde_json::from_str(header).unwrap();
+    let row: Vec<serde_json::Value> = serde_json::from_str(line).unwrap();
+    let mut record = serde_json::Map::new();
+    for (column, value) in h["columns"].as_array().unwrap().iter().zip(row) {
+        match column.as_str().unwrap() {
+            "metrics" => {
+                let names = h["metrics"].as_array().unwrap();
+                let metrics: serde_json::Map<String, serde_json::Value> = names
+                    .iter()
+                    .map(|n| n.as_str().unwrap().to_string())
+                    .zip(value.as_array().unwrap().iter().cloned())
+                    .collect();
+                record.insert("metrics".into(), metrics.into());
+            }
+            "config" => {
+                let mut config = h["config"]["base"].clone();
+                let paths = h["config"]["paths"].as_array().unwrap();
+                for (path, v) in paths.iter().zip(value.as_array().unwrap()) {
+                    let mut at = &mut config;
+                    for key in path.as_array().unwrap() {
+                        at = &mut at[key.as_str().unwrap()];
+                    }
+                    *at = v.clone();
+                }
+                record.insert("config".into(), config);
+            }
+            "tag" => {}
+            other => {
+                record.insert(other.into(), value);
+            }
+        }
+    }
+    let content = &line[..line.len() - 20];
+    record.insert("checksum".into(), compact_hash(header, content).into());
+    serde_json::Value::Object(record)
+}
+
+/// The line of `record` (a record's JSON value) in the compact pack with
+/// `header`: its values in the header's column order, its configuration's
+/// values at the header's paths, and a tag that agrees with them (as a
+/// tool that rewrote the record would store it).
+pub fn compact_encode(header: &str, record: &serde_json::Value) -> String {
+    let h: serde_json::Value = serde_json::from_str(header).unwrap();
+    let mut row = Vec::new();
+    for column in h["columns"].as_array().unwrap() {
+        match column.as_str().unwrap() {
+            "metrics" => row.push(serde_json::Value::Array(
+                h["metrics"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|n| record["metrics"][n.as_str().unwrap()].clone())
+                    .collect(),
+            )),
+            "config" => row.push(serde_json::Value::Array(
+                h["config"]["paths"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|path| {
+                        let mut at = &record["config"];
+                        for key in path.as_array().unwrap() {
+                            at = &at[key.as_str().unwrap()];
+                        }
+                        at.clone()
+                    })
+                    .collect(),
+            )),
+            "tag" => {}
+            other => row.push(record[other].clone()),
+        }
+    }
+    let text = serde_json::to_string(&row).unwrap();
+    let content = &text[..text.len() - 1];
+    let tag = &compact_hash(header, content)[..16];
+    format!("{content},\"{tag}\"]")
+}
+
 /// The stored record of run `id` in `runs/`, wherever it is.
 pub fn stored_record(runs: &Path, id: &str) -> serde_json::Value {
     stored_records(runs)
@@ -167,18 +270,26 @@ pub fn stored_record(runs: &Path, id: &str) -> serde_json::Value {
         .unwrap_or_else(|| panic!("no record of {id} in {}", runs.display()))
 }
 
-/// Replace the stored record at `at` with the text `json` (one line).
+/// Replace the stored record at `at` with the text `json` (one line): in a
+/// compact pack, a record's JSON object is written as its compact line
+/// ([`compact_encode`]); any other text goes in as it is.
 pub fn replace_stored(at: &StoredAt, json: &str) {
     match at.line {
         None => fs::write(&at.path, json).unwrap(),
         Some(n) => {
             let text = fs::read_to_string(&at.path).unwrap();
+            let line = match (compact_header(&text), json.starts_with('{')) {
+                (Some(header), true) => {
+                    compact_encode(header, &serde_json::from_str(json).unwrap())
+                }
+                _ => json.to_string(),
+            };
             let lines: Vec<String> = text
                 .lines()
                 .enumerate()
                 .map(|(i, l)| {
                     if i + 1 == n {
-                        json.to_string()
+                        line.clone()
                     } else {
                         l.to_string()
                     }

@@ -74,7 +74,10 @@ impl Grid {
             n => Err(ConfigIssue {
                 path: String::new(),
                 message: format!(
-                    "the grid has {} cells; at most {MAX_CELLS} are allowed",
+                    "the grid has {} cells; at most {MAX_CELLS} are allowed, since a plan holds \
+                     every resolved run in memory (about 2 KB each): split the experiment into \
+                     files of at most {MAX_CELLS} cells (for example one per value of an axis); \
+                     `--shard` splits the runs of one plan between processes, not the plan",
                     n.map_or_else(|| "too many".to_string(), |n| n.to_string())
                 ),
             }),
@@ -144,10 +147,12 @@ mod tests {
         };
         assert_eq!(grid(vec![1000, 1000]).checked_cell_count(), Ok(MAX_CELLS));
         let e = grid(vec![1000, 1001]).checked_cell_count().unwrap_err();
-        assert_eq!(
-            e.message,
-            "the grid has 1001000 cells; at most 1000000 are allowed"
+        assert!(
+            e.message
+                .starts_with("the grid has 1001000 cells; at most 1000000 are allowed, since"),
+            "{e}"
         );
+        assert!(e.message.contains("split the experiment into files"), "{e}");
         let e = grid(vec![usize::MAX, 2]).checked_cell_count().unwrap_err();
         assert!(e.message.starts_with("the grid has too many cells"), "{e}");
     }

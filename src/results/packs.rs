@@ -191,6 +191,11 @@ impl Listing {
                 }
             }
         }
+        // A pack with no line of a run (only a header: not as the store
+        // writes one) is kept, as one with a line that names no run is.
+        if ids.as_ref().is_some_and(Vec::is_empty) {
+            ids = None;
+        }
         self.packs.push(PackIds {
             path: path.to_path_buf(),
             ids,

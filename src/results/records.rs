@@ -1014,8 +1014,8 @@ mod tests {
     }
 
     /// A pack is removed once every one of its runs has a file of its own;
-    /// one with a run still only packed, or with a line that names no run,
-    /// stays.
+    /// one with a run still only packed, with a line that names no run, or
+    /// with no line of a run at all, stays.
     #[test]
     fn only_packs_whose_every_run_has_its_own_file_are_removed() {
         let dir = tempfile::tempdir().unwrap();
@@ -1040,17 +1040,20 @@ mod tests {
             format!("{header}\n{line_a}\nnot json\n"),
         )
         .unwrap();
+        // And one of a header alone, which holds no run.
+        fs::write(runs.join("batch-dd.jsonl"), format!("{header}\n")).unwrap();
         let store = Store::at(dir.path());
         for id in ["a", "b", "x"] {
             store.save(&mut record(id, &[0.25; 15])).unwrap();
         }
         let wanted = HashSet::from(["a"]);
         let listing = store.listing(&wanted).unwrap();
-        assert_eq!(listing.packs.len(), 3);
+        assert_eq!(listing.packs.len(), 4);
         assert_eq!(store.remove_shadowed_packs(&listing.packs), 1);
         let left = packs_in(&store);
-        assert_eq!(left.len(), 2);
+        assert_eq!(left.len(), 3);
         assert!(left.contains(&runs.join("batch-ee.jsonl")));
+        assert!(left.contains(&runs.join("batch-dd.jsonl")));
         let listing = store.listing(&HashSet::from(["y"])).unwrap();
         assert_eq!(
             rms(&store.load_listed(&listing, "y", &planned())),

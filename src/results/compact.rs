@@ -25,7 +25,8 @@
 //! of the pack absent, each named by its line.
 //!
 //! A record of ~1.9 KB as its own file (`runs/<id>.json`, mostly the
-//! configuration) is ~350 bytes here.
+//! configuration) is 375–425 bytes here, its share of the header included
+//! (a lane batch is up to 32 runs).
 
 use std::sync::Arc;
 

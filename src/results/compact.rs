@@ -14,7 +14,7 @@
 //! in `metrics` order, wall and simulation time, trajectory, trajectory
 //! SHA-256, the run's configuration values at `paths`, whose other fields
 //! are `base`'s, and its tag). So every record is whole through its pack:
-//! [`CompactPack::full_record`] rebuilds it, configuration and all.
+//! [`WholePack::full_record`] rebuilds it, configuration and all.
 //!
 //! A run's checksum ([`RunRecord::checksum`]) is the SHA-256 of the header
 //! line, a newline and the run's line without its tag (the line up to
@@ -225,6 +225,7 @@ fn at_path<'a>(value: &'a Value, path: &[String]) -> &'a Value {
 }
 
 /// A compact pack's header, read: what its lines need to be checked and read.
+#[derive(Debug)]
 pub(super) struct CompactPack {
     state: Sha256,
     /// Where each metric of the line goes, by [`Metrics::TABLE`] position
@@ -363,26 +364,56 @@ impl CompactPack {
 
     /// The whole record of a line, its configuration rebuilt from the
     /// header's base and the line's values (for `merge`, which copies it
-    /// in as a file of its own).
+    /// in as a file of its own); see [`WholePack`] to read several lines
+    /// of one pack.
+    #[cfg(test)]
     pub(super) fn full_record(header: &[u8], line: &[u8], id: &str) -> Result<RunRecord, Distrust> {
-        let pack = Self::open(header)?;
-        let checksum = pack.check(line)?;
+        WholePack::open(header)?.full_record(line, id)
+    }
+}
+
+/// A compact pack's header read whole, base configuration included, to
+/// rebuild its lines' whole records.
+#[derive(Debug)]
+pub(super) struct WholePack {
+    pack: CompactPack,
+    base: Value,
+    paths: Vec<Vec<String>>,
+}
+
+impl WholePack {
+    /// Read the header line (`Err`: why no line of the pack can be trusted).
+    pub(super) fn open(header: &[u8]) -> Result<Self, Distrust> {
+        let pack = CompactPack::open(header)?;
         let read: ReadHeader<Value> = serde_json::from_slice(header)
             .map_err(|e| Distrust::NotARecord(format!("its pack's header: {e}")))?;
+        Ok(Self {
+            pack,
+            base: read.config.base,
+            paths: read.config.paths,
+        })
+    }
+
+    /// The whole record of a line, checked against its tag, its
+    /// configuration the base with the line's values at the paths.
+    pub(super) fn full_record(&self, line: &[u8], id: &str) -> Result<RunRecord, Distrust> {
+        let checksum = self.pack.check(line)?;
         let parsed: Line<Vec<Value>> =
             serde_json::from_slice(line).map_err(|e| Distrust::NotARecord(e.to_string()))?;
-        let mut config = read.config.base;
-        if parsed.11.len() != read.config.paths.len() {
-            return Err(Distrust::NotARecord(
-                "configuration values and paths differ".into(),
-            ));
+        if parsed.11.len() != self.paths.len() {
+            return Err(Distrust::NotARecord(format!(
+                "{} configuration values for {} paths",
+                parsed.11.len(),
+                self.paths.len()
+            )));
         }
-        for (path, value) in read.config.paths.iter().zip(&parsed.11) {
+        let mut config = self.base.clone();
+        for (path, value) in self.paths.iter().zip(&parsed.11) {
             set_path(&mut config, path, value.clone())?;
         }
         let config: RunConfig =
             serde_json::from_value(config).map_err(|e| Distrust::NotARecord(e.to_string()))?;
-        pack.assemble(parsed, checksum, Arc::new(config), id)
+        self.pack.assemble(parsed, checksum, Arc::new(config), id)
     }
 }
 

@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::checksum::sha256_hex;
-use super::compact::{CompactPack, HEADER_START};
+use super::compact::{CompactPack, HEADER_START, WholePack};
 use super::error::{Distrust, PackError, RecordError, RecordPlace};
 use super::layout::pack_name;
 use super::record::{RecordWithoutConfig, RunRecord, verify_record, verify_record_without_config};
@@ -209,6 +209,9 @@ impl Listing {
 #[derive(Debug, Default)]
 pub(crate) struct PackLines {
     last: Option<(PathBuf, Vec<u8>)>,
+    /// The last pack's header read whole, when it is a compact pack (read
+    /// once for all the lines copied out of it).
+    whole: Option<Result<WholePack, Distrust>>,
 }
 
 impl PackLines {
@@ -228,12 +231,15 @@ impl PackLines {
                 path: path.to_path_buf(),
                 source,
             })?;
+            self.whole = bytes.starts_with(HEADER_START).then(|| {
+                let header = bytes.split(|&b| b == b'\n').next().unwrap_or_default();
+                WholePack::open(header)
+            });
             self.last = Some((path.to_path_buf(), bytes));
         }
         let bytes = self.last.as_ref().map_or(&[][..], |(_, b)| b.as_slice());
-        let mut lines = bytes.split(|&b| b == b'\n');
-        let text = lines
-            .clone()
+        let text = bytes
+            .split(|&b| b == b'\n')
             .nth(line.saturating_sub(1))
             .filter(|_| line > 0)
             .ok_or_else(|| RecordError::NoLine {
@@ -247,9 +253,9 @@ impl PackLines {
             },
             why,
         };
-        if bytes.starts_with(HEADER_START) {
-            let header = lines.next().unwrap_or_default();
-            let mut record = CompactPack::full_record(header, text, id).map_err(untrusted)?;
+        if let Some(whole) = &self.whole {
+            let whole = whole.as_ref().map_err(|why| untrusted(why.clone()))?;
+            let mut record = whole.full_record(text, id).map_err(untrusted)?;
             let encoded = record
                 .encode()
                 .map_err(|e| untrusted(Distrust::NotARecord(e.to_string())))?;

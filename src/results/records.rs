@@ -1100,6 +1100,13 @@ mod tests {
         for (line, id) in [(line, "b"), (0, "a"), (1, "a"), (9, "a")] {
             assert!(trusted_line(&compact, line, id).is_err(), "{line} {id}");
         }
+        // Its header (the shared configuration) edited: no line is trusted.
+        let text = fs::read_to_string(&compact).unwrap();
+        let edited = text.replacen("\"half_tread\":0.5", "\"half_tread\":0.6", 1);
+        assert_ne!(edited, text);
+        fs::write(&compact, edited).unwrap();
+        let why = trusted_line(&compact, line, "a").unwrap_err().to_string();
+        assert!(why.contains("checksum does not match"), "{why}");
 
         // The same of a legacy pack.
         let dir = tempfile::tempdir().unwrap();

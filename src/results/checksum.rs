@@ -76,25 +76,29 @@ pub(crate) fn verified_record_json(bytes: &[u8]) -> Result<serde_json::Value, Di
 /// the text without its checksum (its canonical form: see
 /// `RunRecord::encode`), checked on the bytes without parsing them.
 pub(crate) fn is_sound_as_written(text: &[u8], id: &str) -> bool {
+    sound_checksum(text, id).is_some()
+}
+
+/// The checksum `text` carries, when it is sound as written (see
+/// [`is_sound_as_written`]).
+pub(crate) fn sound_checksum<'t>(text: &'t [u8], id: &str) -> Option<&'t str> {
     const KEY: &[u8] = b",\"checksum\":\"";
     let prefix = format!("{{\"run_id\":\"{id}\"");
     let hex_len = 64;
-    let Some(head) = text.strip_suffix(b"\"}") else {
-        return false;
-    };
+    let head = text.strip_suffix(b"\"}")?;
     if !text.starts_with(prefix.as_bytes()) || head.len() < KEY.len() + hex_len {
-        return false;
+        return None;
     }
     let (body, written) = head.split_at(head.len() - hex_len);
-    let Some(body) = body.strip_suffix(KEY) else {
-        return false;
-    };
+    let body = body.strip_suffix(KEY)?;
     // The canonical text is `body` closed by `}`: hashed in two parts, not copied.
     use sha2::{Digest, Sha256};
     let mut hash = Sha256::new();
     hash.update(body);
     hash.update(b"}");
-    hex(&hash.finalize()).as_bytes() == written
+    (hex(&hash.finalize()).as_bytes() == written)
+        .then(|| std::str::from_utf8(written).ok())
+        .flatten()
 }
 
 /// Whether the file at `path` has the SHA-256 `expected` (`Err`: why not).

@@ -30,7 +30,7 @@
 
 use std::sync::Arc;
 
-use serde::de::IgnoredAny;
+use serde::de::{DeserializeOwned, IgnoredAny};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sha2::{Digest, Sha256};
@@ -237,7 +237,12 @@ pub(super) struct CompactPack {
 impl CompactPack {
     /// Read the header line (`Err`: why no line of the pack can be trusted).
     pub(super) fn open(header: &[u8]) -> Result<Self, Distrust> {
-        let read: ReadHeader<IgnoredAny> = serde_json::from_slice(header)
+        Self::open_as::<IgnoredAny>(header).map(|(pack, _)| pack)
+    }
+
+    /// [`CompactPack::open`], with the header as read, its base as `B`.
+    fn open_as<B: DeserializeOwned>(header: &[u8]) -> Result<(Self, ReadHeader<B>), Distrust> {
+        let read: ReadHeader<B> = serde_json::from_slice(header)
             .map_err(|e| Distrust::NotARecord(format!("its pack's header: {e}")))?;
         if read.pack != FORMAT || read.columns != COLUMNS {
             return Err(Distrust::NotARecord(format!(
@@ -251,11 +256,12 @@ impl CompactPack {
             .iter()
             .map(|name| Metrics::NAMES.iter().position(|n| n == name))
             .collect();
-        Ok(Self {
+        let pack = Self {
             state: header_state(header),
             metrics,
             paths: read.config.paths.len(),
-        })
+        };
+        Ok((pack, read))
     }
 
     /// The run id a line is of, read off its start (`["<id>",`).
@@ -270,8 +276,15 @@ impl CompactPack {
     /// The record of a line, checked against its tag, and its checksum;
     /// without its configuration (the planned run's).
     pub(super) fn record(&self, line: &[u8], id: &str) -> Result<RecordWithoutConfig, Distrust> {
+        let (parsed, checksum) = self.parse::<IgnoredAny>(line)?;
+        self.assemble(parsed, checksum, IgnoredAny, id)
+    }
+
+    /// A line checked against its tag and parsed, its configuration values
+    /// as `T` (one for each path), and its checksum.
+    fn parse<T: DeserializeOwned>(&self, line: &[u8]) -> Result<(Line<Vec<T>>, String), Distrust> {
         let checksum = self.check(line)?;
-        let parsed: Line<Vec<IgnoredAny>> =
+        let parsed: Line<Vec<T>> =
             serde_json::from_slice(line).map_err(|e| Distrust::NotARecord(e.to_string()))?;
         if parsed.11.len() != self.paths {
             return Err(Distrust::NotARecord(format!(
@@ -280,7 +293,7 @@ impl CompactPack {
                 self.paths
             )));
         }
-        self.assemble(parsed, checksum, IgnoredAny, id)
+        Ok((parsed, checksum))
     }
 
     /// The SHA-256 of a line's content (see the module docs), when its tag
@@ -384,9 +397,7 @@ pub(super) struct WholePack {
 impl WholePack {
     /// Read the header line (`Err`: why no line of the pack can be trusted).
     pub(super) fn open(header: &[u8]) -> Result<Self, Distrust> {
-        let pack = CompactPack::open(header)?;
-        let read: ReadHeader<Value> = serde_json::from_slice(header)
-            .map_err(|e| Distrust::NotARecord(format!("its pack's header: {e}")))?;
+        let (pack, read) = CompactPack::open_as::<Value>(header)?;
         Ok(Self {
             pack,
             base: read.config.base,
@@ -397,16 +408,7 @@ impl WholePack {
     /// The whole record of a line, checked against its tag, its
     /// configuration the base with the line's values at the paths.
     pub(super) fn full_record(&self, line: &[u8], id: &str) -> Result<RunRecord, Distrust> {
-        let checksum = self.pack.check(line)?;
-        let parsed: Line<Vec<Value>> =
-            serde_json::from_slice(line).map_err(|e| Distrust::NotARecord(e.to_string()))?;
-        if parsed.11.len() != self.paths.len() {
-            return Err(Distrust::NotARecord(format!(
-                "{} configuration values for {} paths",
-                parsed.11.len(),
-                self.paths.len()
-            )));
-        }
+        let (parsed, checksum) = self.pack.parse::<Value>(line)?;
         let mut config = self.base.clone();
         for (path, value) in self.paths.iter().zip(&parsed.11) {
             set_path(&mut config, path, value.clone())?;

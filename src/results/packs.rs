@@ -29,7 +29,7 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::checksum::sha256_hex;
+use super::checksum::{sha256_hex, sound_checksum};
 use super::compact::{CompactPack, HEADER_START, WholePack};
 use super::error::{Distrust, PackError, RecordError, RecordPlace};
 use super::layout::pack_name;
@@ -261,8 +261,16 @@ impl PackLines {
                 .map_err(|e| untrusted(Distrust::NotARecord(e.to_string())))?;
             return Ok((encoded, record.checksum.unwrap_or_default()));
         }
-        let record = verify_record(text, id).map_err(untrusted)?;
-        Ok((text.to_vec(), record.checksum.unwrap_or_default()))
+        // As this writer writes it: its checksum read off it; otherwise (or
+        // damaged) the full check says whether it holds, and which.
+        let checksum = match sound_checksum(text, id) {
+            Some(checksum) => checksum.to_string(),
+            None => verify_record(text, id)
+                .map_err(untrusted)?
+                .checksum
+                .unwrap_or_default(),
+        };
+        Ok((text.to_vec(), checksum))
     }
 }
 

@@ -347,12 +347,12 @@ impl Store {
         }
         let in_pack: Vec<&RunRecord> = packed.iter().map(|&i| &records[i]).collect();
         let written = compact::encode(&in_pack)
-            .map_err(|e| (self.layout.records_dir(), e.to_string()))
+            .map_err(|e| (self.layout.records_dir(), io::Error::from(e)))
             .and_then(|encoded| {
                 let path = self.layout.pack(&pack_name_of(&encoded.checksums));
                 write_bytes_new(&path, &encoded.bytes)
                     .map(|()| encoded.checksums)
-                    .map_err(|e| (path, e.to_string()))
+                    .map_err(|e| (path, e))
             });
         match written {
             Ok(checksums) => {
@@ -360,11 +360,13 @@ impl Store {
                     records[i].checksum = Some(checksum);
                 }
             }
-            Err((path, message)) => {
+            Err((path, e)) => {
+                // One error for each run of the pack (an io::Error is not Clone).
+                let message = e.to_string();
                 for &i in &packed {
                     outcomes[i] = Err(StoreError::Io {
                         path: path.clone(),
-                        source: io::Error::other(message.clone()),
+                        source: io::Error::new(e.kind(), message.clone()),
                     });
                 }
             }

@@ -42,8 +42,18 @@ where
 /// milliseconds; a rename to a free name does not. In between, the file is
 /// absent, never partial.
 pub(crate) fn write_bytes_replacing(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_replacing_with(path, |f| f.write_all(bytes))
+}
+
+/// As [`write_bytes_replacing`], with the content written by `fill` into
+/// the temporary file (so a large file is streamed, never held whole in
+/// memory first).
+pub(crate) fn write_replacing_with<F>(path: &Path, fill: F) -> io::Result<()>
+where
+    F: FnOnce(&mut fs::File) -> io::Result<()>,
+{
     write_atomically_with(path, false, |f| {
-        f.write_all(bytes)?;
+        fill(f)?;
         remove_if_present(path)
     })
 }
@@ -67,22 +77,67 @@ pub(crate) fn remove_if_present(path: &Path) -> io::Result<()> {
 /// link", "a directory", "a FIFO", "a socket", "a device"; None when it is
 /// absent or a regular file. The link itself is looked at, never followed.
 pub(crate) fn special_kind(path: &Path) -> Option<&'static str> {
-    use std::os::unix::fs::FileTypeExt;
     let kind = fs::symlink_metadata(path).ok()?.file_type();
+    (!kind.is_file()).then(|| kind_name(kind))
+}
+
+/// Open `path` for reading only when it is a regular file (a symbolic
+/// link is followed to what it names). The open itself never blocks: it is
+/// made with `O_NONBLOCK`, so a FIFO planted where the tool reads back one
+/// of its own files (a pack, a record, a table, a cached network) is
+/// opened, looked at through its handle and refused ("…: a FIFO, not a
+/// regular file", [`io::ErrorKind::InvalidData`]) instead of waiting for a
+/// writer for ever. A device, socket or directory is refused the same way.
+/// The flag changes nothing for a regular file's reads.
+pub(crate) fn open_regular(path: &Path) -> io::Result<fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let kind = file.metadata()?.file_type();
     if kind.is_file() {
-        None
+        return Ok(file);
+    }
+    Err(io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("{}: {}, not a regular file", path.display(), kind_name(kind)),
+    ))
+}
+
+/// The whole of the regular file at `path` ([`open_regular`]: a FIFO,
+/// device, socket or directory there is an error, never a wait).
+pub(crate) fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut file = open_regular(path)?;
+    let mut bytes = Vec::with_capacity(file.metadata().map_or(0, |m| m.len() as usize));
+    file.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// As [`read_regular`], as UTF-8 text (invalid UTF-8: `InvalidData`).
+pub(crate) fn read_regular_text(path: &Path) -> io::Result<String> {
+    String::from_utf8(read_regular(path)?)
+        .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))
+}
+
+/// What a file type is, in words, for a message.
+fn kind_name(kind: fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_file() {
+        "a regular file"
     } else if kind.is_symlink() {
-        Some("a symbolic link")
+        "a symbolic link"
     } else if kind.is_dir() {
-        Some("a directory")
+        "a directory"
     } else if kind.is_fifo() {
-        Some("a FIFO")
+        "a FIFO"
     } else if kind.is_socket() {
-        Some("a socket")
+        "a socket"
     } else if kind.is_block_device() || kind.is_char_device() {
-        Some("a device")
+        "a device"
     } else {
-        Some("not a regular file")
+        "not a regular file"
     }
 }
 

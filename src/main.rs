@@ -65,7 +65,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(failure) => {
             // A path or name quoted in the error cannot act on the terminal.
-            let told = format!("{:#}", failure.error);
+            let told = failure.told();
             errln!("error: {}", neurointerface::config::printable(&told, true));
             failure.kind.exit_code()
         }

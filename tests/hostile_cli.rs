@@ -941,3 +941,92 @@ fn report_and_slurm_refuse_while_another_process_holds_the_lock() {
             .unwrap(),
     );
 }
+
+// Class 3: a FIFO where the tool reads back a file of its own.
+
+/// Make a FIFO at `path` (its parent must exist).
+fn make_fifo(path: &Path) {
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "{}", path.display());
+}
+
+/// A FIFO planted as a record pack in `runs/`, as the `runs.parquet` that
+/// `report` reads back, and as the experiment file itself: no command
+/// waits for a writer that never comes. The pack is distrusted by name
+/// ("a FIFO, not a regular file") and the stored runs it would hold run
+/// again; `report` ends; an experiment file that is a FIFO nobody writes
+/// reads as empty and is refused (exit 2). Before, each of these hung.
+#[test]
+fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
+    use std::time::Duration;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let file = write(
+        d,
+        "f.yaml",
+        "name: f\nbase: {sim: {duration: 0.2}}\ngrid:\n  robot.mass: [10, 11, 12, 13]\n",
+    );
+    let out = d.join("out");
+    let run = || {
+        bin()
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .timeout(Duration::from_secs(60))
+            .output()
+            .unwrap()
+    };
+    assert_success(&run());
+    let runs = out.join("f/runs");
+    make_fifo(&runs.join("batch-0123456789abcdef.jsonl"));
+    let rerun = run();
+    let err = stderr(&rerun);
+    assert_eq!(rerun.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("batch-0123456789abcdef.jsonl") && err.contains("a FIFO, not a regular file"),
+        "{err}"
+    );
+    assert_printable("run", &rerun.stderr);
+    assert!(stdout(&rerun).contains("0 run now, 4 already done"), "{}", stdout(&rerun));
+
+    let table = out.join("f/runs.parquet");
+    std::fs::remove_file(&table).unwrap();
+    make_fifo(&table);
+    let report = bin()
+        .arg("report")
+        .arg(out.join("f"))
+        .arg("--out")
+        .arg(d.join("report"))
+        .timeout(Duration::from_secs(60))
+        .output()
+        .unwrap();
+    assert!(report.status.code().is_some(), "report was killed: it hung");
+    assert_printable("report", &report.stderr);
+    let err = stderr(&report);
+    assert!(
+        report.status.success() || err.contains("a FIFO"),
+        "{}: {err}",
+        report.status
+    );
+
+    let fifo = d.join("g.yaml");
+    make_fifo(&fifo);
+    let planned = bin()
+        .arg("run")
+        .arg(&fifo)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .timeout(Duration::from_secs(60))
+        .output()
+        .unwrap();
+    assert_eq!(planned.status.code(), Some(2), "{}", stderr(&planned));
+    assert!(stderr(&planned).contains("g.yaml"), "{}", stderr(&planned));
+    assert!(
+        std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the FIFO is left in place"
+    );
+}

@@ -18,8 +18,7 @@ fn allocations_for(yaml: &str, duration: f64) -> usize {
     common::allocations() - before
 }
 
-// One test function: the counter is process-wide, and tests in one binary
-// run on parallel threads.
+// The count is this thread's own (`common::Counting`): `simulate` runs here.
 #[test]
 fn the_loop_allocates_nothing_per_step_for_pd_and_fuzzy_stacks() {
     for yaml in [

@@ -65,6 +65,27 @@ impl CommandError {
         }
     }
 
+    /// What to tell: the error and its chain of causes, joined by `: `,
+    /// each cause told once. An error whose message already quotes its
+    /// cause (`cannot write P: P is a FIFO…`, with the FIFO error as its
+    /// source) is not followed by that cause again, as `{:#}` would.
+    pub fn told(&self) -> String {
+        let mut told = String::new();
+        let mut last = String::new();
+        for cause in self.error.chain() {
+            let text = cause.to_string();
+            if text.is_empty() || last.contains(&text) {
+                continue;
+            }
+            if !told.is_empty() {
+                told.push_str(": ");
+            }
+            told.push_str(&text);
+            last = text;
+        }
+        told
+    }
+
     /// This error, with `context` told before it; the kind stays.
     pub fn context(self, context: impl std::fmt::Display + Send + Sync + 'static) -> Self {
         Self {
@@ -259,5 +280,31 @@ mod tests {
         assert_eq!(e.kind, Kind::Failure);
         assert_eq!(Kind::BadInput.exit_code(), ExitCode::from(2));
         assert_eq!(Kind::Failure.exit_code(), ExitCode::from(1));
+    }
+
+    /// An error whose message quotes its source.
+    #[derive(Debug, thiserror::Error)]
+    #[error("cannot write p: {source}")]
+    struct Quoting {
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn a_cause_the_message_already_quotes_is_told_once() {
+        let io = std::io::Error::other("p is a FIFO, not a regular file");
+        let e = CommandError::from(anyhow::Error::new(Quoting { source: io }))
+            .context("cannot run x.yaml");
+        assert_eq!(
+            format!("{:#}", e.error),
+            "cannot run x.yaml: cannot write p: p is a FIFO, not a regular file: \
+             p is a FIFO, not a regular file"
+        );
+        assert_eq!(
+            e.told(),
+            "cannot run x.yaml: cannot write p: p is a FIFO, not a regular file"
+        );
+        // A cause not quoted is told after its context, as before.
+        let e = CommandError::from(anyhow::anyhow!("disk full").context("cannot store run 3"));
+        assert_eq!(e.told(), "cannot store run 3: disk full");
     }
 }

@@ -115,14 +115,19 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         runs: injected_panics()?,
         inner: ConsoleProgress::new(mode, plan.name()),
     };
-    let report = run_plan(&plan, &args.out, &options, &observer)
+    let mut report = run_plan(&plan, &args.out, &options, &observer)
         .kind_context(|| format!("cannot run {}", args.experiment.display()))?;
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
     let printed = print_summary(&plan, &report, jobs);
+    // The summary is computed from runs.parquet on disk: the plan and the
+    // records (at a million runs, gigabytes) are freed before it.
+    let analysis = plan.analysis().clone();
+    drop(plan);
+    drop(std::mem::take(&mut report.records));
     let summaries = match report.table {
         Some(_) => Some(
-            summarize_results(&report.dir, plan.analysis())
+            summarize_results(&report.dir, &analysis)
                 .kind_context(|| format!("cannot summarise {}", report.dir.display()))?,
         ),
         None => None,

@@ -44,7 +44,7 @@ pub const MAX_DEPTH: usize = 32;
 pub(crate) fn read_input(path: &Path) -> Result<String, ConfigError> {
     let file = path.display().to_string();
     let unreadable = |e: &std::io::Error| ConfigError::unreadable(&file, e);
-    let handle = std::fs::File::open(path).map_err(|e| unreadable(&e))?;
+    let handle = open_input(path).map_err(|e| unreadable(&e))?;
     let declared = handle.metadata().map_err(|e| unreadable(&e))?.len();
     if declared > MAX_INPUT_BYTES {
         return Err(too_large(&file, declared));
@@ -65,6 +65,41 @@ pub(crate) fn read_input(path: &Path) -> Result<String, ConfigError> {
     })?;
     check_yaml(&text, &file)?;
     Ok(text)
+}
+
+/// Open an input file without ever blocking in the open: a FIFO that no
+/// process writes would otherwise hang the command for ever. The open is
+/// made with `O_NONBLOCK`; a FIFO or pipe then has the flag cleared again,
+/// so a written pipe (`run <(cat x.yaml)`) is read to its end, while a FIFO
+/// nobody writes reads as empty (and the empty file is then refused for
+/// what it lacks). A directory is refused here, by name.
+fn open_input(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let handle = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let kind = handle.metadata()?.file_type();
+    if kind.is_dir() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "a directory, not a file",
+        ));
+    }
+    if kind.is_fifo() || kind.is_char_device() || kind.is_socket() {
+        let fd = handle.as_raw_fd();
+        // SAFETY: `fd` is the open descriptor `handle` owns; F_GETFL and
+        // F_SETFL read and set its status flags and touch no memory.
+        let cleared = unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            flags >= 0 && libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) >= 0
+        };
+        if !cleared {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    Ok(handle)
 }
 
 fn too_large(file: &str, bytes: u64) -> ConfigError {

@@ -156,14 +156,14 @@ pub fn write_parquet(frame: &mut DataFrame, path: &Path) -> io::Result<()> {
 
 /// Read a whole Parquet file.
 pub fn read_parquet(path: &Path) -> PolarsResult<DataFrame> {
-    let file = std::fs::File::open(path)?;
+    let file = crate::atomic::open_regular(path)?;
     ParquetReader::new(file).finish()
 }
 
 /// Read a whole Parquet file and the key-value pairs of its footer (but
 /// `ARROW:schema`), in the order written.
 pub fn read_parquet_with_metadata(path: &Path) -> PolarsResult<(DataFrame, Vec<(String, String)>)> {
-    let file = std::fs::File::open(path)?;
+    let file = crate::atomic::open_regular(path)?;
     let mut reader = ParquetReader::new(file);
     let metadata = reader
         .get_metadata()?

@@ -142,15 +142,79 @@ fn column_values(hash: &mut Sha256, series: &Series) -> PolarsResult<()> {
 /// its content digest and, when given, the digest of the records it was
 /// built from.
 pub fn table_bytes(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<u8>> {
+    let metadata = table_metadata(frame, records)?;
+    let mut bytes = Vec::new();
+    encode_table(&mut bytes, frame, &metadata)?;
+    Ok(bytes)
+}
+
+/// The key-value metadata of a table of `frame`: its content digest and,
+/// when given, the records digest.
+fn table_metadata(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<(String, String)>> {
     let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), frame_digest(frame)?)];
     if let Some(records) = records {
         metadata.push((RECORDS_DIGEST_KEY.to_string(), records.to_string()));
     }
-    let mut bytes = Vec::new();
-    let mut writer = StreamWriter::new(&mut bytes, frame.schema(), Codec::Snappy)?;
+    Ok(metadata)
+}
+
+/// Encode `frame` as Parquet ([`Codec::Snappy`]) with `metadata` into `out`.
+fn encode_table<W: std::io::Write>(
+    out: W,
+    frame: &DataFrame,
+    metadata: &[(String, String)],
+) -> PolarsResult<()> {
+    let mut writer = StreamWriter::new(out, frame.schema(), Codec::Snappy)?;
     writer.write(frame)?;
-    writer.finish_with(&metadata)?;
-    Ok(bytes)
+    writer.finish_with(metadata).map(|_| ())
+}
+
+/// Why a table could not be written by [`write_table_file`].
+#[derive(Debug, thiserror::Error)]
+pub enum TableFileError {
+    /// polars could not encode the frame.
+    #[error("{0}")]
+    Encode(#[source] PolarsError),
+    /// The file could not be written (its `io::ErrorKind` kept).
+    #[error("{0}")]
+    Io(#[source] std::io::Error),
+}
+
+/// Size of the buffer a table is encoded through on its way to the disk.
+const TABLE_BUFFER_BYTES: usize = 1 << 20;
+
+/// Write the Parquet file [`table_bytes`] would make of `frame` at `path`,
+/// atomically and replacing what is there
+/// (`atomic::write_replacing_with`), encoded through a 1 MiB buffer
+/// straight into the temporary file: the file's bytes are never held in
+/// memory whole (a million-run table is hundreds of MB).
+pub fn write_table_file(
+    path: &Path,
+    frame: &DataFrame,
+    records: Option<&str>,
+) -> Result<(), TableFileError> {
+    let metadata = table_metadata(frame, records).map_err(TableFileError::Encode)?;
+    let mut encode_error = None;
+    let written = crate::atomic::write_replacing_with(path, |file| {
+        let mut out = std::io::BufWriter::with_capacity(TABLE_BUFFER_BYTES, file);
+        let encoded = encode_table(&mut out, frame, &metadata);
+        if let Err(e) = encoded {
+            encode_error = Some(e);
+            return Err(std::io::Error::other("the table could not be encoded"));
+        }
+        std::io::Write::flush(&mut out)
+    });
+    match (written, encode_error) {
+        // A write that failed inside the encoder (a full disk, say) is an
+        // I/O error still, of its own kind.
+        (_, Some(PolarsError::IO { error, .. })) => Err(TableFileError::Io(std::io::Error::new(
+            error.kind(),
+            error.to_string(),
+        ))),
+        (_, Some(e)) => Err(TableFileError::Encode(e)),
+        (Err(e), None) => Err(TableFileError::Io(e)),
+        (Ok(()), None) => Ok(()),
+    }
 }
 
 /// Read a table written by [`table_bytes`] (or any Parquet file), with
@@ -194,6 +258,36 @@ mod tests {
             ],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_table_written_to_its_file_is_the_bytes_of_table_bytes_and_replaces_the_old_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        std::fs::write(&path, b"old").unwrap();
+        write_table_file(&path, &frame(), Some("abc")).unwrap();
+        let expected = table_bytes(&frame(), Some("abc")).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), expected);
+        let (_, trust) = read_table(&path).unwrap();
+        assert_eq!(
+            trust,
+            TableTrust::Intact {
+                records: Some("abc".into())
+            }
+        );
+        // Only the table is left in the directory: no temporary file.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_table_that_cannot_be_written_is_an_io_error_of_its_kind() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("no-such-dir-parent").join("x");
+        std::fs::write(dir.path().join("no-such-dir-parent"), b"a file").unwrap();
+        match write_table_file(&path, &frame(), None) {
+            Err(TableFileError::Io(e)) => assert_eq!(e.kind(), std::io::ErrorKind::NotADirectory),
+            other => panic!("{other:?}"),
+        }
     }
 
     fn write(dir: &Path, frame: &DataFrame, records: Option<&str>) -> std::path::PathBuf {

@@ -79,64 +79,72 @@ pub(crate) struct TableShape<'a> {
 /// Float64 or String; a list or mapping value is stored as its JSON text
 /// (e.g. `[1.0,1.0,1.0]`); null where the axis does not apply to the run.
 pub(crate) fn runs_frame(shape: TableShape<'_>, rows: &[RunRow<'_>]) -> PolarsResult<DataFrame> {
-    let height = rows.len();
+    runs_frame_of(shape, rows.len(), |i| rows[i].clone())
+}
+
+/// [`runs_frame`] of the `height` rows `row(0)`, …, `row(height - 1)`,
+/// built column by column: no vector of rows is made (at a million runs,
+/// 320 MB of them), each column asks `row` for its rows in turn. `row` must
+/// be cheap and give the same row each time it is asked.
+pub(crate) fn runs_frame_of<'a>(
+    shape: TableShape<'_>,
+    height: usize,
+    row: impl Fn(usize) -> RunRow<'a>,
+) -> PolarsResult<DataFrame> {
+    let rows = || (0..height).map(&row);
     let mut columns = vec![
-        Column::new(
-            RUN_ID.into(),
-            rows.iter().map(|r| r.run_id).collect::<Vec<_>>(),
-        ),
+        Column::new(RUN_ID.into(), rows().map(|r| r.run_id).collect::<Vec<_>>()),
         Column::new(
             RUN_INDEX.into(),
-            rows.iter().map(|r| r.index as u64).collect::<Vec<_>>(),
+            rows().map(|r| r.index as u64).collect::<Vec<_>>(),
         ),
     ];
     if shape.variants {
         columns.push(Column::new(
             VARIANT.into(),
-            rows.iter().map(|r| r.variant).collect::<Vec<_>>(),
+            rows().map(|r| r.variant).collect::<Vec<_>>(),
         ));
     }
     if shape.replicates {
         columns.push(Column::new(
             REPLICATE.into(),
-            rows.iter()
+            rows()
                 .map(|r| r.replicate.map(i64::from))
                 .collect::<Vec<_>>(),
         ));
     }
     for (a, name) in shape.axis_names.iter().enumerate() {
-        let values: Vec<Option<&serde_json::Value>> = rows
-            .iter()
+        let values: Vec<Option<&serde_json::Value>> = rows()
             .map(|r| r.axes.get(a).and_then(Option::as_ref))
             .collect();
         columns.push(axis_column(name, &values));
     }
     columns.push(Column::new(
         STATUS.into(),
-        rows.iter().map(|r| r.status).collect::<Vec<_>>(),
+        rows().map(|r| r.status).collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         ERROR.into(),
-        rows.iter().map(|r| r.error).collect::<Vec<_>>(),
+        rows().map(|r| r.error).collect::<Vec<_>>(),
     ));
     columns.push(Column::new(
         DIVERGED_AT.into(),
-        rows.iter().map(|r| r.diverged_at).collect::<Vec<_>>(),
+        rows().map(|r| r.diverged_at).collect::<Vec<_>>(),
     ));
     for (m, name) in Metrics::NAMES.iter().enumerate() {
         columns.push(Column::new(
             (*name).into(),
-            rows.iter().map(|r| r.metrics[m]).collect::<Vec<_>>(),
+            rows().map(|r| r.metrics[m]).collect::<Vec<_>>(),
         ));
     }
     columns.push(Column::new(
         WALL_MS.into(),
-        rows.iter().map(|r| r.wall_ms).collect::<Vec<_>>(),
+        rows().map(|r| r.wall_ms).collect::<Vec<_>>(),
     ));
     // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
     columns.push(Column::new(
         MODEL_VERSION.into(),
-        rows.iter().map(|r| r.model_version).collect::<Vec<_>>(),
+        rows().map(|r| r.model_version).collect::<Vec<_>>(),
     ));
     DataFrame::new(height, columns)
 }

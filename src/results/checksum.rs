@@ -34,15 +34,42 @@ pub(super) fn hex(digest: &[u8]) -> String {
 /// a checksum, one not stored yet, as `-`). Any record added, removed,
 /// reordered or changed (its checksum covers every field) changes it.
 pub fn records_digest<'a>(records: impl IntoIterator<Item = &'a super::RunRecord>) -> String {
-    use sha2::{Digest, Sha256};
-    let mut hash = Sha256::new();
+    let mut digest = RecordsDigest::default();
     for record in records {
-        hash.update(record.run_id.as_bytes());
-        hash.update(b" ");
-        hash.update(record.checksum.as_deref().unwrap_or("-").as_bytes());
-        hash.update(b"\n");
+        digest.add(record);
     }
-    hex(&hash.finalize())
+    digest.finish()
+}
+
+/// [`records_digest`] taken a record at a time, so that records can be
+/// digested as they are read and not kept.
+#[derive(Default)]
+pub struct RecordsDigest {
+    hash: sha2::Sha256,
+    count: usize,
+}
+
+impl RecordsDigest {
+    /// Add the next record, in table order.
+    pub fn add<C>(&mut self, record: &super::RunRecord<C>) {
+        use sha2::Digest;
+        self.hash.update(record.run_id.as_bytes());
+        self.hash.update(b" ");
+        self.hash.update(record.checksum.as_deref().unwrap_or("-").as_bytes());
+        self.hash.update(b"\n");
+        self.count += 1;
+    }
+
+    /// Records added so far.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// The digest of the records added.
+    pub fn finish(self) -> String {
+        use sha2::Digest;
+        hex(&self.hash.finalize())
+    }
 }
 
 /// The checksum of a record's JSON value without its `checksum` key: the
@@ -106,7 +133,7 @@ pub(crate) fn verify_file(path: &Path, expected: Option<&str>) -> Result<(), Fil
     let Some(expected) = expected else {
         return Err(FileDistrust::NoChecksum);
     };
-    let bytes = std::fs::read(path).map_err(FileDistrust::Unreadable)?;
+    let bytes = crate::atomic::read_regular(path).map_err(FileDistrust::Unreadable)?;
     if sha256_hex(&bytes) != expected {
         return Err(FileDistrust::Mismatch);
     }

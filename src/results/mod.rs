@@ -38,7 +38,7 @@ mod record;
 mod records;
 mod snapshot;
 
-pub use checksum::records_digest;
+pub use checksum::{RecordsDigest, records_digest};
 pub(crate) use checksum::sha256_hex;
 pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,

@@ -139,9 +139,43 @@ impl Listing {
         self.singles.contains(id) || self.packed.contains_key(id)
     }
 
-    /// Add the lines of the pack at `path` with `bytes`, keeping those of
-    /// `wanted` runs that have no single file.
-    pub(super) fn add_pack(&mut self, path: &Path, bytes: &[u8], wanted: &HashSet<&str>) {
+    /// Add a pack read by [`PackRead::of`] (the packs are added in name
+    /// order, whatever order they were read in: of two lines of one run,
+    /// the one that ranks first is kept, the earlier one on a tie).
+    pub(super) fn add_read(&mut self, read: PackRead) {
+        self.unreadable.extend(read.unreadable);
+        for (id, entry) in read.entries {
+            match self.packed.get(&id) {
+                Some(kept) if kept.rank() <= entry.rank() => {}
+                _ => {
+                    self.packed.insert(id, entry);
+                }
+            }
+        }
+        self.packs.push(read.ids);
+    }
+}
+
+/// What one pack holds, read and checked on its own (so that packs can be
+/// read in parallel and then added to a [`Listing`] in name order).
+pub(crate) struct PackRead {
+    /// Its lines that name no run.
+    unreadable: Vec<PackError>,
+    /// The lines of wanted runs without a single file, in line order.
+    entries: Vec<(String, PackedRecord)>,
+    /// The pack and the runs of all its lines.
+    ids: PackIds,
+}
+
+impl PackRead {
+    /// Read the pack at `path` with `bytes`: the lines of `wanted` runs that
+    /// are not in `singles` (those have a file of their own) are checked.
+    pub(crate) fn of(
+        path: &Path,
+        bytes: &[u8],
+        wanted: &HashSet<&str>,
+        singles: &HashSet<String>,
+    ) -> Self {
         // Every line ends in a newline; a last line without one was cut
         // short (by hand: the writer renames whole files) and is checked
         // like the others.
@@ -153,6 +187,8 @@ impl Listing {
         } else {
             None
         };
+        let mut unreadable = Vec::new();
+        let mut entries = Vec::new();
         let mut ids = Some(Vec::new());
         let pack: Arc<Path> = Arc::from(path);
         for (n, line) in lines {
@@ -161,7 +197,7 @@ impl Listing {
                 None => run_id_of(line),
             };
             let Some(id) = id else {
-                self.unreadable.push(PackError::NamesNoRun {
+                unreadable.push(PackError::NamesNoRun {
                     pack: path.to_path_buf(),
                     line: n + 1,
                 });
@@ -171,7 +207,7 @@ impl Listing {
             if let Some(ids) = &mut ids {
                 ids.push(id.clone());
             }
-            if !wanted.contains(id.as_str()) || self.singles.contains(&id) {
+            if !wanted.contains(id.as_str()) || singles.contains(&id) {
                 continue;
             }
             let record = match &compact {
@@ -179,27 +215,28 @@ impl Listing {
                 Some(Err(why)) => Err(why.clone()),
                 None => verify_record_without_config(line, &id),
             };
-            let entry = PackedRecord {
-                pack: Arc::clone(&pack),
-                line: n + 1,
-                record,
-            };
-            match self.packed.get(&id) {
-                Some(kept) if kept.rank() <= entry.rank() => {}
-                _ => {
-                    self.packed.insert(id, entry);
-                }
-            }
+            entries.push((
+                id,
+                PackedRecord {
+                    pack: Arc::clone(&pack),
+                    line: n + 1,
+                    record,
+                },
+            ));
         }
         // A pack with no line of a run (only a header: not as the store
         // writes one) is kept, as one with a line that names no run is.
         if ids.as_ref().is_some_and(Vec::is_empty) {
             ids = None;
         }
-        self.packs.push(PackIds {
-            path: path.to_path_buf(),
-            ids,
-        });
+        PackRead {
+            unreadable,
+            entries,
+            ids: PackIds {
+                path: path.to_path_buf(),
+                ids,
+            },
+        }
     }
 }
 
@@ -227,7 +264,7 @@ impl PackLines {
         id: &str,
     ) -> Result<(Vec<u8>, String), RecordError> {
         if self.last.as_ref().is_none_or(|(p, _)| p != path) {
-            let bytes = std::fs::read(path).map_err(|source| RecordError::Unreadable {
+            let bytes = crate::atomic::read_regular(path).map_err(|source| RecordError::Unreadable {
                 path: path.to_path_buf(),
                 source,
             })?;

@@ -9,12 +9,14 @@ use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use super::checksum::verify_file;
 use super::compact;
 use super::error::{Distrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
-use super::packs::{Listing, PackIds, pack_name_of};
+use super::packs::{Listing, PackIds, PackRead, pack_name_of};
 use super::record::{RunRecord, verify_record, verify_record_without_config};
 use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::cluster::ShardSpec;
@@ -36,6 +38,10 @@ fn io_error(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
         source,
     }
 }
+
+/// Packs read and checked in parallel at a time by [`Store::listing`] (a
+/// pack of a lane batch is a few kB, so a chunk holds about a MB).
+const PACKS_READ_AT_ONCE: usize = 256;
 
 impl Store {
     /// Open (creating) `dir` with its `runs/` and `trajectories/` folders.
@@ -184,12 +190,25 @@ impl Store {
             }
         }
         packs.sort();
-        for pack in packs {
-            match fs::read(&pack) {
-                Ok(bytes) => listing.add_pack(&pack, &bytes, wanted),
-                Err(source) => listing
-                    .unreadable
-                    .push(PackError::Unreadable { path: pack, source }),
+        // Packs are read and checked in parallel, a chunk at a time (so at
+        // most a chunk's bytes are held at once), and added in name order:
+        // the listing is the same whatever the number of threads.
+        for chunk in packs.chunks(PACKS_READ_AT_ONCE) {
+            let read: Vec<Result<PackRead, PackError>> = chunk
+                .par_iter()
+                .map(|pack| match crate::atomic::read_regular(pack) {
+                    Ok(bytes) => Ok(PackRead::of(pack, &bytes, wanted, &listing.singles)),
+                    Err(source) => Err(PackError::Unreadable {
+                        path: pack.clone(),
+                        source,
+                    }),
+                })
+                .collect();
+            for pack in read {
+                match pack {
+                    Ok(read) => listing.add_read(read),
+                    Err(why) => listing.unreadable.push(why),
+                }
             }
         }
         Some(listing)
@@ -294,7 +313,7 @@ impl Store {
         verify: impl FnOnce(&[u8], &str) -> Result<R, Distrust>,
     ) -> Result<Option<R>, RecordError> {
         let path = self.record_path(id);
-        let text = match fs::read(&path) {
+        let text = match crate::atomic::read_regular(&path) {
             Ok(text) => text,
             Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
             Err(source) => return Err(RecordError::Unreadable { path, source }),

@@ -30,7 +30,7 @@ impl ExperimentSnapshot {
     /// The snapshot of `layout`'s `experiment.yaml` (the defaults when
     /// there is none or it cannot be read as YAML).
     pub fn read(layout: &Layout) -> Self {
-        std::fs::read_to_string(layout.experiment_file())
+        crate::atomic::read_regular_text(&layout.experiment_file())
             .map(|text| Self::parse(&text))
             .unwrap_or_default()
     }

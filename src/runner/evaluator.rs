@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use super::lock::{LockMode, ResultsLock};
 use super::networks::Networks;
 use super::observer::RunObserver;
-use super::scheduler::{RunnerError, run_pending, stored_records, thread_pool};
+use super::scheduler::{RunnerError, present, run_pending, stored_records, thread_pool};
 use crate::experiment::{Plan, PlannedRun};
 use crate::results::{RunRecord, Store};
 
@@ -73,7 +73,7 @@ impl Evaluator {
         let networks = self.pool.install(|| {
             Networks::prepare(pending.iter().map(|r| &r.config), &self.cache_dir, observer)
         });
-        let done = self.pool.install(|| {
+        let executed = self.pool.install(|| {
             run_pending(
                 &pending,
                 &networks,
@@ -81,16 +81,15 @@ impl Evaluator {
                 plan.record(),
                 self.scalar_only,
                 observer,
+                &mut records,
             )
         });
-        let executed = done.len();
-        for (run, record) in pending.iter().zip(done) {
-            records[run.index] = Some(record);
-        }
-        let records = records
-            .into_iter()
-            .map(|r| r.expect("every run is stored or has run"))
-            .collect();
+        assert!(
+            records.iter().all(Option::is_some),
+            "every run is stored or has run"
+        );
+        let records = present(records);
+        let executed = executed.runs;
         Ok((records, executed))
     }
 }

@@ -216,7 +216,7 @@ pub fn run_plan(
     }
 
     let started = Instant::now();
-    let done = pool.install(|| {
+    let executed = pool.install(|| {
         run_pending(
             &pending,
             &networks,
@@ -224,27 +224,28 @@ pub fn run_plan(
             plan.record(),
             options.scalar_only,
             observer,
+            &mut records,
         )
     });
     let run_seconds = started.elapsed().as_secs_f64();
+    drop(pending);
     if options.shard.is_none() {
         // Packs whose every run was stored again on its own (e.g. `--force`)
         // would only be read and skipped from now on.
         store.remove_shadowed_packs(&packs);
     }
-    let executed = done.len();
-    let simulation_seconds = done.iter().map(|r| r.sim_ms).sum::<f64>() / 1e3;
-    let worker_seconds = done.iter().map(|r| r.wall_ms).sum::<f64>() / 1e3;
-    for (run, record) in pending.iter().zip(done) {
-        records[run.index] = Some(record);
-    }
-    // Run order is kept: `records` and `runs` stay aligned.
-    let (runs, records): (Vec<&PlannedRun>, Vec<RunRecord>) = plan
+    drop(packs);
+    // Run order is kept: `records` and `runs` stay aligned. The records
+    // are collected in place (`Option<RunRecord>` is the size of a
+    // `RunRecord`), never copied into a second vector.
+    let runs: Vec<&PlannedRun> = plan
         .runs
         .iter()
-        .zip(records)
-        .filter_map(|(run, r)| r.map(|r| (run, r)))
-        .unzip();
+        .zip(&records)
+        .filter(|(_, r)| r.is_some())
+        .map(|(run, _)| run)
+        .collect();
+    let records = present(records);
     let table = match options.shard {
         None => Some(write_runs_table(store.layout(), plan, &records)?),
         Some(_) => None,
@@ -267,15 +268,15 @@ pub fn run_plan(
         shard: options.shard,
         table,
         reused,
-        executed,
+        executed: executed.runs,
         networks: networks.len(),
         networks_trained: networks.trained(),
         ok: count(RunStatus::Ok),
         diverged: count(RunStatus::Diverged),
         failed,
         run_seconds,
-        simulation_seconds,
-        worker_seconds,
+        simulation_seconds: executed.sim_ms / 1e3,
+        worker_seconds: executed.wall_ms / 1e3,
         records,
     })
 }
@@ -369,9 +370,24 @@ pub(super) fn thread_pool(jobs: usize) -> Result<rayon::ThreadPool, RunnerError>
         })
 }
 
-/// Run every pending run on the current pool; their records, in the order
-/// of `pending`. Runs of one shape go to the workers as lane batches
-/// (`crate::lanes`); runs that record trajectories stay single.
+/// What [`run_pending`] ran: how many runs, and their summed times.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Executed {
+    /// Runs executed.
+    pub(super) runs: usize,
+    /// Σ of their times inside the simulation, in ms.
+    pub(super) sim_ms: f64,
+    /// Σ of their whole per-run times, in ms.
+    pub(super) wall_ms: f64,
+}
+
+/// Run every pending run on the current pool, placing each run's record in
+/// `slots[run.index]` as its work item ends (one lock of `slots` per lane
+/// batch or single run), so the records are held once, in run order,
+/// never first gathered in a vector of their own. Runs of one shape go to
+/// the workers as lane batches (`crate::lanes`); runs that record
+/// trajectories stay single. The sums are taken in run order, so they do
+/// not depend on the number of threads.
 pub(super) fn run_pending(
     pending: &[&PlannedRun],
     networks: &Networks,
@@ -379,42 +395,59 @@ pub(super) fn run_pending(
     record_spec: RecordSpec,
     scalar_only: bool,
     observer: &dyn RunObserver,
-) -> Vec<RunRecord> {
+    slots: &mut [Option<RunRecord>],
+) -> Executed {
     observer.phase_started(Phase::Runs, pending.len());
     let items = work_items(pending.iter().map(|r| &*r.config), |_| {
         !scalar_only && !record_spec.trajectories
     });
-    let done: Vec<Vec<(usize, RunRecord)>> = items
-        .par_iter()
-        .with_max_len(1)
-        .map(|item| {
-            let indices = match item {
-                WorkItem::Scalar(i) => std::slice::from_ref(i),
-                WorkItem::Lanes(v) => v.as_slice(),
-            };
-            let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
-            let records = match item {
-                WorkItem::Lanes(_) => execute_batch(&runs, networks, store, observer),
-                WorkItem::Scalar(_) => None,
+    let shared = std::sync::Mutex::new(&mut *slots);
+    items.par_iter().with_max_len(1).for_each(|item| {
+        let indices = match item {
+            WorkItem::Scalar(i) => std::slice::from_ref(i),
+            WorkItem::Lanes(v) => v.as_slice(),
+        };
+        let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
+        let records = match item {
+            WorkItem::Lanes(_) => execute_batch(&runs, networks, store, observer),
+            WorkItem::Scalar(_) => None,
+        }
+        .unwrap_or_else(|| {
+            runs.iter()
+                .map(|run| execute(run, networks, store, record_spec, observer))
+                .collect()
+        });
+        for (run, record) in runs.iter().zip(&records) {
+            if let Some(e) = &record.error {
+                observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
             }
-            .unwrap_or_else(|| {
-                runs.iter()
-                    .map(|run| execute(run, networks, store, record_spec, observer))
-                    .collect()
-            });
-            for (run, record) in runs.iter().zip(&records) {
-                if let Some(e) = &record.error {
-                    observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
-                }
-                observer.advanced(Phase::Runs);
-            }
-            indices.iter().copied().zip(records).collect()
-        })
-        .collect();
+            observer.advanced(Phase::Runs);
+        }
+        // A worker that panicked while holding the lock left every slot
+        // it had placed whole (a placement is one move), so the lock's
+        // poison says nothing about the slots.
+        let mut slots = shared.lock().unwrap_or_else(|p| p.into_inner());
+        for (run, record) in runs.iter().zip(records) {
+            slots[run.index] = Some(record);
+        }
+    });
     observer.phase_finished(Phase::Runs);
-    let mut done: Vec<(usize, RunRecord)> = done.into_iter().flatten().collect();
-    done.sort_by_key(|(i, _)| *i);
-    done.into_iter().map(|(_, r)| r).collect()
+    let mut executed = Executed::default();
+    for run in pending {
+        if let Some(record) = &slots[run.index] {
+            executed.runs += 1;
+            executed.sim_ms += record.sim_ms;
+            executed.wall_ms += record.wall_ms;
+        }
+    }
+    executed
+}
+
+/// The records that are there, in order, in `slots`' own allocation
+/// (`filter_map` over a vector's `into_iter` is collected in place when
+/// the element sizes agree, as `Option<RunRecord>`'s and `RunRecord`'s do).
+pub(super) fn present(slots: Vec<Option<RunRecord>>) -> Vec<RunRecord> {
+    slots.into_iter().filter_map(|r| r).collect()
 }
 
 /// The failed runs, in run order; `records[i]` belongs to `runs[i]`.
@@ -541,6 +574,31 @@ mod tests {
         fn phase_finished(&self, phase: Phase) {
             self.push(format!("finish {}", phase.as_str()));
         }
+    }
+
+    #[test]
+    fn the_present_records_are_collected_in_the_slots_own_allocation() {
+        assert_eq!(
+            std::mem::size_of::<Option<RunRecord>>(),
+            std::mem::size_of::<RunRecord>()
+        );
+        let plan = Plan::from_text(
+            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11, 12]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap();
+        let slots: Vec<Option<RunRecord>> = plan
+            .runs
+            .iter()
+            .map(|run| (run.index != 1).then(|| RunRecord::blank(run)))
+            .collect();
+        let allocation = slots.as_ptr() as usize;
+        let records = present(slots);
+        assert_eq!(records.as_ptr() as usize, allocation, "the records were copied");
+        let ids: Vec<&str> = records.iter().map(|r| r.run_id.as_str()).collect();
+        assert_eq!(ids, [plan.runs[0].id.as_str(), plan.runs[2].id.as_str()]);
     }
 
     #[test]

@@ -2,16 +2,17 @@
 //! are [`crate::output::runs_table`]'s, the path
 //! [`Layout::runs_table`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use crate::atomic::write_bytes_replacing;
+use polars::prelude::DataFrame;
+
 use crate::experiment::Plan;
 use crate::output::cells_table::{CellRow, cells_frame};
-use crate::output::provenance::table_bytes;
-use crate::output::runs_table::{RunRow, TableShape, runs_frame};
+use crate::output::provenance::{TableFileError, write_table_file};
+use crate::output::runs_table::{RunRow, TableShape, runs_frame_of};
 use crate::results::{Layout, RunRecord, StoreError, records_digest};
 
-/// Write `runs.parquet` atomically (see [`write_bytes_replacing`]): one
+/// Write `runs.parquet` atomically (`atomic::write_replacing_with`): one
 /// row per run of the plan, in run order; `records[i]` belongs to
 /// `plan.runs[i]`; then `cells.parquet`, which maps each cell of the plan
 /// to its run ([`write_cells_table`]). Both carry the digest of their
@@ -23,20 +24,6 @@ pub(super) fn write_runs_table(
     records: &[RunRecord],
 ) -> Result<PathBuf, StoreError> {
     let path = layout.runs_table();
-    let rows: Vec<RunRow<'_>> = plan
-        .runs
-        .iter()
-        .zip(records)
-        .map(|(run, record)| {
-            run_row(
-                record,
-                run.index,
-                run.variant.as_deref(),
-                run.replicate,
-                &run.axes,
-            )
-        })
-        .collect();
     let shape = TableShape {
         axis_names: &plan.axis_names,
         variants: plan.has_variants(),
@@ -46,13 +33,19 @@ pub(super) fn write_runs_table(
         path: path.clone(),
         message: e.to_string(),
     };
-    let frame = runs_frame(shape, &rows).map_err(table_error)?;
+    let frame = runs_frame_of(shape, records.len(), |i| {
+        let run = &plan.runs[i];
+        run_row(
+            &records[i],
+            run.index,
+            run.variant.as_deref(),
+            run.replicate,
+            &run.axes,
+        )
+    })
+    .map_err(table_error)?;
     let digest = records_digest(records);
-    let bytes = table_bytes(&frame, Some(&digest)).map_err(table_error)?;
-    write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    write_table(&path, &frame, &digest)?;
     write_cells_table(layout, plan, &digest)?;
     Ok(path)
 }
@@ -103,6 +96,21 @@ fn write_cells_table(layout: &Layout, plan: &Plan, records: &str) -> Result<(), 
     };
     let frame = cells_frame(plan.has_variants(), plan.replicates().is_some(), &rows)
         .map_err(table_error)?;
-    let bytes = table_bytes(&frame, Some(records)).map_err(table_error)?;
-    write_bytes_replacing(&path, &bytes).map_err(|source| StoreError::Io { path, source })
+    write_table(&path, &frame, records)
+}
+
+/// Write `frame` to `path` with the records digest `records`, streamed
+/// (`output::provenance::write_table_file`): an encoding failure is a
+/// [`StoreError::Table`], a failed write a [`StoreError::Io`] of its kind.
+fn write_table(path: &Path, frame: &DataFrame, records: &str) -> Result<(), StoreError> {
+    write_table_file(path, frame, Some(records)).map_err(|e| match e {
+        TableFileError::Encode(e) => StoreError::Table {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        },
+        TableFileError::Io(source) => StoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    })
 }

@@ -26,7 +26,7 @@ use super::table::write_runs_table;
 use crate::config::ConfigError;
 use crate::experiment::Plan;
 use crate::output::provenance::{TableTrust, table_trust};
-use crate::results::{CELLS_TABLE, Layout, RunRecord, Store, StoreError, records_digest};
+use crate::results::{CELLS_TABLE, Layout, RecordsDigest, RunRecord, Store, StoreError};
 
 /// What [`check_tables`] found.
 #[derive(Debug)]
@@ -151,36 +151,25 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
     }
     let plan = Plan::load(&experiment, &[])?;
     let store = Store::at(dir);
-    let ids: HashSet<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
-    let listing = store.listing(&ids);
-    let mut records = Vec::with_capacity(plan.runs.len());
-    let mut missing = 0;
-    let mut first = None;
-    for run in &plan.runs {
-        let loaded = match &listing {
-            Some(listing) => store.load_listed(listing, &run.id, run.config.shared()),
-            None => store.load_planned(&run.id, run.config.shared()),
-        };
-        match loaded {
-            Ok(Some(record)) => records.push(record),
-            Ok(None) => {
-                missing += 1;
-                first.get_or_insert_with(|| format!("run {} ({}): no record", run.index, run.id));
-            }
-            Err(why) => {
-                missing += 1;
-                first.get_or_insert_with(|| format!("run {} ({}): {why}", run.index, run.id));
-            }
-        }
-    }
-    if records.is_empty() {
+    // The records are digested as they are read, and kept only when the
+    // tables must be rebuilt from them: then they are read a second time
+    // (a verified table, the usual case, never holds them all at once).
+    let read = read_records(&plan, &store, false);
+    if read.digest.count() == 0 {
         return stands_alone(table, trust);
     }
+    let ReadRecords {
+        digest,
+        missing,
+        first,
+        ..
+    } = read;
+    let digest = digest.finish();
     let why = match trust {
         None => Some(Staleness::Missing),
         Some(Err(why)) => Some(why),
         Some(Ok(TableTrust::Intact { records: stored })) => {
-            if missing == 0 && stored.as_deref() == Some(records_digest(&records).as_str()) {
+            if missing == 0 && stored.as_deref() == Some(digest.as_str()) {
                 cells_staleness(&layout, stored.as_deref())
             } else {
                 Some(Staleness::OtherRecords)
@@ -201,6 +190,7 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
             first: first.unwrap_or_default(),
         });
     }
+    let records = read_records(&plan, &store, true).records;
     Ok(TableCheck::Stale(Box::new(StaleTables {
         table,
         why,
@@ -208,6 +198,57 @@ pub fn check_tables(dir: &Path) -> Result<TableCheck, TableCheckError> {
         records_in_order: records,
         layout,
     })))
+}
+
+/// What [`read_records`] found of a plan's records.
+struct ReadRecords {
+    /// The digest of the trusted records, in run order.
+    digest: RecordsDigest,
+    /// Those records, when asked to keep them.
+    records: Vec<RunRecord>,
+    /// Runs without a trusted record.
+    missing: usize,
+    /// The first of those, and why.
+    first: Option<String>,
+}
+
+/// Read the stored record of each run of `plan` from `store` (`runs/`
+/// listed once, each record moved out of the listing, not copied),
+/// digesting the trusted ones in run order; kept when `keep`.
+fn read_records(plan: &Plan, store: &Store, keep: bool) -> ReadRecords {
+    let ids: HashSet<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+    let mut listing = store.listing(&ids);
+    let mut read = ReadRecords {
+        digest: RecordsDigest::default(),
+        records: Vec::with_capacity(if keep { plan.runs.len() } else { 0 }),
+        missing: 0,
+        first: None,
+    };
+    for run in &plan.runs {
+        let loaded = match &mut listing {
+            Some(listing) => store.take_listed(listing, &run.id, run.config.shared()),
+            None => store.load_planned(&run.id, run.config.shared()),
+        };
+        match loaded {
+            Ok(Some(record)) => {
+                read.digest.add(&record);
+                if keep {
+                    read.records.push(record);
+                }
+            }
+            Ok(None) => {
+                read.missing += 1;
+                read.first
+                    .get_or_insert_with(|| format!("run {} ({}): no record", run.index, run.id));
+            }
+            Err(why) => {
+                read.missing += 1;
+                read.first
+                    .get_or_insert_with(|| format!("run {} ({}): {why}", run.index, run.id));
+            }
+        }
+    }
+    read
 }
 
 /// Check a table file that is not its directory's `runs.parquet` (so no

@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Output;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use assert_cmd::Command;
 use polars::prelude::{DataFrame, ParquetReader, SerReader};
@@ -88,15 +88,23 @@ pub fn read_parquet(path: &Path) -> DataFrame {
 
 /// A global allocator that counts allocations. A test binary installs it
 /// with `#[global_allocator] static GLOBAL: common::Counting = common::Counting;`
-/// and reads the count with [`allocations`]. The count is process-wide, so
-/// such a binary should hold one test function.
+/// and reads the count with [`allocations`]. The count is the calling
+/// thread's own: the test harness's threads (and other tests of the same
+/// binary) may allocate at any moment, and a process-wide count took their
+/// allocations for the measured code's (a clean-clone CI run once counted
+/// 18 allocations against 14). What is measured must run on the test's
+/// own thread, so a real allocation per step still fails the test.
 pub struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // A const-initialised `Cell` has no destructor, so this access
+        // never allocates or registers anything itself.
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -104,9 +112,9 @@ unsafe impl GlobalAlloc for Counting {
     }
 }
 
-/// Heap allocations made so far by this process (under [`Counting`]).
+/// Heap allocations made so far by the calling thread (under [`Counting`]).
 pub fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::Relaxed)
+    ALLOCATIONS.with(Cell::get)
 }
 
 /// The texts of an SVG document (plotters writes each `<text>` element's

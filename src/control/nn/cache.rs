@@ -120,7 +120,7 @@ enum Miss {
 }
 
 fn read_cached(path: &Path, key: &str) -> Result<Result<TrainedNetwork, Miss>, NnError> {
-    let bytes = match std::fs::read(path) {
+    let bytes = match crate::atomic::read_regular(path) {
         Ok(bytes) => bytes,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Err(Miss::Absent)),
         Err(source) => {

@@ -44,9 +44,8 @@ pub use paired::{
 };
 
 use super::cells_table::cells_frame_of;
-use super::provenance::{TableTrust, read_table, table_bytes};
+use super::provenance::{TableTrust, read_table, write_table_file};
 use super::runs_table::{READ_HINT, RUN_INDEX, STATUS, VARIANT};
-use crate::atomic::write_bytes_replacing;
 use crate::metrics::Metrics;
 use crate::output::text::markdown_text;
 use crate::results::Layout;
@@ -223,7 +222,8 @@ pub struct WriteError {
 /// content digest and `records`, the records digest of the runs table it
 /// was computed from (`output::provenance`). Not forced
 /// to the disk (as `runs.parquet`, which it is computed from: both are
-/// rewritten by the next `run` or `report`; see [`write_bytes_replacing`]).
+/// rewritten by the next `run` or `report`; see
+/// `atomic::write_bytes_replacing`), streamed ([`write_table_file`]).
 pub(crate) fn write_table(
     frame: &DataFrame,
     path: &Path,
@@ -233,8 +233,7 @@ pub(crate) fn write_table(
         path: path.to_path_buf(),
         message,
     };
-    let bytes = table_bytes(frame, records).map_err(|e| fail(e.to_string()))?;
-    write_bytes_replacing(path, &bytes).map_err(|e| fail(e.to_string()))
+    write_table_file(path, frame, records).map_err(|e| fail(e.to_string()))
 }
 
 /// Why an experiment's results could not be summarised.

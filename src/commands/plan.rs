@@ -44,7 +44,7 @@ pub fn table(plan: &Plan) -> String {
             if plan.has_variants() {
                 row.push(run.variant.clone().unwrap_or_default());
             }
-            row.extend(run.axes.iter().map(|v| show_value(v.as_ref())));
+            row.extend(run.axes.iter().map(|v| show_value(v.as_deref())));
             row.push(
                 run.cells
                     .iter()

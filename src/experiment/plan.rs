@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde_yaml_ng::Value;
@@ -56,8 +57,9 @@ enum Cell {
     Excluded,
     /// Its problems, located in the file.
     Invalid(Vec<CellProblem>),
-    /// A run (index still to be assigned).
-    Valid(Box<PlannedRun>),
+    /// A run (index still to be assigned, its `axes` still empty) and
+    /// the value of each axis, to be shared ([`AxisValues`]).
+    Valid(Box<PlannedRun>, Vec<Option<serde_json::Value>>),
 }
 
 impl Plan {
@@ -233,7 +235,7 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
     // A kept axis whose key the text leaves out holds its field's default
     // (a reading of Eq. 23 at its default is not written, so that run ids
     // stay what they were): its value is the one written.
-    let axes = json_text_at(&json, &paths)
+    let axes: Vec<Option<serde_json::Value>> = json_text_at(&json, &paths)
         .into_iter()
         .zip(kept)
         .zip(&paths)
@@ -252,15 +254,18 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
             .position(|d| *d == Dimension::Zip(g))
             .map(|d| choice[d] as u32)
     });
-    Cell::Valid(Box::new(PlannedRun {
-        index: 0,
-        id,
-        variant,
-        replicate,
+    Cell::Valid(
+        Box::new(PlannedRun {
+            index: 0,
+            id,
+            variant,
+            replicate,
+            axes: Vec::new(),
+            config,
+            cells: vec![n],
+        }),
         axes,
-        config,
-        cells: vec![n],
-    }))
+    )
 }
 
 /// Per axis, whether the cell's tree still holds what the axis wrote: false
@@ -285,6 +290,80 @@ const CHUNK_CELLS: usize = 8192;
 struct Distinct {
     by_id: HashMap<String, usize>,
     runs: Vec<PlannedRun>,
+    axis_values: AxisValues,
+}
+
+/// Most distinct values of one axis that are shared between runs: past
+/// it (a drawn key, whose every value differs), each run's value is its
+/// own, and the values seen are forgotten.
+const MAX_SHARED_AXIS_VALUES: usize = 4096;
+
+/// One copy of each distinct value of each axis, for the runs to share
+/// (at a million runs of four axes, 8 bytes a value instead of 72: about
+/// 0.3 GB less). Values are keyed exactly ([`ValueKey`]): two runs share a
+/// value only when it is the same JSON value.
+#[derive(Default)]
+struct AxisValues {
+    /// Per axis, the values seen, or None once past [`MAX_SHARED_AXIS_VALUES`].
+    seen: Vec<Option<HashMap<ValueKey, Arc<serde_json::Value>>>>,
+}
+
+/// A JSON value as a hash key: a number by its exact representation
+/// (an integer as itself, a float by its bits), anything else (text, a
+/// list, a mapping) by its compact JSON text, which the serialiser writes
+/// the same for the same value.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum ValueKey {
+    Null,
+    Bool(bool),
+    Signed(i64),
+    Unsigned(u64),
+    Float(u64),
+    Text(String),
+}
+
+impl ValueKey {
+    fn of(value: &serde_json::Value) -> Self {
+        use serde_json::Value as J;
+        match value {
+            J::Null => Self::Null,
+            J::Bool(b) => Self::Bool(*b),
+            J::Number(n) => match (n.as_i64(), n.as_u64(), n.as_f64()) {
+                (Some(i), _, _) => Self::Signed(i),
+                (None, Some(u), _) => Self::Unsigned(u),
+                (None, None, Some(f)) => Self::Float(f.to_bits()),
+                (None, None, None) => Self::Text(value.to_string()),
+            },
+            other => Self::Text(other.to_string()),
+        }
+    }
+}
+
+impl AxisValues {
+    /// The shared copies of `values` (one per axis, in axis order).
+    fn share(&mut self, values: Vec<Option<serde_json::Value>>) -> Vec<Option<Arc<serde_json::Value>>> {
+        if self.seen.len() < values.len() {
+            self.seen.resize_with(values.len(), || Some(HashMap::new()));
+        }
+        values
+            .into_iter()
+            .zip(&mut self.seen)
+            .map(|(value, seen)| {
+                let value = value?;
+                let Some(map) = seen else {
+                    return Some(Arc::new(value));
+                };
+                if map.len() >= MAX_SHARED_AXIS_VALUES {
+                    *seen = None;
+                    return Some(Arc::new(value));
+                }
+                Some(Arc::clone(
+                    map.entry(ValueKey::of(&value))
+                        .or_insert_with(|| Arc::new(value)),
+                ))
+            })
+            .collect()
+    }
 }
 
 impl Distinct {
@@ -297,13 +376,14 @@ impl Distinct {
             match outcome {
                 Cell::Excluded => {}
                 Cell::Invalid(found) => problems.add_cell(found),
-                Cell::Valid(run) => {
+                Cell::Valid(run, axes) => {
                     if let Some(&existing) = self.by_id.get(&run.id) {
                         self.runs[existing].cells.push(n);
                         continue;
                     }
                     let mut run = *run;
                     run.index = self.runs.len();
+                    run.axes = self.axis_values.share(axes);
                     self.by_id.insert(run.id.clone(), self.runs.len());
                     self.runs.push(run);
                 }
@@ -411,6 +491,52 @@ mod tests {
     /// Planning tells its progress after each chunk of cells, in order,
     /// ending at the cell count; the plan is the one `load` gives.
     #[test]
+    fn runs_with_one_value_of_an_axis_share_one_copy_of_it() {
+        let p = Plan::from_text(
+            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11.5]\n  sim.dt: [0.001, 0.002, 0.004]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap();
+        assert_eq!(p.runs.len(), 6);
+        // The values are the resolved ones, in axis order.
+        let mass = |r: &PlannedRun| r.axes[0].as_deref().cloned();
+        assert_eq!(mass(&p.runs[0]), Some(serde_json::json!(10.0)));
+        assert_eq!(mass(&p.runs[3]), Some(serde_json::json!(11.5)));
+        // One copy of each value: the mass 10 of the first three runs is
+        // one allocation, the time steps are three.
+        let same = |a: &PlannedRun, b: &PlannedRun, axis: usize| {
+            Arc::ptr_eq(a.axes[axis].as_ref().unwrap(), b.axes[axis].as_ref().unwrap())
+        };
+        assert!(same(&p.runs[0], &p.runs[1], 0) && same(&p.runs[0], &p.runs[2], 0));
+        assert!(!same(&p.runs[0], &p.runs[3], 0));
+        assert!(same(&p.runs[0], &p.runs[3], 1) && !same(&p.runs[0], &p.runs[1], 1));
+    }
+
+    #[test]
+    fn axis_values_are_shared_only_when_equal_and_past_the_limit_each_is_its_own() {
+        use serde_json::json;
+        let mut shared = AxisValues::default();
+        let a = shared.share(vec![Some(json!(1)), Some(json!(1.0)), None]);
+        let b = shared.share(vec![Some(json!(1)), Some(json!(1.0)), Some(json!("x"))]);
+        // 1 and 1.0 are different JSON values, and keyed apart.
+        assert_eq!(a[0].as_deref(), Some(&json!(1)));
+        assert_eq!(a[1].as_deref(), Some(&json!(1.0)));
+        assert!(Arc::ptr_eq(a[0].as_ref().unwrap(), b[0].as_ref().unwrap()));
+        assert!(Arc::ptr_eq(a[1].as_ref().unwrap(), b[1].as_ref().unwrap()));
+        assert_eq!((a[2].as_ref(), b[2].as_deref()), (None, Some(&json!("x"))));
+        assert_ne!(ValueKey::of(&json!(-0.0)), ValueKey::of(&json!(0.0)));
+        assert_eq!(ValueKey::of(&json!([1, 2])), ValueKey::Text("[1,2]".into()));
+        // An axis of ever new values (a drawn key) stops being remembered.
+        for k in 0..MAX_SHARED_AXIS_VALUES + 10 {
+            let v = shared.share(vec![None, None, Some(json!(k as f64 + 0.5))]);
+            assert_eq!(v[2].as_deref(), Some(&json!(k as f64 + 0.5)));
+        }
+        assert!(shared.seen[2].is_none() && shared.seen[0].is_some());
+    }
+
+    #[test]
     fn planning_tells_its_progress_chunk_by_chunk() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.yaml");
@@ -469,7 +595,10 @@ grid:
         let values: Vec<(serde_json::Value, serde_json::Value)> = p
             .runs
             .iter()
-            .map(|r| (r.axes[0].clone().unwrap(), r.axes[1].clone().unwrap()))
+            .map(|r| {
+                let value = |a: usize| r.axes[a].as_deref().cloned().unwrap();
+                (value(0), value(1))
+            })
             .collect();
         assert_eq!(values[0], (serde_json::json!(2), serde_json::json!("m")));
         assert_eq!(values[3], (serde_json::json!(1), serde_json::json!("cm")));
@@ -642,7 +771,7 @@ grid:
                 radius: 2.0
             }
         );
-        assert_eq!(p.runs[0].axes[0], Some(serde_json::json!(20.0)));
+        assert_eq!(p.runs[0].axes[0].as_deref(), Some(&serde_json::json!(20.0)));
         assert_eq!(p.runs[1].axes[0], None);
     }
 

@@ -2,6 +2,8 @@
 //! ([`run_id_of_json`]): what planning and the runs derived for a search
 //! ([`super::derive`]) both make.
 
+use std::sync::Arc;
+
 use sha2::{Digest, Sha256};
 
 #[cfg(test)]
@@ -19,8 +21,10 @@ pub struct PlannedRun {
     pub variant: Option<String>,
     /// The value of each axis ([`Plan::axis_names`](super::Plan::axis_names) order) in the resolved
     /// configuration, or None where the axis does not apply (a variant
-    /// overrode or switched off what it sets).
-    pub axes: Vec<Option<serde_json::Value>>,
+    /// overrode or switched off what it sets). Shared: the runs of a plan
+    /// that have one value of an axis hold one copy of it (8 bytes a run
+    /// and axis, not the 72 of a JSON value; see `plan::AxisValues`).
+    pub axes: Vec<Option<Arc<serde_json::Value>>>,
     /// The replicate index (0-based), when the experiment has `replicates:`.
     pub replicate: Option<u32>,
     /// The resolved run configuration, validated.

@@ -48,7 +48,7 @@ pub(crate) struct RunRow<'a> {
     pub(crate) replicate: Option<u32>,
     /// One value per axis of [`TableShape::axis_names`]; None where the
     /// axis does not apply to the run.
-    pub(crate) axes: &'a [Option<serde_json::Value>],
+    pub(crate) axes: &'a [Option<std::sync::Arc<serde_json::Value>>],
     /// `ok`, `diverged` or `failed`.
     pub(crate) status: &'a str,
     /// The failure message of a failed run.
@@ -115,7 +115,7 @@ pub(crate) fn runs_frame_of<'a>(
     }
     for (a, name) in shape.axis_names.iter().enumerate() {
         let values: Vec<Option<&serde_json::Value>> = rows()
-            .map(|r| r.axes.get(a).and_then(Option::as_ref))
+            .map(|r| r.axes.get(a).and_then(Option::as_deref))
             .collect();
         columns.push(axis_column(name, &values));
     }
@@ -202,8 +202,9 @@ pub struct RunSummary {
     pub error: Option<String>,
     /// Divergence time, in s.
     pub diverged_at: Option<f64>,
-    /// Every docs/model.md §12 metric, by name.
-    pub metrics: Vec<(String, Option<f64>)>,
+    /// Every docs/model.md §12 metric, by its name in [`Metrics::NAMES`]
+    /// (static: a million runs' summaries hold no copy of the names).
+    pub metrics: Vec<(&'static str, Option<f64>)>,
 }
 
 impl RunSummary {
@@ -211,7 +212,7 @@ impl RunSummary {
     pub fn metric(&self, name: &str) -> Option<f64> {
         self.metrics
             .iter()
-            .find(|(n, _)| n == name)
+            .find(|(n, _)| *n == name)
             .and_then(|(_, v)| *v)
     }
 
@@ -324,7 +325,7 @@ pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> 
         }
         let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
         for name in Metrics::NAMES {
-            metrics.push((name.to_string(), float_at(name, i)?));
+            metrics.push((name, float_at(name, i)?));
         }
         runs.push(RunSummary {
             run_id: text_at(RUN_ID, i)?.unwrap_or_default(),

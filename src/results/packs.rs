@@ -113,8 +113,11 @@ impl PackedRecord {
 pub(crate) struct Listing {
     /// Ids with a file `runs/<id>.json`.
     pub singles: HashSet<String>,
-    /// For each id without a single file, its preferred pack line.
-    pub packed: HashMap<String, PackedRecord>,
+    /// For each id without a single file, its preferred pack line, boxed:
+    /// the map's table holds a pointer a slot, not a record (its spare
+    /// slots cost 8 bytes each, not the size of one, at a million runs
+    /// hundreds of MB).
+    pub packed: HashMap<String, Box<PackedRecord>>,
     /// Pack lines (or packs) that name no run: unreadable or not JSON
     /// (`DIR/runs/batch-….jsonl line 3: not a run record (…)`).
     pub unreadable: Vec<PackError>,
@@ -162,7 +165,7 @@ pub(crate) struct PackRead {
     /// Its lines that name no run.
     unreadable: Vec<PackError>,
     /// The lines of wanted runs without a single file, in line order.
-    entries: Vec<(String, PackedRecord)>,
+    entries: Vec<(String, Box<PackedRecord>)>,
     /// The pack and the runs of all its lines.
     ids: PackIds,
 }
@@ -217,11 +220,11 @@ impl PackRead {
             };
             entries.push((
                 id,
-                PackedRecord {
+                Box::new(PackedRecord {
                     pack: Arc::clone(&pack),
                     line: n + 1,
                     record,
-                },
+                }),
             ));
         }
         // A pack with no line of a run (only a header: not as the store

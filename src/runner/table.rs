@@ -58,7 +58,7 @@ pub(crate) fn run_row<'a>(
     index: usize,
     variant: Option<&'a str>,
     replicate: Option<u32>,
-    axes: &'a [Option<serde_json::Value>],
+    axes: &'a [Option<std::sync::Arc<serde_json::Value>>],
 ) -> RunRow<'a> {
     RunRow {
         run_id: &record.run_id,

@@ -80,7 +80,7 @@ pub fn groups(plan: &Plan, search: &SearchSpec, replicates: u32) -> Vec<Group> {
             Group {
                 axes: axes
                     .iter()
-                    .map(|(i, name)| (name.clone(), run.axes[*i].clone()))
+                    .map(|(i, name)| (name.clone(), run.axes[*i].as_deref().cloned()))
                     .collect(),
                 variant: variant.clone(),
                 cell,

@@ -87,9 +87,15 @@ pub(super) fn run_holdout(
     // variants whose winners coincide, appear under each).
     let axes = grid_axes(plan);
     let axis_names: Vec<String> = axes.iter().map(|(_, a)| a.clone()).collect();
-    let group_axes: Vec<Vec<Option<serde_json::Value>>> = tuned
+    let group_axes: Vec<Vec<Option<std::sync::Arc<serde_json::Value>>>> = tuned
         .iter()
-        .map(|t| t.group.axes.iter().map(|(_, v)| v.clone()).collect())
+        .map(|t| {
+            t.group
+                .axes
+                .iter()
+                .map(|(_, v)| v.clone().map(std::sync::Arc::new))
+                .collect()
+        })
         .collect();
     let mut rows: Vec<RunRow<'_>> = Vec::new();
     for ((t, slots), axes) in tuned.iter().zip(&slots).zip(&group_axes) {

@@ -598,12 +598,12 @@ mod tests {
     }
 
     fn sample() -> ExperimentResults {
-        let metrics = |rms: Option<f64>| -> Vec<(String, Option<f64>)> {
+        let metrics = |rms: Option<f64>| -> Vec<(&'static str, Option<f64>)> {
             Metrics::NAMES
                 .iter()
                 .map(|n| {
                     (
-                        n.to_string(),
+                        *n,
                         if *n == "rms_position_error" {
                             rms
                         } else {

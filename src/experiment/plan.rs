@@ -345,24 +345,26 @@ impl AxisValues {
         if self.seen.len() < values.len() {
             self.seen.resize_with(values.len(), || Some(HashMap::new()));
         }
-        values
-            .into_iter()
-            .zip(&mut self.seen)
-            .map(|(value, seen)| {
-                let value = value?;
+        // A vector of its own, of exactly the axes' length: collecting
+        // `values.into_iter()` would reuse its allocation in place, and so
+        // keep 72 bytes a value where 8 are used.
+        let mut shared = Vec::with_capacity(values.len());
+        for (value, seen) in values.into_iter().zip(&mut self.seen) {
+            shared.push(value.map(|value| {
                 let Some(map) = seen else {
-                    return Some(Arc::new(value));
+                    return Arc::new(value);
                 };
                 if map.len() >= MAX_SHARED_AXIS_VALUES {
                     *seen = None;
-                    return Some(Arc::new(value));
+                    return Arc::new(value);
                 }
-                Some(Arc::clone(
+                Arc::clone(
                     map.entry(ValueKey::of(&value))
                         .or_insert_with(|| Arc::new(value)),
-                ))
-            })
-            .collect()
+                )
+            }));
+        }
+        shared
     }
 }
 
@@ -534,6 +536,8 @@ mod tests {
             assert_eq!(v[2].as_deref(), Some(&json!(k as f64 + 0.5)));
         }
         assert!(shared.seen[2].is_none() && shared.seen[0].is_some());
+        // Each run's vector holds its values and no more.
+        assert_eq!(a.capacity(), 3);
     }
 
     #[test]

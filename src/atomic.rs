@@ -85,7 +85,7 @@ pub(crate) fn special_kind(path: &Path) -> Option<&'static str> {
 /// link is followed to what it names). The open itself never blocks: it is
 /// made with `O_NONBLOCK`, so a FIFO planted where the tool reads back one
 /// of its own files (a pack, a record, a table, a cached network) is
-/// opened, looked at through its handle and refused ("…: a FIFO, not a
+/// opened, looked at through its handle and refused ("a FIFO, not a
 /// regular file", [`io::ErrorKind::InvalidData`]) instead of waiting for a
 /// writer for ever. A device, socket or directory is refused the same way.
 /// The flag changes nothing for a regular file's reads.
@@ -101,7 +101,8 @@ pub(crate) fn open_regular(path: &Path) -> io::Result<fs::File> {
     }
     Err(io::Error::new(
         io::ErrorKind::InvalidData,
-        format!("{}: {}, not a regular file", path.display(), kind_name(kind)),
+        // The path is the caller's to name (every caller's message does).
+        format!("{}, not a regular file", kind_name(kind)),
     ))
 }
 
@@ -213,6 +214,31 @@ pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_a_regular_file_is_read_back_and_a_fifo_is_refused_without_waiting() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("f");
+        fs::write(&file, b"bytes").unwrap();
+        assert_eq!(read_regular(&file).unwrap(), b"bytes");
+        let link = dir.path().join("l");
+        std::os::unix::fs::symlink(&file, &link).unwrap();
+        assert_eq!(read_regular_text(&link).unwrap(), "bytes");
+        let fifo = dir.path().join("p");
+        let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+        // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        // No writer ever opens it: a blocking open would wait for ever.
+        for (path, kind) in [(&fifo, "a FIFO"), (&dir.path().to_path_buf(), "a directory")] {
+            let e = read_regular(path).unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::InvalidData, "{kind}");
+            assert_eq!(e.to_string(), format!("{kind}, not a regular file"));
+        }
+        assert_eq!(
+            read_regular(&dir.path().join("absent")).unwrap_err().kind(),
+            io::ErrorKind::NotFound
+        );
+    }
 
     #[test]
     fn writes_the_whole_file_and_leaves_no_temporary() {

@@ -445,7 +445,10 @@ pub(super) fn run_pending(
 
 /// The records that are there, in order, in `slots`' own allocation
 /// (`filter_map` over a vector's `into_iter` is collected in place when
-/// the element sizes agree, as `Option<RunRecord>`'s and `RunRecord`'s do).
+/// the element sizes agree, as `Option<RunRecord>`'s and `RunRecord`'s do;
+/// `flatten`, which clippy suggests, is not, and copies every record into a
+/// new vector: the unit test below fails with it).
+#[allow(clippy::filter_map_identity)]
 pub(super) fn present(slots: Vec<Option<RunRecord>>) -> Vec<RunRecord> {
     slots.into_iter().filter_map(|r| r).collect()
 }

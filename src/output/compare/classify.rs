@@ -518,8 +518,8 @@ mod tests {
             error: None,
             diverged_at: (status == "diverged").then_some(3.0),
             metrics: vec![
-                ("rms_position_error".into(), rms),
-                ("control_effort".into(), effort),
+                ("rms_position_error", rms),
+                ("control_effort", effort),
             ],
         }
     }

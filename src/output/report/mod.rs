@@ -573,12 +573,12 @@ mod tests {
             run.metrics = run
                 .metrics
                 .iter()
-                .map(|(n, v)| (n.clone(), v.map(|_| 1.0 + k as f64)))
+                .map(|(n, v)| (*n, v.map(|_| 1.0 + k as f64)))
                 .collect();
             if k >= 60 {
                 run.status = "failed".into();
                 run.error = Some(format!("error {k}"));
-                run.metrics = run.metrics.iter().map(|(n, _)| (n.clone(), None)).collect();
+                run.metrics = run.metrics.iter().map(|(n, _)| (*n, None)).collect();
             }
             results.runs.push(run);
         }

@@ -793,9 +793,7 @@ fn symlinks_and_fifos_in_an_output_directory_are_refused_never_written_through()
         let target = out.join("r").join(rel);
         std::fs::create_dir_all(target.parent().unwrap()).unwrap();
         if fifo {
-            let c = std::ffi::CString::new(target.as_os_str().as_bytes()).unwrap();
-            // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
-            assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+            make_fifo(&target);
         } else {
             std::os::unix::fs::symlink(&outside, &target).unwrap();
         }

@@ -579,19 +579,24 @@ mod tests {
         }
     }
 
+    /// A plan of three short runs, one per mass.
+    fn three_masses() -> Plan {
+        Plan::from_text(
+            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11, 12]\n",
+            "t.yaml",
+            "t",
+            &[],
+        )
+        .unwrap()
+    }
+
     #[test]
     fn the_present_records_are_collected_in_the_slots_own_allocation() {
         assert_eq!(
             std::mem::size_of::<Option<RunRecord>>(),
             std::mem::size_of::<RunRecord>()
         );
-        let plan = Plan::from_text(
-            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11, 12]\n",
-            "t.yaml",
-            "t",
-            &[],
-        )
-        .unwrap();
+        let plan = three_masses();
         let slots: Vec<Option<RunRecord>> = plan
             .runs
             .iter()
@@ -606,13 +611,7 @@ mod tests {
 
     #[test]
     fn a_batch_tells_its_observer_and_a_panic_in_run_started_fails_only_that_run() {
-        let plan = Plan::from_text(
-            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11, 12]\n",
-            "t.yaml",
-            "t",
-            &[],
-        )
-        .unwrap();
+        let plan = three_masses();
         let dir = tempfile::tempdir().unwrap();
         let options = RunOptions {
             jobs: 2,

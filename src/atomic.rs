@@ -229,7 +229,10 @@ mod tests {
         // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
         // No writer ever opens it: a blocking open would wait for ever.
-        for (path, kind) in [(&fifo, "a FIFO"), (&dir.path().to_path_buf(), "a directory")] {
+        for (path, kind) in [
+            (&fifo, "a FIFO"),
+            (&dir.path().to_path_buf(), "a directory"),
+        ] {
             let e = read_regular(path).unwrap_err();
             assert_eq!(e.kind(), io::ErrorKind::InvalidData, "{kind}");
             assert_eq!(e.to_string(), format!("{kind}, not a regular file"));

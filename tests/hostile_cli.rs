@@ -946,7 +946,12 @@ fn report_and_slurm_refuse_while_another_process_holds_the_lock() {
 fn make_fifo(path: &Path) {
     let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
     // SAFETY: a valid NUL-terminated path; mkfifo only makes a node.
-    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "{}", path.display());
+    assert_eq!(
+        unsafe { libc::mkfifo(c.as_ptr(), 0o644) },
+        0,
+        "{}",
+        path.display()
+    );
 }
 
 /// A FIFO planted as a record pack in `runs/`, as the `runs.parquet` that
@@ -988,7 +993,11 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
         "{err}"
     );
     assert_printable("run", &rerun.stderr);
-    assert!(stdout(&rerun).contains("0 run now, 4 already done"), "{}", stdout(&rerun));
+    assert!(
+        stdout(&rerun).contains("0 run now, 4 already done"),
+        "{}",
+        stdout(&rerun)
+    );
 
     let table = out.join("f/runs.parquet");
     std::fs::remove_file(&table).unwrap();
@@ -1024,7 +1033,10 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
     assert_eq!(planned.status.code(), Some(2), "{}", stderr(&planned));
     assert!(stderr(&planned).contains("g.yaml"), "{}", stderr(&planned));
     assert!(
-        std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(),
+        std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo(),
         "the FIFO is left in place"
     );
 }

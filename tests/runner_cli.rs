@@ -165,7 +165,10 @@ variants:
         .map(|r| r.config.controller.fuzzy.as_ref().unwrap().eta)
         .collect();
     assert_eq!(etas, [0.1, 1.0, 5.0]);
-    assert_eq!(plan.runs[1].axes, [Some(std::sync::Arc::new(serde_json::json!(0.1)))]);
+    assert_eq!(
+        plan.runs[1].axes,
+        [Some(std::sync::Arc::new(serde_json::json!(0.1)))]
+    );
 }
 
 #[test]

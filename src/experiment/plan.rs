@@ -341,7 +341,10 @@ impl ValueKey {
 
 impl AxisValues {
     /// The shared copies of `values` (one per axis, in axis order).
-    fn share(&mut self, values: Vec<Option<serde_json::Value>>) -> Vec<Option<Arc<serde_json::Value>>> {
+    fn share(
+        &mut self,
+        values: Vec<Option<serde_json::Value>>,
+    ) -> Vec<Option<Arc<serde_json::Value>>> {
         if self.seen.len() < values.len() {
             self.seen.resize_with(values.len(), || Some(HashMap::new()));
         }
@@ -509,7 +512,10 @@ mod tests {
         // One copy of each value: the mass 10 of the first three runs is
         // one allocation, the time steps are three.
         let same = |a: &PlannedRun, b: &PlannedRun, axis: usize| {
-            Arc::ptr_eq(a.axes[axis].as_ref().unwrap(), b.axes[axis].as_ref().unwrap())
+            Arc::ptr_eq(
+                a.axes[axis].as_ref().unwrap(),
+                b.axes[axis].as_ref().unwrap(),
+            )
         };
         assert!(same(&p.runs[0], &p.runs[1], 0) && same(&p.runs[0], &p.runs[2], 0));
         assert!(!same(&p.runs[0], &p.runs[3], 0));

@@ -55,7 +55,8 @@ impl RecordsDigest {
         use sha2::Digest;
         self.hash.update(record.run_id.as_bytes());
         self.hash.update(b" ");
-        self.hash.update(record.checksum.as_deref().unwrap_or("-").as_bytes());
+        self.hash
+            .update(record.checksum.as_deref().unwrap_or("-").as_bytes());
         self.hash.update(b"\n");
         self.count += 1;
     }

@@ -33,7 +33,9 @@ impl ShardManifest {
         let mut found: Vec<Self> = entries
             .flatten()
             .filter(|e| is_manifest_name(&e.file_name().to_string_lossy()))
-            .filter_map(|e| serde_json::from_slice(&crate::atomic::read_regular(&e.path()).ok()?).ok())
+            .filter_map(|e| {
+                serde_json::from_slice(&crate::atomic::read_regular(&e.path()).ok()?).ok()
+            })
             .collect();
         found.sort_by(|a, b| a.shard.cmp(&b.shard));
         found

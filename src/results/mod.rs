@@ -31,6 +31,7 @@
 mod checksum;
 mod compact;
 mod error;
+mod id_set;
 mod layout;
 mod manifest;
 mod packs;
@@ -38,11 +39,12 @@ mod record;
 mod records;
 mod snapshot;
 
-pub use checksum::{RecordsDigest, records_digest};
 pub(crate) use checksum::sha256_hex;
+pub use checksum::{RecordsDigest, records_digest};
 pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,
 };
+pub(crate) use id_set::IdSet;
 pub use layout::{
     CELLS_TABLE, COMPARISONS_TABLE, EXPERIMENT_FILE, HOLDOUT_TABLE, IMPORTANCE_TABLE, LOCK_FILE,
     Layout, RUNS_TABLE, SEARCH_PLOT_PREFIX, SEARCH_REPORT, SUMMARY_TABLE, TRIALS_TABLE,

@@ -267,10 +267,11 @@ impl PackLines {
         id: &str,
     ) -> Result<(Vec<u8>, String), RecordError> {
         if self.last.as_ref().is_none_or(|(p, _)| p != path) {
-            let bytes = crate::atomic::read_regular(path).map_err(|source| RecordError::Unreadable {
-                path: path.to_path_buf(),
-                source,
-            })?;
+            let bytes =
+                crate::atomic::read_regular(path).map_err(|source| RecordError::Unreadable {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
             self.whole = bytes.starts_with(HEADER_START).then(|| {
                 let header = bytes.split(|&b| b == b'\n').next().unwrap_or_default();
                 WholePack::open(header)

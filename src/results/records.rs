@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use super::checksum::verify_file;
 use super::compact;
 use super::error::{Distrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError};
+use super::id_set::IdSet;
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
 use super::packs::{Listing, PackIds, PackRead, pack_name_of};
@@ -29,7 +30,7 @@ pub(crate) struct Store {
     /// Run ids that had no record in `runs/` when the batch listed it
     /// ([`Store::with_absent`]): [`Store::save`] writes theirs without first
     /// removing an old file (one system call less per run).
-    absent: Option<Arc<HashSet<String>>>,
+    absent: Option<Arc<IdSet>>,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(io::Error) -> StoreError + '_ {
@@ -278,9 +279,9 @@ impl Store {
     /// renames theirs into place without first removing an old file. Were
     /// one written meanwhile, the rename still replaces it atomically, only
     /// more slowly (see [`write_bytes_replacing`]).
-    pub(crate) fn with_absent(self, ids: HashSet<String>) -> Self {
+    pub(crate) fn with_absent(self, ids: impl Into<IdSet>) -> Self {
         Self {
-            absent: Some(Arc::new(ids)),
+            absent: Some(Arc::new(ids.into())),
             ..self
         }
     }

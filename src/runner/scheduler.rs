@@ -23,7 +23,7 @@ use crate::cluster::ShardSpec;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
 use crate::results::STORE_FAILURE;
-use crate::results::{PackIds, RunRecord, Store, StoreError, elapsed_ms};
+use crate::results::{IdSet, PackIds, RunRecord, Store, StoreError, elapsed_ms};
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
@@ -296,7 +296,7 @@ pub(super) fn stored_records(
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
-) -> (Vec<Option<RunRecord>>, HashSet<String>, Vec<PackIds>) {
+) -> (Vec<Option<RunRecord>>, IdSet, Vec<PackIds>) {
     let want = plan.record();
     let part = || {
         plan.runs
@@ -321,7 +321,7 @@ pub(super) fn stored_records(
     };
     let absent = part()
         .filter(|run| !on_disk.contains(run.id.as_str()))
-        .map(|run| run.id.clone())
+        .map(|run| run.id.as_str())
         .collect();
     let records = plan
         .runs
@@ -604,7 +604,11 @@ mod tests {
             .collect();
         let allocation = slots.as_ptr() as usize;
         let records = present(slots);
-        assert_eq!(records.as_ptr() as usize, allocation, "the records were copied");
+        assert_eq!(
+            records.as_ptr() as usize,
+            allocation,
+            "the records were copied"
+        );
         let ids: Vec<&str> = records.iter().map(|r| r.run_id.as_str()).collect();
         assert_eq!(ids, [plan.runs[0].id.as_str(), plan.runs[2].id.as_str()]);
     }

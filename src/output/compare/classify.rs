@@ -517,10 +517,7 @@ mod tests {
             status: status.into(),
             error: None,
             diverged_at: (status == "diverged").then_some(3.0),
-            metrics: vec![
-                ("rms_position_error", rms),
-                ("control_effort", effort),
-            ],
+            metrics: vec![("rms_position_error", rms), ("control_effort", effort)],
         }
     }
 

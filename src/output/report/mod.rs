@@ -505,10 +505,11 @@ fn search_section(results_dir: &Path, out_dir: &Path) -> Result<Option<String>, 
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
         if name.starts_with(crate::results::SEARCH_PLOT_PREFIX) && name.ends_with(".svg") {
-            let bytes = crate::atomic::read_regular(&entry.path()).map_err(|e| ReportError::Read {
-                path: entry.path(),
-                message: e.to_string(),
-            })?;
+            let bytes =
+                crate::atomic::read_regular(&entry.path()).map_err(|e| ReportError::Read {
+                    path: entry.path(),
+                    message: e.to_string(),
+                })?;
             let path = out_dir.join(&name);
             write_bytes_atomically(&path, &bytes).map_err(|e| ReportError::Write {
                 path,

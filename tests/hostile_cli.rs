@@ -958,8 +958,10 @@ fn make_fifo(path: &Path) {
 /// `report` reads back, and as the experiment file itself: no command
 /// waits for a writer that never comes. The pack is distrusted by name
 /// ("a FIFO, not a regular file") and the stored runs it would hold run
-/// again; `report` ends; an experiment file that is a FIFO nobody writes
-/// reads as empty and is refused (exit 2). Before, each of these hung.
+/// again; `report` ends; a lone run's record file that is a FIFO makes the
+/// run run again, and its result is refused, not written through it; an
+/// experiment file that is a FIFO nobody writes reads as empty and is
+/// refused (exit 2). Before, each of these hung.
 #[test]
 fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
     use std::time::Duration;
@@ -1018,6 +1020,41 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
         "{}: {err}",
         report.status
     );
+
+    // A lone run's record file that is a FIFO: read as unreadable, the
+    // run runs again, and its result is refused rather than written
+    // through the FIFO (exit 1, the FIFO left in place).
+    let one = write(d, "h.yaml", "name: h\nbase: {sim: {duration: 0.2}}\n");
+    let run_one = || {
+        bin()
+            .arg("run")
+            .arg(&one)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .timeout(Duration::from_secs(60))
+            .output()
+            .unwrap()
+    };
+    assert_success(&run_one());
+    let record = std::fs::read_dir(out.join("h/runs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "json"))
+        .expect("a lone run's record file");
+    std::fs::remove_file(&record).unwrap();
+    make_fifo(&record);
+    let rerun = run_one();
+    let err = stderr(&rerun);
+    assert_eq!(rerun.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("a FIFO, not a regular file; run 0 runs again")
+            && err.contains("refusing to write through it"),
+        "{err}"
+    );
+    assert_printable("run", &rerun.stderr);
+    assert!(std::fs::symlink_metadata(&record).unwrap().file_type().is_fifo());
 
     let fifo = d.join("g.yaml");
     make_fifo(&fifo);

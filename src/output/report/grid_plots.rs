@@ -59,6 +59,21 @@ fn number_text(v: f64) -> String {
     compact_digits(v, 17)
 }
 
+/// The number [`cell`] reads `value` as, without making its text (a
+/// million-row summary's number columns are read for every plot).
+fn cell_number(value: AnyValue<'_>) -> Option<f64> {
+    match value {
+        AnyValue::Null | AnyValue::Boolean(_) => None,
+        AnyValue::Float64(v) => Some(v),
+        AnyValue::Float32(v) => Some(f64::from(v)),
+        AnyValue::Int64(v) => Some(v as f64),
+        AnyValue::Int32(v) => Some(f64::from(v)),
+        AnyValue::UInt64(v) => Some(v as f64),
+        AnyValue::UInt32(v) => Some(f64::from(v)),
+        other => cell(other).number,
+    }
+}
+
 fn cell(value: AnyValue<'_>) -> Cell {
     let number = |v: f64| Cell {
         text: Some(number_text(v)),
@@ -137,11 +152,23 @@ fn axis_cells(summary: &DataFrame, name: &str) -> Result<Vec<Cell>, GridPlotErro
         .collect()
 }
 
+/// The numbers of column `name`, as [`axis_cells`] reads them, without
+/// their text.
 fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, GridPlotError> {
-    Ok(axis_cells(summary, name)?
-        .into_iter()
-        .map(|c| c.number)
-        .collect())
+    let column = summary
+        .column(name)
+        .map_err(|_| GridPlotError::MissingColumn(name.into()))?;
+    (0..summary.height())
+        .map(|i| {
+            column
+                .get(i)
+                .map(cell_number)
+                .map_err(|e| GridPlotError::Unreadable {
+                    column: name.into(),
+                    message: e.to_string(),
+                })
+        })
+        .collect()
 }
 
 /// A label for an axis: its key with a unit where the key is known
@@ -983,6 +1010,26 @@ mod tests {
             .iter()
             .find(|s| s.label == label)
             .unwrap_or_else(|| panic!("no series {label} in {:?}", plot.series))
+    }
+
+    #[test]
+    fn a_number_column_reads_the_numbers_its_cells_read() {
+        let values = [
+            AnyValue::Null,
+            AnyValue::Boolean(true),
+            AnyValue::Float64(0.25),
+            AnyValue::Float32(1.5),
+            AnyValue::Int64(-3),
+            AnyValue::Int32(7),
+            AnyValue::UInt64(9),
+            AnyValue::UInt32(11),
+            AnyValue::String("2.5"),
+            AnyValue::String("inf"),
+            AnyValue::String("x"),
+        ];
+        for v in values {
+            assert_eq!(cell_number(v.clone()), cell(v.clone()).number, "{v:?}");
+        }
     }
 
     #[test]

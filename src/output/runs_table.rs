@@ -202,18 +202,19 @@ pub struct RunSummary {
     pub error: Option<String>,
     /// Divergence time, in s.
     pub diverged_at: Option<f64>,
-    /// Every docs/model.md §12 metric, by its name in [`Metrics::NAMES`]
-    /// (static: a million runs' summaries hold no copy of the names).
-    pub metrics: Vec<(&'static str, Option<f64>)>,
+    /// Every docs/model.md §12 metric, in [`Metrics::NAMES`] order (by
+    /// name: [`RunSummary::metric`]). A fixed array: a million runs'
+    /// summaries hold no vector and no name of their own.
+    pub metrics: [Option<f64>; Metrics::NAMES.len()],
 }
 
 impl RunSummary {
     /// A metric by name.
     pub fn metric(&self, name: &str) -> Option<f64> {
-        self.metrics
+        Metrics::NAMES
             .iter()
-            .find(|(n, _)| *n == name)
-            .and_then(|(_, v)| *v)
+            .position(|n| *n == name)
+            .and_then(|i| self.metrics[i])
     }
 
     /// A short label: the axis values, `name=value` joined by commas.
@@ -323,9 +324,9 @@ pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> 
             let text = cell_text_digits(frame.column(axis)?.get(i)?, sig);
             axes.push((axis.clone(), text.unwrap_or_else(|| "-".into())));
         }
-        let mut metrics = Vec::with_capacity(Metrics::NAMES.len());
-        for name in Metrics::NAMES {
-            metrics.push((name, float_at(name, i)?));
+        let mut metrics = [None; Metrics::NAMES.len()];
+        for (value, name) in metrics.iter_mut().zip(Metrics::NAMES) {
+            *value = float_at(name, i)?;
         }
         runs.push(RunSummary {
             run_id: text_at(RUN_ID, i)?.unwrap_or_default(),

@@ -517,7 +517,11 @@ mod tests {
             status: status.into(),
             error: None,
             diverged_at: (status == "diverged").then_some(3.0),
-            metrics: vec![("rms_position_error", rms), ("control_effort", effort)],
+            metrics: crate::metrics::Metrics::NAMES.map(|n| match n {
+                "rms_position_error" => rms,
+                "control_effort" => effort,
+                _ => None,
+            }),
         }
     }
 

@@ -571,15 +571,11 @@ mod tests {
         for k in 0..120 {
             let mut run = template.clone();
             run.run_id = format!("r{k:03}");
-            run.metrics = run
-                .metrics
-                .iter()
-                .map(|(n, v)| (*n, v.map(|_| 1.0 + k as f64)))
-                .collect();
+            run.metrics = run.metrics.map(|v| v.map(|_| 1.0 + k as f64));
             if k >= 60 {
                 run.status = "failed".into();
                 run.error = Some(format!("error {k}"));
-                run.metrics = run.metrics.iter().map(|(n, _)| (*n, None)).collect();
+                run.metrics = [None; Metrics::NAMES.len()];
             }
             results.runs.push(run);
         }
@@ -599,20 +595,8 @@ mod tests {
     }
 
     fn sample() -> ExperimentResults {
-        let metrics = |rms: Option<f64>| -> Vec<(&'static str, Option<f64>)> {
-            Metrics::NAMES
-                .iter()
-                .map(|n| {
-                    (
-                        *n,
-                        if *n == "rms_position_error" {
-                            rms
-                        } else {
-                            None
-                        },
-                    )
-                })
-                .collect()
+        let metrics = |rms: Option<f64>| -> [Option<f64>; Metrics::NAMES.len()] {
+            Metrics::NAMES.map(|n| if n == "rms_position_error" { rms } else { None })
         };
         ExperimentResults {
             name: "fig9".into(),

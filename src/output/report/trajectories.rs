@@ -665,7 +665,7 @@ mod tests {
             status: "ok".into(),
             error: None,
             diverged_at: None,
-            metrics: Vec::new(),
+            metrics: [None; crate::metrics::Metrics::NAMES.len()],
         }
     }
 

@@ -1054,7 +1054,12 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
         "{err}"
     );
     assert_printable("run", &rerun.stderr);
-    assert!(std::fs::symlink_metadata(&record).unwrap().file_type().is_fifo());
+    assert!(
+        std::fs::symlink_metadata(&record)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
 
     let fifo = d.join("g.yaml");
     make_fifo(&fifo);

@@ -52,7 +52,7 @@
 //!     let rms = run.metric("rms_position_error").expect("an ok run has metrics");
 //!     assert!(rms.is_finite() && rms >= 0.0);
 //! }
-//! assert_eq!(results.runs[1].axes, [("robot.mass".to_string(), "12.00".to_string())]);
+//! assert_eq!(results.runs[1].axes, [("robot.mass".into(), "12.00".to_string())]);
 //!
 //! // A markdown report of them (no plots: no trajectories were recorded).
 //! let report = write_report(&batch.dir, &out.join("report"))?;

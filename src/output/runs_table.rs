@@ -194,8 +194,10 @@ fn axis_column(name: &str, values: &[Option<&serde_json::Value>]) -> Column {
 pub struct RunSummary {
     /// Run id.
     pub run_id: String,
-    /// (axis name, value) for every axis column, `-` where it does not apply.
-    pub axes: Vec<(String, String)>,
+    /// (axis name, value) for every axis column, `-` where it does not
+    /// apply. The names are shared by every run of a table (one allocation
+    /// an axis, not one a run and axis).
+    pub axes: Vec<(std::sync::Arc<str>, String)>,
     /// `ok`, `diverged` or `failed`.
     pub status: String,
     /// The failure message.
@@ -226,7 +228,7 @@ impl RunSummary {
             .iter()
             .map(|(name, value)| {
                 let short = name.rsplit('.').next().unwrap_or(name);
-                if name == "variant" {
+                if &**name == "variant" {
                     value.clone()
                 } else {
                     format!("{short}={value}")
@@ -301,6 +303,10 @@ pub fn axis_columns(frame: &DataFrame) -> Vec<String> {
 /// columns that are absent read as null. Every other column is an axis.
 pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> {
     let axis_names = axis_columns(frame);
+    let shared_names: Vec<std::sync::Arc<str>> = axis_names
+        .iter()
+        .map(|a| std::sync::Arc::from(a.as_str()))
+        .collect();
     let digits: Vec<usize> = axis_names.iter().map(|a| column_digits(frame, a)).collect();
     let text_at = |name: &str, i: usize| -> PolarsResult<Option<String>> {
         Ok(cell_text(frame.column(name)?.get(i)?))
@@ -320,9 +326,9 @@ pub(crate) fn run_summaries(frame: &DataFrame) -> PolarsResult<Vec<RunSummary>> 
     let mut runs = Vec::with_capacity(frame.height());
     for i in 0..frame.height() {
         let mut axes = Vec::with_capacity(axis_names.len());
-        for (axis, &sig) in axis_names.iter().zip(&digits) {
+        for ((axis, name), &sig) in axis_names.iter().zip(&shared_names).zip(&digits) {
             let text = cell_text_digits(frame.column(axis)?.get(i)?, sig);
-            axes.push((axis.clone(), text.unwrap_or_else(|| "-".into())));
+            axes.push((name.clone(), text.unwrap_or_else(|| "-".into())));
         }
         let mut metrics = [None; Metrics::NAMES.len()];
         for (value, name) in metrics.iter_mut().zip(Metrics::NAMES) {

@@ -271,7 +271,7 @@ pub fn compare(
         let Some(now) = current.runs.iter().find(|r| r.run_id == base.run_id) else {
             out.findings.push(Finding {
                 run_id: base.run_id.clone(),
-                axes: base.axes.clone(),
+                axes: owned_axes(&base.axes),
                 class: Class::Missing,
                 subject: Subject::Run,
             });
@@ -280,7 +280,7 @@ pub fn compare(
         let before = out.findings.len();
         let finding = |class, subject| Finding {
             run_id: base.run_id.clone(),
-            axes: now.axes.clone(),
+            axes: owned_axes(&now.axes),
             class,
             subject,
         };
@@ -333,13 +333,20 @@ pub fn compare(
             };
             out.findings.push(Finding {
                 run_id: now.run_id.clone(),
-                axes: now.axes.clone(),
+                axes: owned_axes(&now.axes),
                 class,
                 subject,
             });
         }
     }
     out
+}
+
+/// A run's axes with names of their own, for a finding.
+fn owned_axes(axes: &[(std::sync::Arc<str>, String)]) -> Vec<(String, String)> {
+    axes.iter()
+        .map(|(n, v)| (n.to_string(), v.clone()))
+        .collect()
 }
 
 #[cfg(test)]

@@ -198,7 +198,7 @@ fn runs_table(md: &mut String, results: &ExperimentResults, rank_by: &str) {
     let axis_names: Vec<&str> = results
         .runs
         .first()
-        .map(|r| r.axes.iter().map(|(n, _)| n.as_str()).collect())
+        .map(|r| r.axes.iter().map(|(n, _)| &**n).collect())
         .unwrap_or_default();
     let mut header = vec!["run".to_string()];
     header.extend(axis_names.iter().map(|n| format!("`{n}`")));

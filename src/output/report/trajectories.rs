@@ -101,7 +101,7 @@ fn group_label(run: &RunSummary, replicate_axes: &[String]) -> String {
         axes: run
             .axes
             .iter()
-            .filter(|(n, _)| !replicate_axes.contains(n))
+            .filter(|(n, _)| !replicate_axes.iter().any(|a| **a == **n))
             .cloned()
             .collect(),
         ..run.clone()
@@ -132,7 +132,7 @@ fn record_problem(error: &RecordError) -> String {
 /// What a drawn run stands for: its variant, or without a `variant` axis
 /// its cell (the label without the replicate axes).
 fn plot_key(run: &RunSummary, replicate_axes: &[String]) -> String {
-    match run.axes.iter().find(|(n, _)| n == VARIANT) {
+    match run.axes.iter().find(|(n, _)| &**n == VARIANT) {
         Some((_, v)) => v.clone(),
         None => group_label(run, replicate_axes),
     }
@@ -143,7 +143,7 @@ fn plot_key(run: &RunSummary, replicate_axes: &[String]) -> String {
 /// when that is not 0.
 fn drawn_label(run: &RunSummary, replicate_axes: &[String]) -> String {
     let cell = group_label(run, replicate_axes);
-    match run.axes.iter().find(|(n, _)| n == REPLICATE) {
+    match run.axes.iter().find(|(n, _)| &**n == REPLICATE) {
         Some((_, r)) if r != "0" => format!("{cell} (replicate {r})"),
         _ => cell,
     }
@@ -153,7 +153,7 @@ fn drawn_label(run: &RunSummary, replicate_axes: &[String]) -> String {
 fn is_first_replicate(run: &RunSummary) -> bool {
     run.axes
         .iter()
-        .find(|(n, _)| n == REPLICATE)
+        .find(|(n, _)| &**n == REPLICATE)
         .is_none_or(|(_, v)| v == "0")
 }
 
@@ -199,11 +199,11 @@ pub(super) fn read_trajectories(results_dir: &Path, results: &ExperimentResults)
     let has_replicates = results
         .runs
         .first()
-        .is_some_and(|r| r.axes.iter().any(|(n, _)| n == REPLICATE));
+        .is_some_and(|r| r.axes.iter().any(|(n, _)| &**n == REPLICATE));
     let has_variants = results
         .runs
         .first()
-        .is_some_and(|r| r.axes.iter().any(|(n, _)| n == VARIANT));
+        .is_some_and(|r| r.axes.iter().any(|(n, _)| &**n == VARIANT));
     let asked = results.experiment.trajectories;
     // The axes that differ between the replicates of a cell.
     let mut replicate_axes = vec![REPLICATE.to_string()];
@@ -660,7 +660,7 @@ mod tests {
             run_id: "r".into(),
             axes: axes
                 .iter()
-                .map(|(n, v)| (n.to_string(), v.to_string()))
+                .map(|(n, v)| ((*n).into(), v.to_string()))
                 .collect(),
             status: "ok".into(),
             error: None,

@@ -90,12 +90,7 @@ pub(crate) fn special_kind(path: &Path) -> Option<&'static str> {
 /// writer for ever. A device, socket or directory is refused the same way.
 /// The flag changes nothing for a regular file's reads.
 pub(crate) fn open_regular(path: &Path) -> io::Result<fs::File> {
-    use std::os::unix::fs::OpenOptionsExt;
-    let file = fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NONBLOCK)
-        .open(path)?;
-    let kind = file.metadata()?.file_type();
+    let (file, kind) = open_without_waiting(path)?;
     if kind.is_file() {
         return Ok(file);
     }
@@ -104,6 +99,20 @@ pub(crate) fn open_regular(path: &Path) -> io::Result<fs::File> {
         // The path is the caller's to name (every caller's message does).
         format!("{}, not a regular file", kind_name(kind)),
     ))
+}
+
+/// Open `path` for reading with `O_NONBLOCK`, so that the open returns at
+/// once whatever is there (a FIFO's open would otherwise wait for a
+/// writer), and what it is, read through the handle (no race with a
+/// rename between a look and the open).
+pub(crate) fn open_without_waiting(path: &Path) -> io::Result<(fs::File, fs::FileType)> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let kind = file.metadata()?.file_type();
+    Ok((file, kind))
 }
 
 /// The whole of the regular file at `path` ([`open_regular`]: a FIFO,

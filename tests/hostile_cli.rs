@@ -954,6 +954,17 @@ fn make_fifo(path: &Path) {
     );
 }
 
+/// `run EXPERIMENT --out OUT --quiet`, killed after a minute: a command
+/// that waits for a FIFO's writer ends with no exit code instead of
+/// hanging the test.
+fn run_without_hanging(experiment: &Path, out: &Path) -> std::process::Output {
+    common::run_command(experiment, out)
+        .arg("--quiet")
+        .timeout(std::time::Duration::from_secs(60))
+        .output()
+        .unwrap()
+}
+
 /// A FIFO planted as a record pack in `runs/`, as the `runs.parquet` that
 /// `report` reads back, and as the experiment file itself: no command
 /// waits for a writer that never comes. The pack is distrusted by name
@@ -973,17 +984,7 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
         "name: f\nbase: {sim: {duration: 0.2}}\ngrid:\n  robot.mass: [10, 11, 12, 13]\n",
     );
     let out = d.join("out");
-    let run = || {
-        bin()
-            .arg("run")
-            .arg(&file)
-            .arg("--out")
-            .arg(&out)
-            .arg("--quiet")
-            .timeout(Duration::from_secs(60))
-            .output()
-            .unwrap()
-    };
+    let run = || run_without_hanging(&file, &out);
     assert_success(&run());
     let runs = out.join("f/runs");
     make_fifo(&runs.join("batch-0123456789abcdef.jsonl"));
@@ -1025,17 +1026,7 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
     // run runs again, and its result is refused rather than written
     // through the FIFO (exit 1, the FIFO left in place).
     let one = write(d, "h.yaml", "name: h\nbase: {sim: {duration: 0.2}}\n");
-    let run_one = || {
-        bin()
-            .arg("run")
-            .arg(&one)
-            .arg("--out")
-            .arg(&out)
-            .arg("--quiet")
-            .timeout(Duration::from_secs(60))
-            .output()
-            .unwrap()
-    };
+    let run_one = || run_without_hanging(&one, &out);
     assert_success(&run_one());
     let record = std::fs::read_dir(out.join("h/runs"))
         .unwrap()
@@ -1063,15 +1054,7 @@ fn a_fifo_where_a_file_is_read_back_never_hangs_a_command() {
 
     let fifo = d.join("g.yaml");
     make_fifo(&fifo);
-    let planned = bin()
-        .arg("run")
-        .arg(&fifo)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .timeout(Duration::from_secs(60))
-        .output()
-        .unwrap();
+    let planned = run_without_hanging(&fifo, &out);
     assert_eq!(planned.status.code(), Some(2), "{}", stderr(&planned));
     assert!(stderr(&planned).contains("g.yaml"), "{}", stderr(&planned));
     assert!(

@@ -69,18 +69,15 @@ pub(crate) fn read_input(path: &Path) -> Result<String, ConfigError> {
 
 /// Open an input file without ever blocking in the open: a FIFO that no
 /// process writes would otherwise hang the command for ever. The open is
-/// made with `O_NONBLOCK`; a FIFO or pipe then has the flag cleared again,
+/// made with `O_NONBLOCK` (`atomic::open_without_waiting`, as for the files
+/// the tool reads back); a FIFO or pipe then has the flag cleared again,
 /// so a written pipe (`run <(cat x.yaml)`) is read to its end, while a FIFO
 /// nobody writes reads as empty (and the empty file is then refused for
 /// what it lacks). A directory is refused here, by name.
 fn open_input(path: &Path) -> std::io::Result<std::fs::File> {
     use std::os::fd::AsRawFd;
-    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
-    let handle = std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NONBLOCK)
-        .open(path)?;
-    let kind = handle.metadata()?.file_type();
+    use std::os::unix::fs::FileTypeExt;
+    let (handle, kind) = crate::atomic::open_without_waiting(path)?;
     if kind.is_dir() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,

@@ -59,37 +59,40 @@ fn number_text(v: f64) -> String {
     compact_digits(v, 17)
 }
 
-/// The number [`cell`] reads `value` as, without making its text (a
-/// million-row summary's number columns are read for every plot).
-fn cell_number(value: AnyValue<'_>) -> Option<f64> {
-    match value {
-        AnyValue::Null | AnyValue::Boolean(_) => None,
+/// The value of a numeric cell (floats and integers), None for any other.
+fn numeric(value: &AnyValue<'_>) -> Option<f64> {
+    match *value {
         AnyValue::Float64(v) => Some(v),
         AnyValue::Float32(v) => Some(f64::from(v)),
         AnyValue::Int64(v) => Some(v as f64),
         AnyValue::Int32(v) => Some(f64::from(v)),
         AnyValue::UInt64(v) => Some(v as f64),
         AnyValue::UInt32(v) => Some(f64::from(v)),
-        other => cell(other).number,
+        _ => None,
+    }
+}
+
+/// The number [`cell`] reads `value` as, without making its text (a
+/// million-row summary's number columns are read for every plot).
+fn cell_number(value: AnyValue<'_>) -> Option<f64> {
+    match value {
+        AnyValue::Null | AnyValue::Boolean(_) => None,
+        other => numeric(&other).or_else(|| cell(other).number),
     }
 }
 
 fn cell(value: AnyValue<'_>) -> Cell {
-    let number = |v: f64| Cell {
-        text: Some(number_text(v)),
-        number: Some(v),
-    };
+    if let Some(v) = numeric(&value) {
+        return Cell {
+            text: Some(number_text(v)),
+            number: Some(v),
+        };
+    }
     match value {
         AnyValue::Null => Cell {
             text: None,
             number: None,
         },
-        AnyValue::Float64(v) => number(v),
-        AnyValue::Float32(v) => number(f64::from(v)),
-        AnyValue::Int64(v) => number(v as f64),
-        AnyValue::Int32(v) => number(f64::from(v)),
-        AnyValue::UInt64(v) => number(v as f64),
-        AnyValue::UInt32(v) => number(f64::from(v)),
         AnyValue::Boolean(b) => Cell {
             text: Some(b.to_string()),
             number: None,
@@ -136,25 +139,21 @@ pub(crate) enum GridPlotError {
 }
 
 fn axis_cells(summary: &DataFrame, name: &str) -> Result<Vec<Cell>, GridPlotError> {
-    let column = summary
-        .column(name)
-        .map_err(|_| GridPlotError::MissingColumn(name.into()))?;
-    (0..summary.height())
-        .map(|i| {
-            column
-                .get(i)
-                .map(cell)
-                .map_err(|e| GridPlotError::Unreadable {
-                    column: name.into(),
-                    message: e.to_string(),
-                })
-        })
-        .collect()
+    read_column(summary, name, cell)
 }
 
 /// The numbers of column `name`, as [`axis_cells`] reads them, without
 /// their text.
 fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, GridPlotError> {
+    read_column(summary, name, cell_number)
+}
+
+/// Every value of column `name` of `summary`, as `read` takes it.
+fn read_column<T>(
+    summary: &DataFrame,
+    name: &str,
+    read: impl Fn(AnyValue<'_>) -> T,
+) -> Result<Vec<T>, GridPlotError> {
     let column = summary
         .column(name)
         .map_err(|_| GridPlotError::MissingColumn(name.into()))?;
@@ -162,7 +161,7 @@ fn number_column(summary: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, Gr
         .map(|i| {
             column
                 .get(i)
-                .map(cell_number)
+                .map(&read)
                 .map_err(|e| GridPlotError::Unreadable {
                     column: name.into(),
                     message: e.to_string(),

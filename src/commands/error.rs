@@ -186,7 +186,9 @@ impl Classify for SummaryError {
 impl Classify for RunnerError {
     fn kind(&self) -> Kind {
         match self {
-            Self::Store(_) | Self::Lock(_) | Self::Threads { .. } => Kind::Failure,
+            Self::Store(_) | Self::Lock(_) | Self::WrongLock { .. } | Self::Threads { .. } => {
+                Kind::Failure
+            }
         }
     }
 }

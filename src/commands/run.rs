@@ -10,9 +10,12 @@ use std::path::Path;
 
 use anyhow::Context;
 use neurointerface::experiment::{Plan, PlannedRun};
-use neurointerface::output::summary::{Summaries, summarize_results, summary_text};
+use neurointerface::output::summary::{summarize_results, summary_text};
 use neurointerface::results::Layout;
-use neurointerface::runner::{BatchReport, Phase, RunObserver, RunOptions, run_plan};
+use neurointerface::runner::stamp::{self, Completion, RerunKey};
+use neurointerface::runner::{
+    BatchReport, LockMode, Phase, ResultsLock, RunObserver, RunOptions, lock_for, run_plan_locked,
+};
 
 use super::error::{CommandError, EXIT_FAILURE, WithKind};
 use super::progress::{ConsoleProgress, ProgressMode};
@@ -97,6 +100,9 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     } else {
         ProgressMode::Auto
     };
+    if let Some(done) = rerun_from_stamp(args, jobs, mode) {
+        return done;
+    }
     let plan = super::progress::load_plan(&args.experiment, &args.set, mode)?;
     super::plan::warn_identical_variants(&plan);
     let options = RunOptions {
@@ -115,23 +121,56 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         runs: injected_panics()?,
         inner: ConsoleProgress::new(mode, plan.name()),
     };
-    let mut report = run_plan(&plan, &args.out, &options, &observer)
-        .kind_context(|| format!("cannot run {}", args.experiment.display()))?;
+    let cannot_run = || format!("cannot run {}", args.experiment.display());
+    // The lock is held until the directory is summarised and stamped.
+    let lock = lock_for(&plan, &args.out, &options).kind_context(cannot_run)?;
+    let mut report =
+        run_plan_locked(&plan, &args.out, &options, &observer, &lock).kind_context(cannot_run)?;
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
-    let printed = print_summary(&plan, &report, jobs);
+    let counts = super::plan::counts(&plan);
+    let printed = print_summary(plan.name(), &counts, &report, jobs);
+    // The directory is stamped complete for a rerun with nothing to do
+    // only when that rerun would print just what this stamp tells: every
+    // run stored and none failed, the whole plan, no warning of planning.
+    let stampable = report.table.is_some()
+        && report.failed.is_empty()
+        && options.shard.is_none()
+        && std::env::var_os(INJECT_PANIC_VAR).is_none()
+        && plan.identical_variants().is_empty();
+    let source = plan.source();
     // The summary is computed from runs.parquet on disk: the plan and the
     // records (at a million runs, gigabytes) are freed before it.
     let analysis = plan.analysis().clone();
     drop(plan);
     drop(std::mem::take(&mut report.records));
-    let summaries = match report.table {
-        Some(_) => Some(
-            summarize_results(&report.dir, &analysis)
-                .kind_context(|| format!("cannot summarise {}", report.dir.display()))?,
-        ),
+    let groups = match report.table {
+        Some(_) => {
+            let summaries = summarize_results(&report.dir, &analysis)
+                .kind_context(|| format!("cannot summarise {}", report.dir.display()))?;
+            let groups = summaries.summary.height();
+            let text = (groups <= MAX_PRINTED_GROUPS)
+                .then(|| summary_text(&summaries.summary, &summaries.analysis));
+            Some((groups, text))
+        }
         None => None,
     };
+    if stampable && let Some((groups, summary)) = &groups {
+        let completion = Completion {
+            counts,
+            total: report.total,
+            ok: report.ok,
+            diverged: report.diverged,
+            groups: *groups,
+            summary: summary.clone(),
+        };
+        // No stamp (a directory that cannot be hashed, a full disk) costs
+        // only the next rerun's speed: it takes the whole path.
+        if let Ok(key) = RerunKey::new(&source.digest) {
+            let _ = stamp::stamp(&lock, &key, &completion);
+        }
+    }
+    drop(lock);
     // One line on stderr (quiet or not) when results were lost: those runs
     // ran, but nothing of them is kept; the next `run` runs them again.
     let unstored = report.failed.iter().filter(|f| f.not_stored()).count();
@@ -145,14 +184,73 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         );
     }
     printed?;
-    if let Some(summaries) = &summaries {
-        print_groups(summaries, &report.dir)?;
+    if let Some((groups, summary)) = &groups {
+        print_groups(*groups, summary.as_deref(), &report.dir)?;
     }
     if report.failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
         Ok(ExitCode::from(EXIT_FAILURE))
     }
+}
+
+/// A rerun with nothing to do, told from the directory's completion stamp
+/// (`runner::stamp`) without planning, reading a record or rebuilding a
+/// table: what the whole path would print (the same lines, byte for byte)
+/// and its exit status. `None` whenever there is a doubt: a flag that
+/// changes what runs (`--force`, `--shard`, `--networks-only`, fault
+/// injection), a file with problems, no stamp, another build or text, any
+/// change on disk, the directory busy; then the whole path runs and says
+/// what it finds.
+fn rerun_from_stamp(
+    args: &RunArgs,
+    jobs: usize,
+    mode: ProgressMode,
+) -> Option<Result<ExitCode, CommandError>> {
+    if args.force
+        || args.shard.is_some()
+        || args.networks_only
+        || std::env::var_os(INJECT_PANIC_VAR).is_some()
+    {
+        return None;
+    }
+    let source = Plan::source_of(&args.experiment, &args.set).ok()??;
+    let dir = args.out.join(&source.name);
+    // No lock is taken (nor the directory made) where no stamp is.
+    if !std::fs::symlink_metadata(Layout::new(&dir).completion_stamp()).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let key = RerunKey::new(&source.digest).ok()?;
+    let lock = ResultsLock::acquire(&dir, LockMode::Exclusive).ok()?;
+    let done = stamp::completed(&lock, &key)?;
+    drop(lock);
+    if done.total > 0 {
+        ConsoleProgress::new(mode, &source.name).reused(done.total, done.total, &dir);
+    }
+    let report = BatchReport {
+        dir: dir.clone(),
+        total: done.total,
+        shard: None,
+        table: Some(Layout::new(&dir).runs_table()),
+        reused: done.total,
+        executed: 0,
+        networks: 0,
+        networks_trained: 0,
+        ok: done.ok,
+        diverged: done.diverged,
+        failed: Vec::new(),
+        run_seconds: 0.0,
+        simulation_seconds: 0.0,
+        worker_seconds: 0.0,
+        records: Vec::new(),
+    };
+    let printed = print_summary(&source.name, &done.counts, &report, jobs)
+        .and_then(|()| print_groups(done.groups, done.summary.as_deref(), &dir));
+    Some(
+        printed
+            .map(|()| ExitCode::SUCCESS)
+            .map_err(CommandError::from),
+    )
 }
 
 /// Environment variable with which polars sizes its own thread pool
@@ -182,29 +280,33 @@ pub(super) fn keep_to_threads(jobs: usize) -> anyhow::Result<()> {
 /// Most groups whose summary table `run` prints.
 const MAX_PRINTED_GROUPS: usize = 30;
 
-/// The summary table (mean and 95 % CI of the analysis metrics per group)
-/// when there are at most [`MAX_PRINTED_GROUPS`] groups, then the command
-/// that writes the report.
-fn print_groups(summaries: &Summaries, dir: &Path) -> anyhow::Result<()> {
-    let groups = summaries.summary.height();
+/// The summary table's path and size, the table itself (mean and 95 % CI
+/// of the analysis metrics per group; given when there are at most
+/// [`MAX_PRINTED_GROUPS`] groups), then the command that writes the report.
+fn print_groups(groups: usize, summary: Option<&str>, dir: &Path) -> anyhow::Result<()> {
     outln!(
         "  summary: {} ({groups} group{})",
         Layout::new(dir).summary_table().display(),
         if groups == 1 { "" } else { "s" }
     );
-    if groups <= MAX_PRINTED_GROUPS {
-        out!("{}", summary_text(&summaries.summary, &summaries.analysis));
+    if let Some(summary) = summary {
+        out!("{summary}");
     }
     outln!("report: neurointerface report {}", dir.display());
     Ok(())
 }
 
 /// The summary on stdout: counts, throughput, each failed run, the table's path.
-fn print_summary(plan: &Plan, report: &BatchReport, jobs: usize) -> anyhow::Result<()> {
+fn print_summary(
+    name: &str,
+    counts: &str,
+    report: &BatchReport,
+    jobs: usize,
+) -> anyhow::Result<()> {
     outln!(
         "{}: {} ({} run now, {} already done, {} network{} of which {} trained) on {jobs} thread{}",
-        plan.name(),
-        super::plan::counts(plan),
+        name,
+        counts,
         report.executed,
         report.reused,
         report.networks,

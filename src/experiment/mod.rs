@@ -36,6 +36,6 @@ mod spec;
 
 pub use cell_map::CellRun;
 pub use derive::Deriver;
-pub use plan::{Plan, PlannedRun};
+pub use plan::{Plan, PlanSource, PlannedRun};
 pub use search::{Holdout, KeyRange, SearchKey, SearchSpec};
 pub use spec::{RecordSpec, load_analysis};

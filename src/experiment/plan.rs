@@ -51,6 +51,36 @@ pub struct Plan {
     pub runs: Vec<PlannedRun>,
 }
 
+/// An experiment file's identity before planning ([`Plan::source_of`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlanSource {
+    /// The experiment's name (its directory under the results root).
+    pub name: String,
+    /// SHA-256 (hex) of the file's text and the `--set` strings, each
+    /// preceded by its length.
+    pub digest: String,
+}
+
+impl PlanSource {
+    fn of(spec: &ExperimentSpec) -> Self {
+        use sha2::Digest;
+        let (text, sets) = &*spec.source;
+        let mut hasher = sha2::Sha256::new();
+        for part in std::iter::once(text).chain(sets) {
+            hasher.update((part.len() as u64).to_le_bytes());
+            hasher.update(part.as_bytes());
+        }
+        Self {
+            name: spec.name.clone(),
+            digest: hasher
+                .finalize()
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
+        }
+    }
+}
+
 /// What one cell of the grid gave.
 enum Cell {
     /// Skipped by an exclusion.
@@ -79,6 +109,22 @@ impl Plan {
     ) -> Result<Self, ConfigError> {
         let (spec, issues) = ExperimentSpec::load(path, sets)?;
         Self::build_observed(spec, issues, progress)
+    }
+
+    /// What [`Plan::load`] would plan, without expanding the grid: the
+    /// experiment's name and a digest of everything the plan depends on
+    /// (the file's text and the `--set` strings), for a rerun to find its
+    /// directory and trust its completion stamp (`runner::stamp`).
+    /// `Ok(None)` when the file has problems ([`Plan::load`] reports them).
+    pub fn source_of(path: &Path, sets: &[String]) -> Result<Option<PlanSource>, ConfigError> {
+        let (spec, issues) = ExperimentSpec::load(path, sets)?;
+        Ok(issues.is_empty().then(|| PlanSource::of(&spec)))
+    }
+
+    /// The plan's [`PlanSource`]: what [`Plan::source_of`] gives for the
+    /// text it was planned from.
+    pub fn source(&self) -> PlanSource {
+        PlanSource::of(&self.spec)
     }
 
     /// As [`Plan::load`], from YAML text: `file` names it in messages,

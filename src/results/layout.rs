@@ -28,6 +28,8 @@ const SLURM_DIR: &str = "slurm";
 const SLURM_LOGS_DIR: &str = "logs";
 /// The lock file of the directory; a shard's is `.lock.shard-K-of-N`.
 pub const LOCK_FILE: &str = ".lock";
+/// The completion stamp of a finished batch (`runner::stamp`).
+const COMPLETION_STAMP: &str = ".complete";
 /// Beside the experiment directories, under the results root `DIR`: the
 /// networks' cache (`DIR/cache/nn/<key>.json`), shared by the experiments.
 const CACHE_DIR: &str = "cache";
@@ -175,6 +177,27 @@ impl Layout {
     pub(crate) fn is_shard_lock_name(name: &str) -> bool {
         name.strip_prefix(LOCK_FILE)
             .is_some_and(|rest| rest.starts_with(".shard-"))
+    }
+
+    /// `.complete`: the completion stamp (`runner::stamp`).
+    pub fn completion_stamp(&self) -> PathBuf {
+        self.dir.join(COMPLETION_STAMP)
+    }
+
+    /// Whether `name` (a file name in the directory) is the completion
+    /// stamp or one of its temporaries (`..complete.tmp.<pid>.<n>`).
+    pub(crate) fn is_stamp_name(name: &str) -> bool {
+        name == COMPLETION_STAMP
+            || name
+                .strip_prefix('.')
+                .and_then(|rest| rest.strip_prefix(COMPLETION_STAMP))
+                .is_some_and(|rest| rest.starts_with(".tmp."))
+    }
+
+    /// Whether `name` (in the directory) is a folder that commands other
+    /// than `run` keep there: `search/` (`tune`), `slurm/` (`slurm`).
+    pub(crate) fn is_other_commands_dir(name: &str) -> bool {
+        name == SEARCH_DIR || name == SLURM_DIR
     }
 
     /// `slurm/`: the batch scripts of a sharded run.

@@ -14,6 +14,7 @@
 //! | `importance.parquet` | which factor matters: one row per effect | `report` |
 //! | `shards/shard-K-of-N.json` | a shard's manifest (`manifest`) | `run --shard` |
 //! | `.lock`, `.lock.shard-K-of-N` | who writes the directory (`runner::lock`) | `run`, `merge` |
+//! | `.complete` | the completion stamp: the digest of the results a finished batch left, so a rerun with nothing to do skips the work (`runner::stamp`) | `run` |
 //! | `slurm/` | the batch scripts of a sharded run, their frozen `experiment.yaml`, `logs/` | `slurm` |
 //!
 //! Beside the experiment directories, `DIR/cache/` holds the trained
@@ -39,8 +40,8 @@ mod record;
 mod records;
 mod snapshot;
 
-pub(crate) use checksum::sha256_hex;
 pub use checksum::{RecordsDigest, records_digest};
+pub(crate) use checksum::{hex as hex_digest, sha256_hex};
 pub use error::{
     Distrust, FileDistrust, PackError, RecordError, RecordPlace, StoreError, TrajectoryError,
 };

@@ -216,6 +216,16 @@ impl ResultsLock {
         }
     }
 
+    /// The experiment directory it locks.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// How it is held.
+    pub fn mode(&self) -> LockMode {
+        self.mode
+    }
+
     /// Deletes the `.lock.shard-*` files of earlier shards. Only an
     /// exclusive holder may (no shard can hold one meanwhile); a shard's
     /// call does nothing. Returns how many were deleted.

@@ -7,7 +7,8 @@
 //! shape), `networks` (the training phase), `trajectory_writer` (a run's
 //! trajectory part file, streamed), `table` (`runs.parquet` from the records), `verify` (the tables
 //! against the records they were built from), `lock` (one writer per results
-//! directory), `merge` (assembling shards), `sharding` (the split of a plan
+//! directory), `merge` (assembling shards), `stamp` (the completion stamp a rerun with
+//! nothing to do trusts), `sharding` (the split of a plan
 //! into shards), `observer` (the events a batch reports). What is stored
 //! where, and the records themselves, are [`crate::results`]'.
 
@@ -19,6 +20,7 @@ mod networks;
 mod observer;
 mod scheduler;
 mod sharding;
+pub mod stamp;
 pub use sharding::shard_balance;
 mod table;
 pub(crate) use table::run_row;
@@ -31,7 +33,9 @@ pub use evaluator::Evaluator;
 pub use lock::{LockError, LockMode, ResultsLock};
 pub use merge::{MergeError, MergeReport, MissingRun, merge};
 pub use observer::{Phase, RunObserver};
-pub use scheduler::{BatchReport, FailedRun, RunOptions, RunnerError, run_plan};
+pub use scheduler::{
+    BatchReport, FailedRun, RunOptions, RunnerError, lock_for, run_plan, run_plan_locked,
+};
 pub use verify::{
     StaleTables, Staleness, TableCheck, TableCheckError, check_table_alone, check_tables,
 };

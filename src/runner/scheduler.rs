@@ -56,6 +56,12 @@ pub enum RunnerError {
     /// The experiment directory is in use by another process.
     #[error(transparent)]
     Lock(#[from] super::lock::LockError),
+    /// [`run_plan_locked`] was given a lock of another directory or mode.
+    #[error("the lock held is not the one for {}", dir.display())]
+    WrongLock {
+        /// The experiment directory the plan runs into.
+        dir: PathBuf,
+    },
     /// The thread pool could not be built.
     #[error("cannot start {jobs} worker threads: {message}")]
     Threads {
@@ -137,12 +143,41 @@ pub fn run_plan(
     options: &RunOptions,
     observer: &dyn RunObserver,
 ) -> Result<BatchReport, RunnerError> {
+    let lock = lock_for(plan, out, options)?;
+    run_plan_locked(plan, out, options, observer, &lock)
+}
+
+/// The lock [`run_plan_locked`] needs for `plan` run into `out` with
+/// `options`: the exclusive lock of `out/<name>/`, or a shard's.
+pub fn lock_for(plan: &Plan, out: &Path, options: &RunOptions) -> Result<ResultsLock, RunnerError> {
+    let mode = match options.shard {
+        Some(shard) => LockMode::Shard(shard),
+        None => LockMode::Exclusive,
+    };
+    Ok(ResultsLock::acquire(&out.join(plan.name()), mode)?)
+}
+
+/// As [`run_plan`], under `lock` ([`lock_for`]), which the caller holds on
+/// after the batch (to summarise and stamp the directory before anyone
+/// else writes it). Any other lock is [`RunnerError::WrongLock`].
+pub fn run_plan_locked(
+    plan: &Plan,
+    out: &Path,
+    options: &RunOptions,
+    observer: &dyn RunObserver,
+    lock: &ResultsLock,
+) -> Result<BatchReport, RunnerError> {
     let dir = out.join(plan.name());
     let mode = match options.shard {
         Some(shard) => LockMode::Shard(shard),
         None => LockMode::Exclusive,
     };
-    let lock = ResultsLock::acquire(&dir, mode)?;
+    if lock.dir() != dir || lock.mode() != mode {
+        return Err(RunnerError::WrongLock { dir });
+    }
+    // The stamp goes first: from here on the directory may change. (One
+    // that cannot be removed is no risk: any change voids it.)
+    let _ = super::stamp::unstamp(&dir);
     // Under the exclusive lock no other process writes here, so leftover
     // temporaries are stale whoever made them; a shard cleans nothing (its
     // neighbours may be writing from other machines).
@@ -195,7 +230,6 @@ pub fn run_plan(
     let networks =
         pool.install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, observer));
     if options.networks_only {
-        drop(lock);
         return Ok(BatchReport {
             dir: store.dir().to_path_buf(),
             total: part_total,
@@ -261,7 +295,6 @@ pub fn run_plan(
         ];
         store.write_manifest(shard, part_total, Some(counts))?;
     }
-    drop(lock);
     Ok(BatchReport {
         dir: store.dir().to_path_buf(),
         total: part_total,

@@ -2,8 +2,9 @@
 # Sweeps at scale (issue 24): a grid of 10 s runs with the fuzzy term
 # (27 rules), 50 eta x 40 mass factors x 50 masses = 100,000 runs, or with
 # 10 inertias as well, 1,000,000. Each phase is timed as a whole process
-# with /usr/bin/time (wall, peak RSS): plan, run (--jobs 2), a no-op rerun,
-# report; then bytes on disk per run and the report's size.
+# with /usr/bin/time (wall, peak RSS): plan, run (--jobs 2), a no-op rerun
+# (its completion stamp trusted), the same without the stamp, report; then
+# bytes on disk per run and the report's size.
 #
 # Usage: scripts/bench_scale.sh [100000|1000000] [OUT_DIR]
 #   (default 100000; OUT_DIR default a temporary directory, removed after)
@@ -38,6 +39,11 @@ t() { /usr/bin/time -f "$1: %e s wall, %M KB peak RSS" "${@:2}"; }
 t plan "$bin" plan "$work/scale.yaml" > /dev/null
 t run "$bin" run "$work/scale.yaml" --out "$work/out" --jobs 2 --quiet > /dev/null
 t "no-op rerun" "$bin" run "$work/scale.yaml" --out "$work/out" --jobs 2 --quiet > /dev/null
+# The whole path of a rerun (what a directory changed since its completion
+# stamp, or without one, costs): without the stamp, every record is checked
+# and the tables rebuilt; the rerun stamps the directory again.
+rm "$work/out/scale/.complete"
+t "no-op rerun, whole path" "$bin" run "$work/scale.yaml" --out "$work/out" --jobs 2 --quiet > /dev/null
 t report "$bin" report "$work/out/scale" --out "$work/report" > /dev/null
 bytes=$(du -sb "$work/out/scale" | cut -f1)
 echo "on disk: $bytes bytes, $((bytes / runs)) bytes a run (records $(du -sb "$work/out/scale/runs" | cut -f1) bytes)"

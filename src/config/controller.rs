@@ -1,5 +1,7 @@
 //! `controller:` — what the controller believes and which terms it adds (docs/model.md §4, §6, §9).
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use super::check::Checker;
@@ -106,8 +108,12 @@ pub struct ControllerConfig {
     pub pd: Option<PdConfig>,
     /// Per-wheel saturation |τ| ≤ limit [N m], > 0; default none.
     pub torque_limit: Option<f64>,
-    /// Neural inverse model (used when `feedforward: nn`).
-    pub nn: NnConfig,
+    /// Neural inverse model (used when `feedforward: nn`). Behind an
+    /// [`Arc`] so that the runs of a plan whose sections are the same
+    /// (bit for bit) hold one copy ([`super::SharedSections`]): 224 bytes
+    /// and seven small vectors a run otherwise, at a million runs 0.3 GB.
+    /// Read it through `Deref`; change it with [`Arc::make_mut`].
+    pub nn: Arc<NnConfig>,
     /// Adaptive fuzzy compensator; absent or null: off, `{}`: defaults.
     pub fuzzy: Option<FuzzyConfig>,
 }
@@ -121,7 +127,7 @@ impl Default for ControllerConfig {
             feedforward_timing: FeedforwardTiming::Backward,
             pd: None,
             torque_limit: None,
-            nn: NnConfig::default(),
+            nn: Arc::new(NnConfig::default()),
             fuzzy: None,
         }
     }

@@ -143,7 +143,64 @@ impl Default for NnConfig {
     }
 }
 
+/// Whether two lists of reals are the same bit for bit (`-0.0` is not
+/// `0.0` here: it is written differently, so it is another configuration).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+impl WheelSignal {
+    /// Bit-for-bit equality ([`NnConfig::is_identical`]).
+    fn is_identical(&self, other: &Self) -> bool {
+        let Self {
+            amplitude,
+            period,
+            phase,
+        } = self;
+        same_bits(amplitude, &other.amplitude)
+            && same_bits(period, &other.period)
+            && same_bits(phase, &other.phase)
+    }
+}
+
 impl NnConfig {
+    /// Whether `other` is this section bit for bit, so that one copy may
+    /// stand for both without changing a byte of what is written (`==`
+    /// takes `-0.0` for `0.0`). Every field is named, so a new one cannot
+    /// be forgotten here.
+    pub(crate) fn is_identical(&self, other: &Self) -> bool {
+        let Self {
+            hidden,
+            features,
+            epochs,
+            learning_rate,
+            target_mse,
+            init_range,
+            seed,
+            training:
+                TrainingConfig {
+                    duration,
+                    right,
+                    left,
+                },
+        } = self;
+        *hidden == other.hidden
+            && *features == other.features
+            && *epochs == other.epochs
+            && same_bits(
+                &[*learning_rate, *target_mse, *init_range, *duration],
+                &[
+                    other.learning_rate,
+                    other.target_mse,
+                    other.init_range,
+                    other.training.duration,
+                ],
+            )
+            && *seed == other.seed
+            && right.is_identical(&other.training.right)
+            && left.is_identical(&other.training.left)
+    }
+
     /// Check sizes and ranges; `dt` is the run's Δt (the training data use it too).
     pub(crate) fn validate(&self, dt: f64, c: &mut Checker) {
         if self.hidden.is_empty() {

@@ -269,3 +269,50 @@ fn an_integer_beyond_64_bits_says_what_is_allowed() {
     let p = problems("sim:\n  duration: 1.0e26\n");
     assert!(p[0].message.contains("at most 1e8"), "{:?}", p);
 }
+
+#[test]
+fn sections_are_shared_only_when_the_same_bit_for_bit() {
+    let valid = |edit: &dyn Fn(&mut NnConfig)| {
+        let mut config = RunConfig::default();
+        edit(Arc::make_mut(&mut config.controller.nn));
+        config.validate().unwrap()
+    };
+    let mut sections = SharedSections::default();
+    let mut first = valid(&|_| {});
+    let mut same = valid(&|_| {});
+    let mut negative_zero = valid(&|nn| nn.training.right.phase[1] = -0.0);
+    let mut other = valid(&|nn| nn.learning_rate = 0.02);
+    for config in [&mut first, &mut same, &mut negative_zero, &mut other] {
+        sections.share(config);
+    }
+    let nn = |c: &ValidRunConfig| Arc::clone(&c.controller.nn);
+    assert!(Arc::ptr_eq(&nn(&first), &nn(&same)));
+    // `==` takes -0.0 for 0.0, but it is written "-0.0": a section of its own.
+    assert_eq!(*nn(&first), *nn(&negative_zero));
+    assert!(!Arc::ptr_eq(&nn(&first), &nn(&negative_zero)));
+    assert_eq!(
+        negative_zero.controller.nn.training.right.phase[1].to_bits(),
+        (-0.0f64).to_bits()
+    );
+    assert!(!Arc::ptr_eq(&nn(&first), &nn(&other)));
+    assert_eq!(other.controller.nn.learning_rate, 0.02);
+    // A configuration shared elsewhere is left as it is.
+    let mut held = valid(&|_| {});
+    let elsewhere = held.clone();
+    sections.share(&mut held);
+    assert!(!Arc::ptr_eq(&nn(&first), &nn(&held)));
+    assert!(Arc::ptr_eq(&nn(&elsewhere), &nn(&held)));
+    // Past the limit the oldest section is forgotten, the recent ones kept.
+    for k in 0..MAX_SHARED_SECTIONS + 2 {
+        let mut config = valid(&|nn| nn.seed = 100 + k as u64);
+        sections.share(&mut config);
+    }
+    let mut again = valid(&|_| {});
+    sections.share(&mut again);
+    assert!(!Arc::ptr_eq(&nn(&first), &nn(&again)), "forgotten");
+    let mut recent = valid(&|nn| nn.seed = 100 + MAX_SHARED_SECTIONS as u64 + 1);
+    let mut recent_again = recent.clone().into_inner().validate().unwrap();
+    sections.share(&mut recent);
+    sections.share(&mut recent_again);
+    assert!(Arc::ptr_eq(&nn(&recent), &nn(&recent_again)));
+}

@@ -163,7 +163,7 @@ mod tests {
         let with = |kind, hidden: Vec<usize>| {
             let mut config = RunConfig::default();
             config.controller.feedforward = kind;
-            config.controller.nn.hidden = hidden;
+            std::sync::Arc::make_mut(&mut config.controller.nn).hidden = hidden;
             step_cost(&config)
         };
         assert_eq!(with(FeedforwardKind::None, vec![20]), 0);

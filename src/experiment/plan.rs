@@ -25,7 +25,7 @@ use super::planned::run_id_of_json;
 use super::problems::{self, CellProblem, FileProblems};
 use super::search::SearchSpec;
 use super::spec::{ExperimentSpec, RecordSpec, VARIANT_AXIS};
-use crate::config::{ConfigError, ConfigIssue, RunConfig, ValidRunConfig};
+use crate::config::{ConfigError, ConfigIssue, RunConfig, SharedSections, ValidRunConfig};
 
 /// Attempts at recovering from type errors in one cell (each one found
 /// removes the offending value and tries again, so that several type
@@ -337,6 +337,8 @@ struct Distinct {
     by_id: HashMap<String, usize>,
     runs: Vec<PlannedRun>,
     axis_values: AxisValues,
+    /// The configuration sections the runs have the same, held once.
+    sections: SharedSections,
 }
 
 /// Most distinct values of one axis that are shared between runs: past
@@ -435,6 +437,7 @@ impl Distinct {
                     let mut run = *run;
                     run.index = self.runs.len();
                     run.axes = self.axis_values.share(axes);
+                    self.sections.share(&mut run.config);
                     self.by_id.insert(run.id.clone(), self.runs.len());
                     self.runs.push(run);
                 }
@@ -566,6 +569,25 @@ mod tests {
         assert!(same(&p.runs[0], &p.runs[1], 0) && same(&p.runs[0], &p.runs[2], 0));
         assert!(!same(&p.runs[0], &p.runs[3], 0));
         assert!(same(&p.runs[0], &p.runs[3], 1) && !same(&p.runs[0], &p.runs[1], 1));
+    }
+
+    #[test]
+    fn runs_with_the_same_network_section_share_one_copy_and_write_the_same_json() {
+        let p = plan(
+            "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11.5]\n  controller.nn.learning_rate: [0.01, 0.02]\n",
+        );
+        assert_eq!(p.runs.len(), 4);
+        let nn = |i: usize| &p.runs[i].config.controller.nn;
+        // Mass outer, learning rate inner: runs 0 and 2 have one section.
+        assert!(Arc::ptr_eq(nn(0), nn(2)) && Arc::ptr_eq(nn(1), nn(3)));
+        assert!(!Arc::ptr_eq(nn(0), nn(1)));
+        assert_eq!((nn(0).learning_rate, nn(1).learning_rate), (0.01, 0.02));
+        // Sharing changes no byte: each configuration still hashes to its
+        // run id, as it did when it was resolved on its own.
+        for run in &p.runs {
+            let json = serde_json::to_string(&*run.config).unwrap();
+            assert_eq!(super::super::planned::run_id_of_json(&json), run.id);
+        }
     }
 
     #[test]

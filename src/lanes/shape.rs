@@ -121,7 +121,7 @@ impl LaneShape {
                     right: _,
                     left: _,
                 },
-        } = nn;
+        } = &**nn;
         let fuzzy = match fuzzy {
             None => None,
             Some(FuzzyConfig {

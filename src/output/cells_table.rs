@@ -78,12 +78,6 @@ pub(crate) fn cells_frame_of(runs: &DataFrame, cells: &DataFrame) -> PolarsResul
         .u64()?
         .iter()
         .collect();
-    let mut row_of = std::collections::HashMap::with_capacity(run_index.len());
-    for (row, index) in run_index.iter().enumerate() {
-        if let Some(index) = index {
-            row_of.insert(*index, row as IdxSize);
-        }
-    }
     let wanted = cells.column(RUN_INDEX)?.cast(&DataType::UInt64)?;
     // The cells' own variant and replicate, where runs.parquet has them.
     let own_column = |name: &str| -> PolarsResult<Option<Column>> {
@@ -96,6 +90,32 @@ pub(crate) fn cells_frame_of(runs: &DataFrame, cells: &DataFrame) -> PolarsResul
         Ok(Some(own.cast(runs.column(name)?.dtype())?))
     };
     let (variant, replicate) = (own_column(VARIANT)?, own_column(REPLICATE)?);
+    // A plan without duplicates (every grid without a merged run): runs
+    // 0, 1, … in their rows, cell i served by run i, so the expansion is
+    // `runs` itself with the cells' own labels, its columns shared, not
+    // copied (at a million runs, 0.3 GB, and no hash map or set built).
+    let one_to_one = wanted.len() == run_index.len()
+        && wanted
+            .u64()?
+            .iter()
+            .zip(&run_index)
+            .enumerate()
+            .all(|(i, (w, r))| w == Some(i as u64) && *r == Some(i as u64));
+    if one_to_one {
+        let mut expanded = runs.clone();
+        for (name, own) in [(VARIANT, variant), (REPLICATE, replicate)] {
+            if let Some(own) = own {
+                expanded.with_column(own.with_name(name.into()))?;
+            }
+        }
+        return Ok(expanded);
+    }
+    let mut row_of = std::collections::HashMap::with_capacity(run_index.len());
+    for (row, index) in run_index.iter().enumerate() {
+        if let Some(index) = index {
+            row_of.insert(*index, row as IdxSize);
+        }
+    }
     let text_of = |c: &Option<Column>, i: usize| -> PolarsResult<String> {
         Ok(match c {
             Some(c) => c.get(i)?.to_string(),
@@ -231,6 +251,43 @@ mod tests {
             .iter()
             .collect();
         assert_eq!(reps, [Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn cells_served_one_by_one_give_the_runs_with_the_cells_own_labels() {
+        let runs = DataFrame::new(
+            3,
+            vec![
+                Column::new(RUN_INDEX.into(), [0u64, 1, 2]),
+                Column::new(VARIANT.into(), ["a", "b", "c"]),
+                Column::new("m".into(), [1.5f64, 2.5, 3.5]),
+            ],
+        )
+        .unwrap();
+        let rows: Vec<CellRow<'_>> = ["x", "b", "c"]
+            .iter()
+            .enumerate()
+            .map(|(c, v)| CellRow {
+                cell: c,
+                run_index: c,
+                variant: Some(v),
+                replicate: None,
+            })
+            .collect();
+        let out = cells_frame_of(&runs, &cells_frame(true, false, &rows).unwrap()).unwrap();
+        assert_eq!(out.get_column_names(), runs.get_column_names());
+        let variants: Vec<Option<&str>> =
+            out.column(VARIANT).unwrap().str().unwrap().iter().collect();
+        assert_eq!(variants, [Some("x"), Some("b"), Some("c")]);
+        let m: Vec<Option<f64>> = out.column("m").unwrap().f64().unwrap().iter().collect();
+        assert_eq!(m, [Some(1.5), Some(2.5), Some(3.5)]);
+        // Out of order, the same cells take the general path to the same rows.
+        let shuffled = runs
+            .take(&IdxCa::from_vec("r".into(), vec![2, 0, 1]))
+            .unwrap();
+        let again = cells_frame_of(&shuffled, &cells_frame(true, false, &rows).unwrap()).unwrap();
+        let m: Vec<Option<f64>> = again.column("m").unwrap().f64().unwrap().iter().collect();
+        assert_eq!(m, [Some(1.5), Some(2.5), Some(3.5)]);
     }
 
     #[test]

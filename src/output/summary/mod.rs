@@ -156,16 +156,20 @@ pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFram
         let c = counts.columns()[n_keys + i].cast(&DataType::UInt32)?;
         out.push(c.with_name((*name).into()));
     }
-    // The rows of each group, from polars' group positions.
-    let rows: Vec<Vec<usize>> = groups
-        .iter()
-        .map(|g| match g {
-            GroupsIndicator::Idx((_, idx)) => idx.iter().map(|&i| i as usize).collect(),
-            GroupsIndicator::Slice([first, len]) => {
-                (first as usize..(first + len) as usize).collect()
-            }
-        })
-        .collect();
+    // The rows of each group, from polars' group positions, in one flat
+    // list: group g's are `members[starts[g]..starts[g + 1]]` (at a million
+    // groups of one run, two allocations instead of a million).
+    let mut starts: Vec<usize> = Vec::with_capacity(height + 1);
+    let mut members: Vec<IdxSize> = Vec::with_capacity(runs.height());
+    starts.push(0);
+    for g in groups.iter() {
+        match g {
+            GroupsIndicator::Idx((_, idx)) => members.extend_from_slice(idx),
+            GroupsIndicator::Slice([first, len]) => members.extend(first..first + len),
+        }
+        starts.push(members.len());
+    }
+    let rows = starts.windows(2).map(|w| &members[w[0]..w[1]]);
     for m in &metrics {
         let values: Vec<Option<f64>> = runs
             .column(m)?
@@ -176,9 +180,9 @@ pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFram
         let mut stats: [Vec<Option<f64>>; 8] = Default::default();
         let mut n = Vec::with_capacity(height);
         let mut sample = Vec::new();
-        for (g, group) in rows.iter().enumerate() {
+        for (g, group) in rows.clone().enumerate() {
             sample.clear();
-            sample.extend(group.iter().filter_map(|&r| values[r]));
+            sample.extend(group.iter().filter_map(|&r| values[r as usize]));
             let summary = describe(&sample)
                 .map_err(|e| polars_err!(ComputeError: "{m}, group {}: {e}", g + 1))?;
             n.push(sample.len() as u32);

@@ -123,6 +123,19 @@ impl RunConfig {
         config.validate()
     }
 
+    /// As [`RunConfig::from_value`], without tracking where in the tree
+    /// deserialisation is (a quarter of its time): for a caller that
+    /// redoes a failure with [`RunConfig::from_value`] to say where, as
+    /// planning does. `None` when the tree is not a valid configuration.
+    pub(crate) fn from_value_unlocated(value: serde_yaml_ng::Value) -> Option<ValidRunConfig> {
+        let value = match value {
+            serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
+            other => other,
+        };
+        let config: RunConfig = serde_yaml_ng::from_value(value).ok()?;
+        config.validate().ok()
+    }
+
     /// Every range problem of the whole configuration.
     pub(crate) fn issues(&self) -> Vec<ConfigIssue> {
         let mut c = Checker::new();

@@ -199,11 +199,14 @@ pub(crate) fn set_path(tree: &mut Value, path: &str, value: &Value) {
                 *node = Value::Mapping(Mapping::new());
             }
             let Value::Mapping(m) = node else { return };
-            let key = Value::String(segment.to_string());
-            if !m.contains_key(&key) {
-                m.insert(key.clone(), Value::Null);
+            // Looked up by the text (hashed as the string key it is): the
+            // key is allocated only when it is new.
+            if !m.contains_key(segment) {
+                m.insert(Value::String(segment.to_string()), Value::Null);
             }
-            let Some(child) = m.get_mut(&key) else { return };
+            let Some(child) = m.get_mut(segment) else {
+                return;
+            };
             node = child;
         }
     }

@@ -178,10 +178,13 @@ impl Plan {
         // number of threads, and memory holds the distinct runs (with each
         // one's cell indices) and one chunk, never a resolved copy of every
         // cell (a million cells that merge into one run took 1.5 GB).
-        let mut distinct = Distinct::default();
-        for start in (0..cells).step_by(CHUNK_CELLS) {
+        //
+        // The merge is serial (about a fifth of planning), so the next
+        // chunk is resolved while one is merged: the order of the merges,
+        // and so the plan, is the same.
+        let resolve = |start: usize| -> Vec<Cell> {
             let end = (start + CHUNK_CELLS).min(cells);
-            let outcomes: Vec<Cell> = (start..end)
+            (start..end)
                 .into_par_iter()
                 .map(|n| {
                     if excluded[n] {
@@ -190,9 +193,20 @@ impl Plan {
                         resolve_cell(&spec, &grid, n, cells > 1)
                     }
                 })
-                .collect();
-            distinct.merge(start, outcomes, &mut problems);
-            progress(end, cells);
+                .collect()
+        };
+        let mut distinct = Distinct::default();
+        let mut start = 0;
+        let mut resolved = (cells > 0).then(|| resolve(0));
+        while let Some(outcomes) = resolved.take() {
+            let next = start + CHUNK_CELLS;
+            let ((), following) = rayon::join(
+                || distinct.merge(start, outcomes, &mut problems),
+                || (next < cells).then(|| resolve(next)),
+            );
+            progress(next.min(cells), cells);
+            resolved = following;
+            start = next;
         }
         let runs = distinct.runs;
         if !problems.is_empty() {
@@ -250,11 +264,11 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
     // Which axes the tree holds as written, before serde takes the tree: a
     // valid cell's tree is never cloned.
     let kept = kept_axes(spec, grid, &choice, &tree);
-    let config = match RunConfig::from_value(tree) {
-        Ok(config) => config,
+    let config = match RunConfig::from_value_unlocated(tree) {
+        Some(config) => config,
         // A problem: the writers in full, with their sources, and every
-        // issue of the cell.
-        Err(_) => {
+        // issue of the cell, located.
+        None => {
             let writers = cell::writers(spec, grid, &choice);
             match check_tree(cell::build_tree(&writers)) {
                 Ok(config) => config,

@@ -113,13 +113,8 @@ impl RunConfig {
     pub(crate) fn from_value(
         value: serde_yaml_ng::Value,
     ) -> Result<ValidRunConfig, Vec<ConfigIssue>> {
-        let value = match value {
-            // An empty file is a run with every default.
-            serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
-            other => other,
-        };
-        let config: RunConfig =
-            serde_path_to_error::deserialize(value).map_err(|e| vec![serde_issue(&e)])?;
+        let config: RunConfig = serde_path_to_error::deserialize(empty_is_defaults(value))
+            .map_err(|e| vec![serde_issue(&e)])?;
         config.validate()
     }
 
@@ -128,11 +123,7 @@ impl RunConfig {
     /// redoes a failure with [`RunConfig::from_value`] to say where, as
     /// planning does. `None` when the tree is not a valid configuration.
     pub(crate) fn from_value_unlocated(value: serde_yaml_ng::Value) -> Option<ValidRunConfig> {
-        let value = match value {
-            serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
-            other => other,
-        };
-        let config: RunConfig = serde_yaml_ng::from_value(value).ok()?;
+        let config: RunConfig = serde_yaml_ng::from_value(empty_is_defaults(value)).ok()?;
         config.validate().ok()
     }
 
@@ -216,6 +207,15 @@ impl ValidRunConfig {
     /// costs no memory).
     pub fn shared(&self) -> &Arc<RunConfig> {
         &self.0
+    }
+}
+
+/// The tree a run configuration is read from: an empty file (null) is a
+/// run with every default.
+fn empty_is_defaults(value: serde_yaml_ng::Value) -> serde_yaml_ng::Value {
+    match value {
+        serde_yaml_ng::Value::Null => serde_yaml_ng::Value::Mapping(Default::default()),
+        other => other,
     }
 }
 

@@ -72,11 +72,7 @@ impl PlanSource {
         }
         Self {
             name: spec.name.clone(),
-            digest: hasher
-                .finalize()
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect(),
+            digest: super::planned::hex(&hasher.finalize()),
         }
     }
 }

@@ -49,6 +49,10 @@ pub(crate) fn run_id_of_json(json: &str) -> String {
     let mut hasher = Sha256::new();
     hasher.update(format!("neurointerface model v{}\n", crate::MODEL_VERSION));
     hasher.update(json.as_bytes());
-    let digest = hasher.finalize();
-    digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+    hex(&hasher.finalize()[..8])
+}
+
+/// Lower-case hex of `bytes`, two digits a byte (run ids, plan digests).
+pub(super) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

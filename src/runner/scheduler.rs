@@ -150,11 +150,19 @@ pub fn run_plan(
 /// The lock [`run_plan_locked`] needs for `plan` run into `out` with
 /// `options`: the exclusive lock of `out/<name>/`, or a shard's.
 pub fn lock_for(plan: &Plan, out: &Path, options: &RunOptions) -> Result<ResultsLock, RunnerError> {
-    let mode = match options.shard {
+    Ok(ResultsLock::acquire(
+        &out.join(plan.name()),
+        lock_mode(options),
+    )?)
+}
+
+/// How a batch with `options` holds its directory: a shard's lock, or
+/// the exclusive one.
+fn lock_mode(options: &RunOptions) -> LockMode {
+    match options.shard {
         Some(shard) => LockMode::Shard(shard),
         None => LockMode::Exclusive,
-    };
-    Ok(ResultsLock::acquire(&out.join(plan.name()), mode)?)
+    }
 }
 
 /// As [`run_plan`], under `lock` ([`lock_for`]), which the caller holds on
@@ -168,11 +176,7 @@ pub fn run_plan_locked(
     lock: &ResultsLock,
 ) -> Result<BatchReport, RunnerError> {
     let dir = out.join(plan.name());
-    let mode = match options.shard {
-        Some(shard) => LockMode::Shard(shard),
-        None => LockMode::Exclusive,
-    };
-    if lock.dir() != dir || lock.mode() != mode {
+    if lock.dir() != dir || lock.mode() != lock_mode(options) {
         return Err(RunnerError::WrongLock { dir });
     }
     // The stamp goes first: from here on the directory may change. (One

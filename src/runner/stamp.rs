@@ -244,12 +244,20 @@ mod tests {
         dir
     }
 
-    #[test]
-    fn a_stamp_stands_while_nothing_changes() {
+    /// A results directory stamped for the key of ("source", "program"),
+    /// under its exclusive lock (first, so that it is released before the
+    /// directory is removed).
+    fn stamped() -> (ResultsLock, RerunKey, tempfile::TempDir) {
         let dir = results_dir();
         let key = RerunKey::from_parts("source", "program");
         let lock = ResultsLock::acquire(dir.path(), LockMode::Exclusive).unwrap();
         stamp(&lock, &key, &completion()).unwrap();
+        (lock, key, dir)
+    }
+
+    #[test]
+    fn a_stamp_stands_while_nothing_changes() {
+        let (lock, key, dir) = stamped();
         assert_eq!(completed(&lock, &key), Some(completion()));
         // What other commands keep there, and the locks, are not the run's.
         fs::write(dir.path().join(crate::results::IMPORTANCE_TABLE), "x").unwrap();
@@ -292,10 +300,7 @@ mod tests {
             }),
         ];
         for (what, change) in changes {
-            let dir = results_dir();
-            let key = RerunKey::from_parts("source", "program");
-            let lock = ResultsLock::acquire(dir.path(), LockMode::Exclusive).unwrap();
-            stamp(&lock, &key, &completion()).unwrap();
+            let (lock, key, dir) = stamped();
             change(dir.path());
             assert_eq!(completed(&lock, &key), None, "{what}");
         }
@@ -303,10 +308,7 @@ mod tests {
 
     #[test]
     fn a_torn_or_edited_stamp_is_ignored() {
-        let dir = results_dir();
-        let key = RerunKey::from_parts("source", "program");
-        let lock = ResultsLock::acquire(dir.path(), LockMode::Exclusive).unwrap();
-        stamp(&lock, &key, &completion()).unwrap();
+        let (lock, key, dir) = stamped();
         let path = Layout::new(dir.path()).completion_stamp();
         let text = fs::read_to_string(&path).unwrap();
         fs::write(&path, &text[..text.len() / 2]).unwrap();

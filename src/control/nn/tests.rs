@@ -238,7 +238,7 @@ fn load_or_train_refuses_runs_without_nn_and_invalid_configs_cannot_reach_it() {
     // `load_or_train` and `train` take a validated configuration; validation
     // refuses this one.
     let mut bad = config(SMALL).into_inner();
-    std::sync::Arc::make_mut(&mut bad.controller.nn).epochs = 0;
+    nn_of(&mut bad).epochs = 0;
     let issues = bad.validate().unwrap_err();
     assert!(
         issues.iter().any(|i| i.path == "controller.nn.epochs"),
@@ -253,6 +253,11 @@ fn cache_key_is_none_without_nn() {
     let key = cache_key(&config(SMALL)).unwrap();
     assert_eq!(key.len(), 64);
     assert!(key.chars().all(|c| c.is_ascii_hexdigit()));
+}
+
+/// The network section of `c`, to edit (its own copy: [`Arc::make_mut`]).
+fn nn_of(c: &mut RunConfig) -> &mut crate::config::NnConfig {
+    Arc::make_mut(&mut c.controller.nn)
 }
 
 #[test]
@@ -274,71 +279,34 @@ fn cache_key_changes_with_everything_that_shapes_the_network() {
             "known_friction",
             Box::new(|c| c.controller.known_friction = [0.005, 0.006]),
         ),
-        (
-            "nn.hidden",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).hidden = vec![21]),
-        ),
+        ("nn.hidden", Box::new(|c| nn_of(c).hidden = vec![21])),
         (
             "nn.features",
-            Box::new(|c| {
-                std::sync::Arc::make_mut(&mut c.controller.nn).features =
-                    crate::config::NnFeatures::TapsAndDifference
-            }),
+            Box::new(|c| nn_of(c).features = crate::config::NnFeatures::TapsAndDifference),
         ),
-        (
-            "nn.epochs",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).epochs = 301),
-        ),
+        ("nn.epochs", Box::new(|c| nn_of(c).epochs = 301)),
         (
             "nn.learning_rate",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).learning_rate = 0.02),
+            Box::new(|c| nn_of(c).learning_rate = 0.02),
         ),
-        (
-            "nn.target_mse",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).target_mse = 1e-6),
-        ),
-        (
-            "nn.init_range",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).init_range = 0.4),
-        ),
-        (
-            "nn.seed",
-            Box::new(|c| std::sync::Arc::make_mut(&mut c.controller.nn).seed = 2),
-        ),
+        ("nn.target_mse", Box::new(|c| nn_of(c).target_mse = 1e-6)),
+        ("nn.init_range", Box::new(|c| nn_of(c).init_range = 0.4)),
+        ("nn.seed", Box::new(|c| nn_of(c).seed = 2)),
         (
             "nn.training.duration",
-            Box::new(|c| {
-                std::sync::Arc::make_mut(&mut c.controller.nn)
-                    .training
-                    .duration = 21.0
-            }),
+            Box::new(|c| nn_of(c).training.duration = 21.0),
         ),
         (
             "nn.training.right.amplitude",
-            Box::new(|c| {
-                std::sync::Arc::make_mut(&mut c.controller.nn)
-                    .training
-                    .right
-                    .amplitude[0] = 0.3
-            }),
+            Box::new(|c| nn_of(c).training.right.amplitude[0] = 0.3),
         ),
         (
             "nn.training.right.period",
-            Box::new(|c| {
-                std::sync::Arc::make_mut(&mut c.controller.nn)
-                    .training
-                    .right
-                    .period[1] = 3.0
-            }),
+            Box::new(|c| nn_of(c).training.right.period[1] = 3.0),
         ),
         (
             "nn.training.left.phase",
-            Box::new(|c| {
-                std::sync::Arc::make_mut(&mut c.controller.nn)
-                    .training
-                    .left
-                    .phase[0] = 1.1
-            }),
+            Box::new(|c| nn_of(c).training.left.phase[0] = 1.1),
         ),
     ];
     let mut seen = std::collections::HashSet::new();

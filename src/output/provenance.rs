@@ -68,54 +68,100 @@ impl TableTrust {
 /// have the same digest, whatever the chunking or the in-memory string
 /// type; any changed value, name, order or row changes it.
 pub fn frame_digest(frame: &DataFrame) -> PolarsResult<String> {
-    let mut hash = Sha256::new();
-    hash.update((frame.height() as u64).to_le_bytes());
-    hash.update((frame.width() as u64).to_le_bytes());
+    let mut hash = Buffered::new();
+    hash.update(&(frame.height() as u64).to_le_bytes());
+    hash.update(&(frame.width() as u64).to_le_bytes());
     for column in frame.columns() {
         let name = column.name().as_bytes();
-        hash.update((name.len() as u64).to_le_bytes());
+        hash.update(&(name.len() as u64).to_le_bytes());
         hash.update(name);
         column_values(&mut hash, column.as_materialized_series())?;
     }
     Ok(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
 
-/// One value: a presence byte, then its bytes.
-fn value(hash: &mut Sha256, bytes: Option<&[u8]>) {
+/// A SHA-256 fed through a 64 KiB buffer: the digest of the bytes given,
+/// as one `Sha256::update` of them would make it, with one call into the
+/// hash per 64 KiB instead of three per value (a million-row summary
+/// hashes 100 million values).
+struct Buffered {
+    hash: Sha256,
+    buffer: Vec<u8>,
+}
+
+impl Buffered {
+    const CAPACITY: usize = 1 << 16;
+
+    fn new() -> Self {
+        Self {
+            hash: Sha256::new(),
+            buffer: Vec::with_capacity(Self::CAPACITY),
+        }
+    }
+
+    fn update(&mut self, bytes: &[u8]) {
+        if self.buffer.len() + bytes.len() > Self::CAPACITY {
+            self.hash.update(&self.buffer);
+            self.buffer.clear();
+            if bytes.len() > Self::CAPACITY {
+                self.hash.update(bytes);
+                return;
+            }
+        }
+        self.buffer.extend_from_slice(bytes);
+    }
+
+    fn finalize(mut self) -> [u8; 32] {
+        self.hash.update(&self.buffer);
+        self.hash.finalize().into()
+    }
+}
+
+/// One 8-byte value as [`value`] hashes it, in one update.
+fn value8(hash: &mut Buffered, bytes: Option<[u8; 8]>) {
     match bytes {
-        None => hash.update([0u8]),
+        None => hash.update(&[0u8]),
         Some(bytes) => {
-            hash.update([1u8]);
-            hash.update((bytes.len() as u64).to_le_bytes());
+            let mut all = [0u8; 17];
+            all[0] = 1;
+            all[1..9].copy_from_slice(&8u64.to_le_bytes());
+            all[9..].copy_from_slice(&bytes);
+            hash.update(&all);
+        }
+    }
+}
+
+/// One value: a presence byte, then its bytes.
+fn value(hash: &mut Buffered, bytes: Option<&[u8]>) {
+    match bytes {
+        None => hash.update(&[0u8]),
+        Some(bytes) => {
+            hash.update(&[1u8]);
+            hash.update(&(bytes.len() as u64).to_le_bytes());
             hash.update(bytes);
         }
     }
 }
 
-fn column_values(hash: &mut Sha256, series: &Series) -> PolarsResult<()> {
+fn column_values(hash: &mut Buffered, series: &Series) -> PolarsResult<()> {
     let dtype = series.dtype();
     if dtype.is_float() {
         hash.update(b"f");
         let cast = series.cast(&DataType::Float64)?;
         for v in cast.f64()?.iter() {
-            value(
-                hash,
-                v.map(|v| v.to_bits().to_le_bytes())
-                    .as_ref()
-                    .map(|b| &b[..]),
-            );
+            value8(hash, v.map(|v| v.to_bits().to_le_bytes()));
         }
     } else if dtype.is_unsigned_integer() {
         hash.update(b"u");
         let cast = series.cast(&DataType::UInt64)?;
         for v in cast.u64()?.iter() {
-            value(hash, v.map(u64::to_le_bytes).as_ref().map(|b| &b[..]));
+            value8(hash, v.map(u64::to_le_bytes));
         }
     } else if dtype.is_signed_integer() {
         hash.update(b"i");
         let cast = series.cast(&DataType::Int64)?;
         for v in cast.i64()?.iter() {
-            value(hash, v.map(i64::to_le_bytes).as_ref().map(|b| &b[..]));
+            value8(hash, v.map(i64::to_le_bytes));
         }
     } else if dtype.is_bool() {
         hash.update(b"b");
@@ -151,11 +197,16 @@ pub fn table_bytes(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec
 /// The key-value metadata of a table of `frame`: its content digest and,
 /// when given, the records digest.
 fn table_metadata(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<(String, String)>> {
-    let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), frame_digest(frame)?)];
+    Ok(metadata_of(frame_digest(frame)?, records))
+}
+
+/// The key-value metadata of a table whose content digest is `digest`.
+fn metadata_of(digest: String, records: Option<&str>) -> Vec<(String, String)> {
+    let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), digest)];
     if let Some(records) = records {
         metadata.push((RECORDS_DIGEST_KEY.to_string(), records.to_string()));
     }
-    Ok(metadata)
+    metadata
 }
 
 /// Encode `frame` as Parquet ([`Codec::Snappy`]) with `metadata` into `out`.
@@ -187,17 +238,30 @@ const TABLE_BUFFER_BYTES: usize = 1 << 20;
 /// atomically and replacing what is there
 /// (`atomic::write_replacing_with`), encoded through a 1 MiB buffer
 /// straight into the temporary file: the file's bytes are never held in
-/// memory whole (a million-run table is hundreds of MB).
+/// memory whole (a million-run table is hundreds of MB). The content
+/// digest, which goes into the footer, is computed while the row groups
+/// are encoded (on two threads: at a million summary rows each is about a
+/// second).
 pub fn write_table_file(
     path: &Path,
     frame: &DataFrame,
     records: Option<&str>,
 ) -> Result<(), TableFileError> {
-    let metadata = table_metadata(frame, records).map_err(TableFileError::Encode)?;
     let mut encode_error = None;
     let written = crate::atomic::write_replacing_with(path, |file| {
         let mut out = std::io::BufWriter::with_capacity(TABLE_BUFFER_BYTES, file);
-        let encoded = encode_table(&mut out, frame, &metadata);
+        let (digest, row_groups) = rayon::join(
+            || frame_digest(frame),
+            || {
+                let mut writer = StreamWriter::new(&mut out, frame.schema(), Codec::Snappy)?;
+                writer.write(frame)?;
+                Ok(writer)
+            },
+        );
+        let encoded = row_groups.and_then(|writer| {
+            let metadata = metadata_of(digest?, records);
+            writer.finish_with(&metadata).map(|_| ())
+        });
         if let Err(e) = encoded {
             encode_error = Some(e);
             return Err(std::io::Error::other("the table could not be encoded"));
@@ -329,6 +393,36 @@ mod tests {
         assert_eq!(
             frame_digest(&frame()).unwrap(),
             "0f2e72242b37ffdbc85b072c9667176cab76be499c0b95a19608eb14953ac254"
+        );
+    }
+
+    #[test]
+    fn the_buffered_hash_is_the_hash_of_the_bytes_given() {
+        // Pieces smaller than, filling, straddling and larger than the
+        // buffer, against one plain SHA-256 of their concatenation.
+        let sizes = [
+            0,
+            1,
+            17,
+            Buffered::CAPACITY - 18,
+            1,
+            Buffered::CAPACITY,
+            3,
+            70_000,
+            5,
+        ];
+        let mut all = Vec::new();
+        let mut buffered = Buffered::new();
+        for (i, &n) in sizes.iter().enumerate() {
+            let piece: Vec<u8> = (0..n).map(|k| (k * 31 + i * 7) as u8).collect();
+            buffered.update(&piece);
+            all.extend_from_slice(&piece);
+        }
+        let plain: [u8; 32] = Sha256::digest(&all).into();
+        assert_eq!(buffered.finalize(), plain);
+        assert_eq!(
+            Buffered::new().finalize(),
+            <[u8; 32]>::from(Sha256::digest(b""))
         );
     }
 

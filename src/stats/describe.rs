@@ -137,13 +137,19 @@ pub fn describe(sample: &[f64]) -> Result<Option<Summary>, StatsError> {
     if n == 0 {
         return Ok(None);
     }
-    let mut sorted = sample.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let (min, max) = (sorted[0], sorted[n - 1]);
-    let median = if n % 2 == 1 {
-        sorted[n / 2]
+    let (min, max, median) = if n == 1 {
+        // The sorted copy of one value is that value (no allocation: a
+        // million-group summary of single runs describes 12 million).
+        (sample[0], sample[0], sample[0])
     } else {
-        f64::midpoint(sorted[n / 2 - 1], sorted[n / 2])
+        let mut sorted = sample.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let median = if n % 2 == 1 {
+            sorted[n / 2]
+        } else {
+            f64::midpoint(sorted[n / 2 - 1], sorted[n / 2])
+        };
+        (sorted[0], sorted[n - 1], median)
     };
     let count = n as f64;
     let rough = neumaier_sum(sample.iter().copied()) / count;

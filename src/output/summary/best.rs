@@ -7,10 +7,9 @@
 //! adjusted over the table's rows), and with a margin every candidate
 //! within it of the best is a tie.
 
-use std::collections::HashMap;
-
 use polars::prelude::*;
 
+use super::GroupRows;
 use super::keys::KeyValue;
 use super::paired::metric_direction;
 use super::{N_OK, N_RUNS, Resolved, metric_column};
@@ -47,19 +46,27 @@ pub struct BestEntry {
     pub ties: Vec<usize>,
 }
 
-/// The exact key of `axes` in row `row` of `frame`.
-fn key_of(frame: &DataFrame, axes: &[String], row: usize) -> PolarsResult<Vec<Option<String>>> {
-    axes.iter()
-        .map(|a| Ok(KeyValue::of(frame.column(a)?.get(row)?).map(|v| v.exact())))
-        .collect()
-}
-
 /// The best per combination of `analysis.best`'s `per` axes, from the
 /// summary (`summary`, over the cells) and the cells (`cells`) it was made
 /// of, in the order the combinations first appear in the summary.
+///
+/// Summary row g is group g of the cells by `analysis.group_by`
+/// ([`summarize`](super::summarize)'s grouping).
 pub fn best_entries(
     cells: &DataFrame,
     summary: &DataFrame,
+    analysis: &Resolved,
+) -> PolarsResult<Vec<BestEntry>> {
+    let groups = GroupRows::group(cells, &analysis.group_by)?;
+    best_entries_of_groups(cells, summary, &groups, analysis)
+}
+
+/// [`best_entries`] with the cells' groups already known: `groups.rows(g)`
+/// are the cells of summary row g.
+pub(crate) fn best_entries_of_groups(
+    cells: &DataFrame,
+    summary: &DataFrame,
+    groups: &GroupRows,
     analysis: &Resolved,
 ) -> PolarsResult<Vec<BestEntry>> {
     let (metric, _over, per) = &analysis.best;
@@ -89,13 +96,8 @@ pub fn best_entries(
             .collect())
     };
     let (n_runs, n_ok) = (count(N_RUNS)?, count(N_OK)?);
-    // The (replicate, value) of each summary group, from the cells.
-    let mut rows_of: HashMap<Vec<Option<String>>, Vec<usize>> = HashMap::new();
-    for row in 0..cells.height() {
-        rows_of
-            .entry(key_of(cells, &analysis.group_by, row)?)
-            .or_default()
-            .push(row);
+    if groups.len() != summary.height() {
+        polars_bail!(ComputeError: "{} groups of cells for {} summary rows", groups.len(), summary.height());
     }
     let values: Vec<Option<f64>> = cells
         .column(metric)?
@@ -113,10 +115,10 @@ pub fn best_entries(
         Ok(c) => Some(c.cast(&DataType::Int64)?.i64()?.iter().collect()),
         Err(_) => None,
     };
+    // The (replicate, value) of each cell of a summary group.
     let sample = |summary_row: usize| -> PolarsResult<Vec<(u32, f64)>> {
-        let key = key_of(summary, &analysis.group_by, summary_row)?;
         let mut out = Vec::new();
-        for &row in rows_of.get(&key).map_or(&[][..], Vec::as_slice) {
+        for row in groups.rows(summary_row).iter().map(|&r| r as usize) {
             let replicate = match &replicates {
                 None => 0,
                 Some(r) => match r[row].and_then(|r| u32::try_from(r).ok()) {
@@ -130,22 +132,14 @@ pub fn best_entries(
         Ok(out)
     };
     // Candidates by combination of the per axes, in summary order.
-    let mut order: Vec<Vec<Option<String>>> = Vec::new();
-    let mut by_per: HashMap<Vec<Option<String>>, Vec<usize>> = HashMap::new();
-    for row in 0..summary.height() {
-        let key = key_of(summary, per, row)?;
-        if !by_per.contains_key(&key) {
-            order.push(key.clone());
-        }
-        by_per.entry(key).or_default().push(row);
-    }
+    let by_per = GroupRows::group(summary, per)?;
     let better = |a: f64, b: f64| match direction {
         Direction::LowerIsBetter => a < b,
         Direction::HigherIsBetter => a > b,
     };
     let mut entries = Vec::new();
-    for key in &order {
-        let candidates = by_per[key].clone();
+    for g in 0..by_per.len() {
+        let candidates: Vec<usize> = by_per.rows(g).iter().map(|&r| r as usize).collect();
         let with_mean: Vec<usize> = candidates
             .iter()
             .copied()

@@ -32,6 +32,7 @@ mod paired;
 pub use analysis::{
     Analysis, AnalysisError, BestSpec, HeatmapSpec, PivotSpec, PlotsSpec, Resolved, ResolvedPivot,
 };
+use best::best_entries_of_groups;
 pub use best::{BestEntry, BestSpecResolved, best_entries};
 pub use keys::KeyValue;
 pub use markdown::summary_text;
@@ -111,6 +112,77 @@ const ALL: &str = "__all__";
 /// `statistics_equal_stats_describe_bit_for_bit_on_random_groups`, which
 /// now asserts equal bits).
 pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFrame> {
+    Ok(summarize_grouped(runs, group_by)?.0)
+}
+
+/// The rows of each group of a grouping, in one flat list (at a million
+/// groups of one run, two allocations instead of a million): group g's
+/// rows are `members[starts[g]..starts[g + 1]]`, ascending, and the groups
+/// are in the order they first appear.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct GroupRows {
+    starts: Vec<usize>,
+    members: Vec<IdxSize>,
+}
+
+impl GroupRows {
+    fn of(groups: &GroupPositions, rows: usize) -> Self {
+        let mut starts: Vec<usize> = Vec::with_capacity(groups.len() + 1);
+        let mut members: Vec<IdxSize> = Vec::with_capacity(rows);
+        starts.push(0);
+        for g in groups.iter() {
+            match g {
+                GroupsIndicator::Idx((_, idx)) => members.extend_from_slice(idx),
+                GroupsIndicator::Slice([first, len]) => members.extend(first..first + len),
+            }
+            starts.push(members.len());
+        }
+        Self { starts, members }
+    }
+
+    /// The groups of `frame` by the columns `keys` ([`summarize`]'s
+    /// grouping: polars' stable group-by); with no key, one group of every
+    /// row (none of an empty frame).
+    pub(crate) fn group(frame: &DataFrame, keys: &[String]) -> PolarsResult<Self> {
+        if keys.is_empty() {
+            let rows = IdxSize::try_from(frame.height())
+                .map_err(|_| polars_err!(ComputeError: "{} rows", frame.height()))?;
+            let starts = if rows == 0 {
+                vec![0]
+            } else {
+                vec![0, rows as usize]
+            };
+            return Ok(Self {
+                starts,
+                members: (0..rows).collect(),
+            });
+        }
+        let grouped = frame.group_by_stable(keys.iter().map(String::as_str))?;
+        Ok(Self::of(grouped.get_groups(), frame.height()))
+    }
+
+    /// Number of groups.
+    pub(crate) fn len(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    /// The rows of group `g` (ascending).
+    pub(crate) fn rows(&self, g: usize) -> &[IdxSize] {
+        &self.members[self.starts[g]..self.starts[g + 1]]
+    }
+
+    /// Every group's rows, in group order.
+    fn iter(&self) -> impl Iterator<Item = &[IdxSize]> + Clone {
+        self.starts.windows(2).map(|w| &self.members[w[0]..w[1]])
+    }
+}
+
+/// [`summarize`], with the rows of each of its groups (summary row g's
+/// are `GroupRows::rows(g)` of `runs`).
+pub(crate) fn summarize_grouped(
+    runs: &DataFrame,
+    group_by: &[String],
+) -> PolarsResult<(DataFrame, GroupRows)> {
     let status = runs.column(STATUS)?.str()?.clone();
     let indicator = |name: &str, value: &str| -> PolarsResult<Column> {
         let flags = status.equal(value).into_column();
@@ -156,20 +228,7 @@ pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFram
         let c = counts.columns()[n_keys + i].cast(&DataType::UInt32)?;
         out.push(c.with_name((*name).into()));
     }
-    // The rows of each group, from polars' group positions, in one flat
-    // list: group g's are `members[starts[g]..starts[g + 1]]` (at a million
-    // groups of one run, two allocations instead of a million).
-    let mut starts: Vec<usize> = Vec::with_capacity(height + 1);
-    let mut members: Vec<IdxSize> = Vec::with_capacity(runs.height());
-    starts.push(0);
-    for g in groups.iter() {
-        match g {
-            GroupsIndicator::Idx((_, idx)) => members.extend_from_slice(idx),
-            GroupsIndicator::Slice([first, len]) => members.extend(first..first + len),
-        }
-        starts.push(members.len());
-    }
-    let rows = starts.windows(2).map(|w| &members[w[0]..w[1]]);
+    let group_rows = GroupRows::of(groups, runs.height());
     for m in &metrics {
         let values: Vec<Option<f64>> = runs
             .column(m)?
@@ -180,7 +239,7 @@ pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFram
         let mut stats: [Vec<Option<f64>>; 8] = Default::default();
         let mut n = Vec::with_capacity(height);
         let mut sample = Vec::new();
-        for (g, group) in rows.clone().enumerate() {
+        for (g, group) in group_rows.iter().enumerate() {
             sample.clear();
             sample.extend(group.iter().filter_map(|&r| values[r as usize]));
             let summary = describe(&sample)
@@ -208,7 +267,7 @@ pub fn summarize(runs: &DataFrame, group_by: &[String]) -> PolarsResult<DataFram
             out.push(Column::new(metric_column(m, stat).into(), column));
         }
     }
-    DataFrame::new(height, out)
+    Ok((DataFrame::new(height, out)?, group_rows))
 }
 
 /// Why a summary file could not be written.
@@ -325,7 +384,7 @@ pub fn summarize_results(
             file: layout.experiment_file().display().to_string(),
             message,
         })?;
-    let summary = summarize(&cells, &resolved.group_by).map_err(&read)?;
+    let (summary, groups) = summarize_grouped(&cells, &resolved.group_by).map_err(&read)?;
     write_table(&summary, &layout.summary_table(), records.as_deref())?;
     let comparisons = match &resolved.reference {
         Some(reference) => compare_variants(
@@ -352,7 +411,8 @@ pub fn summarize_results(
             records.as_deref(),
         )?;
     }
-    let best = best_entries(&cells, &summary, &resolved).map_err(&read)?;
+    let best = best_entries_of_groups(&cells, &summary, &groups, &resolved).map_err(&read)?;
+    drop(groups);
     let identical = identical_variants(&cells).map_err(&read)?;
     Ok(Summaries {
         analysis: resolved,

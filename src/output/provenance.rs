@@ -75,7 +75,17 @@ pub fn frame_digest(frame: &DataFrame) -> PolarsResult<String> {
         let name = column.name().as_bytes();
         hash.update(&(name.len() as u64).to_le_bytes());
         hash.update(name);
-        column_values(&mut hash, column.as_materialized_series())?;
+        match column {
+            // A column of one null (a summary statistic null in every
+            // group) is hashed as its values would be, without them.
+            Column::Scalar(scalar) if scalar.is_full_null() => {
+                hash.update(type_class(column.dtype()));
+                for _ in 0..column.len() {
+                    value(&mut hash, None);
+                }
+            }
+            _ => column_values(&mut hash, column.as_materialized_series())?,
+        }
     }
     Ok(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
@@ -143,42 +153,61 @@ fn value(hash: &mut Buffered, bytes: Option<&[u8]>) {
     }
 }
 
-fn column_values(hash: &mut Buffered, series: &Series) -> PolarsResult<()> {
-    let dtype = series.dtype();
+/// The byte that names the type class of a column of `dtype` in the digest.
+fn type_class(dtype: &DataType) -> &'static [u8] {
     if dtype.is_float() {
-        hash.update(b"f");
-        let cast = series.cast(&DataType::Float64)?;
-        for v in cast.f64()?.iter() {
-            value8(hash, v.map(|v| v.to_bits().to_le_bytes()));
-        }
+        b"f"
     } else if dtype.is_unsigned_integer() {
-        hash.update(b"u");
-        let cast = series.cast(&DataType::UInt64)?;
-        for v in cast.u64()?.iter() {
-            value8(hash, v.map(u64::to_le_bytes));
-        }
+        b"u"
     } else if dtype.is_signed_integer() {
-        hash.update(b"i");
-        let cast = series.cast(&DataType::Int64)?;
-        for v in cast.i64()?.iter() {
-            value8(hash, v.map(i64::to_le_bytes));
-        }
+        b"i"
     } else if dtype.is_bool() {
-        hash.update(b"b");
-        for v in series.bool()?.iter() {
-            value(hash, v.map(|v| [u8::from(v)]).as_ref().map(|b| &b[..]));
-        }
+        b"b"
     } else if matches!(dtype, DataType::Null) {
-        hash.update(b"n");
-        for _ in 0..series.len() {
-            value(hash, None);
-        }
+        b"n"
     } else {
         // Strings, and anything else as its text.
-        hash.update(b"s");
-        let cast = series.cast(&DataType::String)?;
-        for v in cast.str()?.iter() {
-            value(hash, v.map(str::as_bytes));
+        b"s"
+    }
+}
+
+fn column_values(hash: &mut Buffered, series: &Series) -> PolarsResult<()> {
+    let class = type_class(series.dtype());
+    hash.update(class);
+    match class {
+        b"f" => {
+            let cast = series.cast(&DataType::Float64)?;
+            for v in cast.f64()?.iter() {
+                value8(hash, v.map(|v| v.to_bits().to_le_bytes()));
+            }
+        }
+        b"u" => {
+            let cast = series.cast(&DataType::UInt64)?;
+            for v in cast.u64()?.iter() {
+                value8(hash, v.map(u64::to_le_bytes));
+            }
+        }
+        b"i" => {
+            let cast = series.cast(&DataType::Int64)?;
+            for v in cast.i64()?.iter() {
+                value8(hash, v.map(i64::to_le_bytes));
+            }
+        }
+        b"b" => {
+            for v in series.bool()?.iter() {
+                value(hash, v.map(|v| [u8::from(v)]).as_ref().map(|b| &b[..]));
+            }
+        }
+        b"n" => {
+            for _ in 0..series.len() {
+                value(hash, None);
+            }
+        }
+        _ => {
+            let cast = series.cast(&DataType::String)?;
+            for v in cast.str()?.iter() {
+                value(hash, v.map(str::as_bytes));
+            }
         }
     }
     Ok(())
@@ -393,6 +422,47 @@ mod tests {
         assert_eq!(
             frame_digest(&frame()).unwrap(),
             "0f2e72242b37ffdbc85b072c9667176cab76be499c0b95a19608eb14953ac254"
+        );
+    }
+
+    #[test]
+    fn a_column_of_one_null_hashes_and_writes_as_its_null_values_would() {
+        let with = |column: Column| {
+            let mut f = frame();
+            f.with_column(column).unwrap();
+            f
+        };
+        for dtype in [DataType::Float64, DataType::UInt32, DataType::String] {
+            let scalar = with(Column::full_null("gap".into(), 3, &dtype));
+            let values = with(
+                Column::full_null("gap".into(), 3, &dtype)
+                    .as_materialized_series()
+                    .clone()
+                    .into_column(),
+            );
+            assert!(matches!(scalar.column("gap").unwrap(), Column::Scalar(_)));
+            assert!(matches!(values.column("gap").unwrap(), Column::Series(_)));
+            assert_eq!(
+                frame_digest(&scalar).unwrap(),
+                frame_digest(&values).unwrap(),
+                "{dtype}"
+            );
+            assert_eq!(
+                table_bytes(&scalar, Some("r")).unwrap(),
+                table_bytes(&values, Some("r")).unwrap(),
+                "{dtype}"
+            );
+        }
+        // And as a column built from nulls (the summary's, before).
+        let built = with(Column::new("gap".into(), [None::<f64>, None, None]));
+        let scalar = with(Column::full_null("gap".into(), 3, &DataType::Float64));
+        assert_eq!(
+            frame_digest(&scalar).unwrap(),
+            frame_digest(&built).unwrap()
+        );
+        assert_eq!(
+            table_bytes(&scalar, None).unwrap(),
+            table_bytes(&built, None).unwrap()
         );
     }
 

@@ -46,6 +46,9 @@ pub(super) fn write_runs_table(
     .map_err(table_error)?;
     let digest = records_digest(records);
     write_table(&path, &frame, &digest)?;
+    // The runs' frame (hundreds of MB at a million runs) is not held while
+    // the cells' is made.
+    drop(frame);
     write_cells_table(layout, plan, &digest)?;
     Ok(path)
 }

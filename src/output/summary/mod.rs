@@ -264,7 +264,16 @@ pub(crate) fn summarize_grouped(
         }
         out.push(Column::new(metric_column(m, STATISTICS[0]).into(), n));
         for (stat, column) in STATISTICS[1..].iter().zip(stats) {
-            out.push(Column::new(metric_column(m, stat).into(), column));
+            let name = metric_column(m, stat).into();
+            // A statistic null in every group (the std of groups of one
+            // run, a metric that never applies) is one null, not a value
+            // a row: at a million groups, 8 MB less a column. It reads,
+            // writes and hashes as the values would.
+            out.push(if column.iter().all(Option::is_none) {
+                Column::full_null(name, height, &DataType::Float64)
+            } else {
+                Column::new(name, column)
+            });
         }
     }
     Ok((DataFrame::new(height, out)?, group_rows))

@@ -126,12 +126,30 @@ pub(super) struct Encoded {
 
 /// The compact pack of `records` (two or more, their checksums unset).
 pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Error> {
-    let configs = records
-        .iter()
-        .map(|r| serde_json::to_value(&*r.config))
-        .collect::<Result<Vec<_>, _>>()?;
-    let base = configs.first().cloned().unwrap_or(Value::Null);
-    let paths = differing_paths(&base, &configs);
+    let first = records.first().map(|r| &*r.config);
+    let base = match first {
+        Some(config) => serde_json::to_value(config)?,
+        None => Value::Null,
+    };
+    // Only the sections where a run differs from the first are turned into
+    // JSON values and walked (a grid over a few keys walks two or three
+    // sections a run, not the whole configuration): the same paths, in
+    // the same order, as a walk of every configuration whole.
+    let mut sections: Vec<[Option<Value>; SECTIONS.len()]> = Vec::with_capacity(records.len());
+    for record in records {
+        let differ = match first {
+            Some(first) => differing_sections(first, &record.config),
+            None => [true; SECTIONS.len()],
+        };
+        let mut own: [Option<Value>; SECTIONS.len()] = Default::default();
+        for (s, slot) in own.iter_mut().enumerate() {
+            if differ[s] {
+                *slot = Some(section_value(&record.config, s)?);
+            }
+        }
+        sections.push(own);
+    }
+    let paths = differing_section_paths(&base, &sections);
     let header = serde_json::to_vec(&Header {
         pack: FORMAT,
         columns: &COLUMNS,
@@ -145,8 +163,11 @@ pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Erro
     let mut bytes = header;
     bytes.push(b'\n');
     let mut checksums = Vec::with_capacity(records.len());
-    for (record, config) in records.iter().zip(&configs) {
-        let values: Vec<&Value> = paths.iter().map(|p| at_path(config, p)).collect();
+    for (record, own) in records.iter().zip(&sections) {
+        let values: Vec<&Value> = paths
+            .iter()
+            .map(|p| at_section_path(&base, own, p))
+            .collect();
         let mut line = serde_json::to_vec(&(
             &record.run_id,
             record.model_version,
@@ -182,36 +203,140 @@ fn header_state(header: &[u8]) -> Sha256 {
     hash
 }
 
+/// The top-level sections of a [`RunConfig`], in the order serde writes
+/// them (checked by a test against its JSON).
+const SECTIONS: [&str; 6] = [
+    "robot",
+    "sim",
+    "reference",
+    "initial",
+    "disturbance",
+    "controller",
+];
+
+/// Which sections of `b` differ from `a`'s ([`SECTIONS`] order). Equal
+/// sections have equal JSON values, so nothing in them differs; a section
+/// that is unequal is walked, which says where (nowhere, for a NaN that
+/// JSON writes as null either way). Destructured whole: a new section
+/// does not compile until it is listed.
+fn differing_sections(a: &RunConfig, b: &RunConfig) -> [bool; 6] {
+    let RunConfig {
+        robot,
+        sim,
+        reference,
+        initial,
+        disturbance,
+        controller,
+    } = a;
+    [
+        *robot != b.robot,
+        *sim != b.sim,
+        *reference != b.reference,
+        *initial != b.initial,
+        *disturbance != b.disturbance,
+        *controller != b.controller,
+    ]
+}
+
+/// Section `s` ([`SECTIONS`] order) of `config` as a JSON value.
+fn section_value(config: &RunConfig, s: usize) -> Result<Value, serde_json::Error> {
+    let RunConfig {
+        robot,
+        sim,
+        reference,
+        initial,
+        disturbance,
+        controller,
+    } = config;
+    match s {
+        0 => serde_json::to_value(robot),
+        1 => serde_json::to_value(sim),
+        2 => serde_json::to_value(reference),
+        3 => serde_json::to_value(initial),
+        4 => serde_json::to_value(disturbance),
+        _ => serde_json::to_value(controller),
+    }
+}
+
+/// Record where `b` differs from `a` (under `path`) into `out`, each path
+/// once: where two objects have other keys, or a value of another kind,
+/// the path is the object's (its whole value is stored).
+fn walk<'a>(a: &'a Value, b: &'a Value, path: &mut Vec<&'a str>, out: &mut Vec<Vec<String>>) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) if x.keys().eq(y.keys()) => {
+            // The same keys in the same order: values pair up by position.
+            for ((key, value), other) in x.iter().zip(y.values()) {
+                path.push(key);
+                walk(value, other, path, out);
+                path.pop();
+            }
+        }
+        _ if a == b => {}
+        _ => {
+            if !out
+                .iter()
+                .any(|p| p.iter().map(String::as_str).eq(path.iter().copied()))
+            {
+                out.push(path.iter().map(|k| k.to_string()).collect());
+            }
+        }
+    }
+}
+
+/// `out` without the paths inside another of its paths (stored by that one).
+fn outermost(mut out: Vec<Vec<String>>) -> Vec<Vec<String>> {
+    let all = out.clone();
+    out.retain(|p| !all.iter().any(|q| q.len() < p.len() && p.starts_with(q)));
+    out
+}
+
 /// The paths (lists of keys) where some configuration differs from
 /// `base`, in the order first found, none inside another: where two
 /// objects have other keys, or a value of another kind, the path is the
 /// object's (its whole value is stored).
+#[cfg(test)]
 fn differing_paths(base: &Value, configs: &[Value]) -> Vec<Vec<String>> {
-    fn walk(a: &Value, b: &Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
-        match (a, b) {
-            (Value::Object(x), Value::Object(y)) if x.keys().eq(y.keys()) => {
-                for (key, value) in x {
-                    path.push(key.clone());
-                    walk(value, &y[key], path, out);
-                    path.pop();
-                }
-            }
-            _ if a == b => {}
-            _ => {
-                if !out.contains(path) {
-                    out.push(path.clone());
-                }
-            }
-        }
-    }
     let mut out = Vec::new();
     for config in configs {
         walk(base, config, &mut Vec::new(), &mut out);
     }
-    // A path inside another stored one is stored by that one.
-    let all = out.clone();
-    out.retain(|p| !all.iter().any(|q| q.len() < p.len() && p.starts_with(q)));
-    out
+    outermost(out)
+}
+
+/// [`differing_paths`] of configurations given by the sections where they
+/// differ from `base` (None: the same as `base`'s).
+fn differing_section_paths(
+    base: &Value,
+    sections: &[[Option<Value>; SECTIONS.len()]],
+) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    for own in sections {
+        for (name, value) in SECTIONS.iter().zip(own) {
+            if let Some(value) = value {
+                let at = base.get(name).unwrap_or(&Value::Null);
+                walk(at, value, &mut vec![name], &mut out);
+            }
+        }
+    }
+    outermost(out)
+}
+
+/// The value at `path` of a configuration given by its sections that
+/// differ from `base` ([`at_path`] of the whole configuration).
+fn at_section_path<'a>(
+    base: &'a Value,
+    own: &'a [Option<Value>; SECTIONS.len()],
+    path: &[String],
+) -> &'a Value {
+    static NULL: Value = Value::Null;
+    let Some((name, rest)) = path.split_first() else {
+        return &NULL;
+    };
+    let section = match SECTIONS.iter().position(|s| s == name) {
+        Some(s) => own[s].as_ref().or_else(|| base.get(name)),
+        None => base.get(name),
+    };
+    section.map_or(&NULL, |value| at_path(value, rest))
 }
 
 /// The value at `path` (null where there is none: a path is only ever
@@ -566,6 +691,53 @@ mod tests {
             );
             let mut single = record.clone();
             assert_eq!(full.encode().unwrap(), single.encode().unwrap());
+        }
+    }
+
+    #[test]
+    fn the_sections_are_the_configurations_top_level_keys_in_order() {
+        let json = serde_json::to_value(RunConfig::default()).unwrap();
+        let keys: Vec<&str> = json
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(keys, SECTIONS);
+    }
+
+    #[test]
+    fn paths_found_section_by_section_are_those_of_whole_configurations() {
+        let base = RunConfig::default();
+        let mut heavier = base.clone();
+        heavier.robot.mass *= 1.5;
+        let mut longer = base.clone();
+        longer.sim.duration = 3.0;
+        let mut both = heavier.clone();
+        both.sim.duration = 4.0;
+        let configs = [base.clone(), heavier, longer, both, base.clone()];
+        let whole: Vec<Value> = configs
+            .iter()
+            .map(|c| serde_json::to_value(c).unwrap())
+            .collect();
+        let sections: Vec<[Option<Value>; 6]> = configs
+            .iter()
+            .map(|c| {
+                let differ = differing_sections(&base, c);
+                std::array::from_fn(|s| differ[s].then(|| section_value(c, s).unwrap()))
+            })
+            .collect();
+        let paths = differing_section_paths(&whole[0], &sections);
+        assert_eq!(paths, differing_paths(&whole[0], &whole));
+        assert_eq!(paths.len(), 2, "{paths:?}");
+        for (config, own) in whole.iter().zip(&sections) {
+            for p in &paths {
+                assert_eq!(
+                    at_section_path(&whole[0], own, p),
+                    at_path(config, p),
+                    "{p:?}"
+                );
+            }
         }
     }
 

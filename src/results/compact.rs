@@ -38,7 +38,7 @@ use sha2::{Digest, Sha256};
 use super::checksum::hex;
 use super::error::Distrust;
 use super::record::{RecordWithoutConfig, RunRecord, TrajectoryInfo};
-use crate::config::RunConfig;
+use crate::config::{ControllerConfig, RunConfig};
 use crate::metrics::Metrics;
 use crate::sim::RunStatus;
 
@@ -131,25 +131,25 @@ pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Erro
         Some(config) => serde_json::to_value(config)?,
         None => Value::Null,
     };
-    // Only the sections where a run differs from the first are turned into
+    // Only the parts where a run differs from the first are turned into
     // JSON values and walked (a grid over a few keys walks two or three
-    // sections a run, not the whole configuration): the same paths, in
-    // the same order, as a walk of every configuration whole.
-    let mut sections: Vec<[Option<Value>; SECTIONS.len()]> = Vec::with_capacity(records.len());
+    // parts a run, not the whole configuration): the same paths, in the
+    // same order, as a walk of every configuration whole.
+    let mut parts: Vec<[Option<Value>; PARTS.len()]> = Vec::with_capacity(records.len());
     for record in records {
         let differ = match first {
-            Some(first) => differing_sections(first, &record.config),
-            None => [true; SECTIONS.len()],
+            Some(first) => differing_parts(first, &record.config),
+            None => [true; PARTS.len()],
         };
-        let mut own: [Option<Value>; SECTIONS.len()] = Default::default();
-        for (s, slot) in own.iter_mut().enumerate() {
-            if differ[s] {
-                *slot = Some(section_value(&record.config, s)?);
+        let mut own: [Option<Value>; PARTS.len()] = Default::default();
+        for (p, slot) in own.iter_mut().enumerate() {
+            if differ[p] {
+                *slot = Some(part_value(&record.config, p)?);
             }
         }
-        sections.push(own);
+        parts.push(own);
     }
-    let paths = differing_section_paths(&base, &sections);
+    let paths = differing_part_paths(&base, &parts);
     let header = serde_json::to_vec(&Header {
         pack: FORMAT,
         columns: &COLUMNS,
@@ -163,11 +163,8 @@ pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Erro
     let mut bytes = header;
     bytes.push(b'\n');
     let mut checksums = Vec::with_capacity(records.len());
-    for (record, own) in records.iter().zip(&sections) {
-        let values: Vec<&Value> = paths
-            .iter()
-            .map(|p| at_section_path(&base, own, p))
-            .collect();
+    for (record, own) in records.iter().zip(&parts) {
+        let values: Vec<&Value> = paths.iter().map(|p| at_part_path(&base, own, p)).collect();
         let mut line = serde_json::to_vec(&(
             &record.run_id,
             record.model_version,
@@ -203,23 +200,34 @@ fn header_state(header: &[u8]) -> Sha256 {
     hash
 }
 
-/// The top-level sections of a [`RunConfig`], in the order serde writes
-/// them (checked by a test against its JSON).
-const SECTIONS: [&str; 6] = [
-    "robot",
-    "sim",
-    "reference",
-    "initial",
-    "disturbance",
-    "controller",
+/// The parts of a [`RunConfig`] compared one by one, in the order serde
+/// writes them: its top-level sections, with `controller` as its own
+/// fields (a run that differs in `controller.fuzzy` is not made to write
+/// out its network section, often shared). Every configuration has each
+/// of them (no field is skipped at these levels; checked by a test
+/// against its JSON), and they cover it whole.
+const PARTS: [&[&str]; 13] = [
+    &["robot"],
+    &["sim"],
+    &["reference"],
+    &["initial"],
+    &["disturbance"],
+    &["controller", "nominal"],
+    &["controller", "known_friction"],
+    &["controller", "feedforward"],
+    &["controller", "feedforward_timing"],
+    &["controller", "pd"],
+    &["controller", "torque_limit"],
+    &["controller", "nn"],
+    &["controller", "fuzzy"],
 ];
 
-/// Which sections of `b` differ from `a`'s ([`SECTIONS`] order). Equal
-/// sections have equal JSON values, so nothing in them differs; a section
-/// that is unequal is walked, which says where (nowhere, for a NaN that
-/// JSON writes as null either way). Destructured whole: a new section
-/// does not compile until it is listed.
-fn differing_sections(a: &RunConfig, b: &RunConfig) -> [bool; 6] {
+/// Which [`PARTS`] of `b` differ from `a`'s. Equal parts have equal JSON
+/// values, so nothing in them differs; a part that is unequal is walked,
+/// which says where (nowhere, for a NaN that JSON writes as null either
+/// way). Destructured whole: a new field does not compile until it is
+/// listed.
+fn differing_parts(a: &RunConfig, b: &RunConfig) -> [bool; PARTS.len()] {
     let RunConfig {
         robot,
         sim,
@@ -228,33 +236,51 @@ fn differing_sections(a: &RunConfig, b: &RunConfig) -> [bool; 6] {
         disturbance,
         controller,
     } = a;
+    let ControllerConfig {
+        nominal,
+        known_friction,
+        feedforward,
+        feedforward_timing,
+        pd,
+        torque_limit,
+        nn,
+        fuzzy,
+    } = controller;
+    let other = &b.controller;
     [
         *robot != b.robot,
         *sim != b.sim,
         *reference != b.reference,
         *initial != b.initial,
         *disturbance != b.disturbance,
-        *controller != b.controller,
+        *nominal != other.nominal,
+        *known_friction != other.known_friction,
+        *feedforward != other.feedforward,
+        *feedforward_timing != other.feedforward_timing,
+        *pd != other.pd,
+        *torque_limit != other.torque_limit,
+        !Arc::ptr_eq(nn, &other.nn) && **nn != *other.nn,
+        *fuzzy != other.fuzzy,
     ]
 }
 
-/// Section `s` ([`SECTIONS`] order) of `config` as a JSON value.
-fn section_value(config: &RunConfig, s: usize) -> Result<Value, serde_json::Error> {
-    let RunConfig {
-        robot,
-        sim,
-        reference,
-        initial,
-        disturbance,
-        controller,
-    } = config;
-    match s {
-        0 => serde_json::to_value(robot),
-        1 => serde_json::to_value(sim),
-        2 => serde_json::to_value(reference),
-        3 => serde_json::to_value(initial),
-        4 => serde_json::to_value(disturbance),
-        _ => serde_json::to_value(controller),
+/// Part `p` ([`PARTS`] order) of `config` as a JSON value.
+fn part_value(config: &RunConfig, p: usize) -> Result<Value, serde_json::Error> {
+    let c = &config.controller;
+    match p {
+        0 => serde_json::to_value(&config.robot),
+        1 => serde_json::to_value(&config.sim),
+        2 => serde_json::to_value(&config.reference),
+        3 => serde_json::to_value(&config.initial),
+        4 => serde_json::to_value(&config.disturbance),
+        5 => serde_json::to_value(&c.nominal),
+        6 => serde_json::to_value(c.known_friction),
+        7 => serde_json::to_value(c.feedforward),
+        8 => serde_json::to_value(c.feedforward_timing),
+        9 => serde_json::to_value(&c.pd),
+        10 => serde_json::to_value(c.torque_limit),
+        11 => serde_json::to_value(&*c.nn),
+        _ => serde_json::to_value(&c.fuzzy),
     }
 }
 
@@ -303,40 +329,43 @@ fn differing_paths(base: &Value, configs: &[Value]) -> Vec<Vec<String>> {
     outermost(out)
 }
 
-/// [`differing_paths`] of configurations given by the sections where they
+/// [`differing_paths`] of configurations given by the parts where they
 /// differ from `base` (None: the same as `base`'s).
-fn differing_section_paths(
-    base: &Value,
-    sections: &[[Option<Value>; SECTIONS.len()]],
-) -> Vec<Vec<String>> {
+fn differing_part_paths(base: &Value, parts: &[[Option<Value>; PARTS.len()]]) -> Vec<Vec<String>> {
     let mut out = Vec::new();
-    for own in sections {
-        for (name, value) in SECTIONS.iter().zip(own) {
+    for own in parts {
+        for (path, value) in PARTS.iter().zip(own) {
             if let Some(value) = value {
-                let at = base.get(name).unwrap_or(&Value::Null);
-                walk(at, value, &mut vec![name], &mut out);
+                let mut at = path.to_vec();
+                walk(at_path_of(base, path), value, &mut at, &mut out);
             }
         }
     }
     outermost(out)
 }
 
-/// The value at `path` of a configuration given by its sections that
-/// differ from `base` ([`at_path`] of the whole configuration).
-fn at_section_path<'a>(
+/// The value at `path` of a configuration given by its parts that differ
+/// from `base` ([`at_path`] of the whole configuration).
+fn at_part_path<'a>(
     base: &'a Value,
-    own: &'a [Option<Value>; SECTIONS.len()],
+    own: &'a [Option<Value>; PARTS.len()],
     path: &[String],
 ) -> &'a Value {
+    let part = PARTS
+        .iter()
+        .position(|p| p.len() <= path.len() && p.iter().zip(path).all(|(a, b)| *a == b));
+    match part.and_then(|p| own[p].as_ref().map(|v| (p, v))) {
+        Some((p, value)) => at_path(value, &path[PARTS[p].len()..]),
+        None => at_path(base, path),
+    }
+}
+
+/// The value at the keys `path` of `value` (null where there is none).
+fn at_path_of<'a>(value: &'a Value, path: &[&str]) -> &'a Value {
     static NULL: Value = Value::Null;
-    let Some((name, rest)) = path.split_first() else {
-        return &NULL;
-    };
-    let section = match SECTIONS.iter().position(|s| s == name) {
-        Some(s) => own[s].as_ref().or_else(|| base.get(name)),
-        None => base.get(name),
-    };
-    section.map_or(&NULL, |value| at_path(value, rest))
+    path.iter()
+        .try_fold(value, |v, key| v.get(key))
+        .unwrap_or(&NULL)
 }
 
 /// The value at `path` (null where there is none: a path is only ever
@@ -695,19 +724,27 @@ mod tests {
     }
 
     #[test]
-    fn the_sections_are_the_configurations_top_level_keys_in_order() {
+    fn the_parts_cover_the_configuration_in_its_json_order() {
         let json = serde_json::to_value(RunConfig::default()).unwrap();
-        let keys: Vec<&str> = json
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
+        let mut keys: Vec<Vec<String>> = Vec::new();
+        for (top, value) in json.as_object().unwrap() {
+            if top == "controller" {
+                for inner in value.as_object().unwrap().keys() {
+                    keys.push(vec![top.clone(), inner.clone()]);
+                }
+            } else {
+                keys.push(vec![top.clone()]);
+            }
+        }
+        let parts: Vec<Vec<String>> = PARTS
+            .iter()
+            .map(|p| p.iter().map(|k| k.to_string()).collect())
             .collect();
-        assert_eq!(keys, SECTIONS);
+        assert_eq!(keys, parts);
     }
 
     #[test]
-    fn paths_found_section_by_section_are_those_of_whole_configurations() {
+    fn paths_found_part_by_part_are_those_of_whole_configurations() {
         let base = RunConfig::default();
         let mut heavier = base.clone();
         heavier.robot.mass *= 1.5;
@@ -715,28 +752,42 @@ mod tests {
         longer.sim.duration = 3.0;
         let mut both = heavier.clone();
         both.sim.duration = 4.0;
-        let configs = [base.clone(), heavier, longer, both, base.clone()];
+        let mut fuzzy = base.clone();
+        fuzzy.controller.fuzzy = Some(crate::config::FuzzyConfig::default());
+        let mut faster = fuzzy.clone();
+        if let Some(f) = &mut faster.controller.fuzzy {
+            f.eta *= 2.0;
+        }
+        let mut trained = base.clone();
+        Arc::make_mut(&mut trained.controller.nn).hidden = vec![7];
+        let configs = [
+            base.clone(),
+            heavier,
+            longer,
+            both,
+            fuzzy,
+            faster,
+            trained,
+            base.clone(),
+        ];
         let whole: Vec<Value> = configs
             .iter()
             .map(|c| serde_json::to_value(c).unwrap())
             .collect();
-        let sections: Vec<[Option<Value>; 6]> = configs
+        let parts: Vec<[Option<Value>; PARTS.len()]> = configs
             .iter()
             .map(|c| {
-                let differ = differing_sections(&base, c);
-                std::array::from_fn(|s| differ[s].then(|| section_value(c, s).unwrap()))
+                let differ = differing_parts(&base, c);
+                std::array::from_fn(|p| differ[p].then(|| part_value(c, p).unwrap()))
             })
             .collect();
-        let paths = differing_section_paths(&whole[0], &sections);
+        let paths = differing_part_paths(&whole[0], &parts);
         assert_eq!(paths, differing_paths(&whole[0], &whole));
-        assert_eq!(paths.len(), 2, "{paths:?}");
-        for (config, own) in whole.iter().zip(&sections) {
+        // `controller.fuzzy` whole: null in the base, a mapping in two runs.
+        assert_eq!(paths.len(), 4, "{paths:?}");
+        for (config, own) in whole.iter().zip(&parts) {
             for p in &paths {
-                assert_eq!(
-                    at_section_path(&whole[0], own, p),
-                    at_path(config, p),
-                    "{p:?}"
-                );
+                assert_eq!(at_part_path(&whole[0], own, p), at_path(config, p), "{p:?}");
             }
         }
     }

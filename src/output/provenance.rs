@@ -87,7 +87,7 @@ pub fn frame_digest(frame: &DataFrame) -> PolarsResult<String> {
             _ => column_values(&mut hash, column.as_materialized_series())?,
         }
     }
-    Ok(hash.finalize().iter().map(|b| format!("{b:02x}")).collect())
+    Ok(crate::results::hex_digest(&hash.finalize()))
 }
 
 /// A SHA-256 fed through a 64 KiB buffer: the digest of the bytes given,
@@ -217,36 +217,35 @@ fn column_values(hash: &mut Buffered, series: &Series) -> PolarsResult<()> {
 /// its content digest and, when given, the digest of the records it was
 /// built from.
 pub fn table_bytes(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<u8>> {
-    let metadata = table_metadata(frame, records)?;
     let mut bytes = Vec::new();
-    encode_table(&mut bytes, frame, &metadata)?;
+    encode_table(&mut bytes, frame, records)?;
     Ok(bytes)
 }
 
-/// The key-value metadata of a table of `frame`: its content digest and,
-/// when given, the records digest.
-fn table_metadata(frame: &DataFrame, records: Option<&str>) -> PolarsResult<Vec<(String, String)>> {
-    Ok(metadata_of(frame_digest(frame)?, records))
-}
-
-/// The key-value metadata of a table whose content digest is `digest`.
-fn metadata_of(digest: String, records: Option<&str>) -> Vec<(String, String)> {
-    let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), digest)];
+/// Encode `frame` as Parquet ([`Codec::Snappy`]) into `out`, its footer
+/// carrying its content digest ([`frame_digest`]) and, when given, the
+/// records digest `records`. The digest is computed while the row groups
+/// are encoded (on two threads: at a million summary rows each is about a
+/// second).
+fn encode_table<W: std::io::Write + Send>(
+    out: W,
+    frame: &DataFrame,
+    records: Option<&str>,
+) -> PolarsResult<()> {
+    let (digest, row_groups) = rayon::join(
+        || frame_digest(frame),
+        || -> PolarsResult<StreamWriter<W>> {
+            let mut writer = StreamWriter::new(out, frame.schema(), Codec::Snappy)?;
+            writer.write(frame)?;
+            Ok(writer)
+        },
+    );
+    let writer = row_groups?;
+    let mut metadata = vec![(TABLE_DIGEST_KEY.to_string(), digest?)];
     if let Some(records) = records {
         metadata.push((RECORDS_DIGEST_KEY.to_string(), records.to_string()));
     }
-    metadata
-}
-
-/// Encode `frame` as Parquet ([`Codec::Snappy`]) with `metadata` into `out`.
-fn encode_table<W: std::io::Write>(
-    out: W,
-    frame: &DataFrame,
-    metadata: &[(String, String)],
-) -> PolarsResult<()> {
-    let mut writer = StreamWriter::new(out, frame.schema(), Codec::Snappy)?;
-    writer.write(frame)?;
-    writer.finish_with(metadata).map(|_| ())
+    writer.finish_with(&metadata).map(|_| ())
 }
 
 /// Why a table could not be written by [`write_table_file`].
@@ -267,10 +266,7 @@ const TABLE_BUFFER_BYTES: usize = 1 << 20;
 /// atomically and replacing what is there
 /// (`atomic::write_replacing_with`), encoded through a 1 MiB buffer
 /// straight into the temporary file: the file's bytes are never held in
-/// memory whole (a million-run table is hundreds of MB). The content
-/// digest, which goes into the footer, is computed while the row groups
-/// are encoded (on two threads: at a million summary rows each is about a
-/// second).
+/// memory whole (a million-run table is hundreds of MB).
 pub fn write_table_file(
     path: &Path,
     frame: &DataFrame,
@@ -279,19 +275,7 @@ pub fn write_table_file(
     let mut encode_error = None;
     let written = crate::atomic::write_replacing_with(path, |file| {
         let mut out = std::io::BufWriter::with_capacity(TABLE_BUFFER_BYTES, file);
-        let (digest, row_groups) = rayon::join(
-            || frame_digest(frame),
-            || {
-                let mut writer = StreamWriter::new(&mut out, frame.schema(), Codec::Snappy)?;
-                writer.write(frame)?;
-                Ok(writer)
-            },
-        );
-        let encoded = row_groups.and_then(|writer| {
-            let metadata = metadata_of(digest?, records);
-            writer.finish_with(&metadata).map(|_| ())
-        });
-        if let Err(e) = encoded {
+        if let Err(e) = encode_table(&mut out, frame, records) {
             encode_error = Some(e);
             return Err(std::io::Error::other("the table could not be encoded"));
         }

@@ -126,9 +126,8 @@ pub(super) struct Encoded {
 
 /// The compact pack of `records` (two or more, their checksums unset).
 pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Error> {
-    let first = records.first().map(|r| &*r.config);
-    let base = match first {
-        Some(config) => serde_json::to_value(config)?,
+    let base = match records.first() {
+        Some(first) => serde_json::to_value(&*first.config)?,
         None => Value::Null,
     };
     // Only the parts where a run differs from the first are turned into
@@ -137,10 +136,8 @@ pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Erro
     // same order, as a walk of every configuration whole.
     let mut parts: Vec<[Option<Value>; PARTS.len()]> = Vec::with_capacity(records.len());
     for record in records {
-        let differ = match first {
-            Some(first) => differing_parts(first, &record.config),
-            None => [true; PARTS.len()],
-        };
+        // (`records` is not empty here: it has this one.)
+        let differ = differing_parts(&records[0].config, &record.config);
         let mut own: [Option<Value>; PARTS.len()] = Default::default();
         for (p, slot) in own.iter_mut().enumerate() {
             if differ[p] {
@@ -163,8 +160,13 @@ pub(super) fn encode(records: &[&RunRecord]) -> Result<Encoded, serde_json::Erro
     let mut bytes = header;
     bytes.push(b'\n');
     let mut checksums = Vec::with_capacity(records.len());
+    let path_parts: Vec<Option<usize>> = paths.iter().map(|p| part_of(p)).collect();
     for (record, own) in records.iter().zip(&parts) {
-        let values: Vec<&Value> = paths.iter().map(|p| at_part_path(&base, own, p)).collect();
+        let values: Vec<&Value> = paths
+            .iter()
+            .zip(&path_parts)
+            .map(|(p, &part)| at_part_path(&base, own, p, part))
+            .collect();
         let mut line = serde_json::to_vec(&(
             &record.run_id,
             record.model_version,
@@ -337,44 +339,42 @@ fn differing_part_paths(base: &Value, parts: &[[Option<Value>; PARTS.len()]]) ->
         for (path, value) in PARTS.iter().zip(own) {
             if let Some(value) = value {
                 let mut at = path.to_vec();
-                walk(at_path_of(base, path), value, &mut at, &mut out);
+                walk(at_path(base, path), value, &mut at, &mut out);
             }
         }
     }
     outermost(out)
 }
 
-/// The value at `path` of a configuration given by its parts that differ
-/// from `base` ([`at_path`] of the whole configuration).
+/// The part ([`PARTS`] position) that `path` lies in, if any.
+fn part_of(path: &[String]) -> Option<usize> {
+    PARTS
+        .iter()
+        .position(|p| p.len() <= path.len() && p.iter().zip(path).all(|(a, b)| *a == b))
+}
+
+/// The value at `path`, which lies in part `part` ([`part_of`]), of a
+/// configuration given by its parts that differ from `base` ([`at_path`]
+/// of the whole configuration).
 fn at_part_path<'a>(
     base: &'a Value,
     own: &'a [Option<Value>; PARTS.len()],
     path: &[String],
+    part: Option<usize>,
 ) -> &'a Value {
-    let part = PARTS
-        .iter()
-        .position(|p| p.len() <= path.len() && p.iter().zip(path).all(|(a, b)| *a == b));
     match part.and_then(|p| own[p].as_ref().map(|v| (p, v))) {
         Some((p, value)) => at_path(value, &path[PARTS[p].len()..]),
         None => at_path(base, path),
     }
 }
 
-/// The value at the keys `path` of `value` (null where there is none).
-fn at_path_of<'a>(value: &'a Value, path: &[&str]) -> &'a Value {
-    static NULL: Value = Value::Null;
-    path.iter()
-        .try_fold(value, |v, key| v.get(key))
-        .unwrap_or(&NULL)
-}
-
 /// The value at `path` (null where there is none: a path is only ever
 /// one that exists in every configuration of the pack, or inside an
 /// object stored whole).
-fn at_path<'a>(value: &'a Value, path: &[String]) -> &'a Value {
+fn at_path<'a, K: AsRef<str>>(value: &'a Value, path: &[K]) -> &'a Value {
     static NULL: Value = Value::Null;
     path.iter()
-        .try_fold(value, |v, key| v.get(key))
+        .try_fold(value, |v, key| v.get(key.as_ref()))
         .unwrap_or(&NULL)
 }
 
@@ -787,7 +787,11 @@ mod tests {
         assert_eq!(paths.len(), 4, "{paths:?}");
         for (config, own) in whole.iter().zip(&parts) {
             for p in &paths {
-                assert_eq!(at_part_path(&whole[0], own, p), at_path(config, p), "{p:?}");
+                assert_eq!(
+                    at_part_path(&whole[0], own, p, part_of(p)),
+                    at_path(config, p),
+                    "{p:?}"
+                );
             }
         }
     }

@@ -172,7 +172,7 @@ impl GroupRows {
     }
 
     /// Every group's rows, in group order.
-    fn iter(&self) -> impl Iterator<Item = &[IdxSize]> + Clone {
+    fn iter(&self) -> impl Iterator<Item = &[IdxSize]> {
         self.starts.windows(2).map(|w| &self.members[w[0]..w[1]])
     }
 }

@@ -159,10 +159,10 @@ variants:
     assert_eq!(plan.runs.len(), 4);
     assert_eq!(plan.runs[0].cells, [0, 1, 2]);
     assert_eq!(plan.runs[0].axes, [None]);
-    assert!(plan.runs[0].config.controller.fuzzy.is_none());
+    assert!(plan.runs[0].config().controller.fuzzy.is_none());
     let etas: Vec<f64> = plan.runs[1..]
         .iter()
-        .map(|r| r.config.controller.fuzzy.as_ref().unwrap().eta)
+        .map(|r| r.config().controller.fuzzy.as_ref().unwrap().eta)
         .collect();
     assert_eq!(etas, [0.1, 1.0, 5.0]);
     assert_eq!(
@@ -352,8 +352,8 @@ fn set_overrides_a_base_key_typed_by_the_schema() {
         &["sim.duration=0.5".into(), "controller.pd={}".into()],
     )
     .unwrap();
-    assert_eq!(set.runs[0].config.sim.duration, 0.5);
-    assert!(set.runs[0].config.controller.pd.is_some());
+    assert_eq!(set.runs[0].config().sim.duration, 0.5);
+    assert!(set.runs[0].config().controller.pd.is_some());
     assert_ne!(plain.runs[0].id, set.runs[0].id);
     let results = dir.path().join("r");
     let out = run(

@@ -103,7 +103,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     if let Some(done) = rerun_from_stamp(args, jobs, mode) {
         return done;
     }
-    let plan = super::progress::load_plan(&args.experiment, &args.set, mode)?;
+    let mut plan = super::progress::load_plan(&args.experiment, &args.set, mode)?;
     super::plan::warn_identical_variants(&plan);
     let options = RunOptions {
         jobs,
@@ -124,8 +124,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     let cannot_run = || format!("cannot run {}", args.experiment.display());
     // The lock is held until the directory is summarised and stamped.
     let lock = lock_for(&plan, &args.out, &options).kind_context(cannot_run)?;
-    let mut report =
-        run_plan_locked(&plan, &args.out, &options, &observer, &lock).kind_context(cannot_run)?;
+    let mut report = run_plan_locked(&mut plan, &args.out, &options, &observer, &lock)
+        .kind_context(cannot_run)?;
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
     let counts = super::plan::counts(&plan);

@@ -84,7 +84,7 @@ pub fn run(args: &SlurmArgs) -> Result<ExitCode, CommandError> {
         networks: plan
             .runs
             .iter()
-            .any(|r| r.config.controller.feedforward == FeedforwardKind::Nn),
+            .any(|r| r.config().controller.feedforward == FeedforwardKind::Nn),
     };
     // Every argument is checked (by generating the scripts) before the
     // first file is written: a bad flag leaves the directory as it was.

@@ -64,7 +64,7 @@ impl Deriver<'_> {
             }
             // A run derived already: its configuration, then the values.
             None => {
-                let mut tree = serde_yaml_ng::to_value(&*base.config).unwrap_or(Value::Null);
+                let mut tree = serde_yaml_ng::to_value(base.config()).unwrap_or(Value::Null);
                 for (p, v) in &extra {
                     super::key_path::set_path(&mut tree, p, v);
                 }
@@ -79,7 +79,7 @@ impl Deriver<'_> {
             variant: base.variant.clone(),
             axes: base.axes.clone(),
             replicate: base.replicate,
-            config,
+            config: Some(config),
             cells: cell.map(|n| vec![n]).unwrap_or_default(),
         })
     }
@@ -104,7 +104,7 @@ pub(super) fn check_search(spec: &ExperimentSpec, runs: &[PlannedRun]) -> Vec<Co
     }
     let mut applied = vec![false; search.keys.len()];
     for run in &firsts {
-        let json = serde_json::to_value(&*run.config).unwrap_or_default();
+        let json = serde_json::to_value(run.config()).unwrap_or_default();
         let space = search.space_for(&json);
         for (k, key) in search.keys.iter().enumerate() {
             let Some(param) = space.params.iter().find(|p| p.path == key.path) else {

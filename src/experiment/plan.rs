@@ -317,7 +317,7 @@ fn resolve_cell(spec: &ExperimentSpec, grid: &Grid, n: usize, several_cells: boo
             variant,
             replicate,
             axes: Vec::new(),
-            config,
+            config: Some(config),
             cells: vec![n],
         }),
         axes,
@@ -447,7 +447,9 @@ impl Distinct {
                     let mut run = *run;
                     run.index = self.runs.len();
                     run.axes = self.axis_values.share(axes);
-                    self.sections.share(&mut run.config);
+                    if let Some(config) = &mut run.config {
+                        self.sections.share(config);
+                    }
                     self.by_id.insert(run.id.clone(), self.runs.len());
                     self.runs.push(run);
                 }
@@ -587,7 +589,7 @@ mod tests {
             "base: {sim: {duration: 0.1}}\ngrid:\n  robot.mass: [10, 11.5]\n  controller.nn.learning_rate: [0.01, 0.02]\n",
         );
         assert_eq!(p.runs.len(), 4);
-        let nn = |i: usize| &p.runs[i].config.controller.nn;
+        let nn = |i: usize| &p.runs[i].config().controller.nn;
         // Mass outer, learning rate inner: runs 0 and 2 have one section.
         assert!(Arc::ptr_eq(nn(0), nn(2)) && Arc::ptr_eq(nn(1), nn(3)));
         assert!(!Arc::ptr_eq(nn(0), nn(1)));
@@ -595,7 +597,7 @@ mod tests {
         // Sharing changes no byte: each configuration still hashes to its
         // run id, as it did when it was resolved on its own.
         for run in &p.runs {
-            let json = serde_json::to_string(&*run.config).unwrap();
+            let json = serde_json::to_string(run.config()).unwrap();
             assert_eq!(super::super::planned::run_id_of_json(&json), run.id);
         }
     }
@@ -706,7 +708,7 @@ grid:
     }
 
     fn drawn(run: &PlannedRun) -> (u64, Vec<f64>) {
-        let json = serde_json::to_value(&*run.config).unwrap();
+        let json = serde_json::to_value(run.config()).unwrap();
         let seed = json["controller"]["nn"]["seed"].as_u64().unwrap();
         let offset = json["initial"]["offset"]
             .as_array()
@@ -846,14 +848,14 @@ grid:
              zip:\n  - reference.kind: [eight, circle]\n",
         );
         assert_eq!(
-            p.runs[0].config.reference,
+            p.runs[0].config().reference,
             crate::config::ReferenceConfig::Eight {
                 size: 3.0,
                 period: 20.0
             }
         );
         assert_eq!(
-            p.runs[1].config.reference,
+            p.runs[1].config().reference,
             crate::config::ReferenceConfig::Circle {
                 speed: 0.5,
                 radius: 2.0
@@ -875,13 +877,13 @@ grid:
         )
         .unwrap();
         assert_eq!(p.runs.len(), 2);
-        assert!(p.runs[0].config.controller.pd.is_none());
+        assert!(p.runs[0].config().controller.pd.is_none());
         assert_eq!(p.runs[0].axes, [None]);
         assert_eq!(
-            p.runs[1].config.controller.pd.as_ref().unwrap().kp,
+            p.runs[1].config().controller.pd.as_ref().unwrap().kp,
             [3.0; 3]
         );
-        assert_eq!(p.runs[1].config.sim.duration, 2.0);
+        assert_eq!(p.runs[1].config().sim.duration, 2.0);
     }
 
     /// The base is a run configuration as written (issue 10 §5): a value

@@ -27,10 +27,42 @@ pub struct PlannedRun {
     pub axes: Vec<Option<Arc<serde_json::Value>>>,
     /// The replicate index (0-based), when the experiment has `replicates:`.
     pub replicate: Option<u32>,
-    /// The resolved run configuration, validated.
-    pub config: ValidRunConfig,
+    /// The resolved run configuration, validated: read it through
+    /// [`PlannedRun::config`]. `None` once the runner has released it
+    /// ([`PlannedRun::release_config`]).
+    pub(crate) config: Option<ValidRunConfig>,
     /// The grid cells that gave this run (more than one after dedupe).
     pub cells: Vec<usize>,
+}
+
+/// What [`PlannedRun::config`] says of a configuration the runner has
+/// released (a bug of the caller: the runner releases only the runs of a
+/// plan it was lent mutably, and says so).
+const RELEASED: &str = "the run's configuration was released by the runner \
+     (crate::runner::run_plan_locked frees each run's configuration once its record is stored)";
+
+impl PlannedRun {
+    /// The resolved run configuration, validated.
+    ///
+    /// # Panics
+    /// After [`crate::runner::run_plan_locked`] has run this plan: it
+    /// frees each configuration once the run's record is stored (at a
+    /// million runs they are half a gigabyte). Read what is needed of the
+    /// configurations before, or from the stored records after.
+    pub fn config(&self) -> &ValidRunConfig {
+        self.config.as_ref().expect(RELEASED)
+    }
+
+    /// Whether [`PlannedRun::config`] is still there.
+    pub fn has_config(&self) -> bool {
+        self.config.is_some()
+    }
+
+    /// Take the configuration out, leaving the run without one (the
+    /// runner, which frees it once the run's record is stored).
+    pub(crate) fn release_config(&mut self) -> Option<ValidRunConfig> {
+        self.config.take()
+    }
 }
 
 /// Stable identity of a resolved run configuration: the first 16 hex

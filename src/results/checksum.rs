@@ -33,7 +33,9 @@ pub(crate) fn hex(digest: &[u8]) -> String {
 /// SHA-256 of one line per record, `<run_id> <checksum>` (a record without
 /// a checksum, one not stored yet, as `-`). Any record added, removed,
 /// reordered or changed (its checksum covers every field) changes it.
-pub fn records_digest<'a>(records: impl IntoIterator<Item = &'a super::RunRecord>) -> String {
+pub fn records_digest<'a, C: 'a>(
+    records: impl IntoIterator<Item = &'a super::RunRecord<C>>,
+) -> String {
     let mut digest = RecordsDigest::default();
     for record in records {
         digest.add(record);

@@ -54,7 +54,7 @@ pub use layout::{
 pub(crate) use manifest::ShardManifest;
 pub(crate) use packs::{Listing, PackIds, PackLines};
 pub(crate) use record::elapsed_ms;
-pub use record::{RunRecord, STORE_FAILURE, TrajectoryInfo};
+pub use record::{RecordWithoutConfig, RunRecord, STORE_FAILURE, TrajectoryInfo};
 pub(crate) use records::Store;
 pub use snapshot::ExperimentSnapshot;
 

@@ -85,15 +85,19 @@ impl PackedRecord {
     /// cannot be trusted, naming its pack and line
     /// (`DIR/runs/batch-….jsonl line N: …`).
     pub(crate) fn into_record(self, config: Arc<RunConfig>) -> Result<RunRecord, RecordError> {
-        self.record
+        self.into_record_without_config()
             .map(|r| r.with_config(config))
-            .map_err(|why| RecordError::Untrusted {
-                place: RecordPlace::PackLine {
-                    pack: self.pack.to_path_buf(),
-                    line: self.line,
-                },
-                why,
-            })
+    }
+
+    /// [`PackedRecord::into_record`] without the configuration.
+    pub(crate) fn into_record_without_config(self) -> Result<RecordWithoutConfig, RecordError> {
+        self.record.map_err(|why| RecordError::Untrusted {
+            place: RecordPlace::PackLine {
+                pack: self.pack.to_path_buf(),
+                line: self.line,
+            },
+            why,
+        })
     }
 
     /// Rank among the lines of one run: lower is preferred.

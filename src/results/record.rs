@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::checksum::{record_checksum, sha256_hex, verified_record_json};
 use super::error::Distrust;
-use crate::config::RunConfig;
+use crate::config::{RunConfig, ValidRunConfig};
 use crate::experiment::PlannedRun;
 use crate::metrics::Metrics;
 use crate::sim::RunStatus;
@@ -85,8 +85,9 @@ pub struct RunRecord<C = Arc<RunConfig>> {
 }
 
 impl RunRecord {
-    /// A record for `run` before it runs (status failed until told otherwise).
-    pub(crate) fn blank(run: &PlannedRun) -> Self {
+    /// A record for `run`, whose configuration is `config`, before it runs
+    /// (status failed until told otherwise).
+    pub(crate) fn blank(run: &PlannedRun, config: &ValidRunConfig) -> Self {
         Self {
             run_id: run.id.clone(),
             model_version: crate::MODEL_VERSION,
@@ -99,7 +100,7 @@ impl RunRecord {
             sim_ms: 0.0,
             trajectory: None,
             trajectory_sha256: None,
-            config: Arc::clone(run.config.shared()),
+            config: Arc::clone(config.shared()),
             checksum: None,
         }
     }
@@ -123,8 +124,34 @@ impl RunRecord {
     }
 }
 
-/// A stored record read without its configuration (see [`RunRecord`]).
-pub(crate) type RecordWithoutConfig = RunRecord<IgnoredAny>;
+/// A record that does not hold its configuration: one read back without
+/// it (see [`RunRecord`]), or one whose configuration was let go once it
+/// was stored ([`RunRecord::without_config`]). Its run id stands for the
+/// configuration, and the stored record (its file or pack line) holds it.
+pub type RecordWithoutConfig = RunRecord<IgnoredAny>;
+
+impl<C> RunRecord<C> {
+    /// The record without its configuration: what the runner keeps of a
+    /// run once its record is stored (a shared configuration is freed with
+    /// its last holder; at a million runs they are half a gigabyte).
+    pub fn without_config(self) -> RecordWithoutConfig {
+        RunRecord {
+            run_id: self.run_id,
+            model_version: self.model_version,
+            status: self.status,
+            error: self.error,
+            diverged_at: self.diverged_at,
+            steps: self.steps,
+            metrics: self.metrics,
+            wall_ms: self.wall_ms,
+            sim_ms: self.sim_ms,
+            trajectory: self.trajectory,
+            config: IgnoredAny,
+            trajectory_sha256: self.trajectory_sha256,
+            checksum: self.checksum,
+        }
+    }
+}
 
 impl RecordWithoutConfig {
     /// The record with `config`, the configuration its run id stands for.

@@ -18,7 +18,7 @@ use super::id_set::IdSet;
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
 use super::packs::{Listing, PackIds, PackRead, pack_name_of};
-use super::record::{RunRecord, verify_record, verify_record_without_config};
+use super::record::{RecordWithoutConfig, RunRecord, verify_record, verify_record_without_config};
 use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::cluster::ShardSpec;
 use crate::config::RunConfig;
@@ -257,6 +257,22 @@ impl Store {
         })
     }
 
+    /// [`Store::take_listed`] without the configuration: what a batch keeps
+    /// of a stored record (the plan's run has the configuration, until the
+    /// batch frees it).
+    pub(crate) fn take_listed_without_config(
+        &self,
+        listing: &mut Listing,
+        id: &str,
+    ) -> Result<Option<RecordWithoutConfig>, RecordError> {
+        if listing.singles.contains(id) {
+            return self.load_planned_without_config(id);
+        }
+        listing.packed.remove(id).map_or(Ok(None), |packed| {
+            packed.into_record_without_config().map(Some)
+        })
+    }
+
     /// The stored record of a planned run as [`Store::load_planned`], where
     /// `listing` says it is: its single file, else its pack line (`Err`
     /// naming the pack and line).
@@ -303,8 +319,16 @@ impl Store {
         config: &Arc<RunConfig>,
     ) -> Result<Option<RunRecord>, RecordError> {
         Ok(self
-            .load_with(id, verify_record_without_config)?
+            .load_planned_without_config(id)?
             .map(|r| r.with_config(Arc::clone(config))))
+    }
+
+    /// [`Store::load_planned`] without the configuration.
+    pub(crate) fn load_planned_without_config(
+        &self,
+        id: &str,
+    ) -> Result<Option<RecordWithoutConfig>, RecordError> {
+        self.load_with(id, verify_record_without_config)
     }
 
     /// The stored record of run `id`, read by `verify`.
@@ -329,7 +353,10 @@ impl Store {
 
     /// Whether the part file of `record` is there with the bytes it was
     /// written with (`Err`: why not).
-    pub(crate) fn verify_trajectory(&self, record: &RunRecord) -> Result<(), TrajectoryError> {
+    pub(crate) fn verify_trajectory<C>(
+        &self,
+        record: &RunRecord<C>,
+    ) -> Result<(), TrajectoryError> {
         let path = self.trajectory_path(&record.run_id);
         verify_file(&path, record.trajectory_sha256.as_deref())
             .map_err(|why| TrajectoryError { path, why })

@@ -12,7 +12,7 @@ use super::networks::Networks;
 use super::observer::RunObserver;
 use super::scheduler::{RunnerError, present, run_pending, stored_records, thread_pool};
 use crate::experiment::{Plan, PlannedRun};
-use crate::results::{RunRecord, Store};
+use crate::results::{RecordWithoutConfig, Store};
 
 /// Runs batches into one directory; see the module doc.
 pub struct Evaluator {
@@ -58,7 +58,7 @@ impl Evaluator {
         &self,
         plan: &Plan,
         observer: &dyn RunObserver,
-    ) -> Result<(Vec<RunRecord>, usize), RunnerError> {
+    ) -> Result<(Vec<Box<RecordWithoutConfig>>, usize), RunnerError> {
         let store = Store::open_shared(&self.dir)?;
         let in_part = vec![true; plan.runs.len()];
         let (mut records, absent, _packs) = stored_records(plan, &in_part, &store, false, observer);
@@ -71,11 +71,15 @@ impl Evaluator {
             .map(|(run, _)| run)
             .collect();
         let networks = self.pool.install(|| {
-            Networks::prepare(pending.iter().map(|r| &r.config), &self.cache_dir, observer)
+            Networks::prepare(
+                pending.iter().map(|r| r.config()),
+                &self.cache_dir,
+                observer,
+            )
         });
         let executed = self.pool.install(|| {
             run_pending(
-                &pending,
+                pending.iter().map(|&r| (r, r.config().clone())).collect(),
                 &networks,
                 &store,
                 plan.record(),

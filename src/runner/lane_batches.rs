@@ -11,32 +11,36 @@ use std::time::Instant;
 
 use super::networks::Networks;
 use super::observer::RunObserver;
+use crate::config::ValidRunConfig;
 use crate::experiment::PlannedRun;
 use crate::lanes::{LaneRun, simulate_batch};
 use crate::results::{RunRecord, Store, elapsed_ms};
 use crate::sim::RunStatus;
 
-/// Simulate `runs` (one shape, no trajectories) in one lane batch and store
+/// Simulate `runs` (one shape, no trajectories; `configs[i]` the
+/// configuration of `runs[i]`) in one lane batch and store
 /// every record. `None` when the batch panicked: the caller then runs each
 /// of them alone. Per-run times are the batch's shared equally.
 pub(super) fn execute_batch(
     runs: &[&PlannedRun],
+    configs: &[ValidRunConfig],
     networks: &Networks,
     store: &Store,
     observer: &dyn RunObserver,
 ) -> Option<Vec<RunRecord>> {
     let started = Instant::now();
-    let mut records: Vec<RunRecord> = runs.iter().map(|r| RunRecord::blank(r)).collect();
+    let mut records: Vec<RunRecord> = runs
+        .iter()
+        .zip(configs)
+        .map(|(run, config)| RunRecord::blank(run, config))
+        .collect();
     let mut lane_runs = Vec::with_capacity(runs.len());
     let mut in_batch = Vec::with_capacity(runs.len());
-    for (i, run) in runs.iter().enumerate() {
-        match networks.for_run(&run.config) {
+    for (i, config) in configs.iter().enumerate() {
+        match networks.for_run(config) {
             Err(e) => records[i].error = Some(e.to_string()),
             Ok(network) => {
-                lane_runs.push(LaneRun {
-                    config: &run.config,
-                    network,
-                });
+                lane_runs.push(LaneRun { config, network });
                 in_batch.push(i);
             }
         }

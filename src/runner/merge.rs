@@ -208,8 +208,8 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
         let mut candidates: Vec<(RunRecord, &Store, Option<&Listing>)> = Vec::new();
         for (s, listing) in &stores {
             let loaded = match listing {
-                Some(listing) => s.load_listed(listing, &run.id, run.config.shared()),
-                None => s.load_planned(&run.id, run.config.shared()),
+                Some(listing) => s.load_listed(listing, &run.id, run.config().shared()),
+                None => s.load_planned(&run.id, run.config().shared()),
             };
             // A record or part file that fails verification is absent,
             // and said so (its file, or pack and line).

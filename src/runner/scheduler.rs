@@ -20,10 +20,13 @@ use super::sharding::assignment;
 use super::table::write_runs_table;
 use super::trajectory_writer::{TrajectoryWriter, WrittenTrajectory};
 use crate::cluster::ShardSpec;
+use crate::config::ValidRunConfig;
 use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
 use crate::results::STORE_FAILURE;
-use crate::results::{IdSet, PackIds, RunRecord, Store, StoreError, elapsed_ms};
+use crate::results::{
+    IdSet, PackIds, RecordWithoutConfig, RunRecord, Store, StoreError, elapsed_ms,
+};
 use crate::sim::{RunStatus, simulate};
 
 /// How to run a batch.
@@ -114,8 +117,11 @@ pub struct BatchReport {
     pub simulation_seconds: f64,
     /// Σ over executed runs of the whole per-run time (trajectory writing included), in s.
     pub worker_seconds: f64,
-    /// Every run's record, in run order.
-    pub records: Vec<RunRecord>,
+    /// Every run's record, in run order, without its configuration (the
+    /// plan's runs had them; the stored records hold them). Each is boxed:
+    /// allocated when its run ends or its stored record is read, so that a
+    /// batch's memory grows with the runs done, not with the runs planned.
+    pub records: Vec<Box<RecordWithoutConfig>>,
 }
 
 impl FailedRun {
@@ -137,6 +143,9 @@ impl FailedRun {
 /// `options.force`. A run that fails or panics is recorded as failed and
 /// the batch goes on; only a batch that cannot store its results is an
 /// error.
+///
+/// `plan` keeps its runs' configurations: the batch runs a copy of the
+/// plan that shares them ([`run_plan_locked`] frees them as it goes).
 pub fn run_plan(
     plan: &Plan,
     out: &Path,
@@ -144,7 +153,7 @@ pub fn run_plan(
     observer: &dyn RunObserver,
 ) -> Result<BatchReport, RunnerError> {
     let lock = lock_for(plan, out, options)?;
-    run_plan_locked(plan, out, options, observer, &lock)
+    run_plan_locked(&mut plan.clone(), out, options, observer, &lock)
 }
 
 /// The lock [`run_plan_locked`] needs for `plan` run into `out` with
@@ -168,8 +177,15 @@ fn lock_mode(options: &RunOptions) -> LockMode {
 /// As [`run_plan`], under `lock` ([`lock_for`]), which the caller holds on
 /// after the batch (to summarise and stamp the directory before anyone
 /// else writes it). Any other lock is [`RunnerError::WrongLock`].
+///
+/// Memory stays flat as the batch goes: each pending run's configuration
+/// is freed once its record is stored, and the others' once their stored
+/// records are read (at a million runs the configurations are half a
+/// gigabyte, more than the records). So `plan` comes back without them:
+/// [`PlannedRun::config`] of any run panics after this returns (with
+/// `options.networks_only` too), while the rest of the plan is whole.
 pub fn run_plan_locked(
-    plan: &Plan,
+    plan: &mut Plan,
     out: &Path,
     options: &RunOptions,
     observer: &dyn RunObserver,
@@ -212,13 +228,8 @@ pub fn run_plan_locked(
         stored_records(plan, &in_part, &store, options.force, observer);
     let store = store.with_absent(absent);
     let reused = records.iter().flatten().count();
-    let pending: Vec<&PlannedRun> = plan
-        .runs
-        .iter()
-        .zip(&records)
-        .zip(&in_part)
-        .filter(|((_, r), keep)| r.is_none() && **keep)
-        .map(|((run, _), _)| run)
+    let pending_at: Vec<usize> = (0..plan.runs.len())
+        .filter(|&i| records[i].is_none() && in_part[i])
         .collect();
     let part_total = in_part.iter().filter(|k| **k).count();
     if let Some(shard) = options.shard {
@@ -231,8 +242,35 @@ pub fn run_plan_locked(
     // Networks are cached beside the experiments (`DIR/cache`), so that
     // experiments sharing a network train it once between them.
     let cache_dir = crate::results::Layout::cache_dir(out);
-    let networks =
-        pool.install(|| Networks::prepare(pending.iter().map(|r| &r.config), &cache_dir, observer));
+    let networks = pool.install(|| {
+        Networks::prepare(
+            pending_at.iter().map(|&i| plan.runs[i].config()),
+            &cache_dir,
+            observer,
+        )
+    });
+    // From here on the configurations are the run phase's: each pending
+    // run's goes to it, to be freed once the record is stored; the rest
+    // (runs with a stored record, other shards' runs) are not needed again.
+    let mut released: Vec<Option<ValidRunConfig>> = plan
+        .runs
+        .iter_mut()
+        .map(PlannedRun::release_config)
+        .collect();
+    let plan: &Plan = plan;
+    let pending: Vec<(&PlannedRun, ValidRunConfig)> = pending_at
+        .iter()
+        .map(|&i| {
+            let config = released[i].take();
+            // (`Networks::prepare` read each pending run's just above.)
+            (
+                &plan.runs[i],
+                config.expect("a pending run has its configuration"),
+            )
+        })
+        .collect();
+    drop(released);
+    drop(pending_at);
     if options.networks_only {
         return Ok(BatchReport {
             dir: store.dir().to_path_buf(),
@@ -256,7 +294,7 @@ pub fn run_plan_locked(
     let started = Instant::now();
     let executed = pool.install(|| {
         run_pending(
-            &pending,
+            pending,
             &networks,
             &store,
             plan.record(),
@@ -266,7 +304,6 @@ pub fn run_plan_locked(
         )
     });
     let run_seconds = started.elapsed().as_secs_f64();
-    drop(pending);
     if options.shard.is_none() {
         // Packs whose every run was stored again on its own (e.g. `--force`)
         // would only be read and skipped from now on.
@@ -274,8 +311,8 @@ pub fn run_plan_locked(
     }
     drop(packs);
     // Run order is kept: `records` and `runs` stay aligned. The records
-    // are collected in place (`Option<RunRecord>` is the size of a
-    // `RunRecord`), never copied into a second vector.
+    // are collected in the slots' place (`Option<Box<_>>` is the size of a
+    // `Box`), never copied into a second vector.
     let runs: Vec<&PlannedRun> = plan
         .runs
         .iter()
@@ -333,7 +370,7 @@ pub(super) fn stored_records(
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
-) -> (Vec<Option<RunRecord>>, IdSet, Vec<PackIds>) {
+) -> (Vec<Option<Box<RecordWithoutConfig>>>, IdSet, Vec<PackIds>) {
     let want = plan.record();
     let part = || {
         plan.runs
@@ -369,8 +406,8 @@ pub(super) fn stored_records(
                 return None;
             }
             let loaded = match &mut listed {
-                Some(listing) => store.take_listed(listing, &run.id, run.config.shared()),
-                None => store.load_planned(&run.id, run.config.shared()),
+                Some(listing) => store.take_listed_without_config(listing, &run.id),
+                None => store.load_planned_without_config(&run.id),
             };
             let record = match loaded {
                 Ok(record) => record?,
@@ -388,7 +425,7 @@ pub(super) fn stored_records(
                 observer.distrusted(&format!("{why}; run {} runs again", run.index));
                 return None;
             }
-            Some(record)
+            Some(Box::new(record))
         })
         .collect();
     let packs = listed.map(|l| l.packs).unwrap_or_default();
@@ -418,59 +455,82 @@ pub(super) struct Executed {
     pub(super) wall_ms: f64,
 }
 
-/// Run every pending run on the current pool, placing each run's record in
+/// Run every pending run (with its configuration) on the current pool, placing each run's record in
 /// `slots[run.index]` as its work item ends (one lock of `slots` per lane
 /// batch or single run), so the records are held once, in run order,
-/// never first gathered in a vector of their own. Runs of one shape go to
+/// never first gathered in a vector of their own. A work item owns its
+/// runs' configurations and frees them once their records are stored: a
+/// slot holds its record without one. Runs of one shape go to
 /// the workers as lane batches (`crate::lanes`); runs that record
 /// trajectories stay single. The sums are taken in run order, so they do
 /// not depend on the number of threads.
 pub(super) fn run_pending(
-    pending: &[&PlannedRun],
+    pending: Vec<(&PlannedRun, ValidRunConfig)>,
     networks: &Networks,
     store: &Store,
     record_spec: RecordSpec,
     scalar_only: bool,
     observer: &dyn RunObserver,
-    slots: &mut [Option<RunRecord>],
+    slots: &mut [Option<Box<RecordWithoutConfig>>],
 ) -> Executed {
+    let (pending, configs): (Vec<&PlannedRun>, Vec<ValidRunConfig>) = pending.into_iter().unzip();
     observer.phase_started(Phase::Runs, pending.len());
-    let items = work_items(pending.iter().map(|r| &*r.config), |_| {
+    let items = work_items(configs.iter().map(|c| &**c), |_| {
         !scalar_only && !record_spec.trajectories
     });
+    // Each work item takes its runs' configurations with it.
+    let mut configs: Vec<Option<ValidRunConfig>> = configs.into_iter().map(Some).collect();
+    let items: Vec<(WorkItem, Vec<ValidRunConfig>)> = items
+        .into_iter()
+        .map(|item| {
+            let indices = match &item {
+                WorkItem::Scalar(i) => std::slice::from_ref(i),
+                WorkItem::Lanes(v) => v.as_slice(),
+            };
+            let own = indices.iter().filter_map(|&i| configs[i].take()).collect();
+            (item, own)
+        })
+        .collect();
+    drop(configs);
     let shared = std::sync::Mutex::new(&mut *slots);
-    items.par_iter().with_max_len(1).for_each(|item| {
-        let indices = match item {
-            WorkItem::Scalar(i) => std::slice::from_ref(i),
-            WorkItem::Lanes(v) => v.as_slice(),
-        };
-        let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
-        let records = match item {
-            WorkItem::Lanes(_) => execute_batch(&runs, networks, store, observer),
-            WorkItem::Scalar(_) => None,
-        }
-        .unwrap_or_else(|| {
-            runs.iter()
-                .map(|run| execute(run, networks, store, record_spec, observer))
-                .collect()
-        });
-        for (run, record) in runs.iter().zip(&records) {
-            if let Some(e) = &record.error {
-                observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
+    items.into_par_iter().with_max_len(1).for_each(
+        |(item, configs): (WorkItem, Vec<ValidRunConfig>)| {
+            let indices = match &item {
+                WorkItem::Scalar(i) => std::slice::from_ref(i),
+                WorkItem::Lanes(v) => v.as_slice(),
+            };
+            let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
+            let records = match item {
+                WorkItem::Lanes(_) => execute_batch(&runs, &configs, networks, store, observer),
+                WorkItem::Scalar(_) => None,
             }
-            observer.advanced(Phase::Runs);
-        }
-        // A worker that panicked while holding the lock left every slot
-        // it had placed whole (a placement is one move), so the lock's
-        // poison says nothing about the slots.
-        let mut slots = shared.lock().unwrap_or_else(|p| p.into_inner());
-        for (run, record) in runs.iter().zip(records) {
-            slots[run.index] = Some(record);
-        }
-    });
+            .unwrap_or_else(|| {
+                runs.iter()
+                    .zip(&configs)
+                    .map(|(run, config)| {
+                        execute(run, config, networks, store, record_spec, observer)
+                    })
+                    .collect()
+            });
+            drop(configs);
+            for (run, record) in runs.iter().zip(&records) {
+                if let Some(e) = &record.error {
+                    observer.failed(Phase::Runs, &format!("run {} ({}): {e}", run.index, run.id));
+                }
+                observer.advanced(Phase::Runs);
+            }
+            // A worker that panicked while holding the lock left every slot
+            // it had placed whole (a placement is one move), so the lock's
+            // poison says nothing about the slots.
+            let mut slots = shared.lock().unwrap_or_else(|p| p.into_inner());
+            for (run, record) in runs.iter().zip(records) {
+                slots[run.index] = Some(Box::new(record.without_config()));
+            }
+        },
+    );
     observer.phase_finished(Phase::Runs);
     let mut executed = Executed::default();
-    for run in pending {
+    for run in &pending {
         if let Some(record) = &slots[run.index] {
             executed.runs += 1;
             executed.sim_ms += record.sim_ms;
@@ -482,16 +542,16 @@ pub(super) fn run_pending(
 
 /// The records that are there, in order, in `slots`' own allocation
 /// (`filter_map` over a vector's `into_iter` is collected in place when
-/// the element sizes agree, as `Option<RunRecord>`'s and `RunRecord`'s do;
+/// the element sizes agree, as `Option<Box<_>>`'s and `Box<_>`'s do;
 /// `flatten`, which clippy suggests, is not, and copies every record into a
 /// new vector: the unit test below fails with it).
 #[allow(clippy::filter_map_identity)]
-pub(super) fn present(slots: Vec<Option<RunRecord>>) -> Vec<RunRecord> {
+pub(super) fn present<R>(slots: Vec<Option<R>>) -> Vec<R> {
     slots.into_iter().filter_map(|r| r).collect()
 }
 
 /// The failed runs, in run order; `records[i]` belongs to `runs[i]`.
-fn failed_runs(runs: &[&PlannedRun], records: &[RunRecord]) -> Vec<FailedRun> {
+fn failed_runs(runs: &[&PlannedRun], records: &[Box<RecordWithoutConfig>]) -> Vec<FailedRun> {
     runs.iter()
         .zip(records)
         .filter(|(_, r)| r.status == RunStatus::Failed)
@@ -507,7 +567,7 @@ fn failed_runs(runs: &[&PlannedRun], records: &[RunRecord]) -> Vec<FailedRun> {
 /// retried), when another model version made it, or when this experiment
 /// wants a trajectory the record does not have (whether the part file is
 /// sound is checked apart, [`Store::verify_trajectory`]).
-fn reusable(record: &RunRecord, want: RecordSpec) -> bool {
+fn reusable<C>(record: &RunRecord<C>, want: RecordSpec) -> bool {
     record.status != RunStatus::Failed
         && record.model_version == crate::MODEL_VERSION
         && (!want.trajectories || record.trajectory.is_some_and(|t| t.every == want.every))
@@ -517,14 +577,15 @@ fn reusable(record: &RunRecord, want: RecordSpec) -> bool {
 /// simulation, an error building it or storing it, all become `failed`.
 fn execute(
     run: &PlannedRun,
+    config: &ValidRunConfig,
     networks: &Networks,
     store: &Store,
     record_spec: RecordSpec,
     observer: &dyn RunObserver,
 ) -> RunRecord {
     let started = Instant::now();
-    let mut record = RunRecord::blank(run);
-    let result = match networks.for_run(&run.config) {
+    let mut record = RunRecord::blank(run, config);
+    let result = match networks.for_run(config) {
         Err(e) => Err(e.to_string()),
         Ok(network) => catch_unwind(AssertUnwindSafe(|| {
             observer.run_started(run);
@@ -535,13 +596,13 @@ fn execute(
                     &run.id,
                     record_spec.every,
                 );
-                let outcome = simulate(&run.config, network, &mut writer);
+                let outcome = simulate(config, network, &mut writer);
                 let sim_ms = elapsed_ms(sim_started.elapsed(), 1);
                 let outcome = outcome.map_err(|e| e.to_string())?;
                 let info = writer.finish().map_err(|e| e.to_string())?;
                 Ok((outcome, Some(info), sim_ms))
             } else {
-                let outcome = simulate(&run.config, network, &mut ()).map_err(|e| e.to_string());
+                let outcome = simulate(config, network, &mut ()).map_err(|e| e.to_string());
                 let sim_ms = elapsed_ms(sim_started.elapsed(), 1);
                 Ok((outcome?, None::<WrittenTrajectory>, sim_ms))
             }
@@ -630,14 +691,17 @@ mod tests {
     #[test]
     fn the_present_records_are_collected_in_the_slots_own_allocation() {
         assert_eq!(
-            std::mem::size_of::<Option<RunRecord>>(),
-            std::mem::size_of::<RunRecord>()
+            std::mem::size_of::<Option<Box<RecordWithoutConfig>>>(),
+            std::mem::size_of::<Box<RecordWithoutConfig>>()
         );
         let plan = three_masses();
-        let slots: Vec<Option<RunRecord>> = plan
+        let slots: Vec<Option<Box<RecordWithoutConfig>>> = plan
             .runs
             .iter()
-            .map(|run| (run.index != 1).then(|| RunRecord::blank(run)))
+            .map(|run| {
+                (run.index != 1)
+                    .then(|| Box::new(RunRecord::blank(run, run.config()).without_config()))
+            })
             .collect();
         let allocation = slots.as_ptr() as usize;
         let records = present(slots);
@@ -702,5 +766,61 @@ mod tests {
                 "finish runs"
             ]
         );
+    }
+
+    /// Weak handles on the plan's configurations: none upgrades once
+    /// nothing holds them.
+    fn weak_configs(plan: &Plan) -> Vec<std::sync::Weak<crate::config::RunConfig>> {
+        plan.runs
+            .iter()
+            .map(|r| std::sync::Arc::downgrade(r.config().shared()))
+            .collect()
+    }
+
+    #[test]
+    fn a_batch_frees_every_configuration_and_run_plan_keeps_the_callers() {
+        let dir = tempfile::tempdir().unwrap();
+        let options = RunOptions {
+            jobs: 2,
+            ..RunOptions::default()
+        };
+        // run_plan runs a copy: the caller's plan keeps its configurations.
+        let plan = three_masses();
+        let report = run_plan(&plan, dir.path(), &options, &()).unwrap();
+        assert_eq!(report.executed, 3);
+        assert!(plan.runs.iter().all(PlannedRun::has_config));
+
+        // run_plan_locked, on a fresh plan (every run pending): neither the
+        // plan nor the records it returns hold a configuration afterwards.
+        let fresh = tempfile::tempdir().unwrap();
+        let mut plan = three_masses();
+        let weak = weak_configs(&plan);
+        let lock = lock_for(&plan, fresh.path(), &options).unwrap();
+        let report = run_plan_locked(&mut plan, fresh.path(), &options, &(), &lock).unwrap();
+        assert_eq!(
+            (report.executed, report.ok, report.records.len()),
+            (3, 3, 3)
+        );
+        assert!(plan.runs.iter().all(|r| !r.has_config()));
+        assert!(
+            weak.iter().all(|w| w.upgrade().is_none()),
+            "a configuration is still held"
+        );
+
+        // Again, on the stored directory (every run reused): the same.
+        drop(lock);
+        let mut plan = three_masses();
+        let weak = weak_configs(&plan);
+        let lock = lock_for(&plan, fresh.path(), &options).unwrap();
+        let report = run_plan_locked(&mut plan, fresh.path(), &options, &(), &lock).unwrap();
+        assert_eq!((report.reused, report.records.len()), (3, 3));
+        assert!(
+            weak.iter().all(|w| w.upgrade().is_none()),
+            "a configuration is still held"
+        );
+        // ... and the records are those of the runs, in run order.
+        let ids: Vec<&str> = report.records.iter().map(|r| r.run_id.as_str()).collect();
+        let planned: Vec<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+        assert_eq!(ids, planned);
     }
 }

@@ -29,7 +29,7 @@ pub(crate) fn assignment(plan: &Plan, count: NonZeroU32) -> ShardAssignment {
     ShardAssignment::new(
         plan.runs
             .iter()
-            .map(|r| (r.id.as_str(), run_cost(&r.config, record).picoseconds())),
+            .map(|r| (r.id.as_str(), run_cost(r.config(), record).picoseconds())),
         count,
     )
 }

@@ -2,6 +2,7 @@
 //! are [`crate::output::runs_table`]'s, the path
 //! [`Layout::runs_table`]).
 
+use std::borrow::Borrow;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::DataFrame;
@@ -18,10 +19,10 @@ use crate::results::{Layout, RunRecord, StoreError, records_digest};
 /// to its run ([`write_cells_table`]). Both carry the digest of their
 /// content and of `records` (`output::provenance`). The path of
 /// `runs.parquet`.
-pub(super) fn write_runs_table(
+pub(super) fn write_runs_table<C, R: Borrow<RunRecord<C>>>(
     layout: &Layout,
     plan: &Plan,
-    records: &[RunRecord],
+    records: &[R],
 ) -> Result<PathBuf, StoreError> {
     let path = layout.runs_table();
     let shape = TableShape {
@@ -36,7 +37,7 @@ pub(super) fn write_runs_table(
     let frame = runs_frame_of(shape, records.len(), |i| {
         let run = &plan.runs[i];
         run_row(
-            &records[i],
+            records[i].borrow(),
             run.index,
             run.variant.as_deref(),
             run.replicate,
@@ -44,7 +45,7 @@ pub(super) fn write_runs_table(
         )
     })
     .map_err(table_error)?;
-    let digest = records_digest(records);
+    let digest = records_digest(records.iter().map(Borrow::borrow));
     write_table(&path, &frame, &digest)?;
     // The runs' frame (hundreds of MB at a million runs) is not held while
     // the cells' is made.
@@ -56,8 +57,8 @@ pub(super) fn write_runs_table(
 /// The `runs.parquet` row of `record`, at position `index`, with its
 /// variant, replicate and axis values (what the table says of a run
 /// besides its record).
-pub(crate) fn run_row<'a>(
-    record: &'a RunRecord,
+pub(crate) fn run_row<'a, C>(
+    record: &'a RunRecord<C>,
     index: usize,
     variant: Option<&'a str>,
     replicate: Option<u32>,

@@ -226,8 +226,8 @@ fn read_records(plan: &Plan, store: &Store, keep: bool) -> ReadRecords {
     };
     for run in &plan.runs {
         let loaded = match &mut listing {
-            Some(listing) => store.take_listed(listing, &run.id, run.config.shared()),
-            None => store.load_planned(&run.id, run.config.shared()),
+            Some(listing) => store.take_listed(listing, &run.id, run.config().shared()),
+            None => store.load_planned(&run.id, run.config().shared()),
         };
         match loaded {
             Ok(Some(record)) => {

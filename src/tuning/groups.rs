@@ -72,7 +72,7 @@ pub fn groups(plan: &Plan, search: &SearchSpec, replicates: u32) -> Vec<Group> {
         let run = &plan.runs[c.run];
         let variant = c.variant.map(|v| names[v as usize].to_string());
         let group = by_cell.entry(group_cell).or_insert_with(|| {
-            let json = serde_json::to_value(&*run.config).unwrap_or_default();
+            let json = serde_json::to_value(run.config()).unwrap_or_default();
             let space = search.space_for(&json);
             let variants = names.len().max(1);
             let cell = group_cell % (plan.cells / r / variants).max(1);

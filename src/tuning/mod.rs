@@ -381,7 +381,7 @@ fn metric_index(objective: &str) -> usize {
 }
 
 /// A record as a search outcome: its objective when ok and finite.
-fn outcome_of(record: &RunRecord, metric: usize) -> Outcome {
+fn outcome_of<C>(record: &RunRecord<C>, metric: usize) -> Outcome {
     match record.status {
         RunStatus::Ok => match record.metrics.values()[metric] {
             Some(v) if v.is_finite() => Outcome::Value(v),

@@ -434,7 +434,7 @@ fn write_best(
                 score.n_not_ok()
             ));
         }
-        let body = serde_yaml_ng::to_string(&*run.config).map_err(|e| TuneError::Write {
+        let body = serde_yaml_ng::to_string(run.config()).map_err(|e| TuneError::Write {
             path: dir.clone(),
             message: e.to_string(),
         })?;

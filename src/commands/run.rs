@@ -124,7 +124,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
     let cannot_run = || format!("cannot run {}", args.experiment.display());
     // The lock is held until the directory is summarised and stamped.
     let lock = lock_for(&plan, &args.out, &options).kind_context(cannot_run)?;
-    let mut report = run_plan_locked(&mut plan, &args.out, &options, &observer, &lock)
+    let report = run_plan_locked(&mut plan, &args.out, &options, &observer, &lock)
         .kind_context(cannot_run)?;
     // The summary tables are written even when standard output fails
     // (`> /dev/full`): the error is told after them, so nothing is lost.
@@ -139,11 +139,11 @@ pub fn run(args: &RunArgs) -> Result<ExitCode, CommandError> {
         && std::env::var_os(INJECT_PANIC_VAR).is_none()
         && plan.identical_variants().is_empty();
     let source = plan.source();
-    // The summary is computed from runs.parquet on disk: the plan and the
-    // records (at a million runs, gigabytes) are freed before it.
+    // The summary is computed from runs.parquet on disk: the plan (at a
+    // million runs, a quarter of a gigabyte without its configurations) is
+    // freed before it.
     let analysis = plan.analysis().clone();
     drop(plan);
-    drop(std::mem::take(&mut report.records));
     let groups = match report.table {
         Some(_) => {
             let summaries = summarize_results(&report.dir, &analysis)
@@ -242,7 +242,6 @@ fn rerun_from_stamp(
         run_seconds: 0.0,
         simulation_seconds: 0.0,
         worker_seconds: 0.0,
-        records: Vec::new(),
     };
     let printed = print_summary(&source.name, &done.counts, &report, jobs)
         .and_then(|()| print_groups(done.groups, done.summary.as_deref(), &dir));

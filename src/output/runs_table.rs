@@ -84,68 +84,146 @@ pub(crate) fn runs_frame(shape: TableShape<'_>, rows: &[RunRow<'_>]) -> PolarsRe
 
 /// [`runs_frame`] of the `height` rows `row(0)`, …, `row(height - 1)`,
 /// built column by column: no vector of rows is made (at a million runs,
-/// 320 MB of them), each column asks `row` for its rows in turn. `row` must
-/// be cheap and give the same row each time it is asked.
+/// 320 MB of them). `row` must be cheap and give the same row each time it
+/// is asked.
 pub(crate) fn runs_frame_of<'a>(
     shape: TableShape<'_>,
     height: usize,
     row: impl Fn(usize) -> RunRow<'a>,
 ) -> PolarsResult<DataFrame> {
-    let rows = || (0..height).map(&row);
+    let mut records = RecordColumns::with_capacity(height);
+    for i in 0..height {
+        records.push(&row(i));
+    }
+    runs_frame_from(shape, height, |i| row(i).place(), records)
+}
+
+/// Where a run stands in its plan: what a row of `runs.parquet` says of a
+/// run besides its record.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RunPlace<'a> {
+    /// Position in the plan (0-based).
+    pub(crate) index: usize,
+    /// Variant name, with variants.
+    pub(crate) variant: Option<&'a str>,
+    /// Replicate index, with replicates.
+    pub(crate) replicate: Option<u32>,
+    /// One value per axis of [`TableShape::axis_names`].
+    pub(crate) axes: &'a [Option<std::sync::Arc<serde_json::Value>>],
+}
+
+impl<'a> RunRow<'a> {
+    /// The row's [`RunPlace`].
+    pub(crate) fn place(&self) -> RunPlace<'a> {
+        RunPlace {
+            index: self.index,
+            variant: self.variant,
+            replicate: self.replicate,
+            axes: self.axes,
+        }
+    }
+}
+
+/// The columns of `runs.parquet` that come from the runs' records (run
+/// id, status, error, divergence time, metrics, wall time, model version),
+/// built a row at a time in their final form (a value and a validity bit
+/// each), so that whoever holds the records can let each go once its row
+/// is in: at a million runs the records and these columns are each about
+/// a quarter of a gigabyte, and are then never both held whole.
+pub(crate) struct RecordColumns {
+    run_id: StringChunkedBuilder,
+    status: StringChunkedBuilder,
+    error: StringChunkedBuilder,
+    diverged_at: PrimitiveChunkedBuilder<Float64Type>,
+    metrics: Vec<PrimitiveChunkedBuilder<Float64Type>>,
+    wall_ms: PrimitiveChunkedBuilder<Float64Type>,
+    model_version: PrimitiveChunkedBuilder<UInt32Type>,
+    rows: usize,
+}
+
+impl RecordColumns {
+    /// Empty columns with room for `height` rows.
+    pub(crate) fn with_capacity(height: usize) -> Self {
+        let float = |name: &str| PrimitiveChunkedBuilder::<Float64Type>::new(name.into(), height);
+        Self {
+            run_id: StringChunkedBuilder::new(RUN_ID.into(), height),
+            status: StringChunkedBuilder::new(STATUS.into(), height),
+            error: StringChunkedBuilder::new(ERROR.into(), height),
+            diverged_at: float(DIVERGED_AT),
+            metrics: Metrics::NAMES.iter().map(|name| float(name)).collect(),
+            wall_ms: float(WALL_MS),
+            model_version: PrimitiveChunkedBuilder::new(MODEL_VERSION.into(), height),
+            rows: 0,
+        }
+    }
+
+    /// Append the record columns of `row` (its place is not read).
+    pub(crate) fn push(&mut self, row: &RunRow<'_>) {
+        self.run_id.append_value(row.run_id);
+        self.status.append_value(row.status);
+        self.error.append_option(row.error);
+        self.diverged_at.append_option(row.diverged_at);
+        for (column, value) in self.metrics.iter_mut().zip(row.metrics) {
+            column.append_option(value);
+        }
+        self.wall_ms.append_value(row.wall_ms);
+        self.model_version.append_value(row.model_version);
+        self.rows += 1;
+    }
+}
+
+/// The `runs.parquet` frame of `height` runs: `records`, pushed in row
+/// order, and `place(0)`, …, `place(height - 1)` (cheap, the same each
+/// time asked), in the table's column order (see [`runs_frame`]).
+pub(crate) fn runs_frame_from<'a>(
+    shape: TableShape<'_>,
+    height: usize,
+    place: impl Fn(usize) -> RunPlace<'a>,
+    records: RecordColumns,
+) -> PolarsResult<DataFrame> {
+    if records.rows != height {
+        polars_bail!(ShapeMismatch: "{} records for {height} runs", records.rows);
+    }
+    let places = || (0..height).map(&place);
     let mut columns = vec![
-        Column::new(RUN_ID.into(), rows().map(|r| r.run_id).collect::<Vec<_>>()),
+        records.run_id.finish().into_column(),
         Column::new(
             RUN_INDEX.into(),
-            rows().map(|r| r.index as u64).collect::<Vec<_>>(),
+            places().map(|r| r.index as u64).collect::<Vec<_>>(),
         ),
     ];
     if shape.variants {
         columns.push(Column::new(
             VARIANT.into(),
-            rows().map(|r| r.variant).collect::<Vec<_>>(),
+            places().map(|r| r.variant).collect::<Vec<_>>(),
         ));
     }
     if shape.replicates {
         columns.push(Column::new(
             REPLICATE.into(),
-            rows()
+            places()
                 .map(|r| r.replicate.map(i64::from))
                 .collect::<Vec<_>>(),
         ));
     }
     for (a, name) in shape.axis_names.iter().enumerate() {
-        let values: Vec<Option<&serde_json::Value>> = rows()
+        let values: Vec<Option<&serde_json::Value>> = places()
             .map(|r| r.axes.get(a).and_then(Option::as_deref))
             .collect();
         columns.push(axis_column(name, &values));
     }
-    columns.push(Column::new(
-        STATUS.into(),
-        rows().map(|r| r.status).collect::<Vec<_>>(),
-    ));
-    columns.push(Column::new(
-        ERROR.into(),
-        rows().map(|r| r.error).collect::<Vec<_>>(),
-    ));
-    columns.push(Column::new(
-        DIVERGED_AT.into(),
-        rows().map(|r| r.diverged_at).collect::<Vec<_>>(),
-    ));
-    for (m, name) in Metrics::NAMES.iter().enumerate() {
-        columns.push(Column::new(
-            (*name).into(),
-            rows().map(|r| r.metrics[m]).collect::<Vec<_>>(),
-        ));
-    }
-    columns.push(Column::new(
-        WALL_MS.into(),
-        rows().map(|r| r.wall_ms).collect::<Vec<_>>(),
-    ));
+    columns.push(records.status.finish().into_column());
+    columns.push(records.error.finish().into_column());
+    columns.push(records.diverged_at.finish().into_column());
+    columns.extend(
+        records
+            .metrics
+            .into_iter()
+            .map(|m| m.finish().into_column()),
+    );
+    columns.push(records.wall_ms.finish().into_column());
     // Lets `compare` tell a stale baseline (every run id changed) from missing runs.
-    columns.push(Column::new(
-        MODEL_VERSION.into(),
-        rows().map(|r| r.model_version).collect::<Vec<_>>(),
-    ));
+    columns.push(records.model_version.finish().into_column());
     DataFrame::new(height, columns)
 }
 
@@ -375,5 +453,96 @@ mod tests {
         ]);
         let text: Vec<Option<&str>> = c.str().unwrap().iter().collect();
         assert_eq!(text, [Some("circle"), Some("[1.0,2.5]"), None]);
+    }
+
+    fn two_rows<'a>(axes: &'a [Option<std::sync::Arc<serde_json::Value>>]) -> Vec<RunRow<'a>> {
+        let mut metrics = [None; Metrics::NAMES.len()];
+        metrics[0] = Some(0.5);
+        let ok = RunRow {
+            run_id: "00000000000000aa",
+            index: 0,
+            variant: Some("pd"),
+            replicate: None,
+            axes,
+            status: "ok",
+            error: None,
+            diverged_at: None,
+            metrics,
+            wall_ms: 1.25,
+            model_version: 2,
+        };
+        let failed = RunRow {
+            run_id: "00000000000000bb",
+            index: 1,
+            status: "failed",
+            error: Some("boom"),
+            diverged_at: Some(3.0),
+            metrics: [None; Metrics::NAMES.len()],
+            ..ok.clone()
+        };
+        vec![ok, failed]
+    }
+
+    #[test]
+    fn the_frame_has_its_columns_in_order_with_every_value_and_null() {
+        let axes = [Some(std::sync::Arc::new(json!(10.5)))];
+        let rows = two_rows(&axes);
+        let names = ["robot.mass".to_string()];
+        let shape = TableShape {
+            axis_names: &names,
+            variants: true,
+            replicates: false,
+        };
+        let frame = runs_frame(shape, &rows).unwrap();
+        let mut expected = vec![
+            RUN_ID,
+            RUN_INDEX,
+            VARIANT,
+            "robot.mass",
+            STATUS,
+            ERROR,
+            DIVERGED_AT,
+        ];
+        expected.extend(Metrics::NAMES);
+        expected.extend([WALL_MS, MODEL_VERSION]);
+        let got: Vec<&str> = frame
+            .get_column_names()
+            .iter()
+            .map(|n| n.as_str())
+            .collect();
+        assert_eq!(got, expected);
+        let text = |c: &str| frame[c].str().unwrap().iter().collect::<Vec<_>>();
+        assert_eq!(
+            text(RUN_ID),
+            [Some("00000000000000aa"), Some("00000000000000bb")]
+        );
+        assert_eq!(text(STATUS), [Some("ok"), Some("failed")]);
+        assert_eq!(text(ERROR), [None, Some("boom")]);
+        let float = |c: &str| frame[c].f64().unwrap().iter().collect::<Vec<_>>();
+        assert_eq!(float(DIVERGED_AT), [None, Some(3.0)]);
+        assert_eq!(float(Metrics::NAMES[0]), [Some(0.5), None]);
+        assert_eq!(float(Metrics::NAMES[1]), [None, None]);
+        assert_eq!(float(WALL_MS), [Some(1.25), Some(1.25)]);
+        assert_eq!(float("robot.mass"), [Some(10.5), Some(10.5)]);
+        let version: Vec<Option<u32>> = frame[MODEL_VERSION].u32().unwrap().iter().collect();
+        assert_eq!(version, [Some(2), Some(2)]);
+    }
+
+    #[test]
+    fn record_columns_of_another_height_are_refused() {
+        let rows = two_rows(&[]);
+        let shape = TableShape {
+            axis_names: &[],
+            variants: false,
+            replicates: false,
+        };
+        let mut records = RecordColumns::with_capacity(2);
+        records.push(&rows[0]);
+        let made = runs_frame_from(shape, 2, |i| rows[i].place(), records);
+        assert!(
+            made.unwrap_err()
+                .to_string()
+                .contains("1 records for 2 runs")
+        );
     }
 }

@@ -322,7 +322,7 @@ pub fn merge(results: &Path, shard_dirs: &[PathBuf]) -> Result<MergeReport, Merg
                 )),
             }
         }
-        report.table = Some(write_runs_table(store.layout(), &plan, &records)?);
+        report.table = Some(write_runs_table(store.layout(), &plan, records)?);
         // No shard can hold its lock now; their files have served.
         let _ = lock.remove_shard_lock_files();
     } else {

@@ -117,11 +117,6 @@ pub struct BatchReport {
     pub simulation_seconds: f64,
     /// Σ over executed runs of the whole per-run time (trajectory writing included), in s.
     pub worker_seconds: f64,
-    /// Every run's record, in run order, without its configuration (the
-    /// plan's runs had them; the stored records hold them). Each is boxed:
-    /// allocated when its run ends or its stored record is read, so that a
-    /// batch's memory grows with the runs done, not with the runs planned.
-    pub records: Vec<Box<RecordWithoutConfig>>,
 }
 
 impl FailedRun {
@@ -287,7 +282,6 @@ pub fn run_plan_locked(
             run_seconds: 0.0,
             simulation_seconds: 0.0,
             worker_seconds: 0.0,
-            records: Vec::new(),
         });
     }
 
@@ -321,21 +315,19 @@ pub fn run_plan_locked(
         .map(|(run, _)| run)
         .collect();
     let records = present(records);
-    let table = match options.shard {
-        None => Some(write_runs_table(store.layout(), plan, &records)?),
-        Some(_) => None,
-    };
-
     let count = |status| records.iter().filter(|r| r.status == status).count();
+    let (ok, diverged) = (count(RunStatus::Ok), count(RunStatus::Diverged));
     let failed = failed_runs(&runs, &records);
-    if let Some(shard) = options.shard {
-        let counts = [
-            count(RunStatus::Ok),
-            count(RunStatus::Diverged),
-            failed.len(),
-        ];
-        store.write_manifest(shard, part_total, Some(counts))?;
-    }
+    drop(runs);
+    // The table takes the records, and lets each go once its row is in.
+    let table = match options.shard {
+        None => Some(write_runs_table(store.layout(), plan, records)?),
+        Some(shard) => {
+            drop(records);
+            store.write_manifest(shard, part_total, Some([ok, diverged, failed.len()]))?;
+            None
+        }
+    };
     Ok(BatchReport {
         dir: store.dir().to_path_buf(),
         total: part_total,
@@ -345,13 +337,12 @@ pub fn run_plan_locked(
         executed: executed.runs,
         networks: networks.len(),
         networks_trained: networks.trained(),
-        ok: count(RunStatus::Ok),
-        diverged: count(RunStatus::Diverged),
+        ok,
+        diverged,
         failed,
         run_seconds,
         simulation_seconds: executed.sim_ms / 1e3,
         worker_seconds: executed.wall_ms / 1e3,
-        records,
     })
 }
 
@@ -797,10 +788,7 @@ mod tests {
         let weak = weak_configs(&plan);
         let lock = lock_for(&plan, fresh.path(), &options).unwrap();
         let report = run_plan_locked(&mut plan, fresh.path(), &options, &(), &lock).unwrap();
-        assert_eq!(
-            (report.executed, report.ok, report.records.len()),
-            (3, 3, 3)
-        );
+        assert_eq!((report.executed, report.ok), (3, 3));
         assert!(plan.runs.iter().all(|r| !r.has_config()));
         assert!(
             weak.iter().all(|w| w.upgrade().is_none()),
@@ -813,13 +801,14 @@ mod tests {
         let weak = weak_configs(&plan);
         let lock = lock_for(&plan, fresh.path(), &options).unwrap();
         let report = run_plan_locked(&mut plan, fresh.path(), &options, &(), &lock).unwrap();
-        assert_eq!((report.reused, report.records.len()), (3, 3));
+        assert_eq!((report.reused, report.ok), (3, 3));
         assert!(
             weak.iter().all(|w| w.upgrade().is_none()),
             "a configuration is still held"
         );
-        // ... and the records are those of the runs, in run order.
-        let ids: Vec<&str> = report.records.iter().map(|r| r.run_id.as_str()).collect();
+        // ... and runs.parquet has the runs' records, in run order.
+        let table = crate::output::parquet::read_parquet(&report.table.unwrap()).unwrap();
+        let ids: Vec<&str> = table["run_id"].str().unwrap().iter().flatten().collect();
         let planned: Vec<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
         assert_eq!(ids, planned);
     }

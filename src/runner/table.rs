@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use polars::prelude::DataFrame;
 
 use crate::experiment::Plan;
+use crate::experiment::PlannedRun;
 use crate::output::cells_table::{CellRow, cells_frame};
 use crate::output::provenance::{TableFileError, write_table_file};
-use crate::output::runs_table::{RunRow, TableShape, runs_frame_of};
+use crate::output::runs_table::{RecordColumns, RunPlace, RunRow, TableShape, runs_frame_from};
 use crate::results::{Layout, RunRecord, StoreError, records_digest};
 
 /// Write `runs.parquet` atomically (`atomic::write_replacing_with`): one
@@ -22,7 +23,7 @@ use crate::results::{Layout, RunRecord, StoreError, records_digest};
 pub(super) fn write_runs_table<C, R: Borrow<RunRecord<C>>>(
     layout: &Layout,
     plan: &Plan,
-    records: &[R],
+    records: Vec<R>,
 ) -> Result<PathBuf, StoreError> {
     let path = layout.runs_table();
     let shape = TableShape {
@@ -34,24 +35,38 @@ pub(super) fn write_runs_table<C, R: Borrow<RunRecord<C>>>(
         path: path.clone(),
         message: e.to_string(),
     };
-    let frame = runs_frame_of(shape, records.len(), |i| {
-        let run = &plan.runs[i];
-        run_row(
-            records[i].borrow(),
+    let digest = records_digest(records.iter().map(Borrow::borrow));
+    // Each record is let go once its row is in (at a million runs the
+    // records and the frame are each about a quarter of a gigabyte).
+    let height = records.len();
+    let mut columns = RecordColumns::with_capacity(height);
+    for (run, record) in plan.runs.iter().zip(records) {
+        columns.push(&run_row(
+            record.borrow(),
             run.index,
             run.variant.as_deref(),
             run.replicate,
             &run.axes,
-        )
-    })
-    .map_err(table_error)?;
-    let digest = records_digest(records.iter().map(Borrow::borrow));
+        ));
+    }
+    let frame = runs_frame_from(shape, height, |i| run_place(&plan.runs[i]), columns)
+        .map_err(table_error)?;
     write_table(&path, &frame, &digest)?;
     // The runs' frame (hundreds of MB at a million runs) is not held while
     // the cells' is made.
     drop(frame);
     write_cells_table(layout, plan, &digest)?;
     Ok(path)
+}
+
+/// Where `run` stands in its plan, as `runs.parquet` says.
+fn run_place(run: &PlannedRun) -> RunPlace<'_> {
+    RunPlace {
+        index: run.index,
+        variant: run.variant.as_deref(),
+        replicate: run.replicate,
+        axes: &run.axes,
+    }
 }
 
 /// The `runs.parquet` row of `record`, at position `index`, with its

@@ -92,7 +92,7 @@ impl StaleTables {
     /// Write `runs.parquet` and `cells.parquet` again from the records.
     /// `_lock`: the exclusive lock of the directory, which the caller holds.
     pub fn rebuild(self, _lock: &ResultsLock) -> Result<PathBuf, StoreError> {
-        write_runs_table(&self.layout, &self.plan, &self.records_in_order)
+        write_runs_table(&self.layout, &self.plan, self.records_in_order)
     }
 }
 

@@ -229,6 +229,8 @@ pub(crate) fn summarize_grouped(
         out.push(c.with_name((*name).into()));
     }
     let group_rows = GroupRows::of(groups, runs.height());
+    // The previous metric's `n` column, which the next one's may equal.
+    let mut last_n: Option<Column> = None;
     for m in &metrics {
         let values: Vec<Option<f64>> = runs
             .column(m)?
@@ -236,7 +238,11 @@ pub(crate) fn summarize_grouped(
             .f64()?
             .iter()
             .collect();
-        let mut stats: [Vec<Option<f64>>; 8] = Default::default();
+        // Built in their final form (a value and a validity bit a row).
+        let mut stats: [PrimitiveChunkedBuilder<Float64Type>; 8] = std::array::from_fn(|k| {
+            PrimitiveChunkedBuilder::new(metric_column(m, STATISTICS[k + 1]).into(), height)
+        });
+        let mut any_value = [false; 8];
         let mut n = Vec::with_capacity(height);
         let mut sample = Vec::new();
         for (g, group) in group_rows.iter().enumerate() {
@@ -258,25 +264,65 @@ pub(crate) fn summarize_grouped(
                     Some(s.max),
                 ],
             };
-            for (column, value) in stats.iter_mut().zip(row) {
-                column.push(value);
+            for ((column, any), value) in stats.iter_mut().zip(&mut any_value).zip(row) {
+                *any |= value.is_some();
+                column.append_option(value);
             }
         }
-        out.push(Column::new(metric_column(m, STATISTICS[0]).into(), n));
-        for (stat, column) in STATISTICS[1..].iter().zip(stats) {
-            let name = metric_column(m, stat).into();
+        drop(values);
+        let n = Column::new(metric_column(m, STATISTICS[0]).into(), n);
+        let n = shared_if_equal(n, last_n.iter());
+        last_n = Some(n.clone());
+        out.push(n);
+        let first_stat = out.len();
+        for ((stat, column), any) in STATISTICS[1..].iter().zip(stats).zip(any_value) {
+            let name: PlSmallStr = metric_column(m, stat).into();
             // A statistic null in every group (the std of groups of one
             // run, a metric that never applies) is one null, not a value
             // a row: at a million groups, 8 MB less a column. It reads,
             // writes and hashes as the values would.
-            out.push(if column.iter().all(Option::is_none) {
-                Column::full_null(name, height, &DataType::Float64)
+            let column = if any {
+                shared_if_equal(column.finish().into_column(), out[first_stat..].iter())
             } else {
-                Column::new(name, column)
-            });
+                Column::full_null(name, height, &DataType::Float64)
+            };
+            out.push(column);
         }
     }
     Ok((DataFrame::new(height, out)?, group_rows))
+}
+
+/// `column`, or, where one of `earlier` holds the same values bit for bit
+/// (nulls in the same rows), a copy of that one under `column`'s name,
+/// which shares its buffers: in groups of one run the mean, median, min
+/// and max are one column, and so are the metrics' `n`, which at a million
+/// groups would otherwise take 8 MB (4 for `n`) each. The values, and so
+/// what is written and hashed, are the same either way. Full-null columns
+/// (already one value) are never compared.
+fn shared_if_equal<'c>(column: Column, mut earlier: impl Iterator<Item = &'c Column>) -> Column {
+    let same = |a: &Column, b: &Column| -> bool {
+        if a.dtype() != b.dtype() || a.len() != b.len() || b.as_scalar_column().is_some() {
+            return false;
+        }
+        match a.dtype() {
+            DataType::Float64 => match (a.f64(), b.f64()) {
+                (Ok(a), Ok(b)) => a
+                    .iter()
+                    .zip(b.iter())
+                    .all(|(x, y)| x.map(f64::to_bits) == y.map(f64::to_bits)),
+                _ => false,
+            },
+            DataType::UInt32 => match (a.u32(), b.u32()) {
+                (Ok(a), Ok(b)) => a.iter().eq(b.iter()),
+                _ => false,
+            },
+            _ => false,
+        }
+    };
+    match earlier.find(|e| same(&column, e)) {
+        Some(e) => e.clone().with_name(column.name().clone()),
+        None => column,
+    }
 }
 
 /// Why a summary file could not be written.

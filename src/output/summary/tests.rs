@@ -853,3 +853,114 @@ fn long_comparison_lists_are_cut_and_say_so() {
         "{md}"
     );
 }
+
+/// The address of a Float64 column's values (one chunk).
+fn values_at(column: &Column) -> usize {
+    let ca = column.f64().unwrap();
+    assert_eq!(ca.chunks().len(), 1);
+    ca.downcast_iter().next().unwrap().values().as_ptr() as usize
+}
+
+#[test]
+fn an_equal_column_shares_the_earlier_ones_buffers_under_its_own_name() {
+    let a = Column::new("a".into(), [Some(1.0), None, Some(-0.0)]);
+    let b = shared_if_equal(
+        Column::new("b".into(), [Some(1.0), None, Some(-0.0)]),
+        [&a].into_iter(),
+    );
+    assert_eq!(b.name().as_str(), "b");
+    assert_eq!(values_at(&b), values_at(&a), "not shared");
+    assert!(b.f64().unwrap().iter().eq(a.f64().unwrap().iter()));
+    // Equal as numbers but not bit for bit, nulls elsewhere, another
+    // length or type: kept apart.
+    for other in [
+        Column::new("c".into(), [Some(1.0), None, Some(0.0)]),
+        Column::new("c".into(), [Some(1.0), Some(0.0), None]),
+        Column::new("c".into(), [Some(1.0), None]),
+    ] {
+        let kept = shared_if_equal(other.clone(), [&a].into_iter());
+        assert_ne!(values_at(&kept), values_at(&a));
+        assert_eq!(values_at(&kept), values_at(&other));
+    }
+    let nan = Column::new("n".into(), [f64::NAN, 1.0]);
+    let other_nan = Column::new("m".into(), [-f64::NAN, 1.0]);
+    let kept = shared_if_equal(other_nan.clone(), [&nan].into_iter());
+    assert_eq!(values_at(&kept), values_at(&other_nan));
+    let counts = Column::new("n1".into(), [1u32, 0, 1]);
+    let same = shared_if_equal(
+        Column::new("n2".into(), [1u32, 0, 1]),
+        [&counts].into_iter(),
+    );
+    assert_eq!(same.name().as_str(), "n2");
+    assert_eq!(
+        same.u32()
+            .unwrap()
+            .downcast_iter()
+            .next()
+            .unwrap()
+            .values()
+            .as_ptr(),
+        counts
+            .u32()
+            .unwrap()
+            .downcast_iter()
+            .next()
+            .unwrap()
+            .values()
+            .as_ptr()
+    );
+}
+
+#[test]
+fn groups_of_one_run_have_their_value_as_mean_median_min_and_max_and_share_them() {
+    let runs = frame(&[
+        row("a", 1.0, 0, "ok", Some(0.25)),
+        row("a", 2.0, 0, "ok", Some(-0.0)),
+        row("b", 1.0, 0, "diverged", None),
+        row("b", 2.0, 0, "ok", Some(3.5)),
+    ]);
+    let summary = by_default(&runs);
+    // The mean of the one value -0.0 is +0.0 (a sum from 0.0), its median,
+    // min and max -0.0: bit for bit the mean is another column.
+    let bits = |values: [Option<f64>; 4]| values.map(|v| v.map(f64::to_bits));
+    for (stat, expected) in [
+        ("mean", [Some(0.25), Some(0.0), None, Some(3.5)]),
+        ("median", [Some(0.25), Some(-0.0), None, Some(3.5)]),
+        ("min", [Some(0.25), Some(-0.0), None, Some(3.5)]),
+        ("max", [Some(0.25), Some(-0.0), None, Some(3.5)]),
+    ] {
+        let column = format!("rms_position_error_{stat}");
+        let got = [0, 1, 2, 3].map(|g| f(&summary, &column, g));
+        assert_eq!(bits(got), bits(expected), "{column}");
+    }
+    let at = |stat: &str| {
+        values_at(
+            summary
+                .column(&format!("rms_position_error_{stat}"))
+                .unwrap(),
+        )
+    };
+    assert_ne!(at("mean"), at("median"), "-0.0 and 0.0 shared");
+    assert_eq!(at("min"), at("median"), "min not shared");
+    assert_eq!(at("max"), at("median"), "max not shared");
+    // The std of one value is null in every group: one null column.
+    let std = summary.column("rms_position_error_std").unwrap();
+    assert_eq!(std.null_count(), 4);
+    // The metrics' `n` (1, 1, 0, 1 for both: `row` gives the effort the
+    // rms value) are one column too.
+    let n = |m: &str| {
+        let c = summary
+            .column(&format!("{m}_n"))
+            .unwrap()
+            .u32()
+            .unwrap()
+            .clone();
+        (
+            c.iter().collect::<Vec<_>>(),
+            c.downcast_iter().next().unwrap().values().as_ptr(),
+        )
+    };
+    let (rms, at) = n("rms_position_error");
+    assert_eq!(rms, [Some(1), Some(1), Some(0), Some(1)]);
+    assert_eq!(n("control_effort"), (rms, at));
+}

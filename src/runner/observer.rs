@@ -60,7 +60,12 @@ pub trait RunObserver: Sync {
 
     /// A run is about to simulate, on the worker thread that runs it. A
     /// panic here fails the run exactly as a panic in the simulation would:
-    /// it is caught and recorded as the run's error.
+    /// it is caught and recorded as the run's error. Under
+    /// [`run_plan`](super::run_plan) and
+    /// [`run_plan_locked`](super::run_plan_locked) the batch, not the run,
+    /// holds the run's configuration by then ([`PlannedRun::has_config`]
+    /// is false and [`PlannedRun::config`] would panic): read what is
+    /// needed of it from the plan before the batch, by the run's index.
     fn run_started(&self, run: &PlannedRun) {
         let _ = run;
     }

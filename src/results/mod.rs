@@ -52,7 +52,7 @@ pub use layout::{
     TUNED_TABLE, baseline_table, results_dir_of, runs_table_in, trajectory_name,
 };
 pub(crate) use manifest::ShardManifest;
-pub(crate) use packs::{Listing, PackIds, PackLines};
+pub(crate) use packs::{Listing, PackIds, PackLines, PackedRecord};
 pub(crate) use record::elapsed_ms;
 pub use record::{RecordWithoutConfig, RunRecord, STORE_FAILURE, TrajectoryInfo};
 pub(crate) use records::Store;

@@ -149,12 +149,20 @@ impl Listing {
     /// Add a pack read by [`PackRead::of`] (the packs are added in name
     /// order, whatever order they were read in: of two lines of one run,
     /// the one that ranks first is kept, the earlier one on a tie).
-    pub(super) fn add_read(&mut self, read: PackRead) {
+    /// `preferred` hears of each line as it becomes its run's preferred
+    /// one (a later pack's line may still replace it, when it ranks
+    /// first).
+    pub(super) fn add_read(
+        &mut self,
+        read: PackRead,
+        preferred: &mut dyn FnMut(&str, &PackedRecord),
+    ) {
         self.unreadable.extend(read.unreadable);
         for (id, entry) in read.entries {
             match self.packed.get(&id) {
                 Some(kept) if kept.rank() <= entry.rank() => {}
                 _ => {
+                    preferred(&id, &entry);
                     self.packed.insert(id, entry);
                 }
             }

@@ -17,7 +17,7 @@ use super::error::{Distrust, PackError, RecordError, RecordPlace, StoreError, Tr
 use super::id_set::IdSet;
 use super::layout::{Layout, is_pack_name, single_record_id};
 use super::manifest::ShardManifest;
-use super::packs::{Listing, PackIds, PackRead, pack_name_of};
+use super::packs::{Listing, PackIds, PackRead, PackedRecord, pack_name_of};
 use super::record::{RecordWithoutConfig, RunRecord, verify_record, verify_record_without_config};
 use crate::atomic::{temporary_sibling, write_bytes_new, write_bytes_replacing};
 use crate::cluster::ShardSpec;
@@ -176,6 +176,18 @@ impl Store {
     /// records of runs no longer planned cost no memory: `None` when the
     /// folder cannot be listed.
     pub(crate) fn listing(&self, wanted: &HashSet<&str>) -> Option<Listing> {
+        self.listing_observed(wanted, &mut |_, _| {})
+    }
+
+    /// [`Store::listing`], telling `preferred` of each pack line as it
+    /// becomes its run's preferred one, pack by pack as they are read (a
+    /// batch lets go of what a run no longer needs once its stored record
+    /// is found, while the rest are still being read).
+    pub(crate) fn listing_observed(
+        &self,
+        wanted: &HashSet<&str>,
+        preferred: &mut dyn FnMut(&str, &PackedRecord),
+    ) -> Option<Listing> {
         let entries = fs::read_dir(self.layout.records_dir()).ok()?;
         let mut listing = Listing::default();
         let mut packs = Vec::new();
@@ -207,7 +219,7 @@ impl Store {
                 .collect();
             for pack in read {
                 match pack {
-                    Ok(read) => listing.add_read(read),
+                    Ok(read) => listing.add_read(read, preferred),
                     Err(why) => listing.unreadable.push(why),
                 }
             }

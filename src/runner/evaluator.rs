@@ -61,7 +61,12 @@ impl Evaluator {
     ) -> Result<(Vec<Box<RecordWithoutConfig>>, usize), RunnerError> {
         let store = Store::open_shared(&self.dir)?;
         let in_part = vec![true; plan.runs.len()];
-        let (mut records, absent, _packs) = stored_records(plan, &in_part, &store, false, observer);
+        // The plan keeps its configurations (a search plans again from
+        // them): the stored records let go of copies that share them.
+        let mut configs: Vec<_> = plan.runs.iter().map(|r| Some(r.config().clone())).collect();
+        let (mut records, absent, _packs) =
+            stored_records(plan, &in_part, &store, false, observer, &mut configs);
+        drop(configs);
         let store = store.with_absent(absent);
         let pending: Vec<&PlannedRun> = plan
             .runs

@@ -5,7 +5,7 @@
 //! Results do not depend on the number of threads: each run is
 //! deterministic and tables are ordered by run index, never by completion.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,7 +25,7 @@ use crate::experiment::{Plan, PlannedRun, RecordSpec};
 use crate::lanes::{WorkItem, work_items};
 use crate::results::STORE_FAILURE;
 use crate::results::{
-    IdSet, PackIds, RecordWithoutConfig, RunRecord, Store, StoreError, elapsed_ms,
+    IdSet, PackIds, PackedRecord, RecordWithoutConfig, RunRecord, Store, StoreError, elapsed_ms,
 };
 use crate::sim::{RunStatus, simulate};
 
@@ -219,8 +219,25 @@ pub fn run_plan_locked(
             store.write_experiment_if_absent(&plan.resolved_yaml())?;
         }
     }
-    let (mut records, absent, packs) =
-        stored_records(plan, &in_part, &store, options.force, observer);
+    // From here on the configurations are the batch's, held apart from
+    // the plan so that each goes as soon as its run no longer needs it: a
+    // stored run's once its record is found (while the other packs are
+    // still being read), a pending run's once its record is stored, the
+    // rest (other shards' runs) once the run phase starts.
+    let mut configs: Vec<Option<ValidRunConfig>> = plan
+        .runs
+        .iter_mut()
+        .map(PlannedRun::release_config)
+        .collect();
+    let plan: &Plan = plan;
+    let (mut records, absent, packs) = stored_records(
+        plan,
+        &in_part,
+        &store,
+        options.force,
+        observer,
+        &mut configs,
+    );
     let store = store.with_absent(absent);
     let reused = records.iter().flatten().count();
     let pending_at: Vec<usize> = (0..plan.runs.len())
@@ -237,35 +254,22 @@ pub fn run_plan_locked(
     // Networks are cached beside the experiments (`DIR/cache`), so that
     // experiments sharing a network train it once between them.
     let cache_dir = crate::results::Layout::cache_dir(out);
-    let networks = pool.install(|| {
-        Networks::prepare(
-            pending_at.iter().map(|&i| plan.runs[i].config()),
-            &cache_dir,
-            observer,
-        )
-    });
-    // From here on the configurations are the run phase's: each pending
-    // run's goes to it, to be freed once the record is stored; the rest
-    // (runs with a stored record, other shards' runs) are not needed again.
-    let mut released: Vec<Option<ValidRunConfig>> = plan
-        .runs
-        .iter_mut()
-        .map(PlannedRun::release_config)
-        .collect();
-    let plan: &Plan = plan;
+    // (`stored_records` lets go only of the configurations of runs it
+    // found a stored record for.)
     let pending: Vec<(&PlannedRun, ValidRunConfig)> = pending_at
         .iter()
         .map(|&i| {
-            let config = released[i].take();
-            // (`Networks::prepare` read each pending run's just above.)
+            let config = configs[i].take();
             (
                 &plan.runs[i],
-                config.expect("a pending run has its configuration"),
+                config.expect("a pending run keeps its configuration"),
             )
         })
         .collect();
-    drop(released);
+    drop(configs);
     drop(pending_at);
+    let networks =
+        pool.install(|| Networks::prepare(pending.iter().map(|(_, c)| c), &cache_dir, observer));
     if options.networks_only {
         return Ok(BatchReport {
             dir: store.dir().to_path_buf(),
@@ -354,13 +358,18 @@ pub fn run_plan_locked(
 /// without a record costs no failed open.
 /// A record or part file that fails verification is treated as absent
 /// (though its file is there), and `observer` hears why
-/// ([`RunObserver::distrusted`]).
+/// ([`RunObserver::distrusted`]). `configs[i]` is the configuration of
+/// `plan.runs[i]`, held by the caller apart from the plan: it is let go
+/// (set to `None`) as soon as the run's stored record is found to stand
+/// for it, while the other packs are still being read, and kept for every
+/// run without such a record.
 pub(super) fn stored_records(
     plan: &Plan,
     in_part: &[bool],
     store: &Store,
     force: bool,
     observer: &dyn RunObserver,
+    configs: &mut [Option<ValidRunConfig>],
 ) -> (Vec<Option<Box<RecordWithoutConfig>>>, IdSet, Vec<PackIds>) {
     let want = plan.record();
     let part = || {
@@ -371,7 +380,24 @@ pub(super) fn stored_records(
             .map(|(r, _)| r)
     };
     let planned: HashSet<&str> = part().map(|r| r.id.as_str()).collect();
-    let mut listed = store.listing(&planned);
+    // A pack line that is its run's preferred one and may stand for the
+    // run is what the run gets below (a later line replaces it only if it
+    // ranks first, and none ranks before a reusable one): the run's
+    // configuration can go now. Not where a trajectory is wanted (its part
+    // file is checked below, and a run whose part file fails runs again).
+    let index_of: HashMap<&str, usize> = if force || want.trajectories {
+        HashMap::new()
+    } else {
+        part().map(|r| (r.id.as_str(), r.index)).collect()
+    };
+    let mut listed = store.listing_observed(&planned, &mut |id, line: &PackedRecord| {
+        if let (Some(&i), Ok(record)) = (index_of.get(id), &line.record)
+            && reusable(record, want)
+        {
+            configs[i] = None;
+        }
+    });
+    drop(index_of);
     if let Some(listing) = &listed {
         for why in &listing.unreadable {
             observer.distrusted(&why.to_string());
@@ -416,6 +442,8 @@ pub(super) fn stored_records(
                 observer.distrusted(&format!("{why}; run {} runs again", run.index));
                 return None;
             }
+            // (A single file's record is found only here.)
+            configs[run.index] = None;
             Some(Box::new(record))
         })
         .collect();
@@ -811,5 +839,70 @@ mod tests {
         let ids: Vec<&str> = table["run_id"].str().unwrap().iter().flatten().collect();
         let planned: Vec<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
         assert_eq!(ids, planned);
+    }
+
+    #[test]
+    fn the_stored_records_let_go_of_the_configurations_of_the_runs_they_stand_for() {
+        let plan = three_masses();
+        let options = RunOptions {
+            jobs: 2,
+            ..RunOptions::default()
+        };
+        let all = vec![true; 3];
+        let fresh = || -> Vec<Option<ValidRunConfig>> {
+            plan.runs.iter().map(|r| Some(r.config().clone())).collect()
+        };
+        let is_some =
+            |v: &[Option<ValidRunConfig>]| v.iter().map(Option::is_some).collect::<Vec<_>>();
+
+        // A pack of three ok runs: each line is heard of as the listing
+        // reads it (that is when a batch lets go of its configuration).
+        let dir = tempfile::tempdir().unwrap();
+        run_plan(&plan, dir.path(), &options, &()).unwrap();
+        let store = Store::open(&dir.path().join(plan.name())).unwrap();
+        let wanted: HashSet<&str> = plan.runs.iter().map(|r| r.id.as_str()).collect();
+        let mut heard = Vec::new();
+        store
+            .listing_observed(&wanted, &mut |id, line| {
+                assert!(line.record.is_ok());
+                heard.push(id.to_string());
+            })
+            .unwrap();
+        heard.sort();
+        let mut ids: Vec<String> = wanted.iter().map(|s| s.to_string()).collect();
+        ids.sort();
+        assert_eq!(heard, ids);
+        let mut configs = fresh();
+        let (records, _, _) = stored_records(&plan, &all, &store, false, &(), &mut configs);
+        assert!(records.iter().all(Option::is_some));
+        assert_eq!(is_some(&configs), [false; 3]);
+
+        // Run 1 fails (its lane batch then runs one by one, each stored in
+        // a file of its own): it runs again and keeps its configuration.
+        let dir = tempfile::tempdir().unwrap();
+        let observer = Recording {
+            panic_in: Some(1),
+            ..Recording::default()
+        };
+        run_plan(&plan, dir.path(), &options, &observer).unwrap();
+        let store = Store::open(&dir.path().join(plan.name())).unwrap();
+        let mut configs = fresh();
+        let (records, _, _) = stored_records(&plan, &all, &store, false, &(), &mut configs);
+        let found: Vec<bool> = records.iter().map(Option::is_some).collect();
+        assert_eq!(found, [true, false, true]);
+        assert_eq!(is_some(&configs), [false, true, false]);
+        assert_eq!(configs[1].as_ref(), Some(plan.runs[1].config()));
+        // With --force every run runs again, and every configuration stays;
+        // outside the part, neither a record nor a release.
+        let mut configs = fresh();
+        let (records, _, _) = stored_records(&plan, &all, &store, true, &(), &mut configs);
+        assert!(records.iter().all(Option::is_none));
+        assert_eq!(is_some(&configs), [true; 3]);
+        let mut configs = fresh();
+        let part = [true, false, false];
+        let (records, _, _) = stored_records(&plan, &part, &store, false, &(), &mut configs);
+        let found: Vec<bool> = records.iter().map(Option::is_some).collect();
+        assert_eq!(found, [true, false, false]);
+        assert_eq!(is_some(&configs), [false, true, true]);
     }
 }

@@ -135,27 +135,11 @@ impl<C> RunRecord<C> {
     /// run once its record is stored (a shared configuration is freed with
     /// its last holder; at a million runs they are half a gigabyte).
     pub fn without_config(self) -> RecordWithoutConfig {
-        RunRecord {
-            run_id: self.run_id,
-            model_version: self.model_version,
-            status: self.status,
-            error: self.error,
-            diverged_at: self.diverged_at,
-            steps: self.steps,
-            metrics: self.metrics,
-            wall_ms: self.wall_ms,
-            sim_ms: self.sim_ms,
-            trajectory: self.trajectory,
-            config: IgnoredAny,
-            trajectory_sha256: self.trajectory_sha256,
-            checksum: self.checksum,
-        }
+        self.with_config_of(IgnoredAny)
     }
-}
 
-impl RecordWithoutConfig {
-    /// The record with `config`, the configuration its run id stands for.
-    pub(crate) fn with_config(self, config: Arc<RunConfig>) -> RunRecord {
+    /// The same record, holding `config` instead.
+    fn with_config_of<D>(self, config: D) -> RunRecord<D> {
         RunRecord {
             run_id: self.run_id,
             model_version: self.model_version,
@@ -171,6 +155,13 @@ impl RecordWithoutConfig {
             trajectory_sha256: self.trajectory_sha256,
             checksum: self.checksum,
         }
+    }
+}
+
+impl RecordWithoutConfig {
+    /// The record with `config`, the configuration its run id stands for.
+    pub(crate) fn with_config(self, config: Arc<RunConfig>) -> RunRecord {
+        self.with_config_of(config)
     }
 }
 

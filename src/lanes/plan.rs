@@ -15,6 +15,16 @@ pub enum WorkItem {
     Lanes(Vec<usize>),
 }
 
+impl WorkItem {
+    /// The runs of the item (indices into the configurations it was made from).
+    pub fn runs(&self) -> &[usize] {
+        match self {
+            WorkItem::Scalar(i) => std::slice::from_ref(i),
+            WorkItem::Lanes(v) => v,
+        }
+    }
+}
+
 /// Split runs into work items. `lanes_allowed(i)` is false for a run that
 /// must stay scalar (e.g. one that records its trajectory). Items come in a
 /// deterministic order: lane batches by first appearance of their shape,

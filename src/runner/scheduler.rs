@@ -139,8 +139,9 @@ impl FailedRun {
 /// the batch goes on; only a batch that cannot store its results is an
 /// error.
 ///
-/// `plan` keeps its runs' configurations: the batch runs a copy of the
-/// plan that shares them ([`run_plan_locked`] frees them as it goes).
+/// `plan` keeps its runs' configurations: the batch holds clones of their
+/// `Arc`s ([`run_plan_locked`] takes them from the plan and frees them as
+/// it goes).
 pub fn run_plan(
     plan: &Plan,
     out: &Path,
@@ -148,7 +149,9 @@ pub fn run_plan(
     observer: &dyn RunObserver,
 ) -> Result<BatchReport, RunnerError> {
     let lock = lock_for(plan, out, options)?;
-    run_plan_locked(&mut plan.clone(), out, options, observer, &lock)
+    let (store, in_part) = open_batch(plan, out, options, &lock)?;
+    let configs = plan.runs.iter().map(|r| Some(r.config().clone())).collect();
+    run_opened(plan, configs, store, &in_part, out, options, observer)
 }
 
 /// The lock [`run_plan_locked`] needs for `plan` run into `out` with
@@ -186,6 +189,28 @@ pub fn run_plan_locked(
     observer: &dyn RunObserver,
     lock: &ResultsLock,
 ) -> Result<BatchReport, RunnerError> {
+    let (store, in_part) = open_batch(plan, out, options, lock)?;
+    // From here on the configurations are the batch's, held apart from
+    // the plan so that each goes as soon as its run no longer needs it: a
+    // stored run's once its record is found (while the other packs are
+    // still being read), a pending run's once its record is stored, the
+    // rest (other shards' runs) once the run phase starts.
+    let configs = plan
+        .runs
+        .iter_mut()
+        .map(PlannedRun::release_config)
+        .collect();
+    run_opened(plan, configs, store, &in_part, out, options, observer)
+}
+
+/// The start of a batch under `lock`: the directory unstamped and opened,
+/// this part's runs (`in_part[i]`), `experiment.yaml` written.
+fn open_batch(
+    plan: &Plan,
+    out: &Path,
+    options: &RunOptions,
+    lock: &ResultsLock,
+) -> Result<(Store, Vec<bool>), RunnerError> {
     let dir = out.join(plan.name());
     if lock.dir() != dir || lock.mode() != lock_mode(options) {
         return Err(RunnerError::WrongLock { dir });
@@ -219,25 +244,23 @@ pub fn run_plan_locked(
             store.write_experiment_if_absent(&plan.resolved_yaml())?;
         }
     }
-    // From here on the configurations are the batch's, held apart from
-    // the plan so that each goes as soon as its run no longer needs it: a
-    // stored run's once its record is found (while the other packs are
-    // still being read), a pending run's once its record is stored, the
-    // rest (other shards' runs) once the run phase starts.
-    let mut configs: Vec<Option<ValidRunConfig>> = plan
-        .runs
-        .iter_mut()
-        .map(PlannedRun::release_config)
-        .collect();
-    let plan: &Plan = plan;
-    let (mut records, absent, packs) = stored_records(
-        plan,
-        &in_part,
-        &store,
-        options.force,
-        observer,
-        &mut configs,
-    );
+    Ok((store, in_part))
+}
+
+/// The rest of a batch [`open_batch`] began: `configs[i]` is the
+/// configuration of `plan.runs[i]` (the plan's own may be gone), each let
+/// go as soon as its run no longer needs it.
+fn run_opened(
+    plan: &Plan,
+    mut configs: Vec<Option<ValidRunConfig>>,
+    store: Store,
+    in_part: &[bool],
+    out: &Path,
+    options: &RunOptions,
+    observer: &dyn RunObserver,
+) -> Result<BatchReport, RunnerError> {
+    let (mut records, absent, packs) =
+        stored_records(plan, in_part, &store, options.force, observer, &mut configs);
     let store = store.with_absent(absent);
     let reused = records.iter().flatten().count();
     let pending_at: Vec<usize> = (0..plan.runs.len())
@@ -502,11 +525,11 @@ pub(super) fn run_pending(
     let items: Vec<(WorkItem, Vec<ValidRunConfig>)> = items
         .into_iter()
         .map(|item| {
-            let indices = match &item {
-                WorkItem::Scalar(i) => std::slice::from_ref(i),
-                WorkItem::Lanes(v) => v.as_slice(),
-            };
-            let own = indices.iter().filter_map(|&i| configs[i].take()).collect();
+            let own = item
+                .runs()
+                .iter()
+                .filter_map(|&i| configs[i].take())
+                .collect();
             (item, own)
         })
         .collect();
@@ -514,11 +537,7 @@ pub(super) fn run_pending(
     let shared = std::sync::Mutex::new(&mut *slots);
     items.into_par_iter().with_max_len(1).for_each(
         |(item, configs): (WorkItem, Vec<ValidRunConfig>)| {
-            let indices = match &item {
-                WorkItem::Scalar(i) => std::slice::from_ref(i),
-                WorkItem::Lanes(v) => v.as_slice(),
-            };
-            let runs: Vec<&PlannedRun> = indices.iter().map(|&i| pending[i]).collect();
+            let runs: Vec<&PlannedRun> = item.runs().iter().map(|&i| pending[i]).collect();
             let records = match item {
                 WorkItem::Lanes(_) => execute_batch(&runs, &configs, networks, store, observer),
                 WorkItem::Scalar(_) => None,
@@ -803,7 +822,7 @@ mod tests {
             jobs: 2,
             ..RunOptions::default()
         };
-        // run_plan runs a copy: the caller's plan keeps its configurations.
+        // run_plan works on clones of the configurations: the caller's plan keeps them.
         let plan = three_masses();
         let report = run_plan(&plan, dir.path(), &options, &()).unwrap();
         assert_eq!(report.executed, 3);

@@ -261,12 +261,9 @@ impl Store {
         id: &str,
         config: &Arc<RunConfig>,
     ) -> Result<Option<RunRecord>, RecordError> {
-        if listing.singles.contains(id) {
-            return self.load_planned(id, config);
-        }
-        listing.packed.remove(id).map_or(Ok(None), |packed| {
-            packed.into_record(Arc::clone(config)).map(Some)
-        })
+        Ok(self
+            .take_listed_without_config(listing, id)?
+            .map(|r| r.with_config(Arc::clone(config))))
     }
 
     /// [`Store::take_listed`] without the configuration: what a batch keeps
